@@ -1,0 +1,245 @@
+//! Closed-form robustness insight: the paper's Eq. 30 approximation of σ_min[I + (KG)⁻¹] and
+//! the literal aeroelastic-dipole approximations of Eqs. 37–38.
+//!
+//! **Eq. 30** (2×2 loops, after Eqs. 20–31 of the paper, following Ref. 13 there): with
+//! `k_ij g_pq = n_kij n_gpq / φ_ol`, `Δ = ψ_K ψ_G / φ_ol`, `det(I + KG) = φ_cl / φ_ol`,
+//! `σ_min ≈ |φ_cl(jω)| / (|n₁₁|² + |n₁₂|² + |n₂₁|² + |n₂₂|²)^{1/2}` with
+//! `n₁₁ = n_k21 n_g12 + n_k22 n_g22 + ψ_Kψ_G`, `n₁₂ = n_k11 n_g12 + n_k12 n_g22`,
+//! `n₂₁ = n_k21 n_g11 + n_k22 n_g21`, `n₂₂ = n_k11 n_g11 + n_k12 n_g21 + ψ_Kψ_G`.
+//! The denominator is written as `|D(jω)|` with `D` the stable spectral factor of the even
+//! polynomial `P(s) = Σ n_ij(s) n_ij(−s)` (roots of P in the open left half plane; gain
+//! `√|lead P|`), which gives Eq. 33's printed form `|φ_cl| / (gain·|Π(jω − p)|)`.
+//!
+//! **Eqs. 37–38**: the open-loop aeroelastic pole terms `(ω²)_f1`, `(2ζω)_f1` and the q′/δC
+//! zero terms, written literally from the stability derivatives of Eq. 39.
+
+use super::error::{numerical, CoreResult};
+use super::linalg::{fro, C64};
+use super::model::Derivatives;
+use super::poly::{Poly, Zpk};
+use super::statespace::StateSpace;
+
+/// Numerator polynomials of a 2×2 transfer matrix over a common denominator.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PolyMatrix2 {
+    /// `n[i][j]`: numerator of entry (i, j).
+    pub n: [[Poly; 2]; 2],
+    /// The common denominator (monic).
+    pub den: Poly,
+    /// Transmission-zero polynomial ψ = den·det (as a polynomial).
+    pub psi: Poly,
+}
+
+impl PolyMatrix2 {
+    /// From a 2×2 state-space system: numerators of the SISO entries (no cancellation) over
+    /// det(sI − A), and ψ from the transmission zeros (0 when det ≡ 0).
+    pub fn from_state_space(sys: &StateSpace) -> CoreResult<Self> {
+        if sys.n_inputs() != 2 || sys.n_outputs() != 2 {
+            return Err(numerical(
+                "Eq. 30 approximation",
+                format!(
+                    "needs a 2×2 loop, got {}×{}",
+                    sys.n_outputs(),
+                    sys.n_inputs()
+                ),
+            ));
+        }
+        let den = sys.char_poly()?;
+        let entry = |i: usize, j: usize| -> CoreResult<Poly> {
+            let sub = sys.select(&[i], &[j]);
+            match sub.siso_zpk(0, 0) {
+                Ok(z) => Ok(z.numerator()),
+                // an identically zero entry
+                Err(_) if sys.n_states() == 0 || is_zero_channel(&sub) => Ok(Poly::zero()),
+                Err(e) => Err(e),
+            }
+        };
+        let n = [[entry(0, 0)?, entry(0, 1)?], [entry(1, 0)?, entry(1, 1)?]];
+        let psi = match sys.zero_polynomial() {
+            Ok(z) => z.numerator(),
+            Err(_) => Poly::zero(),
+        };
+        Ok(PolyMatrix2 { n, den, psi })
+    }
+}
+
+fn is_zero_channel(sub: &StateSpace) -> bool {
+    // All Markov parameters c·Aᵏ·b (k < n) and d vanish (relative to ‖c‖‖A‖ᵏ‖b‖).
+    if sub.d[(0, 0)] != 0.0 {
+        return false;
+    }
+    let an = fro(&sub.a).max(1.0);
+    let mut scale = (fro(&sub.c) * fro(&sub.b)).max(f64::MIN_POSITIVE);
+    let mut ck = sub.c.clone();
+    for _ in 0..sub.n_states() {
+        if (&ck * &sub.b)[(0, 0)].abs() > 1e-12 * scale {
+            return false;
+        }
+        ck = &ck * &sub.a;
+        scale *= an;
+    }
+    true
+}
+
+/// The Eq. 30 approximation of a design.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SigmaApprox {
+    /// The four numerators of Eq. 31.
+    pub n: [[Poly; 2]; 2],
+    /// φ_cl: its roots (the closed-loop poles) are the approximation's "zeros".
+    pub phi_cl: Poly,
+    /// The approximation in ZPK form: `zeros` = closed-loop poles, `poles` = spectral-factor
+    /// roots, `gain` = spectral-factor gain, so σ ≈ |Π(jω − z)| / (gain·|Π(jω − p)|).
+    pub form: Zpk,
+    /// Frequencies of the comparison (rad/s).
+    pub omega_rad_s: Vec<f64>,
+    /// The approximation on that grid.
+    pub approx: Vec<f64>,
+    /// Largest |approx − exact| / exact over the grid.
+    pub max_rel_error: f64,
+}
+
+impl SigmaApprox {
+    /// Evaluates the approximation at ω.
+    pub fn eval(&self, omega_rad_s: f64) -> f64 {
+        let s = C64::new(0.0, omega_rad_s);
+        let mut v = 1.0 / self.form.gain;
+        for z in &self.form.zeros {
+            v *= (s - z).norm();
+        }
+        for p in &self.form.poles {
+            v /= (s - p).norm();
+        }
+        v
+    }
+}
+
+/// Builds the Eq. 30 approximation for the compensator `k` (y → u, u = −K y) and plant `g`
+/// (both 2×2), with the exact σ_min samples `exact` on `omega_rad_s` for the error.
+pub fn sigma_approximation(
+    k: &StateSpace,
+    g: &StateSpace,
+    closed_loop_poles: &[C64],
+    omega_rad_s: &[f64],
+    exact: &[f64],
+) -> CoreResult<SigmaApprox> {
+    let kp = PolyMatrix2::from_state_space(k)?;
+    let gp = PolyMatrix2::from_state_space(g)?;
+    let psi = kp.psi.mul(&gp.psi);
+    let nk = &kp.n;
+    let ng = &gp.n;
+    let n11 = nk[1][0].mul(&ng[0][1]).add(&nk[1][1].mul(&ng[1][1])).add(&psi);
+    let n12 = nk[0][0].mul(&ng[0][1]).add(&nk[0][1].mul(&ng[1][1]));
+    let n21 = nk[1][0].mul(&ng[0][0]).add(&nk[1][1].mul(&ng[1][0]));
+    let n22 = nk[0][0].mul(&ng[0][0]).add(&nk[0][1].mul(&ng[1][0])).add(&psi);
+    let n = [[n11, n12], [n21, n22]];
+    let mut p = Poly::zero();
+    for row in &n {
+        for e in row {
+            p = p.add(&e.mul(&e.reflect()));
+        }
+    }
+    let p = p.trim_relative(1e-14);
+    if p.is_zero() {
+        return Err(numerical(
+            "Eq. 30 spectral factor",
+            "Σ|n_ij|² vanishes identically",
+        ));
+    }
+    let roots = p.roots()?;
+    let mut stable: Vec<C64> = roots.iter().copied().filter(|r| r.re < 0.0).collect();
+    // Roots on the axis (Re = 0) come in pairs; take one of each.
+    let on_axis: Vec<C64> = roots.iter().copied().filter(|r| r.re >= 0.0 && r.re.abs() <= 1e-9 * (1.0 + r.norm())).collect();
+    stable.extend(on_axis.iter().step_by(2));
+    let gain = p.leading().abs().sqrt();
+    let phi_cl = Poly::from_roots(1.0, closed_loop_poles);
+    let form = Zpk {
+        gain,
+        zeros: closed_loop_poles.to_vec(),
+        poles: stable,
+    };
+    let mut out = SigmaApprox {
+        n,
+        phi_cl,
+        form,
+        omega_rad_s: omega_rad_s.to_vec(),
+        approx: Vec::new(),
+        max_rel_error: 0.0,
+    };
+    out.approx = omega_rad_s.iter().map(|&w| out.eval(w)).collect();
+    out.max_rel_error = out
+        .approx
+        .iter()
+        .zip(exact)
+        .filter(|(_, e)| e.is_finite() && **e > 0.0)
+        .map(|(a, e)| (a - e).abs() / e)
+        .fold(0.0, f64::max);
+    Ok(out)
+}
+
+/// One literal approximation: the two terms the paper prints and their sum.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LiteralTerm {
+    /// The dominant (structural) term.
+    pub first: f64,
+    /// The coupling term (added; the paper prints Eq. 38's as "− (−x)").
+    pub second: f64,
+    /// first + second.
+    pub total: f64,
+    /// The exact value from the assembled state-space model.
+    pub exact: f64,
+}
+
+/// The literal aeroelastic-dipole approximations of Eqs. 37–38.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LiteralDipole {
+    /// Eq. 37: (ω²)_f1 (1/s²).
+    pub omega_sq_f1: LiteralTerm,
+    /// Eq. 37: (2ζω)_f1 (1/s).
+    pub two_zeta_omega_f1: LiteralTerm,
+    /// Eq. 38: ω² of the q′/δC aeroelastic zeros (1/s²).
+    pub omega_sq_zero: LiteralTerm,
+    /// Eq. 38: 2ζω of the q′/δC aeroelastic zeros (1/s).
+    pub two_zeta_omega_zero: LiteralTerm,
+}
+
+fn term(first: f64, second: f64, exact: f64) -> LiteralTerm {
+    LiteralTerm {
+        first,
+        second,
+        total: first + second,
+        exact,
+    }
+}
+
+/// Eqs. 37–38 from the derivatives; `exact_pole`/`exact_zero` are the aeroelastic pole and
+/// q′/δC zero (upper half plane) of the model they are compared with.
+pub fn literal_dipole(d: &Derivatives, exact_pole: C64, exact_zero: C64) -> LiteralDipole {
+    let w2 = d.omega1_sq_minus_F1eta;
+    let c = d.one_plus_Zq_over_V;
+    let damp = d.two_zeta1_omega1_minus_F1etadot;
+    let phi = d.phi1_prime;
+    let md = d.M_dC - phi * d.F1_dC;
+    let omega_sq_f1 = term(w2, c * d.M_eta * d.F1_alpha / w2, exact_pole.norm_sqr());
+    let two_zeta_omega_f1 = term(
+        damp,
+        (d.M_eta * d.F1_q + (d.Z_eta_over_V + c * d.M_etadot) * d.F1_alpha) / w2,
+        -2.0 * exact_pole.re,
+    );
+    let omega_sq_zero = term(
+        w2 * d.M_dC / md,
+        -(d.M_eta + phi * c * d.M_alpha) / phi,
+        exact_zero.norm_sqr(),
+    );
+    let two_zeta_omega_zero = term(
+        (damp * d.M_dC + phi * d.M_q * d.F1_dC) / md,
+        -(phi * c * d.Z_alpha_over_V * d.M_alpha * d.F1_dC) / (w2 * d.M_dC),
+        -2.0 * exact_zero.re,
+    );
+    LiteralDipole {
+        omega_sq_f1,
+        two_zeta_omega_f1,
+        omega_sq_zero,
+        two_zeta_omega_zero,
+    }
+}

@@ -1,0 +1,251 @@
+//! The classical synthesis (paper, "Classical Control Synthesis", Fig. 7): sequential loop
+//! closures with root loci versus k22 (q′/δC loop), kcf (elevator-to-canard crossfeed) and k11
+//! (q/δE loop), and the prefilter p.
+//!
+//! The law `δE = p·δ − k11·q`, `δC = kcf·δE − k22·q′` is `u = −K·[q, q′] + P·δ` with
+//! `K = [[k11, 0], [kcf·k11, k22]]`, `P = [p, kcf·p]ᵀ`. The loci are (Eqs. 2–7)
+//! `1 + k22·n22/d`, `1 + kcf·n12/(n11 + k22ψ_G)` and
+//! `1 + k11·(n11 + k22ψ_G + kcf·n12)/(d + k22·n22)`.
+
+use nalgebra::DMatrix;
+
+use super::analytic::{sigma_approximation, SigmaApprox};
+use super::error::{CoreError, CoreResult};
+use super::linalg::{eig, C64};
+use super::plant::{modes, ChannelTf, Mode, PlantAnalysis};
+use super::rlocus::{root_locus, RootLocus};
+use super::robustness::{analyze, Robustness};
+use super::statespace::StateSpace;
+
+/// Classical gains (rad/rad/s for k22, k11; rad/rad for kcf, p).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClassicalGains {
+    /// q′ → δC feedback gain.
+    pub k22: f64,
+    /// Elevator-to-canard crossfeed.
+    pub kcf: f64,
+    /// q → δE feedback gain.
+    pub k11: f64,
+    /// Prefilter gain on the pilot input δ.
+    pub p: f64,
+}
+
+impl ClassicalGains {
+    /// The paper's gains.
+    pub const PAPER: ClassicalGains = ClassicalGains {
+        k22: 0.05,
+        kcf: -1.5,
+        k11: -0.05,
+        p: 0.6,
+    };
+
+    /// K with u = −K·[q, q′] + P·δ.
+    pub fn k_matrix(&self) -> DMatrix<f64> {
+        DMatrix::from_row_slice(2, 2, &[self.k11, 0.0, self.kcf * self.k11, self.k22])
+    }
+
+    /// P (2×1).
+    pub fn prefilter(&self) -> DMatrix<f64> {
+        DMatrix::from_row_slice(2, 1, &[self.p, self.kcf * self.p])
+    }
+
+    fn check(&self) -> CoreResult<()> {
+        for (name, v) in [("k22", self.k22), ("kcf", self.kcf), ("k11", self.k11), ("p", self.p)] {
+            if !v.is_finite() {
+                return Err(CoreError::InvalidParameter {
+                    name: format!("--{name}"),
+                    value: v.to_string(),
+                    reason: "must be a finite number".into(),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Default for ClassicalGains {
+    fn default() -> Self {
+        Self::PAPER
+    }
+}
+
+/// Settings shared by the robustness sweeps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SweepOptions {
+    /// Frequency range (rad/s).
+    pub omega_range_rad_s: (f64, f64),
+    /// Base logarithmic points (refined near lightly damped roots).
+    pub n_base: usize,
+}
+
+impl Default for SweepOptions {
+    fn default() -> Self {
+        SweepOptions {
+            omega_range_rad_s: (0.01, 100.0),
+            n_base: 400,
+        }
+    }
+}
+
+/// Gain ranges of the three loci (each extended to include the current gain).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocusRanges {
+    /// k22 range (Fig. 4).
+    pub k22: (f64, f64),
+    /// kcf range (Fig. 5).
+    pub kcf: (f64, f64),
+    /// k11 range (Fig. 6).
+    pub k11: (f64, f64),
+}
+
+impl Default for LocusRanges {
+    fn default() -> Self {
+        LocusRanges {
+            k22: (0.0, 0.2),
+            kcf: (0.0, -3.0),
+            k11: (0.0, -0.2),
+        }
+    }
+}
+
+fn include(range: (f64, f64), v: f64) -> (f64, f64) {
+    let (a, b) = range;
+    if (v - a) * (v - b) <= 0.0 {
+        range
+    } else if (v - b).abs() < (v - a).abs() {
+        (a, v + 0.25 * (v - a))
+    } else {
+        (v + 0.25 * (v - b), b)
+    }
+}
+
+/// The classical design at given gains.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClassicalDesign {
+    /// The gains.
+    pub gains: ClassicalGains,
+    /// K (u = −K y_fb + P δ).
+    pub k: DMatrix<f64>,
+    /// P.
+    pub prefilter: DMatrix<f64>,
+    /// Locus versus k22 (Fig. 4).
+    pub locus_k22: RootLocus,
+    /// Locus versus kcf (Fig. 5).
+    pub locus_kcf: RootLocus,
+    /// Locus versus k11 (Fig. 6).
+    pub locus_k11: RootLocus,
+    /// Closed loop from δ to all outputs.
+    pub closed_loop: StateSpace,
+    /// Closed-loop poles.
+    pub closed_loop_poles: Vec<C64>,
+    /// Closed-loop modes.
+    pub modes: Vec<Mode>,
+    /// Closed-loop transfer functions from δ (Table 3).
+    pub closed_loop_tfs: Vec<ChannelTf>,
+    /// The loop at the plant input, L = K·C_fb·(sI − A)⁻¹B.
+    pub loop_ss: StateSpace,
+    /// Robustness (Fig. 11).
+    pub robustness: Robustness,
+    /// Eq. 30/33 approximation.
+    pub analytic: SigmaApprox,
+}
+
+/// True when every pole has a negative real part.
+pub fn hurwitz(poles: &[C64]) -> bool {
+    poles.iter().all(|p| p.re < 0.0)
+}
+
+/// Closed-loop channels from the single reference input of `cl`.
+pub fn closed_loop_channels(cl: &StateSpace, outputs: &[String], input: &str) -> CoreResult<Vec<ChannelTf>> {
+    outputs
+        .iter()
+        .enumerate()
+        .map(|(i, o)| {
+            Ok(ChannelTf {
+                output: o.clone(),
+                input: input.to_string(),
+                zpk: cl.siso_zpk(i, 0)?,
+            })
+        })
+        .collect()
+}
+
+/// Synthesises the classical design.
+pub fn design_classical(
+    plant: &PlantAnalysis,
+    outputs: &[String],
+    gains: &ClassicalGains,
+    ranges: &LocusRanges,
+    sweep: &SweepOptions,
+) -> CoreResult<ClassicalDesign> {
+    gains.check()?;
+    if plant.sys.n_inputs() != 2 || plant.n.len() != 2 {
+        return Err(CoreError::InvalidParameter {
+            name: "model".into(),
+            value: format!("{} inputs, {} feedback", plant.sys.n_inputs(), plant.n.len()),
+            reason: "the classical law of Fig. 7 needs 2 inputs and 2 feedback measurements".into(),
+        });
+    }
+    let n = &plant.n;
+    let d = &plant.d;
+    let psi = plant.psi_g.numerator();
+    let (n11, n12, n22) = (&n[0][0], &n[0][1], &n[1][1]);
+    let locus_k22 = root_locus("k22", d, n22, include(ranges.k22, gains.k22), gains.k22)?;
+    let den2 = n11.add_scaled(&psi, gains.k22);
+    let locus_kcf = root_locus("kcf", &den2, n12, include(ranges.kcf, gains.kcf), gains.kcf)?;
+    let den3 = d.add_scaled(n22, gains.k22);
+    let num3 = den2.add_scaled(n12, gains.kcf);
+    let locus_k11 = root_locus("k11", &den3, &num3, include(ranges.k11, gains.k11), gains.k11)?;
+
+    let k = gains.k_matrix();
+    let prefilter = gains.prefilter();
+    let sys = &plant.sys;
+    let g = &plant.g;
+    let a_cl = &sys.a - &sys.b * &k * &g.c;
+    let closed_loop = StateSpace::new(a_cl, &sys.b * &prefilter, sys.c.clone(), None)?;
+    let closed_loop_poles = eig(&closed_loop.a)?;
+    let closed_loop_tfs = closed_loop_channels(&closed_loop, outputs, "delta")?;
+    let loop_ss = StateSpace::new(sys.a.clone(), sys.b.clone(), &k * &g.c, None)?;
+    let features: Vec<C64> = plant
+        .poles
+        .iter()
+        .chain(closed_loop_poles.iter())
+        .chain(plant.zeros_feedback.iter())
+        .copied()
+        .collect();
+    let robustness = analyze(
+        &loop_ss,
+        sweep.omega_range_rad_s,
+        sweep.n_base,
+        &features,
+        hurwitz(&closed_loop_poles),
+    )?;
+    let k_ss = StateSpace::new(
+        DMatrix::zeros(0, 0),
+        DMatrix::zeros(0, 2),
+        DMatrix::zeros(2, 0),
+        Some(k.clone()),
+    )?;
+    let analytic = sigma_approximation(
+        &k_ss,
+        g,
+        &closed_loop_poles,
+        &robustness.omega_rad_s,
+        &robustness.sigma_min,
+    )?;
+    Ok(ClassicalDesign {
+        gains: *gains,
+        k,
+        prefilter,
+        locus_k22,
+        locus_kcf,
+        locus_k11,
+        closed_loop,
+        modes: modes(&closed_loop_poles),
+        closed_loop_poles,
+        closed_loop_tfs,
+        loop_ss,
+        robustness,
+        analytic,
+    })
+}

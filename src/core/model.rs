@@ -1,0 +1,480 @@
+//! Aircraft models and the model-file format (`assets/models/*.toml`).
+//!
+//! Two schemas are accepted:
+//!
+//! * **state-space** — `A`, `B`, `C` (optional `D`) given as arrays of rows (the paper's
+//!   Table 1 is `assets/models/elastic_transport.toml`);
+//! * **stability derivatives** — a `[derivatives]` table with the terms of the paper's
+//!   Eq. 40 (states α, q, η₁, η̇₁), from which the state-space is assembled
+//!   ([`Derivatives::state_space`]); the literal approximations of Eqs. 37–38 are computed
+//!   from the same table ([`super::analytic::literal_dipole`]).
+//!
+//! Both carry the signal names and roles: `feedback` (the measurements both control laws feed
+//! back, e.g. `["q", "q_cockpit"]`) and `followed` (the outputs the model-following design
+//! tracks, e.g. `["alpha", "q"]`). An optional `[paper]` table holds the paper's printed values,
+//! shown beside the computed ones. Every defect gives a [`ModelError`] naming the file, the
+//! field and what is wrong.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use nalgebra::DMatrix;
+use serde::Deserialize;
+
+use super::statespace::StateSpace;
+
+/// The paper's model (Table 1), embedded so that the app and the browser build always have it.
+pub const ELASTIC_TRANSPORT_TOML: &str =
+    include_str!("../../assets/models/elastic_transport.toml");
+
+/// The paper's physical model (Eqs. 39–40), embedded.
+pub const ELASTIC_TRANSPORT_DERIVATIVES_TOML: &str =
+    include_str!("../../assets/models/elastic_transport_derivatives.toml");
+
+/// The shipped models: (file name, contents).
+pub const SHIPPED_MODELS: &[(&str, &str)] = &[
+    ("elastic_transport.toml", ELASTIC_TRANSPORT_TOML),
+    (
+        "elastic_transport_derivatives.toml",
+        ELASTIC_TRANSPORT_DERIVATIVES_TOML,
+    ),
+];
+
+/// A defect in a model file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("model {origin}: {field}: {message}")]
+pub struct ModelError {
+    /// The file (or "<embedded NAME>") the model came from.
+    pub origin: String,
+    /// The field at fault (`B`, `feedback`, `derivatives.M_q`, `file`, `toml`, …).
+    pub field: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// Stability and control derivatives of Eq. 40 (units: 1/s, 1/s², as in Eq. 39).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(non_snake_case)]
+pub struct Derivatives {
+    /// Z_α/V_T1 (1/s).
+    pub Z_alpha_over_V: f64,
+    /// 1 + Z_q/V_T1 (—).
+    pub one_plus_Zq_over_V: f64,
+    /// Z_η1/V_T1 (1/s).
+    pub Z_eta_over_V: f64,
+    /// Z_η̇1/V_T1 (—); not printed in the paper.
+    #[serde(default)]
+    pub Z_etadot_over_V: f64,
+    /// Z_δE/V_T1 (1/s).
+    pub Z_dE_over_V: f64,
+    /// Z_δC/V_T1 (1/s).
+    pub Z_dC_over_V: f64,
+    /// M_α (1/s²).
+    pub M_alpha: f64,
+    /// M_q (1/s).
+    pub M_q: f64,
+    /// M_η1 (1/s²).
+    pub M_eta: f64,
+    /// M_η̇1 (1/s).
+    pub M_etadot: f64,
+    /// M_δE (1/s²).
+    pub M_dE: f64,
+    /// M_δC (1/s²).
+    pub M_dC: f64,
+    /// F_1α (1/s²).
+    pub F1_alpha: f64,
+    /// F_1q (1/s).
+    pub F1_q: f64,
+    /// F_1δE (1/s²).
+    pub F1_dE: f64,
+    /// F_1δC (1/s²).
+    pub F1_dC: f64,
+    /// ω₁² − F_1η1 (1/s²).
+    pub omega1_sq_minus_F1eta: f64,
+    /// 2ζ₁ω₁ − F_1η̇1 (1/s).
+    pub two_zeta1_omega1_minus_F1etadot: f64,
+    /// φ′₁(x), elastic mode slope at the sensor (ft/ft).
+    pub phi1_prime: f64,
+}
+
+impl Derivatives {
+    fn fields(&self) -> [(&'static str, f64); 19] {
+        [
+            ("Z_alpha_over_V", self.Z_alpha_over_V),
+            ("one_plus_Zq_over_V", self.one_plus_Zq_over_V),
+            ("Z_eta_over_V", self.Z_eta_over_V),
+            ("Z_etadot_over_V", self.Z_etadot_over_V),
+            ("Z_dE_over_V", self.Z_dE_over_V),
+            ("Z_dC_over_V", self.Z_dC_over_V),
+            ("M_alpha", self.M_alpha),
+            ("M_q", self.M_q),
+            ("M_eta", self.M_eta),
+            ("M_etadot", self.M_etadot),
+            ("M_dE", self.M_dE),
+            ("M_dC", self.M_dC),
+            ("F1_alpha", self.F1_alpha),
+            ("F1_q", self.F1_q),
+            ("F1_dE", self.F1_dE),
+            ("F1_dC", self.F1_dC),
+            ("omega1_sq_minus_F1eta", self.omega1_sq_minus_F1eta),
+            (
+                "two_zeta1_omega1_minus_F1etadot",
+                self.two_zeta1_omega1_minus_F1etadot,
+            ),
+            ("phi1_prime", self.phi1_prime),
+        ]
+    }
+
+    /// The state-space form of Eq. 40: x = [α, q, η₁, η̇₁], u = [δE, δC],
+    /// y = [α, q, q′ = q − φ′₁η̇₁].
+    pub fn state_space(&self) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+        let a = DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                self.Z_alpha_over_V,
+                self.one_plus_Zq_over_V,
+                self.Z_eta_over_V,
+                self.Z_etadot_over_V,
+                self.M_alpha,
+                self.M_q,
+                self.M_eta,
+                self.M_etadot,
+                0.0,
+                0.0,
+                0.0,
+                1.0,
+                self.F1_alpha,
+                self.F1_q,
+                -self.omega1_sq_minus_F1eta,
+                -self.two_zeta1_omega1_minus_F1etadot,
+            ],
+        );
+        let b = DMatrix::from_row_slice(
+            4,
+            2,
+            &[
+                self.Z_dE_over_V,
+                self.Z_dC_over_V,
+                self.M_dE,
+                self.M_dC,
+                0.0,
+                0.0,
+                self.F1_dE,
+                self.F1_dC,
+            ],
+        );
+        let c = DMatrix::from_row_slice(
+            3,
+            4,
+            &[
+                1.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                1.0,
+                0.0,
+                0.0,
+                0.0,
+                1.0,
+                0.0,
+                -self.phi1_prime,
+            ],
+        );
+        (a, b, c)
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ModelFile {
+    name: String,
+    #[serde(default)]
+    description: Option<String>,
+    states: Vec<String>,
+    inputs: Vec<String>,
+    outputs: Vec<String>,
+    feedback: Vec<String>,
+    followed: Vec<String>,
+    #[serde(rename = "A", default)]
+    a: Option<Vec<Vec<f64>>>,
+    #[serde(rename = "B", default)]
+    b: Option<Vec<Vec<f64>>>,
+    #[serde(rename = "C", default)]
+    c: Option<Vec<Vec<f64>>>,
+    #[serde(rename = "D", default)]
+    d: Option<Vec<Vec<f64>>>,
+    #[serde(default)]
+    units: Option<Units>,
+    #[serde(default)]
+    paper: BTreeMap<String, String>,
+    #[serde(default)]
+    derivatives: Option<Derivatives>,
+}
+
+/// Units of the signals (for axis labels); defaults: inputs rad, outputs as given.
+#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Units {
+    /// One unit string per input.
+    #[serde(default)]
+    pub inputs: Vec<String>,
+    /// One unit string per output.
+    #[serde(default)]
+    pub outputs: Vec<String>,
+}
+
+/// A validated aircraft model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model {
+    /// Display name.
+    pub name: String,
+    /// Optional description.
+    pub description: Option<String>,
+    /// Where it came from (a path or `<embedded …>`).
+    pub origin: String,
+    /// State names.
+    pub states: Vec<String>,
+    /// Input names (u).
+    pub inputs: Vec<String>,
+    /// Output names (rows of C).
+    pub outputs: Vec<String>,
+    /// Units per input.
+    pub input_units: Vec<String>,
+    /// Units per output.
+    pub output_units: Vec<String>,
+    /// The plant.
+    pub sys: StateSpace,
+    /// Indices (into `outputs`) of the feedback measurements.
+    pub feedback: Vec<usize>,
+    /// Indices (into `outputs`) of the followed outputs.
+    pub followed: Vec<usize>,
+    /// The paper's printed values, by key (display only).
+    pub paper: BTreeMap<String, String>,
+    /// The stability derivatives when the model was given in that form.
+    pub derivatives: Option<Derivatives>,
+}
+
+impl Model {
+    /// The paper's model (Table 1).
+    pub fn elastic_transport() -> Model {
+        // The embedded file is tested to parse; a failure here is a build defect.
+        Model::from_toml_str(ELASTIC_TRANSPORT_TOML, "<embedded elastic_transport.toml>")
+            .unwrap_or_else(|e| panic!("embedded model is invalid: {e}"))
+    }
+
+    /// Loads a model file.
+    pub fn load(path: &Path) -> Result<Model, ModelError> {
+        let origin = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ModelError {
+            origin: origin.clone(),
+            field: "file".into(),
+            message: format!("cannot read: {e}"),
+        })?;
+        Model::from_toml_str(&text, &origin)
+    }
+
+    /// Parses and validates a model from TOML text; `origin` names it in errors.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Model, ModelError> {
+        let err = |field: &str, message: String| ModelError {
+            origin: origin.to_string(),
+            field: field.to_string(),
+            message,
+        };
+        let f: ModelFile = toml::from_str(text).map_err(|e| {
+            err(
+                "toml",
+                e.to_string().trim().replace('\n', " ").replace("  ", " "),
+            )
+        })?;
+        let n = f.states.len();
+        let m = f.inputs.len();
+        let p = f.outputs.len();
+        if n == 0 {
+            return Err(err("states", "at least one state is needed".into()));
+        }
+        if m == 0 {
+            return Err(err("inputs", "at least one input is needed".into()));
+        }
+        if p == 0 {
+            return Err(err("outputs", "at least one output is needed".into()));
+        }
+        for (field, names) in [("states", &f.states), ("inputs", &f.inputs), ("outputs", &f.outputs)] {
+            for (i, a) in names.iter().enumerate() {
+                if names[..i].contains(a) {
+                    return Err(err(field, format!("name \"{a}\" appears twice")));
+                }
+            }
+        }
+        let (a, b, c) = match (&f.derivatives, &f.a, &f.b, &f.c) {
+            (Some(der), None, None, None) => {
+                for (k, v) in der.fields() {
+                    if !v.is_finite() {
+                        return Err(err(&format!("derivatives.{k}"), format!("{v} is not finite")));
+                    }
+                }
+                if n != 4 || m != 2 || p != 3 {
+                    return Err(err(
+                        "derivatives",
+                        format!(
+                            "the Eq. 40 model has 4 states, 2 inputs, 3 outputs; the file names \
+                             {n} states, {m} inputs, {p} outputs"
+                        ),
+                    ));
+                }
+                der.state_space()
+            }
+            (Some(_), _, _, _) => {
+                return Err(err(
+                    "derivatives",
+                    "give either [derivatives] or the matrices A, B, C, not both".into(),
+                ))
+            }
+            (None, a, b, c) => {
+                let a = rows_to_matrix(a.as_ref(), n, n, "A", "states", "states")
+                    .map_err(|(fl, msg)| err(fl, msg))?;
+                let b = rows_to_matrix(b.as_ref(), n, m, "B", "states", "inputs")
+                    .map_err(|(fl, msg)| err(fl, msg))?;
+                let c = rows_to_matrix(c.as_ref(), p, n, "C", "outputs", "states")
+                    .map_err(|(fl, msg)| err(fl, msg))?;
+                (a, b, c)
+            }
+        };
+        let d = match &f.d {
+            None => None,
+            Some(_) => Some(
+                rows_to_matrix(f.d.as_ref(), p, m, "D", "outputs", "inputs")
+                    .map_err(|(fl, msg)| err(fl, msg))?,
+            ),
+        };
+        let sys = StateSpace::new(a, b, c, d).map_err(|e| err("matrices", e.to_string()))?;
+        let index = |field: &str, names: &[String]| -> Result<Vec<usize>, ModelError> {
+            let mut out = Vec::new();
+            for nm in names {
+                let i = f.outputs.iter().position(|o| o == nm).ok_or_else(|| {
+                    err(
+                        field,
+                        format!(
+                            "unknown output \"{nm}\" (outputs are: {})",
+                            f.outputs.join(", ")
+                        ),
+                    )
+                })?;
+                if out.contains(&i) {
+                    return Err(err(field, format!("output \"{nm}\" appears twice")));
+                }
+                out.push(i);
+            }
+            Ok(out)
+        };
+        let feedback = index("feedback", &f.feedback)?;
+        let followed = index("followed", &f.followed)?;
+        if feedback.len() != m {
+            return Err(err(
+                "feedback",
+                format!(
+                    "{} measurements given; both control laws need as many as inputs ({m})",
+                    feedback.len()
+                ),
+            ));
+        }
+        if followed.len() != m {
+            return Err(err(
+                "followed",
+                format!(
+                    "{} outputs given; model following needs as many as inputs ({m})",
+                    followed.len()
+                ),
+            ));
+        }
+        let units = f.units.unwrap_or_default();
+        let input_units = fill_units(&units.inputs, m, "rad");
+        let output_units = fill_units(&units.outputs, p, "");
+        if !units.inputs.is_empty() && units.inputs.len() != m {
+            return Err(err("units.inputs", format!("expected {m} entries, got {}", units.inputs.len())));
+        }
+        if !units.outputs.is_empty() && units.outputs.len() != p {
+            return Err(err("units.outputs", format!("expected {p} entries, got {}", units.outputs.len())));
+        }
+        Ok(Model {
+            name: f.name,
+            description: f.description,
+            origin: origin.to_string(),
+            states: f.states,
+            inputs: f.inputs,
+            outputs: f.outputs,
+            input_units,
+            output_units,
+            sys,
+            feedback,
+            followed,
+            paper: f.paper,
+            derivatives: f.derivatives,
+        })
+    }
+
+    /// The feedback plant G: feedback measurements from all inputs.
+    pub fn feedback_plant(&self) -> StateSpace {
+        let cols: Vec<usize> = (0..self.sys.n_inputs()).collect();
+        self.sys.select(&self.feedback, &cols)
+    }
+
+    /// The followed plant H: followed outputs from all inputs.
+    pub fn followed_plant(&self) -> StateSpace {
+        let cols: Vec<usize> = (0..self.sys.n_inputs()).collect();
+        self.sys.select(&self.followed, &cols)
+    }
+
+    /// The paper's printed value for `key`, if the model file carries one.
+    pub fn paper_value(&self, key: &str) -> Option<&str> {
+        self.paper.get(key).map(|s| s.as_str())
+    }
+
+    /// Unit of output `i` ("" when unknown).
+    pub fn output_unit(&self, i: usize) -> &str {
+        self.output_units.get(i).map(|s| s.as_str()).unwrap_or("")
+    }
+}
+
+fn fill_units(given: &[String], n: usize, default: &str) -> Vec<String> {
+    (0..n)
+        .map(|i| given.get(i).cloned().unwrap_or_else(|| default.to_string()))
+        .collect()
+}
+
+fn rows_to_matrix(
+    rows: Option<&Vec<Vec<f64>>>,
+    nr: usize,
+    nc: usize,
+    name: &'static str,
+    row_role: &str,
+    col_role: &str,
+) -> Result<DMatrix<f64>, (&'static str, String)> {
+    let rows = rows.ok_or((name, "missing (or give a [derivatives] table)".to_string()))?;
+    if rows.len() != nr {
+        return Err((
+            name,
+            format!("has {} rows, expected {nr} (one per {row_role})", rows.len()),
+        ));
+    }
+    for (i, r) in rows.iter().enumerate() {
+        if r.len() != nc {
+            return Err((
+                name,
+                format!(
+                    "row {} has {} entries, expected {nc} (one per {col_role})",
+                    i + 1,
+                    r.len()
+                ),
+            ));
+        }
+        for (j, v) in r.iter().enumerate() {
+            if !v.is_finite() {
+                return Err((name, format!("entry ({}, {}) = {v} is not finite", i + 1, j + 1)));
+            }
+        }
+    }
+    Ok(DMatrix::from_fn(nr, nc, |i, j| rows[i][j]))
+}

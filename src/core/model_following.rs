@@ -1,0 +1,429 @@
+//! The model-following synthesis (paper Eqs. 8–15) and loop transfer recovery.
+//!
+//! **LQR.** With the followed outputs `y = Hx`, the model `ẋ_m = A_m x_m + B_m δ` (H_m = I) and
+//! `G = −A_m`, the integrand `(ė + Ge)ᵀQ(ė + Ge)` of Eq. 12 loses its x_m terms and becomes
+//! `‖M z + HB u‖²_Q` with `z = [x, δ]`, `M = [HA − A_m H, −B_m]` and `δ̇ = −100δ`. So the LQR has
+//! `Q_z = MᵀQM`, cross term `N = MᵀQ·HB`, `R_u = (HB)ᵀQ·HB + ρI`, and `u = −Kz`
+//! (`K = [K_x, K_δ]`, Eq. 13). As ρ → 0 the closed-loop poles approach the model's and the
+//! (mirrored) transmission zeros of (A, B, H).
+//!
+//! **LTR** (Doyle & Stein 1979): a Kalman filter on the feedback measurements with process
+//! noise `W = I + q²BBᵀ` and `V = I`; the compensator `K(s) = K_x(sI − A + BK_x + LC_y)⁻¹L`
+//! recovers the state-feedback loop `K_x(sI − A)⁻¹B` as q → ∞.
+
+use nalgebra::DMatrix;
+
+use super::analytic::{sigma_approximation, SigmaApprox};
+use super::classical::{closed_loop_channels, hurwitz, SweepOptions};
+use super::error::{CoreError, CoreResult};
+use super::linalg::{eig, sigma_min_real, C64};
+use super::plant::{modes, ChannelTf, Mode, PlantAnalysis};
+use super::poly::Zpk;
+use super::riccati::{care, care_warm, kalman, CareSolution};
+use super::rlocus::ParametricLocus;
+use super::robustness::{analyze, Robustness};
+use super::statespace::StateSpace;
+
+/// The followed model of Eq. 14: α_m/δ = k_α/(s² + 2ζωn s + ωn²),
+/// q_m/δ = k_q(s + z_q)/(s² + 2ζωn s + ωn²).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FollowedModel {
+    /// Natural frequency (rad/s).
+    pub wn: f64,
+    /// Damping ratio.
+    pub zeta: f64,
+    /// α gain k_α (rad/s² per rad).
+    pub alpha_gain: f64,
+    /// q gain k_q.
+    pub q_gain: f64,
+    /// q zero z_q (1/s).
+    pub q_zero: f64,
+}
+
+impl FollowedModel {
+    /// Eq. 14: poles −0.89 ± j0.91, α_m/δ = −3.5/…, q_m/δ = −3.3(s + 0.36)/….
+    pub fn paper() -> Self {
+        let wn = (0.89f64 * 0.89 + 0.91 * 0.91).sqrt();
+        FollowedModel {
+            wn,
+            zeta: 0.89 / wn,
+            alpha_gain: -3.5,
+            q_gain: -3.3,
+            q_zero: 0.36,
+        }
+    }
+
+    /// (A_m, B_m) with x_m = [α_m, q_m]: a11 = −z_q, b = [0, k_q], a12 = k_α/k_q,
+    /// a22 = −2ζωn − a11, a21 = (a11·a22 − ωn²)/a12.
+    pub fn matrices(&self) -> CoreResult<(DMatrix<f64>, DMatrix<f64>)> {
+        for (name, v) in [
+            ("model wn", self.wn),
+            ("model zeta", self.zeta),
+            ("model alpha gain", self.alpha_gain),
+            ("model q gain", self.q_gain),
+            ("model q zero", self.q_zero),
+        ] {
+            if !v.is_finite() {
+                return Err(bad(name, v, "must be finite"));
+            }
+        }
+        if self.wn <= 0.0 {
+            return Err(bad("model wn", self.wn, "must be positive"));
+        }
+        if self.q_gain == 0.0 || self.alpha_gain == 0.0 {
+            return Err(bad(
+                "model gains",
+                self.q_gain * self.alpha_gain,
+                "the α and q gains of Eq. 14 must be non-zero",
+            ));
+        }
+        let a11 = -self.q_zero;
+        let a12 = self.alpha_gain / self.q_gain;
+        let a22 = -2.0 * self.zeta * self.wn - a11;
+        let a21 = (a11 * a22 - self.wn * self.wn) / a12;
+        Ok((
+            DMatrix::from_row_slice(2, 2, &[a11, a12, a21, a22]),
+            DMatrix::from_row_slice(2, 1, &[0.0, self.q_gain]),
+        ))
+    }
+}
+
+fn bad(name: &str, v: f64, reason: &str) -> CoreError {
+    CoreError::InvalidParameter {
+        name: name.to_string(),
+        value: v.to_string(),
+        reason: reason.to_string(),
+    }
+}
+
+/// Model-following design parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MfParams {
+    /// Control weight ρ (R = ρI).
+    pub rho: f64,
+    /// Q weights on the followed outputs (α, q).
+    pub q_weights: [f64; 2],
+    /// The followed model.
+    pub model: FollowedModel,
+    /// LTR recovery gain q.
+    pub ltr_q: f64,
+    /// The ρ locus range (ρ falls from `.1` to `.0`), log spaced.
+    pub rho_range: (f64, f64),
+    /// Points on the ρ locus.
+    pub rho_points: usize,
+    /// Relative tolerance of the compensator's pole–zero cancellations.
+    pub cancel_tol: f64,
+}
+
+impl Default for MfParams {
+    fn default() -> Self {
+        MfParams {
+            rho: 70.0,
+            q_weights: [1.0, 1.0],
+            model: FollowedModel::paper(),
+            ltr_q: 1000.0,
+            rho_range: (1e-3, 1e4),
+            rho_points: 100,
+            cancel_tol: 1e-3,
+        }
+    }
+}
+
+/// The LTR compensator.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Compensator {
+    /// K(s) (y_fb → u, u = −K(s) y_fb).
+    pub ss: StateSpace,
+    /// Entries K_ij(s) in ZPK form after near cancellations, row-major.
+    pub entries: Vec<Vec<Zpk>>,
+    /// Pole–zero pairs cancelled per entry.
+    pub cancelled: Vec<Vec<usize>>,
+    /// ψ_K = φ_K·det K(s).
+    pub psi_k: Zpk,
+}
+
+/// The model-following design.
+#[derive(Clone, Debug)]
+pub struct MfDesign {
+    /// Parameters used.
+    pub params: MfParams,
+    /// State-feedback gain K (m×(n+1)), z = [x, δ].
+    pub k: DMatrix<f64>,
+    /// The LQR solution.
+    pub lqr: CareSolution,
+    /// Poles of A_z − B_z K (includes the δ pole −100).
+    pub state_feedback_poles: Vec<C64>,
+    /// Modes (complex pairs) of the closed loop.
+    pub modes: Vec<Mode>,
+    /// Closed loop from δ (state feedback; identical with the LTR observer).
+    pub closed_loop: StateSpace,
+    /// Closed-loop transfer functions from δ (Table 3).
+    pub closed_loop_tfs: Vec<ChannelTf>,
+    /// Locus of the closed-loop poles versus ρ (Fig. 8).
+    pub rho_locus: ParametricLocus,
+    /// Robustness of the state-feedback loop K_x(sI − A)⁻¹B.
+    pub robustness_state_feedback: Robustness,
+    /// Robustness with the LTR compensator, L = K(s)G(s) (Fig. 12).
+    pub robustness: Robustness,
+    /// Kalman-filter gain L.
+    pub kalman_gain: DMatrix<f64>,
+    /// Observer poles eig(A − LC_y).
+    pub observer_poles: Vec<C64>,
+    /// The compensator.
+    pub compensator: Compensator,
+    /// Eq. 30/42 approximation with the LTR compensator.
+    pub analytic: SigmaApprox,
+}
+
+/// The augmented LQR problem of a model-following design.
+#[derive(Clone, Debug)]
+pub struct MfProblem {
+    /// A_z = blkdiag(A, −100).
+    pub az: DMatrix<f64>,
+    /// B_z = [B; 0].
+    pub bz: DMatrix<f64>,
+    /// Q_z = MᵀQM.
+    pub qz: DMatrix<f64>,
+    /// N = MᵀQ·HB.
+    pub n: DMatrix<f64>,
+    /// (HB)ᵀQ·HB.
+    pub r0: DMatrix<f64>,
+}
+
+impl MfProblem {
+    /// Sets up the augmented problem (checks that H·B is invertible).
+    pub fn new(plant: &PlantAnalysis, h: &DMatrix<f64>, params: &MfParams) -> CoreResult<Self> {
+        let sys = &plant.sys;
+        let (nx, m) = (sys.n_states(), sys.n_inputs());
+        let (am, bm) = params.model.matrices()?;
+        if h.nrows() != 2 || m != 2 {
+            return Err(CoreError::InvalidParameter {
+                name: "followed".into(),
+                value: format!("{} outputs, {m} inputs", h.nrows()),
+                reason: "the model of Eq. 14 has two outputs (α, q) and needs two inputs".into(),
+            });
+        }
+        for (i, w) in params.q_weights.iter().enumerate() {
+            if !(w.is_finite() && *w > 0.0) {
+                return Err(bad(&format!("Q weight {}", i + 1), *w, "must be positive"));
+            }
+        }
+        let hb = h * &sys.b;
+        let smin = sigma_min_real(&hb);
+        let smax = hb.norm();
+        if !(smin > 1e-12 * smax) {
+            return Err(CoreError::InvalidParameter {
+                name: "followed".into(),
+                value: format!("σ_min(H·B) = {smin:.3e}"),
+                reason: "H·B is singular: the followed outputs cannot be commanded independently \
+                         (model following needs H·B square and invertible)"
+                    .into(),
+            });
+        }
+        let mut mm = DMatrix::zeros(2, nx + 1);
+        mm.view_mut((0, 0), (2, nx)).copy_from(&(h * &sys.a - &am * h));
+        mm.view_mut((0, nx), (2, 1)).copy_from(&(-&bm));
+        let q = DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&params.q_weights));
+        let mut az = DMatrix::zeros(nx + 1, nx + 1);
+        az.view_mut((0, 0), (nx, nx)).copy_from(&sys.a);
+        az[(nx, nx)] = -100.0;
+        let mut bz = DMatrix::zeros(nx + 1, m);
+        bz.view_mut((0, 0), (nx, m)).copy_from(&sys.b);
+        Ok(MfProblem {
+            az,
+            bz,
+            qz: mm.transpose() * &q * &mm,
+            n: mm.transpose() * &q * &hb,
+            r0: hb.transpose() * &q * &hb,
+        })
+    }
+
+    fn r(&self, rho: f64) -> DMatrix<f64> {
+        &self.r0 + DMatrix::identity(self.r0.nrows(), self.r0.ncols()) * rho
+    }
+
+    /// The LQR at ρ (cold start).
+    pub fn solve(&self, rho: f64) -> CoreResult<CareSolution> {
+        check_rho(rho)?;
+        Ok(care(&self.az, &self.bz, &self.qz, &self.r(rho), Some(&self.n))?)
+    }
+
+    /// The LQR at ρ warm-started from a nearby solution.
+    pub fn solve_warm(&self, rho: f64, x0: &DMatrix<f64>) -> CoreResult<CareSolution> {
+        check_rho(rho)?;
+        Ok(care_warm(&self.az, &self.bz, &self.qz, &self.r(rho), Some(&self.n), x0)?)
+    }
+
+    /// Closed-loop poles versus ρ, falling from `range.1` to `range.0` in `points` log steps.
+    pub fn rho_locus(&self, range: (f64, f64), points: usize, current: &CareSolution, rho: f64) -> CoreResult<ParametricLocus> {
+        check_rho(range.0)?;
+        check_rho(range.1)?;
+        let points = points.max(2);
+        let (l0, l1) = (range.1.log10(), range.0.log10());
+        let values: Vec<f64> = (0..points)
+            .map(|k| 10f64.powf(l0 + (l1 - l0) * k as f64 / (points - 1) as f64))
+            .collect();
+        let mut cols = Vec::with_capacity(points);
+        let mut prev: Option<DMatrix<f64>> = None;
+        for &r in &values {
+            let sol = match &prev {
+                Some(x) => self.solve_warm(r, x)?,
+                None => self.solve(r)?,
+            };
+            cols.push(sol.closed_loop_poles.clone());
+            prev = Some(sol.x);
+        }
+        Ok(ParametricLocus::from_columns(
+            "rho",
+            values,
+            cols,
+            rho,
+            current.closed_loop_poles.clone(),
+        ))
+    }
+}
+
+fn check_rho(rho: f64) -> CoreResult<()> {
+    if !(rho.is_finite() && rho > 0.0) {
+        return Err(CoreError::InvalidParameter {
+            name: "--rho".into(),
+            value: rho.to_string(),
+            reason: "the control weight ρ must be a positive finite number".into(),
+        });
+    }
+    Ok(())
+}
+
+/// The LTR compensator for state-feedback gain `kx` and recovery gain `q`.
+pub fn ltr_compensator(
+    plant: &PlantAnalysis,
+    kx: &DMatrix<f64>,
+    q: f64,
+    cancel_tol: f64,
+) -> CoreResult<(Compensator, DMatrix<f64>, Vec<C64>)> {
+    if !(q.is_finite() && q >= 0.0) {
+        return Err(CoreError::InvalidParameter {
+            name: "--ltr-q".into(),
+            value: q.to_string(),
+            reason: "the recovery gain q must be a non-negative finite number".into(),
+        });
+    }
+    let sys = &plant.sys;
+    let cy = &plant.g.c;
+    let (nx, ny) = (sys.n_states(), cy.nrows());
+    let w = DMatrix::identity(nx, nx) + &sys.b * sys.b.transpose() * (q * q);
+    let v = DMatrix::identity(ny, ny);
+    let kf = kalman(&sys.a, cy, &w, &v)?;
+    let l = kf.gain.clone();
+    let ak = &sys.a - &sys.b * kx - &l * cy;
+    let ss = StateSpace::new(ak, l.clone(), kx.clone(), None)?;
+    let mut entries = Vec::new();
+    let mut cancelled = Vec::new();
+    for i in 0..ss.n_outputs() {
+        let mut row = Vec::new();
+        let mut crow = Vec::new();
+        for j in 0..ss.n_inputs() {
+            let mut z = ss.siso_zpk(i, j)?;
+            crow.push(z.cancel(cancel_tol));
+            row.push(z);
+        }
+        entries.push(row);
+        cancelled.push(crow);
+    }
+    let psi_k = ss.zero_polynomial()?;
+    Ok((
+        Compensator {
+            ss,
+            entries,
+            cancelled,
+            psi_k,
+        },
+        l,
+        kf.observer_poles,
+    ))
+}
+
+/// Synthesises the model-following design with LTR.
+pub fn design_model_following(
+    plant: &PlantAnalysis,
+    h: &DMatrix<f64>,
+    outputs: &[String],
+    params: &MfParams,
+    sweep: &SweepOptions,
+) -> CoreResult<MfDesign> {
+    let problem = MfProblem::new(plant, h, params)?;
+    let lqr = problem.solve(params.rho)?;
+    let rho_locus = problem.rho_locus(params.rho_range, params.rho_points, &lqr, params.rho)?;
+    finish_model_following(plant, outputs, params, sweep, &problem, lqr, rho_locus)
+}
+
+/// The part of the design after the LQR (shared by the app's incremental path).
+pub fn finish_model_following(
+    plant: &PlantAnalysis,
+    outputs: &[String],
+    params: &MfParams,
+    sweep: &SweepOptions,
+    problem: &MfProblem,
+    lqr: CareSolution,
+    rho_locus: ParametricLocus,
+) -> CoreResult<MfDesign> {
+    let sys = &plant.sys;
+    let nx = sys.n_states();
+    let k = lqr.gain.clone();
+    let kx = k.columns(0, nx).into_owned();
+    let kd = k.columns(nx, 1).into_owned();
+    let state_feedback_poles = eig(&(&problem.az - &problem.bz * &k))?;
+    let closed_loop = StateSpace::new(&sys.a - &sys.b * &kx, -(&sys.b * &kd), sys.c.clone(), None)?;
+    let closed_loop_tfs = closed_loop_channels(&closed_loop, outputs, "delta")?;
+    let cl_poles = eig(&closed_loop.a)?;
+    let sf_loop = StateSpace::new(sys.a.clone(), sys.b.clone(), kx.clone(), None)?;
+    let features: Vec<C64> = plant
+        .poles
+        .iter()
+        .chain(cl_poles.iter())
+        .chain(plant.zeros_feedback.iter())
+        .copied()
+        .collect();
+    let robustness_state_feedback = analyze(
+        &sf_loop,
+        sweep.omega_range_rad_s,
+        sweep.n_base,
+        &features,
+        hurwitz(&cl_poles),
+    )?;
+    let (compensator, kalman_gain, observer_poles) =
+        ltr_compensator(plant, &kx, params.ltr_q, params.cancel_tol)?;
+    let ltr_loop = plant.g.series(&compensator.ss)?;
+    let mut all_cl = cl_poles.clone();
+    all_cl.extend(observer_poles.iter().copied());
+    let robustness = analyze(
+        &ltr_loop,
+        sweep.omega_range_rad_s,
+        sweep.n_base,
+        &features,
+        hurwitz(&all_cl),
+    )?;
+    let analytic = sigma_approximation(
+        &compensator.ss,
+        &plant.g,
+        &all_cl,
+        &robustness.omega_rad_s,
+        &robustness.sigma_min,
+    )?;
+    Ok(MfDesign {
+        params: *params,
+        k,
+        lqr,
+        modes: modes(&state_feedback_poles),
+        state_feedback_poles,
+        closed_loop,
+        closed_loop_tfs,
+        rho_locus,
+        robustness_state_feedback,
+        robustness,
+        kalman_gain,
+        observer_poles,
+        compensator,
+        analytic,
+    })
+}

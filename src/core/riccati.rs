@@ -1,0 +1,1998 @@
+//! Continuous-time algebraic Riccati equations (CARE) with cross term, LQR and
+//! the steady-state Kalman–Bucy filter, in pure `f64` on `nalgebra::DMatrix`.
+//!
+//! # Problem
+//!
+//! Find the symmetric, stabilizing solution `X` of
+//!
+//! ```text
+//! AᵀX + XA − (XB + N) R⁻¹ (BᵀX + Nᵀ) + Q = 0,     K = R⁻¹(BᵀX + Nᵀ),
+//! ```
+//!
+//! such that the closed loop `A − BK` is Hurwitz. The cross term is folded in
+//! first (`Ā = A − B R⁻¹ Nᵀ`, `Q̄ = Q − N R⁻¹ Nᵀ`, `G = B R⁻¹ Bᵀ`), giving the
+//! plain CARE `ĀᵀX + XĀ − XGX + Q̄ = 0` with the same `X` and `A − BK = Ā − GX`.
+//!
+//! # Algorithms
+//!
+//! * **Cold solve ([`care`]): matrix sign function of the Hamiltonian**
+//!   `H = [Ā, −G; −Q̄, −Āᵀ]` (Roberts 1971, "Linear model reduction and solution
+//!   of the algebraic Riccati equation by use of the sign function", reprinted
+//!   Int. J. Control 1980; Byers 1987, "Solving the algebraic Riccati equation
+//!   with the matrix sign function", Lin. Alg. Appl. 85; Kenney & Laub 1995,
+//!   "The matrix sign function", IEEE TAC 40). Before forming `H` the problem is
+//!   scaled by `X = s·Y`, `s = sqrt(‖Q̄‖_F/‖G‖_F)`, which equilibrates the two
+//!   off-diagonal blocks (essential for Kalman problems with `W ~ 1e11` and
+//!   `CᵀV⁻¹C ~ 1e-3`). `sign(H)` is computed by the Newton iteration
+//!   `Z ← ½(μZ + (μZ)⁻¹)` with determinant scaling `μ = |det Z|^(−1/2n)`
+//!   (computed from the LU log-determinant, so no overflow), switched off once
+//!   the relative step is below 1e-2 to recover quadratic convergence. It stops
+//!   when `‖Z_{k+1} − Z_k‖_F ≤ 1e-12 ‖Z_k‖_F`, or at the rounding floor (step
+//!   stops decreasing once below 1e-6), after at most 100 iterations. `Y` is
+//!   the least-squares solution (SVD) of `[W₁₂; W₂₂ + I] Y = −[W₁₁ + I; W₂₁]`
+//!   with `W = sign(H)`; a rank-deficient coefficient (reciprocal condition
+//!   < 1e-12) means the stable invariant subspace is not a graph, i.e. no
+//!   stabilizing solution.
+//! * **Refinement and warm start ([`care_warm`]): Newton–Kleinman** (Kleinman
+//!   1968, "On an iterative technique for Riccati equation computations",
+//!   IEEE TAC 13) in correction form: with `F_k = Ā − G X_k` and the residual
+//!   `ℛ(X_k)`, solve the Lyapunov equation `F_kᵀΔ + ΔF_k + ℛ(X_k) = 0` and set
+//!   `X_{k+1} = X_k + Δ`. From a stabilizing start it converges monotonically
+//!   and quadratically. The cold solve runs it after the sign function (it
+//!   typically drives the residual from ~1e-10 to ~1e-16 in 1–2 steps).
+//! * **Lyapunov equations ([`lyapunov`])**: `FᵀX + XF + S = 0` is solved as a
+//!   dense linear system in the `n(n+1)/2` unknowns of the upper triangle of
+//!   the symmetric `X` (Kronecker form restricted to symmetric matrices) with
+//!   LU and partial pivoting. Cost `O(n⁶/24)`: fast for `n ≤ ~20` (microseconds
+//!   for `n = 5`), still usable to `n ≈ 40`; for larger `n` a Bartels–Stewart
+//!   solver would be needed. The cold solve skips the refinement for `n > 32`
+//!   when the sign-function solution is already accurate.
+//! * **Eigenvalues** (closed-loop poles, Hamiltonian diagnosis): balancing
+//!   (Parlett & Reinsch 1969, EISPACK `balanc`), reduction to Hessenberg form
+//!   by stabilized elimination (EISPACK `elmhes`) and the Francis double-shift
+//!   QR iteration (EISPACK `hqr`), eigenvalues only, with an iteration limit.
+//!
+//! # Checks made on every returned solution
+//!
+//! 1. all inputs finite, dimensions consistent, `Q` and `R` symmetric to a
+//!    relative 1e-10 (they are then symmetrized), `R` positive definite
+//!    (Cholesky);
+//! 2. the solution is finite;
+//! 3. `A − BK` is Hurwitz (every pole has `Re < 0`);
+//! 4. the relative residual (see [`CareSolution::residual`]) is ≤ 1e-8;
+//! 5. `X` is positive semidefinite, eigenvalues `≥ −1e-10‖X‖_F`. This is only
+//!    enforced when `Q̄ ≥ 0` (always the case without cross term, or when the
+//!    joint weight `[Q N; Nᵀ R] ≥ 0`); with an indefinite `Q̄` the stabilizing
+//!    solution may legitimately be indefinite and is returned as is, as in
+//!    SciPy/MATLAB.
+//!
+//! When a check fails, the Hamiltonian eigenvalues are computed to tell the
+//! user *why*: an eigenvalue with `|Re λ| ≤ 1e-7‖H‖_F` means `(A, B)` is not
+//! stabilizable or `(Q, A)` has an unobservable mode on the imaginary axis.
+//!
+//! # Performance (measured)
+//!
+//! On the development machine (release build, x86-64), for a random 5-state,
+//! 2-input LQR problem:
+//! * [`care`] (sign function + refinement): about 25 µs;
+//! * [`care_warm`] with the solution of a neighbouring point of a `ρ` sweep
+//!   (`R = ρ·R₀`, 100 log-spaced `ρ` over two decades, each solve warm-started
+//!   from the previous one): about 3 µs per solve, including the pole
+//!   computation and all checks.
+//!
+//! Everything returns typed [`RiccatiError`]s; no input makes these functions
+//! panic.
+
+use std::borrow::Cow;
+
+use nalgebra::{Cholesky, DMatrix, SymmetricEigen, SVD};
+
+/// Complex number type used for poles.
+pub type Complex64 = nalgebra::Complex<f64>;
+
+/// Errors of the Riccati / Lyapunov solvers.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RiccatiError {
+    /// A matrix has the wrong shape.
+    #[error("dimension mismatch: {matrix} must be {}×{} but is {}×{}", expected.0, expected.1, actual.0, actual.1)]
+    DimensionMismatch {
+        /// Name of the offending matrix.
+        matrix: &'static str,
+        /// Expected `(rows, cols)`.
+        expected: (usize, usize),
+        /// Actual `(rows, cols)`.
+        actual: (usize, usize),
+    },
+    /// A dimension is zero (no states or no inputs).
+    #[error("empty problem: {what}")]
+    Empty {
+        /// What is empty.
+        what: &'static str,
+    },
+    /// A matrix that must be symmetric is not (relative asymmetry
+    /// `max|M − Mᵀ| / max|M|`).
+    #[error("{matrix} must be symmetric; relative asymmetry {asymmetry:e}")]
+    NotSymmetric {
+        /// Name of the offending matrix.
+        matrix: &'static str,
+        /// Relative asymmetry.
+        asymmetry: f64,
+    },
+    /// The control (or measurement-noise) weight is not symmetric positive
+    /// definite: its Cholesky factorisation failed.
+    #[error("{matrix} is not symmetric positive definite (Cholesky failed; smallest eigenvalue {min_eigenvalue:e})")]
+    NotPositiveDefinite {
+        /// Name of the offending matrix (`R` or `V`).
+        matrix: &'static str,
+        /// Smallest eigenvalue of its symmetric part.
+        min_eigenvalue: f64,
+    },
+    /// The Hamiltonian has an eigenvalue on or near the imaginary axis.
+    #[error(
+        "no stabilizing solution: Hamiltonian eigenvalue {eigenvalue} is on/near the imaginary axis \
+         (|Re λ|/‖H‖ = {relative_distance:e}); (A, B) is not stabilizable or (Q, A) has an \
+         unobservable mode on the imaginary axis"
+    )]
+    HamiltonianImaginaryAxis {
+        /// The eigenvalue closest to the imaginary axis (of the scaled Hamiltonian).
+        eigenvalue: Complex64,
+        /// `|Re λ| / ‖H‖_F`.
+        relative_distance: f64,
+    },
+    /// The stable invariant subspace of the Hamiltonian is not the graph of
+    /// a matrix `X` (its top block is singular).
+    #[error(
+        "no stabilizing solution: the stable invariant subspace of the Hamiltonian is not a graph \
+         (reciprocal condition {rcond:e}); (A, B) is not stabilizable (uncontrollable unstable mode)"
+    )]
+    NotStabilizable {
+        /// Reciprocal condition number of the least-squares coefficient.
+        rcond: f64,
+    },
+    /// The computed solution does not stabilise the closed loop.
+    #[error("no stabilizing solution: closed loop A − BK has pole {pole} with Re ≥ 0")]
+    ClosedLoopNotHurwitz {
+        /// The rightmost closed-loop pole.
+        pole: Complex64,
+    },
+    /// The computed solution is not positive semidefinite although `Q̄ ≥ 0`.
+    #[error("no stabilizing solution: X is not positive semidefinite (smallest eigenvalue {min_eigenvalue:e}, ‖X‖_F = {norm:e})")]
+    NotPositiveSemidefinite {
+        /// Smallest eigenvalue of `X`.
+        min_eigenvalue: f64,
+        /// Frobenius norm of `X`.
+        norm: f64,
+    },
+    /// The Lyapunov operator `X ↦ FᵀX + XF` is (numerically) singular:
+    /// `F` has eigenvalues with `λᵢ + λⱼ ≈ 0`.
+    #[error("Lyapunov equation is singular: F has eigenvalues with λi + λj ≈ 0 (relative pivot {pivot:e})")]
+    LyapunovSingular {
+        /// Smallest LU pivot relative to the largest matrix entry.
+        pivot: f64,
+    },
+    /// An iteration did not converge.
+    #[error("{method} did not converge after {iterations} iterations (residual {residual:e})")]
+    NotConverged {
+        /// The iteration.
+        method: &'static str,
+        /// Iterations performed.
+        iterations: usize,
+        /// Last (relative) residual or step.
+        residual: f64,
+    },
+    /// An input or an intermediate result is not finite.
+    #[error("non-finite values in {what}")]
+    NonFinite {
+        /// Where.
+        what: &'static str,
+    },
+}
+
+/// Stabilizing solution of the CARE.
+#[derive(Debug, Clone)]
+pub struct CareSolution {
+    /// Stabilizing symmetric solution `X`.
+    pub x: DMatrix<f64>,
+    /// Gain `K = R⁻¹(BᵀX + Nᵀ)` (`m×n`); the control law is `u = −Kx`.
+    pub gain: DMatrix<f64>,
+    /// Eigenvalues of `A − BK`, sorted by real part, then imaginary part.
+    pub closed_loop_poles: Vec<Complex64>,
+    /// Relative residual `‖ℛ‖_F / (‖Q̄‖_F + 2‖ĀᵀX‖_F + ‖XGX‖_F)` with
+    /// `ℛ = ĀᵀX + XĀ − XGX + Q̄` (the cross term folded in; equal to
+    /// `‖Q‖_F + 2‖AᵀX‖_F + ‖XBR⁻¹BᵀX‖_F` in the denominator when `N = 0`).
+    pub residual: f64,
+}
+
+/// Steady-state Kalman–Bucy filter.
+#[derive(Debug, Clone)]
+pub struct KalmanSolution {
+    /// Stabilizing error covariance `P`.
+    pub p: DMatrix<f64>,
+    /// Filter gain `L = P Cᵀ V⁻¹` (`n×p`).
+    pub gain: DMatrix<f64>,
+    /// Eigenvalues of `A − LC`, sorted by real part, then imaginary part.
+    pub observer_poles: Vec<Complex64>,
+    /// Relative residual of the filter Riccati equation (as in [`CareSolution::residual`]).
+    pub residual: f64,
+}
+
+// ---------------------------------------------------------------------------
+// Tolerances
+// ---------------------------------------------------------------------------
+
+/// Accepted relative asymmetry of `Q`, `R`, `W`, `V`, `S`.
+const SYM_TOL: f64 = 1e-10;
+/// Sign iteration: relative step for convergence.
+const SIGN_TOL: f64 = 1e-12;
+const SIGN_MAX_ITER: usize = 100;
+/// Least-squares coefficient: reciprocal condition below which the stable
+/// subspace is declared "not a graph".
+const GRAPH_RCOND: f64 = 1e-12;
+/// Largest accepted relative Riccati residual of a returned solution.
+const ACCEPT_RESIDUAL: f64 = 1e-8;
+/// Below this relative residual, lack of progress means the rounding floor.
+const NK_FLOOR: f64 = 1e-11;
+const NK_COLD_MAX_ITER: usize = 8;
+const NK_WARM_MAX_ITER: usize = 12;
+/// Largest `n` for which the cold solve always refines with Newton–Kleinman.
+const NK_COLD_MAX_N: usize = 32;
+/// PSD check: eigenvalues of `X` must be `≥ −PSD_TOL ‖X‖_F`.
+const PSD_TOL: f64 = 1e-10;
+/// Hamiltonian eigenvalue declared on the imaginary axis if `|Re λ| ≤ AXIS_TOL ‖H‖_F`.
+const AXIS_TOL: f64 = 1e-7;
+const EIG_MAX_ITER_PER_VALUE: usize = 60;
+
+// ---------------------------------------------------------------------------
+// Public API
+// ---------------------------------------------------------------------------
+
+/// Solves the CARE `AᵀX + XA − (XB + N)R⁻¹(BᵀX + Nᵀ) + Q = 0` for its
+/// stabilizing solution (matrix sign function of the Hamiltonian followed by
+/// Newton–Kleinman refinement, see the [module docs](self)).
+///
+/// Shapes: `A` `n×n`, `B` `n×m`, `Q` `n×n` symmetric, `R` `m×m` symmetric
+/// positive definite, `N` `n×m` (optional cross term).
+pub fn care(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    n: Option<&DMatrix<f64>>,
+) -> Result<CareSolution, RiccatiError> {
+    let p = Prepared::new(a, b, q, r, n, &CARE_NAMES)?;
+    care_cold(&p)
+}
+
+/// Newton–Kleinman from an initial guess `x0` of `X` (warm start for
+/// parameter sweeps, e.g. `ρ` loci of 100 solves: pass the solution of the
+/// neighbouring point).
+///
+/// The guess should be stabilizing (`A − BR⁻¹(Bᵀx0 + Nᵀ)` Hurwitz); it is
+/// symmetrized first. If it is not finite, not stabilizing, the iteration does
+/// not converge within 12 steps, or the result fails any of the checks of
+/// [`care`], this falls back to [`care`] — the result is the same stabilizing
+/// solution either way, only the cost differs. A wrongly shaped `x0` is an error.
+pub fn care_warm(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    n: Option<&DMatrix<f64>>,
+    x0: &DMatrix<f64>,
+) -> Result<CareSolution, RiccatiError> {
+    let p = Prepared::new(a, b, q, r, n, &CARE_NAMES)?;
+    care_warm_prepared(&p, x0, "X0")
+}
+
+/// Linear-quadratic regulator: the state feedback `u = −Kx` minimising
+/// `∫₀^∞ xᵀQx + 2xᵀNu + uᵀRu dt` for `ẋ = Ax + Bu`. Same as [`care`].
+pub fn lqr(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    n: Option<&DMatrix<f64>>,
+) -> Result<CareSolution, RiccatiError> {
+    care(a, b, q, r, n)
+}
+
+/// Warm-started LQR (see [`care_warm`]).
+pub fn lqr_warm(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    n: Option<&DMatrix<f64>>,
+    x0: &DMatrix<f64>,
+) -> Result<CareSolution, RiccatiError> {
+    care_warm(a, b, q, r, n, x0)
+}
+
+/// Steady-state Kalman–Bucy filter for `ẋ = Ax + w`, `y = Cx + v` with
+/// process noise intensity `W` (`n×n`, symmetric) and measurement noise
+/// intensity `V` (`p×p`, symmetric positive definite).
+///
+/// Solves the filter Riccati equation `AP + PAᵀ − PCᵀV⁻¹CP + W = 0` (dual of
+/// [`care`] with `Aᵀ`, `Cᵀ`); the observer `x̂̇ = Ax̂ + L(y − Cx̂)` has poles
+/// `eig(A − LC)`. Error messages refer to the dual problem (`(A, B)` read
+/// `(Aᵀ, Cᵀ)`, i.e. `(A, C)` not detectable).
+pub fn kalman(
+    a: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    w: &DMatrix<f64>,
+    v: &DMatrix<f64>,
+) -> Result<KalmanSolution, RiccatiError> {
+    let (at, ct) = kalman_dual(a, c, w, v)?;
+    let p = Prepared::new(&at, &ct, w, v, None, &KALMAN_NAMES)?;
+    care_cold(&p).map(into_kalman)
+}
+
+/// Warm-started Kalman filter from a guess `p0` of `P` (see [`care_warm`]).
+pub fn kalman_warm(
+    a: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    w: &DMatrix<f64>,
+    v: &DMatrix<f64>,
+    p0: &DMatrix<f64>,
+) -> Result<KalmanSolution, RiccatiError> {
+    let (at, ct) = kalman_dual(a, c, w, v)?;
+    let p = Prepared::new(&at, &ct, w, v, None, &KALMAN_NAMES)?;
+    care_warm_prepared(&p, p0, "P0").map(into_kalman)
+}
+
+/// Solves the Lyapunov equation `FᵀX + XF + S = 0` for symmetric `S`.
+///
+/// Method: dense LU with partial pivoting of the `n(n+1)/2 × n(n+1)/2`
+/// system in the upper-triangle unknowns of the symmetric `X` (Kronecker
+/// form restricted to symmetric matrices), `O(n⁶/24)` flops — intended for
+/// `n ≤ ~20`. The solution is unique iff no two eigenvalues of `F` satisfy
+/// `λᵢ + λⱼ = 0` (e.g. `F` Hurwitz); otherwise
+/// [`RiccatiError::LyapunovSingular`]. `S` must be symmetric to a relative
+/// 1e-10 (it is symmetrized).
+pub fn lyapunov(f: &DMatrix<f64>, s: &DMatrix<f64>) -> Result<DMatrix<f64>, RiccatiError> {
+    let n = f.nrows();
+    if n == 0 {
+        return Err(RiccatiError::Empty { what: "F is 0×0" });
+    }
+    check_shape("F", f, n, n)?;
+    check_shape("S", s, n, n)?;
+    check_finite("F", f)?;
+    check_finite("S", s)?;
+    let s = symmetric_or_err("S", s)?;
+    let mut ws = LyapWork::new(n);
+    let mut x = DMatrix::zeros(n, n);
+    lyap_solve(f, &s, &mut x, &mut ws)?;
+    if !all_finite(&x) {
+        return Err(RiccatiError::NonFinite {
+            what: "Lyapunov solution",
+        });
+    }
+    Ok(x)
+}
+
+// ---------------------------------------------------------------------------
+// Preparation (validation, cross-term reduction)
+// ---------------------------------------------------------------------------
+
+struct Names {
+    a: &'static str,
+    b: &'static str,
+    q: &'static str,
+    r: &'static str,
+    n: &'static str,
+}
+
+const CARE_NAMES: Names = Names {
+    a: "A",
+    b: "B",
+    q: "Q",
+    r: "R",
+    n: "N",
+};
+
+const KALMAN_NAMES: Names = Names {
+    a: "Aᵀ",
+    b: "Cᵀ",
+    q: "W",
+    r: "V",
+    n: "N",
+};
+
+/// Validated problem with the cross term folded in.
+struct Prepared<'a> {
+    n: usize,
+    m: usize,
+    b: &'a DMatrix<f64>,
+    /// `Ā = A − B R⁻¹ Nᵀ`.
+    abar: Cow<'a, DMatrix<f64>>,
+    /// `Q̄ = Q − N R⁻¹ Nᵀ` (symmetrized).
+    qbar: Cow<'a, DMatrix<f64>>,
+    /// `R⁻¹ Bᵀ` (`m×n`).
+    rinv_bt: DMatrix<f64>,
+    /// `R⁻¹ Nᵀ` (`m×n`).
+    rinv_nt: Option<DMatrix<f64>>,
+    qbar_norm: f64,
+}
+
+impl<'a> Prepared<'a> {
+    fn new(
+        a: &'a DMatrix<f64>,
+        b: &'a DMatrix<f64>,
+        q: &'a DMatrix<f64>,
+        r: &'a DMatrix<f64>,
+        nx: Option<&'a DMatrix<f64>>,
+        names: &Names,
+    ) -> Result<Self, RiccatiError> {
+        let n = a.nrows();
+        if n == 0 {
+            return Err(RiccatiError::Empty {
+                what: "the system has no states",
+            });
+        }
+        check_shape(names.a, a, n, n)?;
+        if b.nrows() != n {
+            return Err(RiccatiError::DimensionMismatch {
+                matrix: names.b,
+                expected: (n, b.ncols()),
+                actual: b.shape(),
+            });
+        }
+        let m = b.ncols();
+        if m == 0 {
+            return Err(RiccatiError::Empty {
+                what: "the system has no inputs",
+            });
+        }
+        check_shape(names.q, q, n, n)?;
+        check_shape(names.r, r, m, m)?;
+        if let Some(nx) = nx {
+            check_shape(names.n, nx, n, m)?;
+        }
+        check_finite(names.a, a)?;
+        check_finite(names.b, b)?;
+        check_finite(names.q, q)?;
+        check_finite(names.r, r)?;
+        if let Some(nx) = nx {
+            check_finite(names.n, nx)?;
+        }
+        let q = symmetric_or_err(names.q, q)?;
+        let r = symmetric_or_err(names.r, r)?;
+
+        let chol = match Cholesky::new(r.clone().into_owned()) {
+            Some(c) => c,
+            None => {
+                return Err(RiccatiError::NotPositiveDefinite {
+                    matrix: names.r,
+                    min_eigenvalue: min_sym_eigenvalue(&r),
+                })
+            }
+        };
+        let rinv_bt = chol.solve(&b.transpose());
+        if !all_finite(&rinv_bt) {
+            return Err(RiccatiError::NonFinite { what: "R⁻¹Bᵀ" });
+        }
+        let (abar, qbar, rinv_nt) = match nx {
+            None => (Cow::Borrowed(a), q, None),
+            Some(nx) => {
+                let rinv_nt = chol.solve(&nx.transpose());
+                let mut abar = a.clone();
+                abar.gemm(-1.0, b, &rinv_nt, 1.0);
+                let mut qbar = q.into_owned();
+                qbar.gemm(-1.0, nx, &rinv_nt, 1.0);
+                symmetrize(&mut qbar);
+                if !all_finite(&abar) || !all_finite(&qbar) {
+                    return Err(RiccatiError::NonFinite {
+                        what: "cross-term reduction (A − BR⁻¹Nᵀ, Q − NR⁻¹Nᵀ)",
+                    });
+                }
+                (Cow::Owned(abar), Cow::Owned(qbar), Some(rinv_nt))
+            }
+        };
+        let qbar_norm = qbar.norm();
+        Ok(Prepared {
+            n,
+            m,
+            b,
+            abar,
+            qbar,
+            rinv_bt,
+            rinv_nt,
+            qbar_norm,
+        })
+    }
+
+    /// `G = B R⁻¹ Bᵀ` (symmetrized).
+    fn g(&self) -> DMatrix<f64> {
+        let mut g = DMatrix::zeros(self.n, self.n);
+        g.gemm(1.0, self.b, &self.rinv_bt, 0.0);
+        symmetrize(&mut g);
+        g
+    }
+
+    /// Whether `Q̄ ≥ 0` (to a relative tolerance).
+    fn qbar_is_psd(&self) -> bool {
+        self.qbar_norm == 0.0 || min_sym_eigenvalue(&self.qbar) >= -PSD_TOL * self.qbar_norm
+    }
+}
+
+fn kalman_dual(
+    a: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    w: &DMatrix<f64>,
+    v: &DMatrix<f64>,
+) -> Result<(DMatrix<f64>, DMatrix<f64>), RiccatiError> {
+    let n = a.nrows();
+    if n == 0 {
+        return Err(RiccatiError::Empty {
+            what: "the system has no states",
+        });
+    }
+    check_shape("A", a, n, n)?;
+    if c.ncols() != n {
+        return Err(RiccatiError::DimensionMismatch {
+            matrix: "C",
+            expected: (c.nrows(), n),
+            actual: c.shape(),
+        });
+    }
+    if c.nrows() == 0 {
+        return Err(RiccatiError::Empty {
+            what: "the system has no measurements",
+        });
+    }
+    check_shape("W", w, n, n)?;
+    check_shape("V", v, c.nrows(), c.nrows())?;
+    Ok((a.transpose(), c.transpose()))
+}
+
+fn into_kalman(s: CareSolution) -> KalmanSolution {
+    KalmanSolution {
+        p: s.x,
+        gain: s.gain.transpose(),
+        observer_poles: s.closed_loop_poles,
+        residual: s.residual,
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Cold solve: matrix sign function
+// ---------------------------------------------------------------------------
+
+fn care_cold(p: &Prepared) -> Result<CareSolution, RiccatiError> {
+    let n = p.n;
+    let g = p.g();
+    let gn = g.norm();
+    let scale = if gn > 0.0 && p.qbar_norm > 0.0 {
+        (p.qbar_norm / gn).sqrt()
+    } else {
+        1.0
+    };
+    // Scaled Hamiltonian for X = scale·Y.
+    let mut h = DMatrix::zeros(2 * n, 2 * n);
+    for j in 0..n {
+        for i in 0..n {
+            h[(i, j)] = p.abar[(i, j)];
+            h[(i, j + n)] = -scale * g[(i, j)];
+            h[(i + n, j)] = -p.qbar[(i, j)] / scale;
+            h[(i + n, j + n)] = -p.abar[(j, i)];
+        }
+    }
+    if !all_finite(&h) {
+        return Err(RiccatiError::NonFinite {
+            what: "Hamiltonian",
+        });
+    }
+
+    let w = match matrix_sign(&h) {
+        Ok(w) => w,
+        Err(e) => return Err(diagnose_hamiltonian(&h).unwrap_or(e)),
+    };
+
+    // [W12; W22 + I] Y = −[W11 + I; W21]
+    let mut lhs = DMatrix::zeros(2 * n, n);
+    let mut rhs = DMatrix::zeros(2 * n, n);
+    for j in 0..n {
+        for i in 0..2 * n {
+            lhs[(i, j)] = w[(i, j + n)];
+            rhs[(i, j)] = -w[(i, j)];
+        }
+        lhs[(j + n, j)] += 1.0;
+        rhs[(j, j)] -= 1.0;
+    }
+    let svd = SVD::try_new(lhs, true, true, f64::EPSILON, 0).ok_or(RiccatiError::NotConverged {
+        method: "SVD (least-squares for X)",
+        iterations: 0,
+        residual: f64::NAN,
+    })?;
+    let sv = &svd.singular_values;
+    let smax = sv.iter().copied().fold(0.0_f64, f64::max);
+    let smin = sv.iter().copied().fold(f64::INFINITY, f64::min);
+    let rcond = if smax > 0.0 { smin / smax } else { 0.0 };
+    if !(rcond > GRAPH_RCOND) {
+        return Err(diagnose_hamiltonian(&h).unwrap_or(RiccatiError::NotStabilizable { rcond }));
+    }
+    let mut x = svd
+        .solve(&rhs, 0.0)
+        .map_err(|_| RiccatiError::NotConverged {
+            method: "SVD (least-squares for X)",
+            iterations: 0,
+            residual: f64::NAN,
+        })?;
+    x *= scale;
+    symmetrize(&mut x);
+    if !all_finite(&x) {
+        return Err(RiccatiError::NonFinite {
+            what: "sign-function solution X",
+        });
+    }
+
+    // Newton–Kleinman refinement.
+    let mut work = NkWork::new(n, p.m);
+    let rel0 = evaluate(p, &x, &mut work);
+    let (x, work, rel, iters) = if n <= NK_COLD_MAX_N || !(rel0 <= 1e-10) {
+        let x_sign = x.clone();
+        let nk = newton_kleinman(p, x, work, NK_COLD_MAX_ITER);
+        if nk.rel <= rel0 || !rel0.is_finite() {
+            (nk.x, nk.work, nk.rel, nk.iterations)
+        } else {
+            let mut work = nk.work;
+            let rel = evaluate(p, &x_sign, &mut work);
+            (x_sign, work, rel, 0)
+        }
+    } else {
+        (x, work, rel0, 0)
+    };
+    match finalize(p, x, &work, rel, "Newton–Kleinman refinement", iters) {
+        Err(e @ RiccatiError::ClosedLoopNotHurwitz { .. }) => {
+            Err(diagnose_hamiltonian(&h).unwrap_or(e))
+        }
+        other => other,
+    }
+}
+
+/// Matrix sign function by the scaled Newton iteration.
+fn matrix_sign(h: &DMatrix<f64>) -> Result<DMatrix<f64>, RiccatiError> {
+    let dim = h.nrows();
+    let mut z = h.clone();
+    let mut lu = vec![0.0; dim * dim];
+    let mut piv = vec![0usize; dim];
+    let mut zinv = DMatrix::zeros(dim, dim);
+    let mut col = vec![0.0; dim];
+    let mut scaling = true;
+    let mut prev_step = f64::INFINITY;
+    let mut step = f64::NAN;
+    for it in 0..SIGN_MAX_ITER {
+        // The LU routine works on row-major data; fed column-major Z it
+        // factors Zᵀ, and solving Zᵀ y = e_j gives row j of Z⁻¹ ...
+        lu.copy_from_slice(z.as_slice());
+        let logdet = lu_factor(&mut lu, dim, &mut piv).map_err(|_| RiccatiError::NotConverged {
+            method: "matrix sign function (singular iterate)",
+            iterations: it,
+            residual: step,
+        })?;
+        for j in 0..dim {
+            col.iter_mut().for_each(|c| *c = 0.0);
+            col[j] = 1.0;
+            lu_solve(&lu, dim, &piv, &mut col);
+            // ... i.e. column j of (Z⁻¹)ᵀ stored column-major = row j of Z⁻¹.
+            for (i, &c) in col.iter().enumerate() {
+                zinv[(j, i)] = c;
+            }
+        }
+        let mu = if scaling {
+            (-logdet / dim as f64).exp()
+        } else {
+            1.0
+        };
+        if !mu.is_finite() || mu == 0.0 {
+            return Err(RiccatiError::NonFinite {
+                what: "matrix sign determinant scaling",
+            });
+        }
+        let znorm = z.norm();
+        let mut diff = 0.0;
+        for (zi, &yi) in z.iter_mut().zip(zinv.iter()) {
+            let new = 0.5 * (mu * *zi + yi / mu);
+            diff += (new - *zi) * (new - *zi);
+            *zi = new;
+        }
+        step = diff.sqrt() / znorm;
+        if !step.is_finite() {
+            return Err(RiccatiError::NonFinite {
+                what: "matrix sign iterate",
+            });
+        }
+        if step < 1e-2 {
+            scaling = false;
+        }
+        if step <= SIGN_TOL || (!scaling && prev_step < 1e-6 && step >= prev_step) {
+            return Ok(z);
+        }
+        prev_step = step;
+    }
+    Err(RiccatiError::NotConverged {
+        method: "matrix sign function (Newton)",
+        iterations: SIGN_MAX_ITER,
+        residual: step,
+    })
+}
+
+/// If the (scaled) Hamiltonian has an eigenvalue on or near the imaginary
+/// axis, the corresponding error.
+fn diagnose_hamiltonian(h: &DMatrix<f64>) -> Option<RiccatiError> {
+    let eig = eigenvalues(h).ok()?;
+    let hn = h.norm().max(f64::MIN_POSITIVE);
+    let closest = eig
+        .iter()
+        .copied()
+        .min_by(|x, y| x.re.abs().total_cmp(&y.re.abs()))?;
+    let rel = closest.re.abs() / hn;
+    (rel <= AXIS_TOL).then_some(RiccatiError::HamiltonianImaginaryAxis {
+        eigenvalue: closest,
+        relative_distance: rel,
+    })
+}
+
+// ---------------------------------------------------------------------------
+// Newton–Kleinman
+// ---------------------------------------------------------------------------
+
+fn care_warm_prepared(
+    p: &Prepared,
+    x0: &DMatrix<f64>,
+    name: &'static str,
+) -> Result<CareSolution, RiccatiError> {
+    check_shape(name, x0, p.n, p.n)?;
+    if all_finite(x0) {
+        let mut x = x0.clone();
+        symmetrize(&mut x);
+        let work = NkWork::new(p.n, p.m);
+        let nk = newton_kleinman(p, x, work, NK_WARM_MAX_ITER);
+        if nk.rel <= ACCEPT_RESIDUAL {
+            if let Ok(sol) = finalize(p, nk.x, &nk.work, nk.rel, "Newton–Kleinman", nk.iterations) {
+                return Ok(sol);
+            }
+        }
+    }
+    care_cold(p)
+}
+
+/// Work space of one Newton–Kleinman run (allocated once per solve).
+struct NkWork {
+    /// `K̄ = R⁻¹BᵀX` (`m×n`).
+    kbar: DMatrix<f64>,
+    /// `B K̄ = G X`.
+    bk: DMatrix<f64>,
+    /// `F = Ā − GX` (the closed loop).
+    f: DMatrix<f64>,
+    /// `ĀᵀX`.
+    atx: DMatrix<f64>,
+    /// Residual `ℛ(X)`.
+    res: DMatrix<f64>,
+    /// Newton correction.
+    delta: DMatrix<f64>,
+    /// Best iterate so far (when it is not the current one).
+    best: DMatrix<f64>,
+    lyap: LyapWork,
+}
+
+impl NkWork {
+    fn new(n: usize, m: usize) -> Self {
+        NkWork {
+            kbar: DMatrix::zeros(m, n),
+            bk: DMatrix::zeros(n, n),
+            f: DMatrix::zeros(n, n),
+            atx: DMatrix::zeros(n, n),
+            res: DMatrix::zeros(n, n),
+            delta: DMatrix::zeros(n, n),
+            best: DMatrix::zeros(n, n),
+            lyap: LyapWork::new(n),
+        }
+    }
+}
+
+struct NkResult {
+    x: DMatrix<f64>,
+    work: NkWork,
+    rel: f64,
+    iterations: usize,
+}
+
+/// Evaluates gain, closed loop and residual at `x`; returns the relative
+/// residual (NaN/inf if something overflowed).
+fn evaluate(p: &Prepared, x: &DMatrix<f64>, w: &mut NkWork) -> f64 {
+    w.kbar.gemm(1.0, &p.rinv_bt, x, 0.0);
+    w.bk.gemm(1.0, p.b, &w.kbar, 0.0);
+    w.f.copy_from(&*p.abar);
+    w.f -= &w.bk;
+    w.atx.gemm_tr(1.0, &*p.abar, x, 0.0);
+    w.res.gemm(-1.0, x, &w.bk, 0.0);
+    let xgx = w.res.norm();
+    let atx = w.atx.norm();
+    let n = p.n;
+    for j in 0..n {
+        for i in 0..n {
+            w.res[(i, j)] += w.atx[(i, j)] + w.atx[(j, i)] + p.qbar[(i, j)];
+        }
+    }
+    let denom = p.qbar_norm + 2.0 * atx + xgx;
+    let rn = w.res.norm();
+    if denom > 0.0 {
+        rn / denom
+    } else {
+        rn
+    }
+}
+
+fn newton_kleinman(p: &Prepared, mut x: DMatrix<f64>, mut w: NkWork, max_iter: usize) -> NkResult {
+    let stop = (8.0 * p.n as f64 * f64::EPSILON).max(1e-15);
+    let mut rel = evaluate(p, &x, &mut w);
+    let mut best_rel = rel;
+    let mut best_iter = 0;
+    let mut iterations = 0;
+    while rel > stop && iterations < max_iter && rel.is_finite() {
+        if lyap_solve(&w.f, &w.res, &mut w.delta, &mut w.lyap).is_err() {
+            break;
+        }
+        if iterations == best_iter {
+            // x is the best iterate so far: keep it before stepping.
+            w.best.copy_from(&x);
+        }
+        x += &w.delta;
+        symmetrize(&mut x);
+        iterations += 1;
+        let new_rel = evaluate(p, &x, &mut w);
+        let stalled = !(new_rel <= 0.25 * rel);
+        rel = new_rel;
+        if rel < best_rel {
+            best_rel = rel;
+            best_iter = iterations;
+        }
+        if stalled && best_rel <= NK_FLOOR {
+            break;
+        }
+    }
+    if best_iter != iterations {
+        // The last iterate is not the best one (rounding floor or divergence).
+        x.copy_from(&w.best);
+        rel = evaluate(p, &x, &mut w);
+    }
+    NkResult {
+        x,
+        work: w,
+        rel,
+        iterations,
+    }
+}
+
+/// Final checks and assembly of the solution. `w` must hold the evaluation at `x`.
+fn finalize(
+    p: &Prepared,
+    x: DMatrix<f64>,
+    w: &NkWork,
+    rel: f64,
+    method: &'static str,
+    iterations: usize,
+) -> Result<CareSolution, RiccatiError> {
+    if !all_finite(&x) || !rel.is_finite() {
+        return Err(RiccatiError::NonFinite { what: "solution X" });
+    }
+    let poles = eigenvalues(&w.f)?;
+    if let Some(&worst) = poles.last() {
+        // Sorted by real part: the last one is the rightmost.
+        let rightmost = poles
+            .iter()
+            .copied()
+            .max_by(|a, b| a.re.total_cmp(&b.re))
+            .unwrap_or(worst);
+        if !(rightmost.re < 0.0) {
+            return Err(RiccatiError::ClosedLoopNotHurwitz { pole: rightmost });
+        }
+    }
+    if rel > ACCEPT_RESIDUAL {
+        return Err(RiccatiError::NotConverged {
+            method,
+            iterations,
+            residual: rel,
+        });
+    }
+    check_psd(p, &x)?;
+    let mut gain = w.kbar.clone();
+    if let Some(rn) = &p.rinv_nt {
+        gain += rn;
+    }
+    Ok(CareSolution {
+        x,
+        gain,
+        closed_loop_poles: poles,
+        residual: rel,
+    })
+}
+
+/// `X ≥ −PSD_TOL‖X‖ I`, enforced only when `Q̄ ≥ 0`.
+fn check_psd(p: &Prepared, x: &DMatrix<f64>) -> Result<(), RiccatiError> {
+    let n = p.n;
+    let xn = x.norm();
+    if xn == 0.0 {
+        return Ok(());
+    }
+    let mut shifted = x.clone();
+    for i in 0..n {
+        shifted[(i, i)] += PSD_TOL * xn;
+    }
+    if Cholesky::new(shifted).is_some() {
+        return Ok(());
+    }
+    let min_eigenvalue = min_sym_eigenvalue(x);
+    if min_eigenvalue >= -PSD_TOL * xn || !p.qbar_is_psd() {
+        return Ok(());
+    }
+    Err(RiccatiError::NotPositiveSemidefinite {
+        min_eigenvalue,
+        norm: xn,
+    })
+}
+
+// ---------------------------------------------------------------------------
+// Lyapunov solver (symmetric Kronecker form)
+// ---------------------------------------------------------------------------
+
+struct LyapWork {
+    /// Row-major system matrix, `nu×nu` with `nu = n(n+1)/2`.
+    m: Vec<f64>,
+    rhs: Vec<f64>,
+    piv: Vec<usize>,
+}
+
+impl LyapWork {
+    fn new(n: usize) -> Self {
+        let nu = n * (n + 1) / 2;
+        LyapWork {
+            m: vec![0.0; nu * nu],
+            rhs: vec![0.0; nu],
+            piv: vec![0; nu],
+        }
+    }
+}
+
+/// Index of the unknown `X[i][j]`, `i ≤ j`, in the packed upper triangle.
+#[inline(always)]
+fn packed(i: usize, j: usize) -> usize {
+    let (i, j) = if i <= j { (i, j) } else { (j, i) };
+    j * (j + 1) / 2 + i
+}
+
+/// `FᵀX + XF + S = 0`; reads the upper triangle of `s`, writes the full `x`.
+fn lyap_solve(
+    f: &DMatrix<f64>,
+    s: &DMatrix<f64>,
+    x: &mut DMatrix<f64>,
+    ws: &mut LyapWork,
+) -> Result<(), RiccatiError> {
+    let n = f.nrows();
+    let nu = n * (n + 1) / 2;
+    let mat = &mut ws.m;
+    mat.iter_mut().for_each(|v| *v = 0.0);
+    // Equation (i, j), i ≤ j:  Σ_k F[k,i] X[k,j] + Σ_k X[i,k] F[k,j] = −S[i,j].
+    for j in 0..n {
+        for i in 0..=j {
+            let row = packed(i, j);
+            let r = &mut mat[row * nu..(row + 1) * nu];
+            for k in 0..n {
+                r[packed(k, j)] += f[(k, i)];
+                r[packed(i, k)] += f[(k, j)];
+            }
+            ws.rhs[row] = -s[(i, j)];
+        }
+    }
+    let maxabs = mat.iter().fold(0.0_f64, |acc, v| acc.max(v.abs()));
+    if !maxabs.is_finite() {
+        return Err(RiccatiError::NonFinite {
+            what: "Lyapunov operator",
+        });
+    }
+    if maxabs == 0.0 {
+        return Err(RiccatiError::LyapunovSingular { pivot: 0.0 });
+    }
+    let min_pivot = lu_factor_min_pivot(mat, nu, &mut ws.piv)
+        .map_err(|_| RiccatiError::LyapunovSingular { pivot: 0.0 })?;
+    let rel_pivot = min_pivot / maxabs;
+    if rel_pivot <= nu as f64 * f64::EPSILON {
+        return Err(RiccatiError::LyapunovSingular { pivot: rel_pivot });
+    }
+    lu_solve(mat, nu, &ws.piv, &mut ws.rhs);
+    for j in 0..n {
+        for i in 0..=j {
+            let v = ws.rhs[packed(i, j)];
+            x[(i, j)] = v;
+            x[(j, i)] = v;
+        }
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------
+// Dense LU with partial pivoting (row-major)
+// ---------------------------------------------------------------------------
+
+/// Factors `a` in place (`PA = LU`, unit `L` below the diagonal); `piv[k]` is
+/// the row swapped with row `k` at step `k`. Returns `log|det a|`; `Err` if a
+/// pivot is exactly zero or not finite.
+fn lu_factor(a: &mut [f64], dim: usize, piv: &mut [usize]) -> Result<f64, ()> {
+    let mut logdet = 0.0;
+    lu_factor_impl(a, dim, piv, |p| logdet += p.abs().ln())?;
+    Ok(logdet)
+}
+
+/// As [`lu_factor`], returning the smallest `|pivot|`.
+fn lu_factor_min_pivot(a: &mut [f64], dim: usize, piv: &mut [usize]) -> Result<f64, ()> {
+    let mut min = f64::INFINITY;
+    lu_factor_impl(a, dim, piv, |p| min = min.min(p.abs()))?;
+    Ok(min)
+}
+
+fn lu_factor_impl(
+    a: &mut [f64],
+    dim: usize,
+    piv: &mut [usize],
+    mut on_pivot: impl FnMut(f64),
+) -> Result<(), ()> {
+    for k in 0..dim {
+        let mut p = k;
+        let mut best = a[k * dim + k].abs();
+        for i in k + 1..dim {
+            let v = a[i * dim + k].abs();
+            if v > best {
+                best = v;
+                p = i;
+            }
+        }
+        piv[k] = p;
+        if !(best > 0.0) || !best.is_finite() {
+            return Err(());
+        }
+        if p != k {
+            for j in 0..dim {
+                a.swap(k * dim + j, p * dim + j);
+            }
+        }
+        let (top, bottom) = a.split_at_mut((k + 1) * dim);
+        let rowk = &top[k * dim..];
+        let pivot = rowk[k];
+        on_pivot(pivot);
+        let inv = 1.0 / pivot;
+        for rowi in bottom.chunks_exact_mut(dim) {
+            let l = rowi[k] * inv;
+            rowi[k] = l;
+            if l != 0.0 {
+                for (x, &y) in rowi[k + 1..].iter_mut().zip(&rowk[k + 1..]) {
+                    *x -= l * y;
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn lu_solve(a: &[f64], dim: usize, piv: &[usize], b: &mut [f64]) {
+    for k in 0..dim {
+        b.swap(k, piv[k]);
+    }
+    for i in 1..dim {
+        let row = &a[i * dim..i * dim + i];
+        let s: f64 = row.iter().zip(&b[..i]).map(|(l, x)| l * x).sum();
+        b[i] -= s;
+    }
+    for i in (0..dim).rev() {
+        let row = &a[i * dim..(i + 1) * dim];
+        let s: f64 = row[i + 1..].iter().zip(&b[i + 1..]).map(|(u, x)| u * x).sum();
+        b[i] = (b[i] - s) / row[i];
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Eigenvalues: balance + Hessenberg + Francis double-shift QR
+// ---------------------------------------------------------------------------
+
+/// Eigenvalues of a real square matrix, sorted by real part, then imaginary part.
+fn eigenvalues(mat: &DMatrix<f64>) -> Result<Vec<Complex64>, RiccatiError> {
+    let n = mat.nrows();
+    // Row-major copy.
+    let mut a = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..n {
+            a[i * n + j] = mat[(i, j)];
+        }
+    }
+    if a.iter().any(|v| !v.is_finite()) {
+        return Err(RiccatiError::NonFinite {
+            what: "matrix for eigenvalues",
+        });
+    }
+    balance(&mut a, n);
+    hessenberg(&mut a, n);
+    let mut wr = vec![0.0; n];
+    let mut wi = vec![0.0; n];
+    hqr(&mut a, n, &mut wr, &mut wi).map_err(|iterations| RiccatiError::NotConverged {
+        method: "Hessenberg QR (eigenvalues)",
+        iterations,
+        residual: f64::NAN,
+    })?;
+    let mut out: Vec<Complex64> = wr
+        .iter()
+        .zip(&wi)
+        .map(|(&re, &im)| Complex64::new(re, im))
+        .collect();
+    out.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
+    Ok(out)
+}
+
+/// Diagonal similarity balancing by powers of 2 (Parlett & Reinsch; EISPACK `balanc`).
+fn balance(a: &mut [f64], n: usize) {
+    const RADIX: f64 = 2.0;
+    const SQRDX: f64 = RADIX * RADIX;
+    for _sweep in 0..64 {
+        let mut done = true;
+        for i in 0..n {
+            let mut c = 0.0;
+            let mut r = 0.0;
+            for j in 0..n {
+                if j != i {
+                    c += a[j * n + i].abs();
+                    r += a[i * n + j].abs();
+                }
+            }
+            if c != 0.0 && r != 0.0 {
+                let mut g = r / RADIX;
+                let mut f = 1.0;
+                let s = c + r;
+                while c < g {
+                    f *= RADIX;
+                    c *= SQRDX;
+                }
+                g = r * RADIX;
+                while c > g {
+                    f /= RADIX;
+                    c /= SQRDX;
+                }
+                if (c + r) / f < 0.95 * s {
+                    done = false;
+                    let ginv = 1.0 / f;
+                    for j in 0..n {
+                        a[i * n + j] *= ginv;
+                    }
+                    for j in 0..n {
+                        a[j * n + i] *= f;
+                    }
+                }
+            }
+        }
+        if done {
+            break;
+        }
+    }
+}
+
+/// Reduction to upper Hessenberg form by stabilized elimination (EISPACK `elmhes`).
+fn hessenberg(a: &mut [f64], n: usize) {
+    for m in 1..n.saturating_sub(1) {
+        let mut x = 0.0_f64;
+        let mut i = m;
+        for j in m..n {
+            if a[j * n + m - 1].abs() > x.abs() {
+                x = a[j * n + m - 1];
+                i = j;
+            }
+        }
+        if i != m {
+            for j in m - 1..n {
+                a.swap(i * n + j, m * n + j);
+            }
+            for j in 0..n {
+                a.swap(j * n + i, j * n + m);
+            }
+        }
+        if x != 0.0 {
+            for i in m + 1..n {
+                let mut y = a[i * n + m - 1];
+                if y != 0.0 {
+                    y /= x;
+                    a[i * n + m - 1] = y;
+                    for j in m..n {
+                        a[i * n + j] -= y * a[m * n + j];
+                    }
+                    for j in 0..n {
+                        a[j * n + m] += y * a[j * n + i];
+                    }
+                }
+            }
+        }
+    }
+    for i in 2..n {
+        for j in 0..i - 1 {
+            a[i * n + j] = 0.0;
+        }
+    }
+}
+
+/// Eigenvalues of an upper Hessenberg matrix by the Francis double-shift QR
+/// iteration (EISPACK `hqr`). `Err(total iterations)` if it does not converge.
+fn hqr(a: &mut [f64], n: usize, wr: &mut [f64], wi: &mut [f64]) -> Result<(), usize> {
+    let ix = |i: usize, j: usize| i * n + j;
+    let mut anorm = 0.0;
+    for i in 0..n {
+        for j in i.saturating_sub(1)..n {
+            anorm += a[ix(i, j)].abs();
+        }
+    }
+    let mut total = 0usize;
+    let mut t = 0.0;
+    let mut nn = n;
+    while nn > 0 {
+        let e = nn - 1; // index of the last active row
+        let mut its = 0usize;
+        loop {
+            // Look for a single small subdiagonal element.
+            let mut l = e;
+            while l >= 1 {
+                let mut s = a[ix(l - 1, l - 1)].abs() + a[ix(l, l)].abs();
+                if s == 0.0 {
+                    s = anorm;
+                }
+                if a[ix(l, l - 1)].abs() <= f64::EPSILON * s {
+                    a[ix(l, l - 1)] = 0.0;
+                    break;
+                }
+                l -= 1;
+            }
+            let mut x = a[ix(e, e)];
+            if l == e {
+                wr[e] = x + t;
+                wi[e] = 0.0;
+                nn -= 1;
+                break;
+            }
+            let mut y = a[ix(e - 1, e - 1)];
+            let mut w = a[ix(e, e - 1)] * a[ix(e - 1, e)];
+            if l == e - 1 {
+                let p = 0.5 * (y - x);
+                let q = p * p + w;
+                let z = q.abs().sqrt();
+                x += t;
+                if q >= 0.0 {
+                    let z = p + z.copysign(p);
+                    wr[e - 1] = x + z;
+                    wr[e] = if z != 0.0 { x - w / z } else { x + z };
+                    wi[e - 1] = 0.0;
+                    wi[e] = 0.0;
+                } else {
+                    wr[e - 1] = x + p;
+                    wr[e] = x + p;
+                    wi[e - 1] = -z;
+                    wi[e] = z;
+                }
+                nn -= 2;
+                break;
+            }
+            if its >= EIG_MAX_ITER_PER_VALUE {
+                return Err(total);
+            }
+            if its == 10 || its == 20 || its == 40 {
+                // Exceptional shift.
+                t += x;
+                for i in 0..=e {
+                    a[ix(i, i)] -= x;
+                }
+                let s = a[ix(e, e - 1)].abs() + a[ix(e - 1, e - 2)].abs();
+                x = 0.75 * s;
+                y = x;
+                w = -0.4375 * s * s;
+            }
+            its += 1;
+            total += 1;
+            // Form the shift and look for two consecutive small subdiagonal elements.
+            let mut m = e - 2;
+            let (mut p, mut q, mut r);
+            loop {
+                let z = a[ix(m, m)];
+                let r0 = x - z;
+                let s0 = y - z;
+                p = (r0 * s0 - w) / a[ix(m + 1, m)] + a[ix(m, m + 1)];
+                q = a[ix(m + 1, m + 1)] - z - r0 - s0;
+                r = a[ix(m + 2, m + 1)];
+                let s = p.abs() + q.abs() + r.abs();
+                if s != 0.0 {
+                    p /= s;
+                    q /= s;
+                    r /= s;
+                }
+                if m == l {
+                    break;
+                }
+                let u = a[ix(m, m - 1)].abs() * (q.abs() + r.abs());
+                let v = p.abs() * (a[ix(m - 1, m - 1)].abs() + z.abs() + a[ix(m + 1, m + 1)].abs());
+                if u <= f64::EPSILON * v {
+                    break;
+                }
+                m -= 1;
+            }
+            for i in m + 2..=e {
+                a[ix(i, i - 2)] = 0.0;
+                if i != m + 2 {
+                    a[ix(i, i - 3)] = 0.0;
+                }
+            }
+            // Double QR step on rows l..=e and columns m..=e.
+            for k in m..e {
+                if k != m {
+                    p = a[ix(k, k - 1)];
+                    q = a[ix(k + 1, k - 1)];
+                    r = if k != e - 1 { a[ix(k + 2, k - 1)] } else { 0.0 };
+                    x = p.abs() + q.abs() + r.abs();
+                    if x != 0.0 {
+                        p /= x;
+                        q /= x;
+                        r /= x;
+                    }
+                }
+                let s = (p * p + q * q + r * r).sqrt().copysign(p);
+                if s != 0.0 {
+                    if k == m {
+                        if l != m {
+                            a[ix(k, k - 1)] = -a[ix(k, k - 1)];
+                        }
+                    } else {
+                        a[ix(k, k - 1)] = -s * x;
+                    }
+                    p += s;
+                    x = p / s;
+                    y = q / s;
+                    let z = r / s;
+                    q /= p;
+                    r /= p;
+                    for j in k..=e {
+                        let mut pp = a[ix(k, j)] + q * a[ix(k + 1, j)];
+                        if k != e - 1 {
+                            pp += r * a[ix(k + 2, j)];
+                            a[ix(k + 2, j)] -= pp * z;
+                        }
+                        a[ix(k + 1, j)] -= pp * y;
+                        a[ix(k, j)] -= pp * x;
+                    }
+                    let mmin = if e < k + 3 { e } else { k + 3 };
+                    for i in l..=mmin {
+                        let mut pp = x * a[ix(i, k)] + y * a[ix(i, k + 1)];
+                        if k != e - 1 {
+                            pp += z * a[ix(i, k + 2)];
+                            a[ix(i, k + 2)] -= pp * r;
+                        }
+                        a[ix(i, k + 1)] -= pp * q;
+                        a[ix(i, k)] -= pp;
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------
+// Small helpers
+// ---------------------------------------------------------------------------
+
+fn check_shape(
+    name: &'static str,
+    m: &DMatrix<f64>,
+    rows: usize,
+    cols: usize,
+) -> Result<(), RiccatiError> {
+    if m.shape() != (rows, cols) {
+        return Err(RiccatiError::DimensionMismatch {
+            matrix: name,
+            expected: (rows, cols),
+            actual: m.shape(),
+        });
+    }
+    Ok(())
+}
+
+fn all_finite(m: &DMatrix<f64>) -> bool {
+    m.iter().all(|v| v.is_finite())
+}
+
+fn check_finite(name: &'static str, m: &DMatrix<f64>) -> Result<(), RiccatiError> {
+    if all_finite(m) {
+        Ok(())
+    } else {
+        Err(RiccatiError::NonFinite { what: name })
+    }
+}
+
+/// Borrowed if exactly symmetric, symmetrized copy if nearly, error otherwise.
+fn symmetric_or_err<'a>(
+    name: &'static str,
+    m: &'a DMatrix<f64>,
+) -> Result<Cow<'a, DMatrix<f64>>, RiccatiError> {
+    let n = m.nrows();
+    let mut asym = 0.0_f64;
+    let mut maxabs = 0.0_f64;
+    for j in 0..n {
+        for i in 0..n {
+            maxabs = maxabs.max(m[(i, j)].abs());
+            if i < j {
+                asym = asym.max((m[(i, j)] - m[(j, i)]).abs());
+            }
+        }
+    }
+    if asym == 0.0 {
+        return Ok(Cow::Borrowed(m));
+    }
+    let rel = asym / maxabs;
+    if rel > SYM_TOL {
+        return Err(RiccatiError::NotSymmetric {
+            matrix: name,
+            asymmetry: rel,
+        });
+    }
+    let mut s = m.clone();
+    symmetrize(&mut s);
+    Ok(Cow::Owned(s))
+}
+
+fn symmetrize(m: &mut DMatrix<f64>) {
+    let n = m.nrows();
+    for j in 0..n {
+        for i in 0..j {
+            let v = 0.5 * (m[(i, j)] + m[(j, i)]);
+            m[(i, j)] = v;
+            m[(j, i)] = v;
+        }
+    }
+}
+
+/// Smallest eigenvalue of a symmetric matrix (NaN if the iteration fails).
+fn min_sym_eigenvalue(m: &DMatrix<f64>) -> f64 {
+    SymmetricEigen::try_new(m.clone(), f64::EPSILON, 10_000)
+        .map(|e| e.eigenvalues.iter().copied().fold(f64::INFINITY, f64::min))
+        .unwrap_or(f64::NAN)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn mat(rows: &[&[f64]]) -> DMatrix<f64> {
+        DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
+    }
+
+    fn rel_err(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
+        (a - b).norm() / b.norm().max(f64::MIN_POSITIVE)
+    }
+
+    /// Aircraft data of the task brief (4 states, 2 inputs, 3 outputs).
+    fn aircraft() -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+        let a = mat(&[
+            &[-0.517, 3.85, 0.150, 4.24],
+            &[-9.39, -0.318, -0.523, -4.67],
+            &[0.0438, 0.0164, -0.0128, -2.06],
+            &[-0.0591, -0.0165, 0.764, -0.986],
+        ]);
+        let b = mat(&[
+            &[-292.0, -182.0],
+            &[-598.0, -424.0],
+            &[53.7, -31.2],
+            &[-38.4, 17.7],
+        ]);
+        let c = mat(&[
+            &[0.000480, -0.0000247, -0.0188, -0.02867],
+            &[0.00147, 0.00170, -0.0264, 0.0549],
+            &[-0.0222, -0.0213, -0.0372, 0.0687],
+        ]);
+        (a, b, c)
+    }
+
+    /// Residual `AᵀX + XA − (XB + N)R⁻¹(BᵀX + Nᵀ) + Q` in its original
+    /// (unreduced) form: `(‖·‖_F, relative as in CareSolution::residual)`.
+    fn original_residual_abs_rel(
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        q: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        n: Option<&DMatrix<f64>>,
+        x: &DMatrix<f64>,
+    ) -> (f64, f64) {
+        let nn = n.cloned().unwrap_or_else(|| DMatrix::zeros(b.nrows(), b.ncols()));
+        let xbn = x * b + &nn;
+        let rinv = r.clone().try_inverse().unwrap();
+        let quad = &xbn * rinv * xbn.transpose();
+        let atx = a.transpose() * x;
+        let res = (&atx + atx.transpose() - &quad + q).norm();
+        (res, res / (q.norm() + 2.0 * atx.norm() + quad.norm()))
+    }
+
+    fn original_residual(
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        q: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+        n: Option<&DMatrix<f64>>,
+        x: &DMatrix<f64>,
+    ) -> f64 {
+        original_residual_abs_rel(a, b, q, r, n, x).1
+    }
+
+    fn assert_poles(got: &[Complex64], want: &[(f64, f64)], tol: f64, what: &str) {
+        assert_eq!(got.len(), want.len(), "{what}: pole count");
+        for (g, &(re, im)) in got.iter().zip(want) {
+            let w = Complex64::new(re, im);
+            let err = (g - w).norm() / w.norm();
+            assert!(err <= tol, "{what}: pole {g} vs reference {w} (rel err {err:e})");
+        }
+    }
+
+    struct CareCase {
+        name: &'static str,
+        /// Where the reference comes from.
+        source: &'static str,
+        a: DMatrix<f64>,
+        b: DMatrix<f64>,
+        q: DMatrix<f64>,
+        r: DMatrix<f64>,
+        n: Option<DMatrix<f64>>,
+        x: DMatrix<f64>,
+        k: DMatrix<f64>,
+        poles: Vec<(f64, f64)>,
+        /// Relative tolerance on X, K (Frobenius) and on each pole.
+        tol: f64,
+    }
+
+    fn care_cases() -> Vec<CareCase> {
+        let (a, b, _c) = aircraft();
+        let s3 = 3f64.sqrt();
+        let s7 = 7f64.sqrt();
+        vec![
+            CareCase {
+                name: "double integrator",
+                source: "analytic: X = [√3 1; 1 √3], K = [1 √3]",
+                a: mat(&[&[0.0, 1.0], &[0.0, 0.0]]),
+                b: mat(&[&[0.0], &[1.0]]),
+                q: DMatrix::identity(2, 2),
+                r: mat(&[&[1.0]]),
+                n: None,
+                x: mat(&[&[s3, 1.0], &[1.0, s3]]),
+                k: mat(&[&[1.0, s3]]),
+                poles: vec![(-s3 / 2.0, -0.5), (-s3 / 2.0, 0.5)],
+                tol: 1e-12,
+            },
+            CareCase {
+                name: "unstable scalar",
+                source: "analytic: x = a + sqrt(a² + q) for b = r = 1",
+                a: mat(&[&[2.0]]),
+                b: mat(&[&[1.0]]),
+                q: mat(&[&[3.0]]),
+                r: mat(&[&[1.0]]),
+                n: None,
+                x: mat(&[&[2.0 + s7]]),
+                k: mat(&[&[2.0 + s7]]),
+                poles: vec![(-s7, 0.0)],
+                tol: 1e-13,
+            },
+            CareCase {
+                name: "aircraft LQR with cross term",
+                source: "scipy 1.17.1 solve_continuous_are(A, B, Q, R, s=N), numpy 2.4.6",
+                a: a.clone(),
+                b: b.clone(),
+                q: DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![1.0, 2.0, 0.5, 0.1])),
+                r: mat(&[&[2e-3, 3e-4], &[3e-4, 1e-3]]),
+                n: Some(mat(&[
+                    &[0.003, -0.006],
+                    &[0.0, 0.009],
+                    &[-0.003, 0.0],
+                    &[0.006, 0.003],
+                ])),
+                x: mat(&[
+                    &[0.28763217618004633, -0.132786297459286, 0.29166494465005954, 0.29069499228997],
+                    &[-0.132786297459286, 0.06140020373810972, -0.13513791960954108, -0.13494495606134532],
+                    &[0.29166494465005954, -0.13513791960954108, 0.34955865925308793, 0.3763808074486026],
+                    &[0.29069499228997, -0.13494495606134532, 0.3763808074486026, 0.41886224716561476],
+                ]),
+                k: mat(&[
+                    &[-40.406536478004874, -5.131981258542057, -15.581858026645863, -24.97432557991665],
+                    &[3.8111093628415067, -28.26328345903907, -24.157331313506262, -8.554346655163883],
+                ]),
+                poles: vec![
+                    (-25452.542733619433, 0.0),
+                    (-1423.0811057624978, 0.0),
+                    (-6.81073163502423, 0.0),
+                    (-1.6080831869372054, 0.0),
+                ],
+                // SciPy's own residual here is ~4e-12 absolute on ‖X‖ ≈ 1.
+                tol: 1e-8,
+            },
+            CareCase {
+                name: "unstable 3-state with cross term",
+                source: "scipy 1.17.1 solve_continuous_are(A, B, Q, R, s=N), numpy 2.4.6",
+                a: mat(&[&[0.0, 1.0, 0.0], &[0.0, 0.0, 1.0], &[2.0, -1.0, 0.5]]),
+                b: mat(&[&[0.0], &[1.0], &[1.0]]),
+                q: DMatrix::identity(3, 3),
+                r: mat(&[&[0.5]]),
+                n: Some(mat(&[&[0.1], &[0.2], &[0.0]])),
+                x: mat(&[
+                    &[6.873147756853345, 0.055140228108582975, 1.9356024288838174],
+                    &[0.055140228108582975, 1.1959210210680322, -0.4123236197570798],
+                    &[1.9356024288838174, -0.4123236197570798, 1.2592643120552842],
+                ]),
+                k: mat(&[&[4.1814853139848, 1.9671948026219046, 1.6938813845964087]]),
+                poles: vec![
+                    (-1.740417088392707, 0.0),
+                    (-0.7103295494128042, -1.2223313337854351),
+                    (-0.7103295494128042, 1.2223313337854351),
+                ],
+                tol: 1e-10,
+            },
+        ]
+    }
+
+    #[test]
+    fn care_matches_references() {
+        for c in care_cases() {
+            let what = format!("{} ({})", c.name, c.source);
+            let sol = care(&c.a, &c.b, &c.q, &c.r, c.n.as_ref()).unwrap_or_else(|e| panic!("{what}: {e}"));
+            assert!(rel_err(&sol.x, &c.x) <= c.tol, "{what}: X rel err {:e}", rel_err(&sol.x, &c.x));
+            assert!(rel_err(&sol.gain, &c.k) <= c.tol, "{what}: K rel err {:e}", rel_err(&sol.gain, &c.k));
+            assert_poles(&sol.closed_loop_poles, &c.poles, c.tol, &what);
+            // Rounding floor: the aircraft case has ‖BᵀX‖ ≪ ‖B‖‖X‖ (cheap control).
+            assert!(sol.residual < 1e-12, "{what}: residual {:e}", sol.residual);
+            let orig = original_residual(&c.a, &c.b, &c.q, &c.r, c.n.as_ref(), &sol.x);
+            assert!(orig < 1e-11, "{what}: original-form residual {orig:e}");
+            // lqr is the same computation; the warm start from the answer is exact.
+            let l = lqr(&c.a, &c.b, &c.q, &c.r, c.n.as_ref()).unwrap();
+            assert_eq!(l.x, sol.x);
+            let w = care_warm(&c.a, &c.b, &c.q, &c.r, c.n.as_ref(), &c.x).unwrap();
+            assert!(rel_err(&w.x, &c.x) <= c.tol, "{what}: warm X rel err {:e}", rel_err(&w.x, &c.x));
+        }
+    }
+
+    /// Kalman filter of the brief: badly scaled (W ≈ 4e11, CᵀC ≈ 1e-3),
+    /// observer poles spanning −0.08 … −21439.
+    /// Reference: scipy 1.17.1 `solve_continuous_are(A.T, Cy.T, W, V)`.
+    #[test]
+    fn kalman_badly_scaled_aircraft() {
+        let (a, b, c) = aircraft();
+        let cy = c.rows(1, 2).into_owned();
+        let w = DMatrix::identity(4, 4) + &b * b.transpose() * 1e6;
+        let v = DMatrix::identity(2, 2);
+        let sol = kalman(&a, &cy, &w, &v).unwrap();
+        // Brief's tolerance is 1e-3 relative; we achieve far better.
+        let poles = [
+            (-21439.303685239778, 0.0),
+            (-4131.38553190734, 0.0),
+            (-0.45643050848789835, 0.0),
+            (-0.08278462077808034, 0.0),
+        ];
+        assert_poles(&sol.observer_poles, &poles, 1e-3, "kalman (brief tolerance)");
+        assert_poles(&sol.observer_poles, &poles, 1e-7, "kalman (tight)");
+        let p_ref = mat(&[
+            &[6820129.975754459, 13572752.699306121, -1394666.699028031, 981518.3496999252],
+            &[13572752.699306121, 28163187.560147572, -2337188.1079808697, 1686291.644297386],
+            &[-1394666.699028031, -2337188.1079808697, 886875.9790719186, -587320.9431724646],
+            &[981518.3496999252, 1686291.644297386, -587320.9431724646, 391289.45506440493],
+        ]);
+        assert!(rel_err(&sol.p, &p_ref) < 1e-8, "P rel err {:e}", rel_err(&sol.p, &p_ref));
+        let l_ref = &p_ref * cy.transpose();
+        assert!(rel_err(&sol.gain, &l_ref) < 1e-8);
+        assert!(sol.residual < 1e-12, "residual {:e}", sol.residual);
+        // Independent check of the filter equation A P + P Aᵀ − P Cᵀ V⁻¹ C P + W = 0.
+        let ap = &a * &sol.p;
+        let pct = &sol.p * cy.transpose();
+        let quad = &pct * pct.transpose();
+        let res = &ap + ap.transpose() - &quad + &w;
+        let rel = res.norm() / (w.norm() + 2.0 * ap.norm() + quad.norm());
+        assert!(rel < 1e-12, "filter residual {rel:e}");
+        // Warm start from a perturbed covariance converges to the same P.
+        let warm = kalman_warm(&a, &cy, &w, &v, &(&sol.p * 1.02)).unwrap();
+        assert!(rel_err(&warm.p, &sol.p) < 1e-10);
+    }
+
+    #[test]
+    fn unstabilizable_is_an_error() {
+        // Unstable mode at +1 that B cannot reach.
+        let a = mat(&[&[1.0, 0.0], &[0.0, -1.0]]);
+        let b = mat(&[&[0.0], &[1.0]]);
+        let r = mat(&[&[1.0]]);
+        for q in [DMatrix::identity(2, 2), mat(&[&[0.0, 0.0], &[0.0, 1.0]])] {
+            let err = care(&a, &b, &q, &r, None).unwrap_err();
+            assert!(matches!(err, RiccatiError::NotStabilizable { .. }), "{err}");
+            assert!(err.to_string().contains("not stabilizable"), "{err}");
+            // The warm start cannot hide it.
+            let err = care_warm(&a, &b, &q, &r, None, &DMatrix::identity(2, 2)).unwrap_err();
+            assert!(matches!(err, RiccatiError::NotStabilizable { .. }), "{err}");
+        }
+    }
+
+    #[test]
+    fn imaginary_axis_hamiltonian_is_an_error() {
+        let r = mat(&[&[1.0]]);
+        // Integrator that Q does not see: X = 0 leaves the pole at 0.
+        let err = care(&mat(&[&[0.0]]), &mat(&[&[1.0]]), &mat(&[&[0.0]]), &r, None).unwrap_err();
+        assert!(matches!(err, RiccatiError::HamiltonianImaginaryAxis { .. }), "{err}");
+        // Undamped oscillator, unobserved by Q = 0: Hamiltonian eigenvalues ±i.
+        let a = mat(&[&[0.0, 1.0], &[-1.0, 0.0]]);
+        let b = mat(&[&[0.0], &[1.0]]);
+        let err = care(&a, &b, &DMatrix::zeros(2, 2), &r, None).unwrap_err();
+        match err {
+            RiccatiError::HamiltonianImaginaryAxis { eigenvalue, .. } => {
+                assert!((eigenvalue.im.abs() - 1.0).abs() < 1e-6, "{eigenvalue}")
+            }
+            e => panic!("unexpected {e}"),
+        }
+        // Same oscillator with no input at all.
+        let err = care(&a, &DMatrix::zeros(2, 1), &DMatrix::identity(2, 2), &r, None).unwrap_err();
+        assert!(matches!(err, RiccatiError::HamiltonianImaginaryAxis { .. }), "{err}");
+    }
+
+    #[test]
+    fn weight_errors() {
+        let a = mat(&[&[0.0, 1.0], &[0.0, 0.0]]);
+        let b = DMatrix::identity(2, 2);
+        let q = DMatrix::identity(2, 2);
+        let indefinite = mat(&[&[1.0, 2.0], &[2.0, 1.0]]);
+        match care(&a, &b, &q, &indefinite, None).unwrap_err() {
+            RiccatiError::NotPositiveDefinite { matrix, min_eigenvalue } => {
+                assert_eq!(matrix, "R");
+                assert!((min_eigenvalue + 1.0).abs() < 1e-12);
+            }
+            e => panic!("unexpected {e}"),
+        }
+        let singular = mat(&[&[1.0, 0.0], &[0.0, 0.0]]);
+        assert!(matches!(
+            care(&a, &b, &q, &singular, None),
+            Err(RiccatiError::NotPositiveDefinite { matrix: "R", .. })
+        ));
+        let asym = mat(&[&[1.0, 0.5], &[0.0, 1.0]]);
+        assert!(matches!(
+            care(&a, &b, &q, &asym, None),
+            Err(RiccatiError::NotSymmetric { matrix: "R", .. })
+        ));
+        assert!(matches!(
+            care(&a, &b, &asym, &q, None),
+            Err(RiccatiError::NotSymmetric { matrix: "Q", .. })
+        ));
+        let c = mat(&[&[1.0, 0.0]]);
+        assert!(matches!(
+            kalman(&a, &c, &q, &mat(&[&[-1.0]])),
+            Err(RiccatiError::NotPositiveDefinite { matrix: "V", .. })
+        ));
+        let mut nan = a.clone();
+        nan[(0, 1)] = f64::NAN;
+        assert_eq!(care(&nan, &b, &q, &q, None).unwrap_err(), RiccatiError::NonFinite { what: "A" });
+        let mut inf = q.clone();
+        inf[(1, 1)] = f64::INFINITY;
+        assert_eq!(care(&a, &b, &inf, &q, None).unwrap_err(), RiccatiError::NonFinite { what: "Q" });
+    }
+
+    #[test]
+    fn dimension_errors() {
+        let (a, b, c) = aircraft();
+        let q = DMatrix::identity(4, 4);
+        let r = DMatrix::identity(2, 2);
+        let cases: Vec<(Result<CareSolution, RiccatiError>, &str, (usize, usize), (usize, usize))> = vec![
+            (care(&a.rows(0, 3).into_owned(), &b, &q, &r, None), "A", (3, 3), (3, 4)),
+            (care(&a, &b.rows(0, 3).into_owned(), &q, &r, None), "B", (4, 2), (3, 2)),
+            (care(&a, &b, &DMatrix::identity(3, 3), &r, None), "Q", (4, 4), (3, 3)),
+            (care(&a, &b, &q, &DMatrix::identity(3, 3), None), "R", (2, 2), (3, 3)),
+            (care(&a, &b, &q, &r, Some(&DMatrix::zeros(2, 4))), "N", (4, 2), (2, 4)),
+            (care_warm(&a, &b, &q, &r, None, &DMatrix::zeros(3, 3)), "X0", (4, 4), (3, 3)),
+        ];
+        for (res, matrix, expected, actual) in cases {
+            assert_eq!(
+                res.unwrap_err(),
+                RiccatiError::DimensionMismatch { matrix, expected, actual }
+            );
+        }
+        assert_eq!(
+            kalman(&a, &c.transpose(), &q, &DMatrix::identity(3, 3)).unwrap_err(),
+            RiccatiError::DimensionMismatch { matrix: "C", expected: (4, 4), actual: (4, 3) }
+        );
+        assert_eq!(
+            kalman(&a, &c, &q, &r).unwrap_err(),
+            RiccatiError::DimensionMismatch { matrix: "V", expected: (3, 3), actual: (2, 2) }
+        );
+        assert!(matches!(
+            care(&DMatrix::zeros(0, 0), &DMatrix::zeros(0, 1), &DMatrix::zeros(0, 0), &mat(&[&[1.0]]), None),
+            Err(RiccatiError::Empty { .. })
+        ));
+        assert!(matches!(
+            care(&a, &DMatrix::zeros(4, 0), &q, &DMatrix::zeros(0, 0), None),
+            Err(RiccatiError::Empty { .. })
+        ));
+        assert!(matches!(
+            lyapunov(&DMatrix::identity(2, 2), &DMatrix::identity(3, 3)),
+            Err(RiccatiError::DimensionMismatch { matrix: "S", .. })
+        ));
+    }
+
+    #[test]
+    fn lyapunov_solves_and_detects_singularity() {
+        // Fᵀ X + X F + S = 0 with F = −I, S = 2I: X = I.
+        let x = lyapunov(&(-DMatrix::<f64>::identity(3, 3)), &(DMatrix::identity(3, 3) * 2.0)).unwrap();
+        assert!(rel_err(&x, &DMatrix::identity(3, 3)) < 1e-15);
+        let (a, _, c) = aircraft();
+        let s = c.transpose() * &c;
+        let x = lyapunov(&a, &s).unwrap();
+        let res = a.transpose() * &x + &x * &a + &s;
+        assert!(res.norm() < 1e-12 * s.norm(), "{:e}", res.norm());
+        assert_eq!(x, x.transpose());
+        assert!(matches!(
+            lyapunov(&mat(&[&[0.0]]), &mat(&[&[1.0]])),
+            Err(RiccatiError::LyapunovSingular { .. })
+        ));
+        // λ = ±1: λ1 + λ2 = 0.
+        assert!(matches!(
+            lyapunov(&mat(&[&[1.0, 0.0], &[0.0, -1.0]]), &DMatrix::identity(2, 2)),
+            Err(RiccatiError::LyapunovSingular { .. })
+        ));
+        assert!(matches!(
+            lyapunov(&DMatrix::identity(2, 2), &mat(&[&[1.0, 1.0], &[0.0, 1.0]])),
+            Err(RiccatiError::NotSymmetric { matrix: "S", .. })
+        ));
+    }
+
+    #[test]
+    fn warm_start_falls_back() {
+        let (a, b, _) = aircraft();
+        let q = DMatrix::identity(4, 4);
+        let r = DMatrix::identity(2, 2);
+        let cold = care(&a, &b, &q, &r, None).unwrap();
+        // Unstable plant: X0 = 0 is not stabilizing; −X is an anti-stabilizing guess.
+        let a_unstable = &a + DMatrix::identity(4, 4) * 2.0;
+        let cold_u = care(&a_unstable, &b, &q, &r, None).unwrap();
+        for x0 in [DMatrix::zeros(4, 4), -&cold_u.x * 3.0, DMatrix::from_element(4, 4, f64::NAN)] {
+            let w = care_warm(&a_unstable, &b, &q, &r, None, &x0).unwrap();
+            assert!(rel_err(&w.x, &cold_u.x) < 1e-10);
+            assert!(w.closed_loop_poles.iter().all(|p| p.re < 0.0));
+        }
+        let w = care_warm(&a, &b, &q, &r, None, &(&cold.x * 1.5)).unwrap();
+        assert!(rel_err(&w.x, &cold.x) < 1e-10);
+    }
+
+    #[test]
+    fn eigenvalues_match_nalgebra_schur() {
+        let (a, b, c) = aircraft();
+        let mats = [
+            a.clone(),
+            &a - &b * mat(&[&[1.0, 0.0, 0.0, 2.0], &[0.0, 3.0, -1.0, 0.0]]) * 0.01,
+            c.transpose() * &c,
+            mat(&[&[0.0, 1.0], &[-1.0, 0.0]]),
+            mat(&[&[3.0]]),
+            DMatrix::zeros(3, 3),
+            mat(&[&[1.0, 1e6], &[1e-6, 1.0]]),
+        ];
+        for m in mats {
+            let ours = eigenvalues(&m).unwrap();
+            let mut theirs: Vec<Complex64> = m.complex_eigenvalues().iter().copied().collect();
+            theirs.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
+            let scale = m.norm().max(1.0);
+            for (o, t) in ours.iter().zip(&theirs) {
+                assert!((o - t).norm() < 1e-10 * scale, "{o} vs {t} for {m}");
+            }
+        }
+    }
+
+    /// Stabilizability margin: min over eigenvalues λ of A with Re λ ≥ −0.2 of
+    /// σ_min([A − λI, B]) (PBH test; zero iff a mode near the axis or unstable
+    /// is uncontrollable).
+    fn pbh_margin(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
+        let n = a.nrows();
+        let mut margin = f64::INFINITY;
+        for lam in a.complex_eigenvalues().iter().filter(|l| l.re >= -0.2) {
+            let m = DMatrix::from_fn(n, n + b.ncols(), |i, j| {
+                if j < n {
+                    Complex64::new(a[(i, j)], 0.0) - if i == j { *lam } else { Complex64::new(0.0, 0.0) }
+                } else {
+                    Complex64::new(b[(i, j - n)], 0.0)
+                }
+            });
+            margin = margin.min(m.singular_values().min());
+        }
+        margin
+    }
+
+    /// Random problem: A, B arbitrary; joint weight [Q N; Nᵀ R] = LLᵀ + 0.1 I ≻ 0.
+    fn random_problem() -> impl Strategy<
+        Value = (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, Option<DMatrix<f64>>),
+    > {
+        (1usize..=6, 1usize..=3).prop_flat_map(|(n, m)| {
+            (
+                prop::collection::vec(-2.0f64..2.0, n * n),
+                prop::collection::vec(-2.0f64..2.0, n * m),
+                prop::collection::vec(-1.0f64..1.0, (n + m) * (n + m)),
+                any::<bool>(),
+            )
+                .prop_map(move |(av, bv, lv, cross)| {
+                    let a = DMatrix::from_vec(n, n, av);
+                    let b = DMatrix::from_vec(n, m, bv);
+                    let l = DMatrix::from_vec(n + m, n + m, lv);
+                    let joint = &l * l.transpose() + DMatrix::identity(n + m, n + m) * 0.1;
+                    let q = joint.view((0, 0), (n, n)).into_owned();
+                    let r = joint.view((n, n), (m, m)).into_owned();
+                    let nx = cross.then(|| joint.view((0, n), (n, m)).into_owned());
+                    (a, b, q, r, nx)
+                })
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig {
+            cases: 64,
+            failure_persistence: None,
+            ..ProptestConfig::default()
+        })]
+
+        #[test]
+        fn care_properties((a, b, q, r, nx) in random_problem(), bump in 0.0f64..0.2) {
+            // Stabilizable with a margin (rejects ~1.5% of draws: nearly
+            // uncontrollable systems whose X is ill-conditioned, ‖X‖ ~ 1e9).
+            prop_assume!(pbh_margin(&a, &b) >= 0.05);
+            let sol = care(&a, &b, &q, &r, nx.as_ref()).map_err(|e| TestCaseError::fail(e.to_string()))?;
+            prop_assert!(sol.residual < 1e-9, "residual {:e}", sol.residual);
+            let orig = original_residual(&a, &b, &q, &r, nx.as_ref(), &sol.x);
+            prop_assert!(orig < 1e-9, "original-form residual {:e}", orig);
+            prop_assert_eq!(&sol.x, &sol.x.transpose());
+            let min_eig = sol.x.clone().symmetric_eigenvalues().min();
+            prop_assert!(min_eig >= -1e-10 * sol.x.norm(), "min eig {:e}", min_eig);
+            prop_assert!(sol.closed_loop_poles.iter().all(|p| p.re < 0.0));
+            let cl = &a - &b * &sol.gain;
+            prop_assert!(cl.complex_eigenvalues().iter().all(|p| p.re < 0.0));
+            // Gain formula.
+            let nn = nx.clone().unwrap_or_else(|| DMatrix::zeros(b.nrows(), b.ncols()));
+            let k = r.clone().cholesky().unwrap().solve(&(b.transpose() * &sol.x + nn.transpose()));
+            prop_assert!(rel_err(&sol.gain, &k) < 1e-9);
+
+            // Warm start from the solution of a neighbouring problem
+            // (Q + δ·diag Q keeps the joint weight positive definite).
+            let q_near = &q + DMatrix::from_diagonal(&q.diagonal()) * bump;
+            let near = care(&a, &b, &q_near, &r, nx.as_ref()).map_err(|e| TestCaseError::fail(e.to_string()))?;
+            let warm = care_warm(&a, &b, &q, &r, nx.as_ref(), &near.x).map_err(|e| TestCaseError::fail(e.to_string()))?;
+            prop_assert!(warm.residual < 1e-9);
+            // Equal up to the conditioning of the problem: to first order
+            // ‖δX‖ ≤ ‖Ω⁻¹‖·‖δℛ‖ with Ω(Z) = FᵀZ + ZF, F = A − BK, and
+            // ‖Ω⁻¹‖₂ = ‖Ω⁻¹(I)‖₂ for Hurwitz F (Ω⁻¹ is a positive map).
+            // For well-conditioned draws this is the 1e-9·‖X‖ term.
+            let sens = lyapunov(&cl, &DMatrix::identity(a.nrows(), a.nrows())).unwrap().symmetric_eigenvalues().amax();
+            let res_c = original_residual_abs_rel(&a, &b, &q, &r, nx.as_ref(), &sol.x).0;
+            let res_w = original_residual_abs_rel(&a, &b, &q, &r, nx.as_ref(), &warm.x).0;
+            let tol = 1e-9 * sol.x.norm() + 10.0 * sens * (res_c + res_w);
+            let diff = (&warm.x - &sol.x).norm();
+            prop_assert!(diff <= tol, "warm vs cold {:e} > tol {:e} (rel {:e})", diff, tol, rel_err(&warm.x, &sol.x));
+        }
+
+        #[test]
+        fn kalman_is_dual_of_care((a, b, q, r, _nx) in random_problem()) {
+            prop_assume!(pbh_margin(&a.transpose(), &b) >= 0.05);
+            let c = b.transpose();
+            let k = kalman(&a, &c, &q, &r).map_err(|e| TestCaseError::fail(e.to_string()))?;
+            let d = care(&a.transpose(), &b, &q, &r, None).map_err(|e| TestCaseError::fail(e.to_string()))?;
+            prop_assert_eq!(&k.p, &d.x);
+            prop_assert_eq!(&k.gain, &d.gain.transpose());
+            prop_assert!(k.observer_poles.iter().all(|p| p.re < 0.0));
+        }
+
+        #[test]
+        fn eigenvalues_random((a, _b, _q, _r, _nx) in random_problem()) {
+            let ours = eigenvalues(&a).map_err(|e| TestCaseError::fail(e.to_string()))?;
+            let theirs = a.complex_eigenvalues();
+            // Each of ours is an eigenvalue: σ_min(A − λI) small.
+            for o in &ours {
+                let shifted = a.map(|v| Complex64::new(v, 0.0)) - DMatrix::<Complex64>::identity(a.nrows(), a.nrows()) * *o;
+                let smin = shifted.singular_values().min();
+                prop_assert!(smin < 1e-9 * a.norm().max(1.0), "{} not an eigenvalue (σmin {:e})", o, smin);
+            }
+            let sum_ours: Complex64 = ours.iter().sum();
+            let sum_theirs: Complex64 = theirs.iter().sum();
+            prop_assert!((sum_ours - sum_theirs).norm() < 1e-10 * a.norm().max(1.0));
+        }
+    }
+}
+

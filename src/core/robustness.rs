@@ -1,0 +1,268 @@
+//! Multivariable stability robustness at the plant input (the paper's Eq. 19).
+//!
+//! For the loop `L(s) = K(s)G(s)` broken at the plant input, the guaranteed-stability test
+//! against a multiplicative input error `E` is `σ̄[E(jω)] < σ_min[I + L(jω)⁻¹]`. We evaluate
+//! `σ_min[I + L⁻¹] = 1/σ_max[L(I + L)⁻¹]`, which stays defined when `L` is singular (a zero
+//! gain). For the generic phase loss `E = (e^{−jωτ} − 1)I`, `σ̄[E] = 2 sin(ωτ/2)` for ωτ ≤ π
+//! and 2 beyond, so the largest allowable delay is
+//! `τ_max = min_{ω: σ(ω) < 2} 2·asin(σ(ω)/2)/ω` (unbounded when σ ≥ 2 everywhere).
+//! Both minima (of σ and of that bound) are found on an adaptive grid, then refined by a
+//! golden-section search in log ω around every grid local minimum (Kiefer 1953), to a relative
+//! bracket of 1e-10.
+
+use super::error::CoreResult;
+use super::freq::adaptive_grid;
+use super::linalg::{sigma_max, CMatrix, C64};
+use super::statespace::{FreqEvaluator, StateSpace};
+
+/// The result of a robustness sweep.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Robustness {
+    /// Grid frequencies (rad/s).
+    pub omega_rad_s: Vec<f64>,
+    /// σ_min[I + L⁻¹] on the grid.
+    pub sigma_min: Vec<f64>,
+    /// The refined minimum of σ_min over the grid range.
+    pub sigma_min_min: f64,
+    /// Its frequency (rad/s).
+    pub sigma_min_freq_rad_s: f64,
+    /// The allowable delay τ_max (s); `None` when σ_min ≥ 2 at every frequency (unbounded).
+    pub tau_max_s: Option<f64>,
+    /// The binding frequency of τ_max (rad/s).
+    pub tau_max_freq_rad_s: Option<f64>,
+    /// Whether the nominal closed loop is stable (the test is meaningless otherwise).
+    pub nominal_stable: bool,
+}
+
+/// Evaluates σ_min[I + L(jω)⁻¹] for a loop transfer given in state-space form.
+#[derive(Clone, Debug)]
+pub struct LoopEvaluator {
+    ev: FreqEvaluator,
+    m: usize,
+}
+
+impl LoopEvaluator {
+    /// The loop `L` (square, m×m) in state-space form.
+    pub fn new(loop_ss: &StateSpace) -> Self {
+        LoopEvaluator {
+            ev: FreqEvaluator::new(loop_ss),
+            m: loop_ss.n_inputs(),
+        }
+    }
+
+    /// L(jω).
+    pub fn loop_at(&self, omega_rad_s: f64) -> CoreResult<CMatrix> {
+        self.ev.eval(C64::new(0.0, omega_rad_s))
+    }
+
+    /// σ_min[I + L⁻¹] at one frequency (`f64::INFINITY` where L(I+L)⁻¹ vanishes).
+    pub fn sigma(&self, omega_rad_s: f64) -> CoreResult<f64> {
+        let l = self.loop_at(omega_rad_s)?;
+        Ok(sigma_from_loop(&l, self.m))
+    }
+}
+
+/// σ_min[I + L⁻¹] = 1/σ_max[L(I + L)⁻¹] from L at one frequency.
+pub fn sigma_from_loop(l: &CMatrix, m: usize) -> f64 {
+    let one = C64::new(1.0, 0.0);
+    let t = if m == 2 {
+        // (I+L)⁻¹ = adj/det in closed form.
+        let (a, b, c, d) = (l[(0, 0)] + one, l[(0, 1)], l[(1, 0)], l[(1, 1)] + one);
+        let det = a * d - b * c;
+        let inv = [d / det, -b / det, -c / det, a / det];
+        let mut t = CMatrix::zeros(2, 2);
+        for i in 0..2 {
+            for j in 0..2 {
+                t[(i, j)] = l[(i, 0)] * inv[j] + l[(i, 1)] * inv[2 + j];
+            }
+        }
+        t
+    } else {
+        let ipl = CMatrix::identity(m, m) + l;
+        match ipl.lu().try_inverse() {
+            Some(inv) => l * inv,
+            None => return 0.0,
+        }
+    };
+    let s = sigma_max(&t);
+    if s == 0.0 {
+        f64::INFINITY
+    } else {
+        1.0 / s
+    }
+}
+
+/// |e^{−jωτ} − 1| = 2 sin(ωτ/2) for ωτ ≤ π, 2 beyond.
+pub fn phase_loss_envelope(omega_rad_s: f64, tau_s: f64) -> f64 {
+    let x = omega_rad_s * tau_s;
+    if x >= std::f64::consts::PI {
+        2.0
+    } else {
+        2.0 * (0.5 * x).sin()
+    }
+}
+
+/// The delay bound at one frequency: 2·asin(σ/2)/ω for σ < 2, +∞ otherwise.
+pub fn tau_bound(sigma: f64, omega_rad_s: f64) -> f64 {
+    if sigma < 2.0 {
+        2.0 * (0.5 * sigma).asin() / omega_rad_s
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Golden-section minimisation of `f` over log ω in [lo, hi].
+fn golden_log(f: &impl Fn(f64) -> f64, lo: f64, hi: f64) -> (f64, f64) {
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut a, mut b) = (lo.ln(), hi.ln());
+    let mut c = b - g * (b - a);
+    let mut d = a + g * (b - a);
+    let (mut fc, mut fd) = (f(c.exp()), f(d.exp()));
+    for _ in 0..200 {
+        if (b - a).abs() <= 1e-10 {
+            break;
+        }
+        if fc < fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - g * (b - a);
+            fc = f(c.exp());
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + g * (b - a);
+            fd = f(d.exp());
+        }
+    }
+    let x = (0.5 * (a + b)).exp();
+    (x, f(x))
+}
+
+/// Refined global minimum of `f` sampled as `vals` on `omega`: every grid local minimum is
+/// refined between its neighbours.
+fn refined_min(omega: &[f64], vals: &[f64], f: impl Fn(f64) -> f64) -> (f64, f64) {
+    let n = omega.len();
+    let mut best = (f64::NAN, f64::INFINITY);
+    for k in 0..n {
+        let v = vals[k];
+        if !v.is_finite() {
+            continue;
+        }
+        let left = if k > 0 { vals[k - 1] } else { f64::INFINITY };
+        let right = if k + 1 < n { vals[k + 1] } else { f64::INFINITY };
+        if v <= left && v <= right {
+            let lo = omega[k.saturating_sub(1)];
+            let hi = omega[(k + 1).min(n - 1)];
+            let cand = if hi > lo {
+                let (x, fx) = golden_log(&f, lo, hi);
+                if fx <= v {
+                    (x, fx)
+                } else {
+                    (omega[k], v)
+                }
+            } else {
+                (omega[k], v)
+            };
+            if cand.1 < best.1 {
+                best = cand;
+            }
+        }
+    }
+    best
+}
+
+/// The robustness sweep of a loop `L` over `[omega_min, omega_max]` with `n_base` log points
+/// refined near `features` (the lightly damped poles/zeros), for a closed loop whose nominal
+/// stability is `nominal_stable`.
+pub fn analyze(
+    loop_ss: &StateSpace,
+    omega_range_rad_s: (f64, f64),
+    n_base: usize,
+    features: &[C64],
+    nominal_stable: bool,
+) -> CoreResult<Robustness> {
+    let ev = LoopEvaluator::new(loop_ss);
+    let omega = adaptive_grid(omega_range_rad_s.0, omega_range_rad_s.1, n_base, features);
+    let mut sigma = Vec::with_capacity(omega.len());
+    for &w in &omega {
+        sigma.push(ev.sigma(w)?);
+    }
+    analyze_samples(&ev, omega, sigma, nominal_stable)
+}
+
+/// Completes a sweep from precomputed samples (shared by the CPU paths).
+pub fn analyze_samples(
+    ev: &LoopEvaluator,
+    omega: Vec<f64>,
+    sigma: Vec<f64>,
+    nominal_stable: bool,
+) -> CoreResult<Robustness> {
+    let sig = |w: f64| ev.sigma(w).unwrap_or(f64::INFINITY);
+    let (w_s, s_min) = refined_min(&omega, &sigma, sig);
+    let taus: Vec<f64> = omega
+        .iter()
+        .zip(&sigma)
+        .map(|(&w, &s)| tau_bound(s, w))
+        .collect();
+    let (w_t, t_min) = refined_min(&omega, &taus, |w| tau_bound(sig(w), w));
+    let (tau, tau_w) = if nominal_stable && t_min.is_finite() {
+        (Some(t_min), Some(w_t))
+    } else {
+        (None, None)
+    };
+    Ok(Robustness {
+        omega_rad_s: omega,
+        sigma_min: sigma,
+        sigma_min_min: s_min,
+        sigma_min_freq_rad_s: w_s,
+        tau_max_s: tau,
+        tau_max_freq_rad_s: tau_w,
+        nominal_stable,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::DMatrix;
+
+    #[test]
+    fn scalar_loop_matches_closed_form() {
+        // L = k/(s+1), scalar: σ_min[1 + 1/L] = |1 + (jω+1)/k|.
+        let k = 3.0;
+        let l = StateSpace::new(
+            DMatrix::from_element(1, 1, -1.0),
+            DMatrix::from_element(1, 1, 1.0),
+            DMatrix::from_element(1, 1, k),
+            None,
+        )
+        .unwrap();
+        let ev = LoopEvaluator::new(&l);
+        for w in [0.1, 1.0, 10.0] {
+            let want = (C64::new(1.0, 0.0) + C64::new(1.0, w) / k).norm();
+            assert!((ev.sigma(w).unwrap() - want).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn zero_gain_loop_is_unbounded() {
+        let l = StateSpace::new(
+            DMatrix::from_element(1, 1, -1.0),
+            DMatrix::from_element(1, 1, 1.0),
+            DMatrix::from_element(1, 1, 0.0),
+            None,
+        )
+        .unwrap();
+        let r = analyze(&l, (0.01, 100.0), 50, &[], true).unwrap();
+        assert!(r.tau_max_s.is_none());
+        assert!(r.sigma_min.iter().all(|s| s.is_infinite()));
+    }
+
+    #[test]
+    fn envelope() {
+        assert!((phase_loss_envelope(1.0, 0.5) - 2.0 * 0.25f64.sin()).abs() < 1e-15);
+        assert_eq!(phase_loss_envelope(10.0, 1.0), 2.0);
+    }
+}

@@ -1,0 +1,260 @@
+//! Transmission (invariant) zeros of square systems by orthogonal structure reduction.
+//!
+//! The zeros of `(A, B, C, D)` are the finite `s` where the Rosenbrock system matrix
+//! `[sI − A, −B; C, D]` loses rank. We use the reduction of Emami-Naeini & Van Dooren
+//! ("Computation of zeros of linear multivariable systems", *Automatica* 18, 1982) in its
+//! output-derivative form (Silverman's structure algorithm with orthogonal, SVD-based rank
+//! decisions):
+//!
+//! 1. compress the rows of `D` (`UᵀD = [D₁; 0]`, rank σ). If σ = p stop;
+//! 2. the outputs `C₂x` (rows of `UᵀC` beyond σ) have no feedthrough, so on the zero dynamics
+//!    they vanish: compress `C₂` by an orthogonal state change `W` (`C₂W = [0, C_ρ]`, rank ρ),
+//!    which forces the last ρ transformed states `x₂ = 0`; then `ẋ₂ = A₂₁x₁ + B₂u` must vanish
+//!    too, which becomes the new output: `(A, B, C, D) ← (A₁₁, B₁, [C₁₁; A₂₁], [D₁; B₂])`;
+//! 3. repeat. Each pass removes ρ ≥ 1 states, so it ends; at the end `D` is square and
+//!    invertible and the zeros are `eig(A − B D⁻¹ C)`.
+//!
+//! It does not need `CB` to be invertible (a relative degree above one, or a singular
+//! high-frequency gain, is handled by more passes), and it never forms a determinant.
+//! Inputs and outputs are scaled to unit norm and states are balanced first (zeros are
+//! invariant under these), so rank decisions are made at a uniform relative tolerance
+//! [`RANK_TOL`]. A system whose `det G(s)` vanishes identically (not of full normal rank) is an
+//! error, since every `s` would then be a zero.
+
+use nalgebra::DMatrix;
+
+use super::error::{numerical, CoreError, CoreResult};
+use super::linalg::{eig, fro, C64};
+
+/// Relative tolerance of the rank decisions (singular values below `RANK_TOL·‖system‖`
+/// are treated as zero).
+pub const RANK_TOL: f64 = 1e-10;
+
+/// Orthogonal `Q` (r×r) whose first `k` columns span the numerical range of `m` (r×c), and `k`.
+fn range_basis(m: &DMatrix<f64>, tol: f64) -> (DMatrix<f64>, usize) {
+    let r = m.nrows();
+    if r == 0 || m.ncols() == 0 {
+        return (DMatrix::identity(r, r), 0);
+    }
+    let svd = m.clone().svd(true, false);
+    let Some(u) = svd.u else {
+        return (DMatrix::identity(r, r), 0);
+    };
+    let mut idx: Vec<usize> = (0..svd.singular_values.len()).collect();
+    idx.sort_by(|&i, &j| svd.singular_values[j].total_cmp(&svd.singular_values[i]));
+    let k = idx
+        .iter()
+        .filter(|&&i| svd.singular_values[i] > tol)
+        .count();
+    if k == 0 {
+        return (DMatrix::identity(r, r), 0);
+    }
+    let uk = DMatrix::from_fn(r, k, |i, j| u[(i, idx[j])]);
+    // Complete to a full orthogonal basis with the Householder QR of U_k.
+    let qr = uk.qr();
+    let mut q = DMatrix::<f64>::identity(r, r);
+    qr.q_tr_mul(&mut q); // q = Qᵀ
+    (q.transpose(), k)
+}
+
+/// Transmission zeros of the square system `(A, B, C, D)` (p = m), sorted by magnitude.
+pub fn transmission_zeros(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    d: &DMatrix<f64>,
+) -> CoreResult<Vec<C64>> {
+    let (p, m) = (c.nrows(), b.ncols());
+    if p != m {
+        return Err(CoreError::Dimension {
+            what: "transmission zeros (square systems only)".into(),
+            expected: format!("as many outputs as inputs ({m})"),
+            got: format!("{p} outputs"),
+        });
+    }
+    if p == 0 {
+        return Ok(Vec::new());
+    }
+    // Scale inputs and outputs to unit norm (zeros are invariant).
+    let mut b = b.clone();
+    let mut c = c.clone();
+    let mut d = d.clone();
+    for j in 0..m {
+        let s = (b.column(j).norm_squared() + d.column(j).norm_squared()).sqrt();
+        if s > 0.0 {
+            b.column_mut(j).scale_mut(1.0 / s);
+            d.column_mut(j).scale_mut(1.0 / s);
+        }
+    }
+    for i in 0..p {
+        let s = (c.row(i).norm_squared() + d.row(i).norm_squared()).sqrt();
+        if s > 0.0 {
+            c.row_mut(i).scale_mut(1.0 / s);
+            d.row_mut(i).scale_mut(1.0 / s);
+        }
+    }
+    let mut a = a.clone();
+    let scale = (fro(&a).powi(2) + fro(&b).powi(2) + fro(&c).powi(2) + fro(&d).powi(2)).sqrt();
+    let tol = RANK_TOL * scale.max(f64::MIN_POSITIVE);
+    loop {
+        let n = a.nrows();
+        let p = c.nrows();
+        let (ud, sigma) = range_basis(&d, tol);
+        if sigma == p {
+            break;
+        }
+        if n == 0 {
+            return Err(numerical(
+                "transmission zeros (structure reduction)",
+                "the system is not of full normal rank (det G(s) ≡ 0): every s is a zero",
+            ));
+        }
+        let dt = ud.transpose() * &d;
+        let ct = ud.transpose() * &c;
+        let d1 = dt.rows(0, sigma).into_owned();
+        let c1 = ct.rows(0, sigma).into_owned();
+        let c2 = ct.rows(sigma, p - sigma).into_owned();
+        let (qc, rho) = range_basis(&c2.transpose(), tol);
+        if rho == 0 {
+            return Err(numerical(
+                "transmission zeros (structure reduction)",
+                "the system is not of full normal rank (an output combination is identically \
+                 zero): every s is a zero",
+            ));
+        }
+        let nr = n - rho;
+        // W = [kernel of C₂ | range of C₂ᵀ]
+        let mut w = DMatrix::zeros(n, n);
+        w.view_mut((0, 0), (n, nr))
+            .copy_from(&qc.view((0, rho), (n, nr)));
+        w.view_mut((0, nr), (n, rho))
+            .copy_from(&qc.view((0, 0), (n, rho)));
+        let at = w.transpose() * &a * &w;
+        let bt = w.transpose() * &b;
+        let c1t = &c1 * &w;
+        let a11 = at.view((0, 0), (nr, nr)).into_owned();
+        let a21 = at.view((nr, 0), (rho, nr)).into_owned();
+        let b1 = bt.rows(0, nr).into_owned();
+        let b2 = bt.rows(nr, rho).into_owned();
+        let c11 = c1t.columns(0, nr).into_owned();
+        let mut cn = DMatrix::zeros(sigma + rho, nr);
+        cn.view_mut((0, 0), (sigma, nr)).copy_from(&c11);
+        cn.view_mut((sigma, 0), (rho, nr)).copy_from(&a21);
+        let mut dn = DMatrix::zeros(sigma + rho, m);
+        dn.view_mut((0, 0), (sigma, m)).copy_from(&d1);
+        dn.view_mut((sigma, 0), (rho, m)).copy_from(&b2);
+        a = a11;
+        b = b1;
+        c = cn;
+        d = dn;
+    }
+    let n = a.nrows();
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    if d.nrows() != d.ncols() {
+        return Err(numerical(
+            "transmission zeros (structure reduction)",
+            "the system is not of full normal rank",
+        ));
+    }
+    let dinv_c = d.clone().lu().solve(&c).ok_or_else(|| {
+        numerical(
+            "transmission zeros (structure reduction)",
+            "reduced feedthrough is singular",
+        )
+    })?;
+    eig(&(a - b * dinv_c))
+}
+
+/// Smallest singular value of the Rosenbrock matrix `[zI − A, −B; C, D]` at `z`, relative to
+/// its largest: ≈ 0 exactly when `z` is a transmission zero (used to verify zeros).
+pub fn rosenbrock_rank_drop(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    d: &DMatrix<f64>,
+    z: C64,
+) -> f64 {
+    let (n, m, p) = (a.nrows(), b.ncols(), c.nrows());
+    let mut r = DMatrix::<C64>::zeros(n + p, n + m);
+    for i in 0..n {
+        for j in 0..n {
+            r[(i, j)] = C64::new(-a[(i, j)], 0.0);
+        }
+        r[(i, i)] += z;
+        for j in 0..m {
+            r[(i, n + j)] = C64::new(-b[(i, j)], 0.0);
+        }
+    }
+    for i in 0..p {
+        for j in 0..n {
+            r[(n + i, j)] = C64::new(c[(i, j)], 0.0);
+        }
+        for j in 0..m {
+            r[(n + i, n + j)] = C64::new(d[(i, j)], 0.0);
+        }
+    }
+    let sv = r.singular_values();
+    let (mx, mn) = sv
+        .iter()
+        .fold((0.0f64, f64::INFINITY), |(a, b), &v| (a.max(v), b.min(v)));
+    if mx == 0.0 {
+        0.0
+    } else {
+        mn / mx
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn siso_relative_degree_two() {
+        // G = (s+3)/((s+1)(s+2)(s+4)) in controllable canonical form: CB = 0.
+        // den = s³ + 7s² + 14s + 8
+        let a = DMatrix::from_row_slice(3, 3, &[0., 1., 0., 0., 0., 1., -8., -14., -7.]);
+        let b = DMatrix::from_row_slice(3, 1, &[0., 0., 1.]);
+        let c = DMatrix::from_row_slice(1, 3, &[3., 1., 0.]);
+        let d = DMatrix::zeros(1, 1);
+        let z = transmission_zeros(&a, &b, &c, &d).unwrap();
+        assert_eq!(z.len(), 1);
+        assert!((z[0] - C64::new(-3.0, 0.0)).norm() < 1e-12, "{z:?}");
+    }
+
+    #[test]
+    fn siso_no_finite_zero() {
+        let a = DMatrix::from_row_slice(2, 2, &[0., 1., -2., -3.]);
+        let b = DMatrix::from_row_slice(2, 1, &[0., 1.]);
+        let c = DMatrix::from_row_slice(1, 2, &[1., 0.]);
+        let z = transmission_zeros(&a, &b, &c, &DMatrix::zeros(1, 1)).unwrap();
+        assert!(z.is_empty());
+    }
+
+    #[test]
+    fn zero_transfer_function_is_an_error() {
+        let a = DMatrix::from_row_slice(2, 2, &[-1., 0., 0., -2.]);
+        let b = DMatrix::from_row_slice(2, 1, &[1., 0.]);
+        let c = DMatrix::from_row_slice(1, 2, &[0., 1.]);
+        assert!(transmission_zeros(&a, &b, &c, &DMatrix::zeros(1, 1)).is_err());
+    }
+
+    #[test]
+    fn mimo_singular_cb() {
+        // Two decoupled channels: (s+5)/((s+1)(s+2)) [CB=0] and 1/(s+3) [CB≠0]:
+        // transmission zeros = {−5}.
+        let a = DMatrix::from_row_slice(
+            3,
+            3,
+            &[0., 1., 0., -2., -3., 0., 0., 0., -3.],
+        );
+        let b = DMatrix::from_row_slice(3, 2, &[0., 0., 1., 0., 0., 1.]);
+        let c = DMatrix::from_row_slice(2, 3, &[5., 1., 0., 0., 0., 1.]);
+        let z = transmission_zeros(&a, &b, &c, &DMatrix::zeros(2, 2)).unwrap();
+        assert_eq!(z.len(), 1, "{z:?}");
+        assert!((z[0] - C64::new(-5.0, 0.0)).norm() < 1e-10);
+        let drop = rosenbrock_rank_drop(&a, &b, &c, &DMatrix::zeros(2, 2), z[0]);
+        assert!(drop < 1e-10);
+    }
+}

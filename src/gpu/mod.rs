@@ -1,0 +1,2 @@
+//! GPU layer: wgpu device acquisition and WGSL compute pipelines (each with a CPU twin).
+pub mod device;

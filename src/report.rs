@@ -1,0 +1,362 @@
+//! `aeroservo report`: the paper's Tables 2–3 and robustness section, computed, as text (with
+//! the paper's printed values beside) or as one JSON object.
+
+use serde_json::{json, Value};
+
+use crate::core::analytic::{LiteralDipole, SigmaApprox};
+use crate::core::classical::{design_classical, ClassicalDesign};
+use crate::core::error::CoreResult;
+use crate::core::linalg::C64;
+use crate::core::model::Model;
+use crate::core::model_following::{design_model_following, MfDesign};
+use crate::core::pipeline::DesignInputs;
+use crate::core::plant::{ChannelTf, Mode, PlantAnalysis};
+use crate::core::poly::{factors_string, fmt_num};
+use crate::core::robustness::Robustness;
+
+/// Which designs to report.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DesignChoice {
+    /// Classical only.
+    Classical,
+    /// Model following only.
+    ModelFollowing,
+    /// Both.
+    Both,
+}
+
+/// The computed report.
+pub struct Report {
+    /// The model.
+    pub model: Model,
+    /// Open-loop analysis.
+    pub plant: PlantAnalysis,
+    /// Classical design (when requested).
+    pub classical: Option<ClassicalDesign>,
+    /// Model-following design (when requested).
+    pub model_following: Option<MfDesign>,
+    /// Eqs. 37–38 and their source.
+    pub literal: Option<(LiteralDipole, &'static str)>,
+}
+
+impl Report {
+    /// Computes the requested designs.
+    pub fn compute(model: &Model, inputs: &DesignInputs, choice: DesignChoice) -> CoreResult<Report> {
+        let plant = PlantAnalysis::new(model)?;
+        let classical = match choice {
+            DesignChoice::ModelFollowing => None,
+            _ => Some(design_classical(
+                &plant,
+                &model.outputs,
+                &inputs.classical,
+                &inputs.ranges,
+                &inputs.sweep,
+            )?),
+        };
+        let model_following = match choice {
+            DesignChoice::Classical => None,
+            _ => Some(design_model_following(
+                &plant,
+                &model.followed_plant().c,
+                &model.outputs,
+                &inputs.mf,
+                &inputs.sweep,
+            )?),
+        };
+        let literal = crate::core::pipeline::literal_for(model, &plant);
+        Ok(Report {
+            model: model.clone(),
+            plant,
+            classical,
+            model_following,
+            literal,
+        })
+    }
+
+    /// The JSON object.
+    pub fn to_json(&self) -> Value {
+        let p = &self.plant;
+        let mut root = json!({
+            "model": {
+                "name": self.model.name,
+                "origin": self.model.origin,
+                "poles": cplx_list(&p.poles),
+                "modes": modes_json(&p.modes),
+                "transmission_zeros": {
+                    "feedback": cplx_list(&p.zeros_feedback),
+                    "followed": cplx_list(&p.zeros_followed),
+                },
+                "psi_g": {"gain": p.psi_g.gain, "zeros": cplx_list(&p.psi_g.zeros)},
+                "transfer_functions": p.transfer_functions.iter().map(tf_json).collect::<Vec<_>>(),
+            }
+        });
+        if let Some(c) = &self.classical {
+            root["classical"] = json!({
+                "gains": {"k22": c.gains.k22, "kcf": c.gains.kcf, "k11": c.gains.k11, "p": c.gains.p},
+                "closed_loop_poles": cplx_list(&c.closed_loop_poles),
+                "modes": modes_json(&c.modes),
+                "closed_loop_transfer_functions": c.closed_loop_tfs.iter().map(tf_json).collect::<Vec<_>>(),
+                "robustness": robust_json(&c.robustness),
+                "analytic": analytic_json(&c.analytic),
+            });
+        }
+        if let Some(m) = &self.model_following {
+            let k: Vec<Vec<f64>> = (0..m.k.nrows())
+                .map(|i| (0..m.k.ncols()).map(|j| m.k[(i, j)]).collect())
+                .collect();
+            root["model_following"] = json!({
+                "rho": m.params.rho,
+                "ltr_q": m.params.ltr_q,
+                "q_weights": m.params.q_weights,
+                "followed_model": {"wn": m.params.model.wn, "zeta": m.params.model.zeta},
+                "state_feedback_gain": k,
+                "state_feedback_poles": cplx_list(&m.state_feedback_poles),
+                "modes": modes_json(&m.modes),
+                "closed_loop_transfer_functions": m.closed_loop_tfs.iter().map(tf_json).collect::<Vec<_>>(),
+                "robustness_state_feedback": robust_json(&m.robustness_state_feedback),
+                "robustness": robust_json(&m.robustness),
+                "observer_poles": cplx_list(&m.observer_poles),
+                "compensator": {
+                    "entries": m.compensator.entries.iter().map(|row| row.iter().map(|z| json!({
+                        "gain": z.gain, "zeros": cplx_list(&z.zeros), "poles": cplx_list(&z.poles)
+                    })).collect::<Vec<_>>()).collect::<Vec<_>>(),
+                    "cancel_tolerance": m.params.cancel_tol,
+                    "psi_k": {"gain": m.compensator.psi_k.gain, "zeros": cplx_list(&m.compensator.psi_k.zeros)},
+                },
+                "analytic": analytic_json(&m.analytic),
+            });
+        }
+        if let Some((l, src)) = &self.literal {
+            let t = |t: &crate::core::analytic::LiteralTerm| json!({"first": t.first, "second": t.second, "total": t.total, "exact": t.exact});
+            root["literal"] = json!({
+                "source": src,
+                "eq37_omega_sq_f1": t(&l.omega_sq_f1),
+                "eq37_two_zeta_omega_f1": t(&l.two_zeta_omega_f1),
+                "eq38_omega_sq_zero": t(&l.omega_sq_zero),
+                "eq38_two_zeta_omega_zero": t(&l.two_zeta_omega_zero),
+            });
+        }
+        root
+    }
+
+    /// The text report.
+    pub fn to_text(&self) -> String {
+        let mut o = String::new();
+        let m = &self.model;
+        let p = &self.plant;
+        let paper = |k: &str| m.paper_value(k).map(|v| format!("   [paper: {v}]")).unwrap_or_default();
+        o += &format!("aeroservo report — {}\n", m.name);
+        o += &format!("model: {}\n\n", m.origin);
+        o += "== Open loop (Table 2) ==\n";
+        o += &format!("d(s) = {}{}\n", factors_string(&p.poles, 5), paper("poles"));
+        o += &modes_text(&p.modes, &[paper("zeta_sp"), paper("zeta_f1")]);
+        for tf in &p.transfer_functions {
+            let key = format!("{}/{}", tf.output, tf.input);
+            o += &format!(
+                "{:>20} = {} / d(s){}\n",
+                key,
+                tf.zpk.numerator_string(5),
+                paper(&key)
+            );
+        }
+        let fb: Vec<&str> = m.feedback.iter().map(|&i| m.outputs[i].as_str()).collect();
+        let fo: Vec<&str> = m.followed.iter().map(|&i| m.outputs[i].as_str()).collect();
+        o += &format!(
+            "ψ_G [{}] from [{}] (Eq. 5) = {} {}{}\n",
+            fb.join(", "),
+            m.inputs.join(", "),
+            fmt_num(p.psi_g.gain, 5),
+            factors_string(&p.psi_g.zeros, 5),
+            paper("psi_g")
+        );
+        o += &format!(
+            "transmission zeros [{}] = {}{}\n\n",
+            fo.join(", "),
+            p.zeros_followed.iter().map(|z| cfmt(*z)).collect::<Vec<_>>().join(", "),
+            paper("zeros_followed")
+        );
+        if let Some(c) = &self.classical {
+            let g = &c.gains;
+            o += &format!(
+                "== Classical design (Fig. 7): k22 = {}, kcf = {}, k11 = {}, p = {} ==\n",
+                g.k22, g.kcf, g.k11, g.p
+            );
+            o += &format!(
+                "closed loop d(s) = {}{}\n",
+                factors_string(&c.closed_loop_poles, 5),
+                paper("classical.poles")
+            );
+            o += &modes_text(&c.modes, &[paper("classical.zeta_sp"), paper("classical.zeta_f1")]);
+            o += &tfs_text(&c.closed_loop_tfs, "classical", &paper);
+            o += &robust_text(&c.robustness, &paper("classical.tau_max_s"));
+            o += &analytic_text(&c.analytic, "Eq. 33", &paper("classical.eq33"));
+            o += "\n";
+        }
+        if let Some(mf) = &self.model_following {
+            o += &format!(
+                "== Model-following design: ρ = {}, Q = diag({}, {}), model ωn = {:.4} rad/s ζ = {:.4}, q_ltr = {} ==\n",
+                mf.params.rho, mf.params.q_weights[0], mf.params.q_weights[1], mf.params.model.wn, mf.params.model.zeta, mf.params.ltr_q
+            );
+            o += "state-feedback gain K (u = −K·[x, δ]):\n";
+            for i in 0..mf.k.nrows() {
+                let row: Vec<String> = (0..mf.k.ncols()).map(|j| format!("{:>12.5e}", mf.k[(i, j)])).collect();
+                o += &format!("  [{}]\n", row.join(" "));
+            }
+            o += &format!(
+                "state-feedback poles = {}{}\n",
+                factors_string(&mf.state_feedback_poles, 5),
+                paper("model_following.poles")
+            );
+            o += &modes_text(&mf.modes, &[paper("model_following.zeta_sp"), paper("model_following.zeta_f1")]);
+            o += &tfs_text(&mf.closed_loop_tfs, "model_following", &paper);
+            o += "robustness, state-feedback loop Kx(sI−A)⁻¹B:\n";
+            o += &robust_text(&mf.robustness_state_feedback, &paper("model_following.tau_max_s"));
+            o += &format!(
+                "LTR: observer poles = {}\n",
+                mf.observer_poles.iter().map(|z| cfmt(*z)).collect::<Vec<_>>().join(", ")
+            );
+            o += &format!("compensator K(s) (cancellations at relative tolerance {:e}):\n", mf.params.cancel_tol);
+            for (i, row) in mf.compensator.entries.iter().enumerate() {
+                for (j, z) in row.iter().enumerate() {
+                    o += &format!(
+                        "  K{}{}(s) = {} / {}   ({} pairs cancelled)\n",
+                        i + 1,
+                        j + 1,
+                        z.numerator_string(4),
+                        factors_string(&z.poles, 4),
+                        mf.compensator.cancelled[i][j]
+                    );
+                }
+            }
+            o += &format!(
+                "ψ_K = {} {}{}\n",
+                fmt_num(mf.compensator.psi_k.gain, 4),
+                factors_string(&mf.compensator.psi_k.zeros, 4),
+                paper("model_following.psi_k")
+            );
+            o += "robustness with the LTR compensator K(s)G(s):\n";
+            o += &robust_text(&mf.robustness, "");
+            o += &analytic_text(&mf.analytic, "Eq. 42 (general form)", &paper("model_following.eq42"));
+            o += "\n";
+        }
+        if let Some((l, src)) = &self.literal {
+            o += &format!("== Literal aeroelastic dipole (Eqs. 37–38), from {src} ==\n");
+            let row = |name: &str, t: &crate::core::analytic::LiteralTerm, pk: &str| {
+                format!(
+                    "{name:<28} {:.4} + {:.4} = {:.4}   exact {:.4}{}\n",
+                    t.first, t.second, t.total, t.exact,
+                    m.paper_value(pk).map(|v| format!("   [paper: {v}]")).unwrap_or_default()
+                )
+            };
+            o += &row("(ω²)_f1 (1/s²)", &l.omega_sq_f1, "eq37_omega_sq");
+            o += &row("(2ζω)_f1 (1/s)", &l.two_zeta_omega_f1, "eq37_two_zeta_omega");
+            o += &row("q′/δC zeros ω² (1/s²)", &l.omega_sq_zero, "eq38_omega_sq");
+            o += &row("q′/δC zeros 2ζω (1/s)", &l.two_zeta_omega_zero, "eq38_two_zeta_omega");
+        }
+        o
+    }
+}
+
+fn c2(z: &C64) -> Value {
+    json!([z.re, z.im])
+}
+
+fn cplx_list(v: &[C64]) -> Value {
+    Value::Array(v.iter().map(c2).collect())
+}
+
+fn modes_json(m: &[Mode]) -> Value {
+    Value::Array(m.iter().map(|m| json!({"wn": m.wn, "zeta": m.zeta})).collect())
+}
+
+fn tf_json(t: &ChannelTf) -> Value {
+    json!({
+        "output": t.output, "input": t.input, "gain": t.zpk.gain,
+        "zeros": cplx_list(&t.zpk.zeros), "poles": cplx_list(&t.zpk.poles),
+    })
+}
+
+fn robust_json(r: &Robustness) -> Value {
+    json!({
+        "sigma_min": r.sigma_min_min,
+        "sigma_min_freq_rad_s": r.sigma_min_freq_rad_s,
+        "tau_max_s": r.tau_max_s,
+        "tau_max_freq_rad_s": r.tau_max_freq_rad_s,
+        "nominal_stable": r.nominal_stable,
+    })
+}
+
+fn analytic_json(a: &SigmaApprox) -> Value {
+    json!({
+        "gain": a.form.gain,
+        "zeros": cplx_list(&a.form.zeros),
+        "poles": cplx_list(&a.form.poles),
+        "max_rel_error": a.max_rel_error,
+    })
+}
+
+/// `a ± jb` style for one root.
+pub fn cfmt(z: C64) -> String {
+    if z.im == 0.0 {
+        fmt_num(z.re, 5)
+    } else {
+        format!("{}{}j{}", fmt_num(z.re, 5), if z.im < 0.0 { "−" } else { "+" }, fmt_num(z.im.abs(), 5))
+    }
+}
+
+fn modes_text(m: &[Mode], paper: &[String]) -> String {
+    let names = ["short period", "aeroelastic f1"];
+    m.iter()
+        .enumerate()
+        .map(|(i, md)| {
+            format!(
+                "  mode {:<16} ωn = {:.4} rad/s  ζ = {:.4}{}\n",
+                names.get(i).copied().unwrap_or("other"),
+                md.wn,
+                md.zeta,
+                paper.get(i).cloned().unwrap_or_default()
+            )
+        })
+        .collect()
+}
+
+fn tfs_text(t: &[ChannelTf], prefix: &str, paper: &dyn Fn(&str) -> String) -> String {
+    t.iter()
+        .map(|tf| {
+            format!(
+                "{:>20} = {} / d(s){}\n",
+                format!("{}/δ", tf.output),
+                tf.zpk.numerator_string(5),
+                paper(&format!("{prefix}.{}", tf.output))
+            )
+        })
+        .collect()
+}
+
+fn robust_text(r: &Robustness, paper_tau: &str) -> String {
+    let mut o = format!(
+        "  σ_min[I+(KG)⁻¹] = {:.5} at {:.4} rad/s\n",
+        r.sigma_min_min, r.sigma_min_freq_rad_s
+    );
+    if !r.nominal_stable {
+        o += "  nominal closed loop UNSTABLE: the phase-loss test does not apply\n";
+    } else {
+        match (r.tau_max_s, r.tau_max_freq_rad_s) {
+            (Some(t), Some(w)) => o += &format!("  τ_max = {t:.5} s (binding at {w:.4} rad/s){paper_tau}\n"),
+            _ => o += "  τ_max unbounded (σ_min ≥ 2 at every frequency)\n",
+        }
+    }
+    o
+}
+
+fn analytic_text(a: &SigmaApprox, label: &str, paper: &str) -> String {
+    format!(
+        "  {label}: σ_min ≈ |{}| / {}|{}|   (max rel. error {:.2} % over {}–{} rad/s){paper}\n",
+        factors_string(&a.form.zeros, 4).replace("(s", "(jω"),
+        fmt_num(a.form.gain, 4),
+        factors_string(&a.form.poles, 4).replace("(s", "(jω"),
+        100.0 * a.max_rel_error,
+        a.omega_rad_s.first().copied().unwrap_or(0.0),
+        a.omega_rad_s.last().copied().unwrap_or(0.0),
+    )
+}

@@ -1,0 +1,2 @@
+//! Headless snapshots: egui views rendered offscreen through egui-wgpu into PNG.
+pub mod render;
