@@ -1,9 +1,12 @@
 //! # aeroservo — flight-control law design for flexible aircraft
 //!
-//! (crate map filled in below as modules land)
+//! (crate map: see README)
 #![forbid(unsafe_code)]
 
 pub mod core;
 pub mod gpu;
 pub mod report;
 pub mod snapshot;
+
+#[cfg(not(target_arch = "wasm32"))]
+pub mod cli;

@@ -361,7 +361,8 @@ pub fn lyapunov(f: &DMatrix<f64>, s: &DMatrix<f64>) -> Result<DMatrix<f64>, Ricc
     let s = symmetric_or_err("S", s)?;
     let mut ws = LyapWork::new(n);
     let mut x = DMatrix::zeros(n, n);
-    lyap_solve(f, &s, &mut x, &mut ws)?;
+    lyap_factor(f, &mut ws)?;
+    lyap_apply(&s, &mut x, &mut ws);
     if !all_finite(&x) {
         return Err(RiccatiError::NonFinite {
             what: "Lyapunov solution",
@@ -627,22 +628,23 @@ fn care_cold(p: &Prepared) -> Result<CareSolution, RiccatiError> {
     }
 
     // Newton–Kleinman refinement.
-    let mut work = NkWork::new(n, p.m);
+    let mut work = NkWork::take(n, p.m);
     let rel0 = evaluate(p, &x, &mut work);
-    let (x, work, rel, iters) = if n <= NK_COLD_MAX_N || !(rel0 <= 1e-10) {
+    let (x, rel, iters) = if n <= NK_COLD_MAX_N || !(rel0 <= 1e-10) {
         let x_sign = x.clone();
-        let nk = newton_kleinman(p, x, work, NK_COLD_MAX_ITER);
-        if nk.rel <= rel0 || !rel0.is_finite() {
-            (nk.x, nk.work, nk.rel, nk.iterations)
+        let (x_nk, rel_nk, iters) = newton_kleinman(p, x, &mut work, NK_COLD_MAX_ITER);
+        if rel_nk <= rel0 || !rel0.is_finite() {
+            (x_nk, rel_nk, iters)
         } else {
-            let mut work = nk.work;
             let rel = evaluate(p, &x_sign, &mut work);
-            (x_sign, work, rel, 0)
+            (x_sign, rel, 0)
         }
     } else {
-        (x, work, rel0, 0)
+        (x, rel0, 0)
     };
-    match finalize(p, x, &work, rel, "Newton–Kleinman refinement", iters) {
+    let result = finalize(p, x, &mut work, rel, "Newton–Kleinman refinement", iters);
+    work.give_back();
+    match result {
         Err(e @ RiccatiError::ClosedLoopNotHurwitz { .. }) => {
             Err(diagnose_hamiltonian(&h).unwrap_or(e))
         }
@@ -746,19 +748,27 @@ fn care_warm_prepared(
     if all_finite(x0) {
         let mut x = x0.clone();
         symmetrize(&mut x);
-        let work = NkWork::new(p.n, p.m);
-        let nk = newton_kleinman(p, x, work, NK_WARM_MAX_ITER);
-        if nk.rel <= ACCEPT_RESIDUAL {
-            if let Ok(sol) = finalize(p, nk.x, &nk.work, nk.rel, "Newton–Kleinman", nk.iterations) {
-                return Ok(sol);
-            }
+        let mut work = NkWork::take(p.n, p.m);
+        let (x, rel, iterations) = newton_kleinman(p, x, &mut work, NK_WARM_MAX_ITER);
+        let result = if rel <= ACCEPT_RESIDUAL {
+            finalize(p, x, &mut work, rel, "Newton–Kleinman", iterations).ok()
+        } else {
+            None
+        };
+        work.give_back();
+        if let Some(sol) = result {
+            return Ok(sol);
         }
     }
     care_cold(p)
 }
 
-/// Work space of one Newton–Kleinman run (allocated once per solve).
+/// Work space of the Newton–Kleinman iteration and the final checks. One
+/// per thread is cached (see [`NkWork::take`]), so a warm solve allocates
+/// only its outputs.
 struct NkWork {
+    n: usize,
+    m: usize,
     /// `K̄ = R⁻¹BᵀX` (`m×n`).
     kbar: DMatrix<f64>,
     /// `B K̄ = G X`.
@@ -774,11 +784,33 @@ struct NkWork {
     /// Best iterate so far (when it is not the current one).
     best: DMatrix<f64>,
     lyap: LyapWork,
+    eig: EigWork,
+}
+
+thread_local! {
+    static NK_WORK_CACHE: std::cell::Cell<Option<NkWork>> = const { std::cell::Cell::new(None) };
 }
 
 impl NkWork {
+    /// The cached work space of this thread if it has the right size, else a new one.
+    fn take(n: usize, m: usize) -> Self {
+        NK_WORK_CACHE
+            .try_with(|c| c.take())
+            .ok()
+            .flatten()
+            .filter(|w| w.n == n && w.m == m)
+            .unwrap_or_else(|| NkWork::new(n, m))
+    }
+
+    /// Returns the work space to this thread's cache.
+    fn give_back(self) {
+        let _ = NK_WORK_CACHE.try_with(|c| c.set(Some(self)));
+    }
+
     fn new(n: usize, m: usize) -> Self {
         NkWork {
+            n,
+            m,
             kbar: DMatrix::zeros(m, n),
             bk: DMatrix::zeros(n, n),
             f: DMatrix::zeros(n, n),
@@ -787,15 +819,9 @@ impl NkWork {
             delta: DMatrix::zeros(n, n),
             best: DMatrix::zeros(n, n),
             lyap: LyapWork::new(n),
+            eig: EigWork::new(n),
         }
     }
-}
-
-struct NkResult {
-    x: DMatrix<f64>,
-    work: NkWork,
-    rel: f64,
-    iterations: usize,
 }
 
 /// Evaluates gain, closed loop and residual at `x`; returns the relative
@@ -824,16 +850,30 @@ fn evaluate(p: &Prepared, x: &DMatrix<f64>, w: &mut NkWork) -> f64 {
     }
 }
 
-fn newton_kleinman(p: &Prepared, mut x: DMatrix<f64>, mut w: NkWork, max_iter: usize) -> NkResult {
+/// Newton–Kleinman in correction form from `x`; returns the best iterate,
+/// its relative residual and the number of steps. On return `w` holds the
+/// evaluation at the returned iterate.
+///
+/// The LU factorisation of the Lyapunov operator is reused (chord step) as
+/// long as each step still reduces the residual by 100×; near the solution
+/// this saves most factorisations without losing the fast convergence.
+fn newton_kleinman(
+    p: &Prepared,
+    mut x: DMatrix<f64>,
+    w: &mut NkWork,
+    max_iter: usize,
+) -> (DMatrix<f64>, f64, usize) {
     let stop = (8.0 * p.n as f64 * f64::EPSILON).max(1e-15);
-    let mut rel = evaluate(p, &x, &mut w);
+    let mut rel = evaluate(p, &x, w);
     let mut best_rel = rel;
     let mut best_iter = 0;
     let mut iterations = 0;
+    let mut refactor = true;
     while rel > stop && iterations < max_iter && rel.is_finite() {
-        if lyap_solve(&w.f, &w.res, &mut w.delta, &mut w.lyap).is_err() {
+        if refactor && lyap_factor(&w.f, &mut w.lyap).is_err() {
             break;
         }
+        lyap_apply(&w.res, &mut w.delta, &mut w.lyap);
         if iterations == best_iter {
             // x is the best iterate so far: keep it before stepping.
             w.best.copy_from(&x);
@@ -841,8 +881,9 @@ fn newton_kleinman(p: &Prepared, mut x: DMatrix<f64>, mut w: NkWork, max_iter: u
         x += &w.delta;
         symmetrize(&mut x);
         iterations += 1;
-        let new_rel = evaluate(p, &x, &mut w);
+        let new_rel = evaluate(p, &x, w);
         let stalled = !(new_rel <= 0.25 * rel);
+        refactor = !(new_rel <= 1e-2 * rel);
         rel = new_rel;
         if rel < best_rel {
             best_rel = rel;
@@ -855,21 +896,16 @@ fn newton_kleinman(p: &Prepared, mut x: DMatrix<f64>, mut w: NkWork, max_iter: u
     if best_iter != iterations {
         // The last iterate is not the best one (rounding floor or divergence).
         x.copy_from(&w.best);
-        rel = evaluate(p, &x, &mut w);
+        rel = evaluate(p, &x, w);
     }
-    NkResult {
-        x,
-        work: w,
-        rel,
-        iterations,
-    }
+    (x, rel, iterations)
 }
 
 /// Final checks and assembly of the solution. `w` must hold the evaluation at `x`.
 fn finalize(
     p: &Prepared,
     x: DMatrix<f64>,
-    w: &NkWork,
+    w: &mut NkWork,
     rel: f64,
     method: &'static str,
     iterations: usize,
@@ -877,14 +913,9 @@ fn finalize(
     if !all_finite(&x) || !rel.is_finite() {
         return Err(RiccatiError::NonFinite { what: "solution X" });
     }
-    let poles = eigenvalues(&w.f)?;
-    if let Some(&worst) = poles.last() {
-        // Sorted by real part: the last one is the rightmost.
-        let rightmost = poles
-            .iter()
-            .copied()
-            .max_by(|a, b| a.re.total_cmp(&b.re))
-            .unwrap_or(worst);
+    let poles = eigenvalues_with(&w.f, &mut w.eig)?;
+    // Sorted by real part: the last pole is the rightmost.
+    if let Some(&rightmost) = poles.last() {
         if !(rightmost.re < 0.0) {
             return Err(RiccatiError::ClosedLoopNotHurwitz { pole: rightmost });
         }
@@ -962,13 +993,8 @@ fn packed(i: usize, j: usize) -> usize {
     j * (j + 1) / 2 + i
 }
 
-/// `FᵀX + XF + S = 0`; reads the upper triangle of `s`, writes the full `x`.
-fn lyap_solve(
-    f: &DMatrix<f64>,
-    s: &DMatrix<f64>,
-    x: &mut DMatrix<f64>,
-    ws: &mut LyapWork,
-) -> Result<(), RiccatiError> {
+/// Builds and LU-factors the operator `X ↦ FᵀX + XF` on symmetric `X`.
+fn lyap_factor(f: &DMatrix<f64>, ws: &mut LyapWork) -> Result<(), RiccatiError> {
     let n = f.nrows();
     let nu = n * (n + 1) / 2;
     let mat = &mut ws.m;
@@ -982,7 +1008,6 @@ fn lyap_solve(
                 r[packed(k, j)] += f[(k, i)];
                 r[packed(i, k)] += f[(k, j)];
             }
-            ws.rhs[row] = -s[(i, j)];
         }
     }
     let maxabs = mat.iter().fold(0.0_f64, |acc, v| acc.max(v.abs()));
@@ -1000,7 +1025,20 @@ fn lyap_solve(
     if rel_pivot <= nu as f64 * f64::EPSILON {
         return Err(RiccatiError::LyapunovSingular { pivot: rel_pivot });
     }
-    lu_solve(mat, nu, &ws.piv, &mut ws.rhs);
+    Ok(())
+}
+
+/// Solves `FᵀX + XF + S = 0` with the factorisation from [`lyap_factor`];
+/// reads the upper triangle of `s`, writes the full `x`.
+fn lyap_apply(s: &DMatrix<f64>, x: &mut DMatrix<f64>, ws: &mut LyapWork) {
+    let n = s.nrows();
+    let nu = n * (n + 1) / 2;
+    for j in 0..n {
+        for i in 0..=j {
+            ws.rhs[packed(i, j)] = -s[(i, j)];
+        }
+    }
+    lu_solve(&ws.m, nu, &ws.piv, &mut ws.rhs);
     for j in 0..n {
         for i in 0..=j {
             let v = ws.rhs[packed(i, j)];
@@ -1008,7 +1046,6 @@ fn lyap_solve(
             x[(j, i)] = v;
         }
     }
-    Ok(())
 }
 
 // ---------------------------------------------------------------------------
@@ -1094,11 +1131,35 @@ fn lu_solve(a: &[f64], dim: usize, piv: &[usize], b: &mut [f64]) {
 // Eigenvalues: balance + Hessenberg + Francis double-shift QR
 // ---------------------------------------------------------------------------
 
+/// Buffers of [`eigenvalues_with`].
+struct EigWork {
+    a: Vec<f64>,
+    wr: Vec<f64>,
+    wi: Vec<f64>,
+}
+
+impl EigWork {
+    fn new(n: usize) -> Self {
+        EigWork {
+            a: vec![0.0; n * n],
+            wr: vec![0.0; n],
+            wi: vec![0.0; n],
+        }
+    }
+}
+
 /// Eigenvalues of a real square matrix, sorted by real part, then imaginary part.
 fn eigenvalues(mat: &DMatrix<f64>) -> Result<Vec<Complex64>, RiccatiError> {
+    eigenvalues_with(mat, &mut EigWork::new(mat.nrows()))
+}
+
+fn eigenvalues_with(mat: &DMatrix<f64>, ws: &mut EigWork) -> Result<Vec<Complex64>, RiccatiError> {
     let n = mat.nrows();
+    if ws.a.len() != n * n {
+        *ws = EigWork::new(n);
+    }
+    let EigWork { a, wr, wi } = ws;
     // Row-major copy.
-    let mut a = vec![0.0; n * n];
     for i in 0..n {
         for j in 0..n {
             a[i * n + j] = mat[(i, j)];
@@ -1109,18 +1170,16 @@ fn eigenvalues(mat: &DMatrix<f64>) -> Result<Vec<Complex64>, RiccatiError> {
             what: "matrix for eigenvalues",
         });
     }
-    balance(&mut a, n);
-    hessenberg(&mut a, n);
-    let mut wr = vec![0.0; n];
-    let mut wi = vec![0.0; n];
-    hqr(&mut a, n, &mut wr, &mut wi).map_err(|iterations| RiccatiError::NotConverged {
+    balance(a, n);
+    hessenberg(a, n);
+    hqr(a, n, wr, wi).map_err(|iterations| RiccatiError::NotConverged {
         method: "Hessenberg QR (eigenvalues)",
         iterations,
         residual: f64::NAN,
     })?;
     let mut out: Vec<Complex64> = wr
         .iter()
-        .zip(&wi)
+        .zip(wi.iter())
         .map(|(&re, &im)| Complex64::new(re, im))
         .collect();
     out.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
@@ -1302,9 +1361,10 @@ fn hqr(a: &mut [f64], n: usize, wr: &mut [f64], wi: &mut [f64]) -> Result<(), us
                 r = a[ix(m + 2, m + 1)];
                 let s = p.abs() + q.abs() + r.abs();
                 if s != 0.0 {
-                    p /= s;
-                    q /= s;
-                    r /= s;
+                    let inv = 1.0 / s;
+                    p *= inv;
+                    q *= inv;
+                    r *= inv;
                 }
                 if m == l {
                     break;
@@ -1330,9 +1390,10 @@ fn hqr(a: &mut [f64], n: usize, wr: &mut [f64], wi: &mut [f64]) -> Result<(), us
                     r = if k != e - 1 { a[ix(k + 2, k - 1)] } else { 0.0 };
                     x = p.abs() + q.abs() + r.abs();
                     if x != 0.0 {
-                        p /= x;
-                        q /= x;
-                        r /= x;
+                        let inv = 1.0 / x;
+                        p *= inv;
+                        q *= inv;
+                        r *= inv;
                     }
                 }
                 let s = (p * p + q * q + r * r).sqrt().copysign(p);
@@ -1345,11 +1406,13 @@ fn hqr(a: &mut [f64], n: usize, wr: &mut [f64], wi: &mut [f64]) -> Result<(), us
                         a[ix(k, k - 1)] = -s * x;
                     }
                     p += s;
-                    x = p / s;
-                    y = q / s;
-                    let z = r / s;
-                    q /= p;
-                    r /= p;
+                    let inv_s = 1.0 / s;
+                    x = p * inv_s;
+                    y = q * inv_s;
+                    let z = r * inv_s;
+                    let inv_p = 1.0 / p;
+                    q *= inv_p;
+                    r *= inv_p;
                     for j in k..=e {
                         let mut pp = a[ix(k, j)] + q * a[ix(k + 1, j)];
                         if k != e - 1 {
