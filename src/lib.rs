@@ -3,6 +3,7 @@
 //! (crate map: see README)
 #![forbid(unsafe_code)]
 
+pub mod app;
 pub mod core;
 pub mod gpu;
 pub mod report;

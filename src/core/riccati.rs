@@ -1112,19 +1112,39 @@ fn lu_factor_impl(
 }
 
 fn lu_solve(a: &[f64], dim: usize, piv: &[usize], b: &mut [f64]) {
-    for k in 0..dim {
-        b.swap(k, piv[k]);
+    for (k, &p) in piv.iter().enumerate().take(dim) {
+        b.swap(k, p);
     }
     for i in 1..dim {
-        let row = &a[i * dim..i * dim + i];
-        let s: f64 = row.iter().zip(&b[..i]).map(|(l, x)| l * x).sum();
+        let s = dot(&a[i * dim..i * dim + i], &b[..i]);
         b[i] -= s;
     }
     for i in (0..dim).rev() {
         let row = &a[i * dim..(i + 1) * dim];
-        let s: f64 = row[i + 1..].iter().zip(&b[i + 1..]).map(|(u, x)| u * x).sum();
+        let s = dot(&row[i + 1..], &b[i + 1..]);
         b[i] = (b[i] - s) / row[i];
     }
+}
+
+/// Dot product with four independent accumulators (breaks the add latency chain).
+#[inline]
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let xc = x.chunks_exact(4);
+    let yc = y.chunks_exact(4);
+    let tail: f64 = xc
+        .remainder()
+        .iter()
+        .zip(yc.remainder())
+        .map(|(a, b)| a * b)
+        .sum();
+    for (a, b) in xc.zip(yc) {
+        acc[0] += a[0] * b[0];
+        acc[1] += a[1] * b[1];
+        acc[2] += a[2] * b[2];
+        acc[3] += a[3] * b[3];
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 // ---------------------------------------------------------------------------
