@@ -12,8 +12,10 @@ fn label_and_slider_snapshot() {
         .wgpu()
         .build_ui_state(
             |ui, gain: &mut f64| {
-                ui.label("Pitch-rate gain");
-                ui.add(egui::Slider::new(gain, 0.0..=10.0).text("Kq"));
+                egui::CentralPanel::default().show(ui, |ui| {
+                    ui.label("Pitch-rate gain");
+                    ui.add(egui::Slider::new(gain, 0.0..=10.0).text("Kq"));
+                });
             },
             2.0,
         );

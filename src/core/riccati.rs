@@ -825,24 +825,76 @@ impl NkWork {
 }
 
 /// Evaluates gain, closed loop and residual at `x`; returns the relative
-/// residual (NaN/inf if something overflowed).
+/// residual (NaN/inf if something overflowed). Plain column-major loops:
+/// for the small matrices of interest they beat generic `gemm` calls.
 fn evaluate(p: &Prepared, x: &DMatrix<f64>, w: &mut NkWork) -> f64 {
-    w.kbar.gemm(1.0, &p.rinv_bt, x, 0.0);
-    w.bk.gemm(1.0, p.b, &w.kbar, 0.0);
-    w.f.copy_from(&*p.abar);
-    w.f -= &w.bk;
-    w.atx.gemm_tr(1.0, &*p.abar, x, 0.0);
-    w.res.gemm(-1.0, x, &w.bk, 0.0);
-    let xgx = w.res.norm();
-    let atx = w.atx.norm();
-    let n = p.n;
-    for j in 0..n {
-        for i in 0..n {
-            w.res[(i, j)] += w.atx[(i, j)] + w.atx[(j, i)] + p.qbar[(i, j)];
+    let (n, m) = (p.n, p.m);
+    let xs = x.as_slice();
+    let abar = p.abar.as_slice();
+    // K̄ = R⁻¹Bᵀ X  (m×n)
+    let rb = p.rinv_bt.as_slice();
+    let kb = w.kbar.as_mut_slice();
+    for (kcol, xcol) in kb.chunks_exact_mut(m).zip(xs.chunks_exact(n)) {
+        kcol.fill(0.0);
+        for (rcol, &xkj) in rb.chunks_exact(m).zip(xcol) {
+            for (kv, &rv) in kcol.iter_mut().zip(rcol) {
+                *kv += rv * xkj;
+            }
         }
     }
-    let denom = p.qbar_norm + 2.0 * atx + xgx;
-    let rn = w.res.norm();
+    // BK̄ = GX (n×n) and F = Ā − GX
+    let b = p.b.as_slice();
+    let bk = w.bk.as_mut_slice();
+    let f = w.f.as_mut_slice();
+    for j in 0..n {
+        let col = &mut bk[j * n..(j + 1) * n];
+        col.fill(0.0);
+        for (bcol, &kv) in b.chunks_exact(n).zip(&kb[j * m..(j + 1) * m]) {
+            for (c, &bv) in col.iter_mut().zip(bcol) {
+                *c += bv * kv;
+            }
+        }
+        for ((fv, &av), &gv) in f[j * n..(j + 1) * n]
+            .iter_mut()
+            .zip(&abar[j * n..(j + 1) * n])
+            .zip(col.iter())
+        {
+            *fv = av - gv;
+        }
+    }
+    // ĀᵀX: entry (i, j) is the dot product of columns i of Ā and j of X.
+    let atx = w.atx.as_mut_slice();
+    let mut atx_sq = 0.0;
+    for j in 0..n {
+        let xcol = &xs[j * n..(j + 1) * n];
+        for i in 0..n {
+            let v = dot(&abar[i * n..(i + 1) * n], xcol);
+            atx[i + j * n] = v;
+            atx_sq += v * v;
+        }
+    }
+    // ℛ = ĀᵀX + XĀ − X(GX) + Q̄
+    let res = w.res.as_mut_slice();
+    let q = p.qbar.as_slice();
+    let mut xgx_sq = 0.0;
+    let mut res_sq = 0.0;
+    for j in 0..n {
+        let col = &mut res[j * n..(j + 1) * n];
+        col.fill(0.0);
+        for (xcol, &g) in xs.chunks_exact(n).zip(&bk[j * n..(j + 1) * n]) {
+            for (c, &xv) in col.iter_mut().zip(xcol) {
+                *c += xv * g;
+            }
+        }
+        for (i, c) in col.iter_mut().enumerate() {
+            xgx_sq += *c * *c;
+            let v = atx[i + j * n] + atx[j + i * n] + q[i + j * n] - *c;
+            res_sq += v * v;
+            *c = v;
+        }
+    }
+    let denom = p.qbar_norm + 2.0 * atx_sq.sqrt() + xgx_sq.sqrt();
+    let rn = res_sq.sqrt();
     if denom > 0.0 {
         rn / denom
     } else {
