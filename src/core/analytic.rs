@@ -141,10 +141,19 @@ pub fn sigma_approximation(
     }
     let p = p.trim_relative(1e-14);
     if p.is_zero() {
-        return Err(numerical(
-            "Eq. 30 spectral factor",
-            "Σ|n_ij|² vanishes identically",
-        ));
+        // A zero loop (K = 0): σ_min = ∞ exactly, and so is the approximation.
+        return Ok(SigmaApprox {
+            n,
+            phi_cl: Poly::from_roots(1.0, closed_loop_poles),
+            form: Zpk {
+                gain: 0.0,
+                zeros: closed_loop_poles.to_vec(),
+                poles: Vec::new(),
+            },
+            omega_rad_s: omega_rad_s.to_vec(),
+            approx: vec![f64::INFINITY; omega_rad_s.len()],
+            max_rel_error: 0.0,
+        });
     }
     let roots = p.roots()?;
     let mut stable: Vec<C64> = roots.iter().copied().filter(|r| r.re < 0.0).collect();

@@ -100,9 +100,11 @@ impl PlantAnalysis {
                     .collect()
             })
             .collect();
-        let psi_g = g.zero_polynomial()?;
+        // A plant that is not of full normal rank has ψ ≡ 0 (and no isolated zeros); the
+        // syntheses that need more say so themselves.
+        let psi_g = g.zero_polynomial().unwrap_or_default();
         let zeros_feedback = psi_g.zeros.clone();
-        let zeros_followed = model.followed_plant().zeros()?;
+        let zeros_followed = model.followed_plant().zeros().unwrap_or_default();
         Ok(PlantAnalysis {
             modes: modes(&poles),
             sys,

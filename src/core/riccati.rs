@@ -38,8 +38,16 @@
 //!   IEEE TAC 13) in correction form: with `F_k = Ā − G X_k` and the residual
 //!   `ℛ(X_k)`, solve the Lyapunov equation `F_kᵀΔ + ΔF_k + ℛ(X_k) = 0` and set
 //!   `X_{k+1} = X_k + Δ`. From a stabilizing start it converges monotonically
-//!   and quadratically. The cold solve runs it after the sign function (it
-//!   typically drives the residual from ~1e-10 to ~1e-16 in 1–2 steps).
+//!   and quadratically. The LU factorisation of the Lyapunov operator is
+//!   reused for the next step (a chord step) as long as each step still
+//!   reduces the residual 100-fold, which near the solution saves most
+//!   factorisations. The iteration stops at a relative residual of
+//!   `max(8nε, 1e-15)` or at the rounding floor (no 4× progress once below
+//!   1e-11), returns the best iterate seen, and takes at most 12 steps (warm)
+//!   or 8 (refinement). The cold solve runs it after the sign function, whose
+//!   solution usually already has a residual of 1e-15…1e-17 (otherwise 1–2
+//!   steps from ~1e-11). Work space is cached per thread, so a warm solve
+//!   allocates little more than its outputs.
 //! * **Lyapunov equations ([`lyapunov`])**: `FᵀX + XF + S = 0` is solved as a
 //!   dense linear system in the `n(n+1)/2` unknowns of the upper triangle of
 //!   the symmetric `X` (Kronecker form restricted to symmetric matrices) with
@@ -72,13 +80,25 @@
 //!
 //! # Performance (measured)
 //!
-//! On the development machine (release build, x86-64), for a random 5-state,
+//! Throwaway `std::time::Instant` loop (best of 20–50 batches of 100 solves),
+//! release build, on a 2-vCPU Xeon VM at 2.6 GHz that was shared with other
+//! builds (load 2–3, so expect less on an idle desktop), random 5-state,
 //! 2-input LQR problem:
-//! * [`care`] (sign function + refinement): about 25 µs;
-//! * [`care_warm`] with the solution of a neighbouring point of a `ρ` sweep
-//!   (`R = ρ·R₀`, 100 log-spaced `ρ` over two decades, each solve warm-started
-//!   from the previous one): about 3 µs per solve, including the pole
-//!   computation and all checks.
+//!
+//! | call | µs per solve |
+//! |---|---|
+//! | [`care`] (sign function + checks) | ≈ 21 |
+//! | [`care_warm`] from the exact solution (1 residual + checks) | ≈ 2.5 |
+//! | [`care_warm`] from the previous UI update's solution (`A` moved by 1e-3) | ≈ 5.5 |
+//! | [`care_warm`] chained along 100 `ρ` over 2 decades | ≈ 6.5 |
+//! | [`care_warm`] chained along the UI's `ρ` locus (`R₀ + ρI`, 1e4 → 1e-3, 100 points, cross term) | ≈ 9 |
+//!
+//! Cost items for `n = 5`, `m = 2`: poles of `A − BK` ≈ 1.6 µs, one residual
+//! evaluation ≈ 0.25 µs, one Lyapunov factorisation (15 unknowns) ≈ 0.8 µs,
+//! one chord solve ≈ 0.2 µs. A caller sweeping a parameter can save about a
+//! quarter of the iterations by passing the linear extrapolation
+//! `2X_k − X_{k−1}` instead of `X_k` as the guess (the guess need not be exact
+//! or even stabilizing; a bad one only costs a fallback to [`care`]).
 //!
 //! Everything returns typed [`RiccatiError`]s; no input makes these functions
 //! panic.
@@ -543,6 +563,8 @@ fn kalman_dual(
     }
     check_shape("W", w, n, n)?;
     check_shape("V", v, c.nrows(), c.nrows())?;
+    check_finite("A", a)?;
+    check_finite("C", c)?;
     Ok((a.transpose(), c.transpose()))
 }
 
@@ -609,7 +631,7 @@ fn care_cold(p: &Prepared) -> Result<CareSolution, RiccatiError> {
     let smax = sv.iter().copied().fold(0.0_f64, f64::max);
     let smin = sv.iter().copied().fold(f64::INFINITY, f64::min);
     let rcond = if smax > 0.0 { smin / smax } else { 0.0 };
-    if !(rcond > GRAPH_RCOND) {
+    if rcond.is_nan() || rcond <= GRAPH_RCOND {
         return Err(diagnose_hamiltonian(&h).unwrap_or(RiccatiError::NotStabilizable { rcond }));
     }
     let mut x = svd
@@ -630,7 +652,7 @@ fn care_cold(p: &Prepared) -> Result<CareSolution, RiccatiError> {
     // Newton–Kleinman refinement.
     let mut work = NkWork::take(n, p.m);
     let rel0 = evaluate(p, &x, &mut work);
-    let (x, rel, iters) = if n <= NK_COLD_MAX_N || !(rel0 <= 1e-10) {
+    let (x, rel, iters) = if n <= NK_COLD_MAX_N || rel0.is_nan() || rel0 > 1e-10 {
         let x_sign = x.clone();
         let (x_nk, rel_nk, iters) = newton_kleinman(p, x, &mut work, NK_COLD_MAX_ITER);
         if rel_nk <= rel0 || !rel0.is_finite() {
@@ -645,9 +667,11 @@ fn care_cold(p: &Prepared) -> Result<CareSolution, RiccatiError> {
     let result = finalize(p, x, &mut work, rel, "Newton–Kleinman refinement", iters);
     work.give_back();
     match result {
-        Err(e @ RiccatiError::ClosedLoopNotHurwitz { .. }) => {
-            Err(diagnose_hamiltonian(&h).unwrap_or(e))
-        }
+        Err(
+            e @ (RiccatiError::ClosedLoopNotHurwitz { .. }
+            | RiccatiError::NotConverged { .. }
+            | RiccatiError::NotPositiveSemidefinite { .. }),
+        ) => Err(diagnose_hamiltonian(&h).unwrap_or(e)),
         other => other,
     }
 }
@@ -664,8 +688,8 @@ fn matrix_sign(h: &DMatrix<f64>) -> Result<DMatrix<f64>, RiccatiError> {
     let mut prev_step = f64::INFINITY;
     let mut step = f64::NAN;
     for it in 0..SIGN_MAX_ITER {
-        // The LU routine works on row-major data; fed column-major Z it
-        // factors Zᵀ, and solving Zᵀ y = e_j gives row j of Z⁻¹ ...
+        // The LU routine works on row-major data, so fed the column-major
+        // storage of Z it factors Zᵀ; y = Z⁻ᵀ e_j is then row j of Z⁻¹.
         lu.copy_from_slice(z.as_slice());
         let logdet = lu_factor(&mut lu, dim, &mut piv).map_err(|_| RiccatiError::NotConverged {
             method: "matrix sign function (singular iterate)",
@@ -676,7 +700,6 @@ fn matrix_sign(h: &DMatrix<f64>) -> Result<DMatrix<f64>, RiccatiError> {
             col.iter_mut().for_each(|c| *c = 0.0);
             col[j] = 1.0;
             lu_solve(&lu, dim, &piv, &mut col);
-            // ... i.e. column j of (Z⁻¹)ᵀ stored column-major = row j of Z⁻¹.
             for (i, &c) in col.iter().enumerate() {
                 zinv[(j, i)] = c;
             }
@@ -825,76 +848,24 @@ impl NkWork {
 }
 
 /// Evaluates gain, closed loop and residual at `x`; returns the relative
-/// residual (NaN/inf if something overflowed). Plain column-major loops:
-/// for the small matrices of interest they beat generic `gemm` calls.
+/// residual (NaN/inf if something overflowed).
 fn evaluate(p: &Prepared, x: &DMatrix<f64>, w: &mut NkWork) -> f64 {
-    let (n, m) = (p.n, p.m);
-    let xs = x.as_slice();
-    let abar = p.abar.as_slice();
-    // K̄ = R⁻¹Bᵀ X  (m×n)
-    let rb = p.rinv_bt.as_slice();
-    let kb = w.kbar.as_mut_slice();
-    for (kcol, xcol) in kb.chunks_exact_mut(m).zip(xs.chunks_exact(n)) {
-        kcol.fill(0.0);
-        for (rcol, &xkj) in rb.chunks_exact(m).zip(xcol) {
-            for (kv, &rv) in kcol.iter_mut().zip(rcol) {
-                *kv += rv * xkj;
-            }
-        }
-    }
-    // BK̄ = GX (n×n) and F = Ā − GX
-    let b = p.b.as_slice();
-    let bk = w.bk.as_mut_slice();
-    let f = w.f.as_mut_slice();
+    w.kbar.gemm(1.0, &p.rinv_bt, x, 0.0);
+    w.bk.gemm(1.0, p.b, &w.kbar, 0.0);
+    w.f.copy_from(&*p.abar);
+    w.f -= &w.bk;
+    w.atx.gemm_tr(1.0, &*p.abar, x, 0.0);
+    w.res.gemm(-1.0, x, &w.bk, 0.0);
+    let xgx = w.res.norm();
+    let atx = w.atx.norm();
+    let n = p.n;
     for j in 0..n {
-        let col = &mut bk[j * n..(j + 1) * n];
-        col.fill(0.0);
-        for (bcol, &kv) in b.chunks_exact(n).zip(&kb[j * m..(j + 1) * m]) {
-            for (c, &bv) in col.iter_mut().zip(bcol) {
-                *c += bv * kv;
-            }
-        }
-        for ((fv, &av), &gv) in f[j * n..(j + 1) * n]
-            .iter_mut()
-            .zip(&abar[j * n..(j + 1) * n])
-            .zip(col.iter())
-        {
-            *fv = av - gv;
-        }
-    }
-    // ĀᵀX: entry (i, j) is the dot product of columns i of Ā and j of X.
-    let atx = w.atx.as_mut_slice();
-    let mut atx_sq = 0.0;
-    for j in 0..n {
-        let xcol = &xs[j * n..(j + 1) * n];
         for i in 0..n {
-            let v = dot(&abar[i * n..(i + 1) * n], xcol);
-            atx[i + j * n] = v;
-            atx_sq += v * v;
+            w.res[(i, j)] += w.atx[(i, j)] + w.atx[(j, i)] + p.qbar[(i, j)];
         }
     }
-    // ℛ = ĀᵀX + XĀ − X(GX) + Q̄
-    let res = w.res.as_mut_slice();
-    let q = p.qbar.as_slice();
-    let mut xgx_sq = 0.0;
-    let mut res_sq = 0.0;
-    for j in 0..n {
-        let col = &mut res[j * n..(j + 1) * n];
-        col.fill(0.0);
-        for (xcol, &g) in xs.chunks_exact(n).zip(&bk[j * n..(j + 1) * n]) {
-            for (c, &xv) in col.iter_mut().zip(xcol) {
-                *c += xv * g;
-            }
-        }
-        for (i, c) in col.iter_mut().enumerate() {
-            xgx_sq += *c * *c;
-            let v = atx[i + j * n] + atx[j + i * n] + q[i + j * n] - *c;
-            res_sq += v * v;
-            *c = v;
-        }
-    }
-    let denom = p.qbar_norm + 2.0 * atx_sq.sqrt() + xgx_sq.sqrt();
-    let rn = res_sq.sqrt();
+    let denom = p.qbar_norm + 2.0 * atx + xgx;
+    let rn = w.res.norm();
     if denom > 0.0 {
         rn / denom
     } else {
@@ -934,8 +905,8 @@ fn newton_kleinman(
         symmetrize(&mut x);
         iterations += 1;
         let new_rel = evaluate(p, &x, w);
-        let stalled = !(new_rel <= 0.25 * rel);
-        refactor = !(new_rel <= 1e-2 * rel);
+        let stalled = new_rel.is_nan() || new_rel > 0.25 * rel;
+        refactor = new_rel.is_nan() || new_rel > 1e-2 * rel;
         rel = new_rel;
         if rel < best_rel {
             best_rel = rel;
@@ -968,7 +939,7 @@ fn finalize(
     let poles = eigenvalues_with(&w.f, &mut w.eig)?;
     // Sorted by real part: the last pole is the rightmost.
     if let Some(&rightmost) = poles.last() {
-        if !(rightmost.re < 0.0) {
+        if rightmost.re.is_nan() || rightmost.re >= 0.0 {
             return Err(RiccatiError::ClosedLoopNotHurwitz { pole: rightmost });
         }
     }
@@ -1104,8 +1075,9 @@ fn lyap_apply(s: &DMatrix<f64>, x: &mut DMatrix<f64>, ws: &mut LyapWork) {
 // Dense LU with partial pivoting (row-major)
 // ---------------------------------------------------------------------------
 
-/// Factors `a` in place (`PA = LU`, unit `L` below the diagonal); `piv[k]` is
-/// the row swapped with row `k` at step `k`. Returns `log|det a|`; `Err` if a
+/// Factors `a` in place (`PA = LU`, unit `L` below the diagonal, `1/u_kk` on
+/// the diagonal, `U` above it); `piv[k]` is the row swapped with row `k` at
+/// step `k`. Returns `log|det a|`; `Err` if a
 /// pivot is exactly zero or not finite.
 fn lu_factor(a: &mut [f64], dim: usize, piv: &mut [usize]) -> Result<f64, ()> {
     let mut logdet = 0.0;
@@ -1137,7 +1109,7 @@ fn lu_factor_impl(
             }
         }
         piv[k] = p;
-        if !(best > 0.0) || !best.is_finite() {
+        if best == 0.0 || !best.is_finite() {
             return Err(());
         }
         if p != k {
@@ -1159,44 +1131,38 @@ fn lu_factor_impl(
                 }
             }
         }
+        // Keep the reciprocal pivot: the solves multiply instead of divide.
+        a[k * dim + k] = inv;
     }
     Ok(())
 }
 
+/// Solves `A y = b` in place with the factors of [`lu_factor`]. Column-
+/// oriented substitution (independent updates instead of a dependent
+/// dot-product chain).
 fn lu_solve(a: &[f64], dim: usize, piv: &[usize], b: &mut [f64]) {
     for (k, &p) in piv.iter().enumerate().take(dim) {
         b.swap(k, p);
     }
-    for i in 1..dim {
-        let s = dot(&a[i * dim..i * dim + i], &b[..i]);
-        b[i] -= s;
+    for k in 0..dim.saturating_sub(1) {
+        let bk = b[k];
+        if bk != 0.0 {
+            let col = a[(k + 1) * dim + k..].iter().step_by(dim);
+            for (bi, &l) in b[k + 1..dim].iter_mut().zip(col) {
+                *bi -= l * bk;
+            }
+        }
     }
-    for i in (0..dim).rev() {
-        let row = &a[i * dim..(i + 1) * dim];
-        let s = dot(&row[i + 1..], &b[i + 1..]);
-        b[i] = (b[i] - s) / row[i];
+    for k in (0..dim).rev() {
+        let bk = b[k] * a[k * dim + k];
+        b[k] = bk;
+        if bk != 0.0 {
+            let col = a[k..].iter().step_by(dim);
+            for (bi, &u) in b[..k].iter_mut().zip(col) {
+                *bi -= u * bk;
+            }
+        }
     }
-}
-
-/// Dot product with four independent accumulators (breaks the add latency chain).
-#[inline]
-fn dot(x: &[f64], y: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let xc = x.chunks_exact(4);
-    let yc = y.chunks_exact(4);
-    let tail: f64 = xc
-        .remainder()
-        .iter()
-        .zip(yc.remainder())
-        .map(|(a, b)| a * b)
-        .sum();
-    for (a, b) in xc.zip(yc) {
-        acc[0] += a[0] * b[0];
-        acc[1] += a[1] * b[1];
-        acc[2] += a[2] * b[2];
-        acc[3] += a[3] * b[3];
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 // ---------------------------------------------------------------------------
@@ -1606,6 +1572,7 @@ mod tests {
     }
 
     /// Aircraft data of the task brief (4 states, 2 inputs, 3 outputs).
+    #[allow(clippy::approx_constant)] // −0.318 is plant data, not 1/π
     fn aircraft() -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
         let a = mat(&[
             &[-0.517, 3.85, 0.150, 4.24],
@@ -1637,7 +1604,9 @@ mod tests {
         n: Option<&DMatrix<f64>>,
         x: &DMatrix<f64>,
     ) -> (f64, f64) {
-        let nn = n.cloned().unwrap_or_else(|| DMatrix::zeros(b.nrows(), b.ncols()));
+        let nn = n
+            .cloned()
+            .unwrap_or_else(|| DMatrix::zeros(b.nrows(), b.ncols()));
         let xbn = x * b + &nn;
         let rinv = r.clone().try_inverse().unwrap();
         let quad = &xbn * rinv * xbn.transpose();
@@ -1662,7 +1631,10 @@ mod tests {
         for (g, &(re, im)) in got.iter().zip(want) {
             let w = Complex64::new(re, im);
             let err = (g - w).norm() / w.norm();
-            assert!(err <= tol, "{what}: pole {g} vs reference {w} (rel err {err:e})");
+            assert!(
+                err <= tol,
+                "{what}: pole {g} vs reference {w} (rel err {err:e})"
+            );
         }
     }
 
@@ -1727,14 +1699,44 @@ mod tests {
                     &[0.006, 0.003],
                 ])),
                 x: mat(&[
-                    &[0.28763217618004633, -0.132786297459286, 0.29166494465005954, 0.29069499228997],
-                    &[-0.132786297459286, 0.06140020373810972, -0.13513791960954108, -0.13494495606134532],
-                    &[0.29166494465005954, -0.13513791960954108, 0.34955865925308793, 0.3763808074486026],
-                    &[0.29069499228997, -0.13494495606134532, 0.3763808074486026, 0.41886224716561476],
+                    &[
+                        0.28763217618004633,
+                        -0.132786297459286,
+                        0.29166494465005954,
+                        0.29069499228997,
+                    ],
+                    &[
+                        -0.132786297459286,
+                        0.06140020373810972,
+                        -0.13513791960954108,
+                        -0.13494495606134532,
+                    ],
+                    &[
+                        0.29166494465005954,
+                        -0.13513791960954108,
+                        0.34955865925308793,
+                        0.3763808074486026,
+                    ],
+                    &[
+                        0.29069499228997,
+                        -0.13494495606134532,
+                        0.3763808074486026,
+                        0.41886224716561476,
+                    ],
                 ]),
                 k: mat(&[
-                    &[-40.406536478004874, -5.131981258542057, -15.581858026645863, -24.97432557991665],
-                    &[3.8111093628415067, -28.26328345903907, -24.157331313506262, -8.554346655163883],
+                    &[
+                        -40.406536478004874,
+                        -5.131981258542057,
+                        -15.581858026645863,
+                        -24.97432557991665,
+                    ],
+                    &[
+                        3.8111093628415067,
+                        -28.26328345903907,
+                        -24.157331313506262,
+                        -8.554346655163883,
+                    ],
                 ]),
                 poles: vec![
                     (-25452.542733619433, 0.0),
@@ -1755,7 +1757,11 @@ mod tests {
                 n: Some(mat(&[&[0.1], &[0.2], &[0.0]])),
                 x: mat(&[
                     &[6.873147756853345, 0.055140228108582975, 1.9356024288838174],
-                    &[0.055140228108582975, 1.1959210210680322, -0.4123236197570798],
+                    &[
+                        0.055140228108582975,
+                        1.1959210210680322,
+                        -0.4123236197570798,
+                    ],
                     &[1.9356024288838174, -0.4123236197570798, 1.2592643120552842],
                 ]),
                 k: mat(&[&[4.1814853139848, 1.9671948026219046, 1.6938813845964087]]),
@@ -1773,9 +1779,18 @@ mod tests {
     fn care_matches_references() {
         for c in care_cases() {
             let what = format!("{} ({})", c.name, c.source);
-            let sol = care(&c.a, &c.b, &c.q, &c.r, c.n.as_ref()).unwrap_or_else(|e| panic!("{what}: {e}"));
-            assert!(rel_err(&sol.x, &c.x) <= c.tol, "{what}: X rel err {:e}", rel_err(&sol.x, &c.x));
-            assert!(rel_err(&sol.gain, &c.k) <= c.tol, "{what}: K rel err {:e}", rel_err(&sol.gain, &c.k));
+            let sol = care(&c.a, &c.b, &c.q, &c.r, c.n.as_ref())
+                .unwrap_or_else(|e| panic!("{what}: {e}"));
+            assert!(
+                rel_err(&sol.x, &c.x) <= c.tol,
+                "{what}: X rel err {:e}",
+                rel_err(&sol.x, &c.x)
+            );
+            assert!(
+                rel_err(&sol.gain, &c.k) <= c.tol,
+                "{what}: K rel err {:e}",
+                rel_err(&sol.gain, &c.k)
+            );
             assert_poles(&sol.closed_loop_poles, &c.poles, c.tol, &what);
             // Rounding floor: the aircraft case has ‖BᵀX‖ ≪ ‖B‖‖X‖ (cheap control).
             assert!(sol.residual < 1e-12, "{what}: residual {:e}", sol.residual);
@@ -1785,7 +1800,11 @@ mod tests {
             let l = lqr(&c.a, &c.b, &c.q, &c.r, c.n.as_ref()).unwrap();
             assert_eq!(l.x, sol.x);
             let w = care_warm(&c.a, &c.b, &c.q, &c.r, c.n.as_ref(), &c.x).unwrap();
-            assert!(rel_err(&w.x, &c.x) <= c.tol, "{what}: warm X rel err {:e}", rel_err(&w.x, &c.x));
+            assert!(
+                rel_err(&w.x, &c.x) <= c.tol,
+                "{what}: warm X rel err {:e}",
+                rel_err(&w.x, &c.x)
+            );
         }
     }
 
@@ -1806,15 +1825,44 @@ mod tests {
             (-0.45643050848789835, 0.0),
             (-0.08278462077808034, 0.0),
         ];
-        assert_poles(&sol.observer_poles, &poles, 1e-3, "kalman (brief tolerance)");
+        assert_poles(
+            &sol.observer_poles,
+            &poles,
+            1e-3,
+            "kalman (brief tolerance)",
+        );
         assert_poles(&sol.observer_poles, &poles, 1e-7, "kalman (tight)");
         let p_ref = mat(&[
-            &[6820129.975754459, 13572752.699306121, -1394666.699028031, 981518.3496999252],
-            &[13572752.699306121, 28163187.560147572, -2337188.1079808697, 1686291.644297386],
-            &[-1394666.699028031, -2337188.1079808697, 886875.9790719186, -587320.9431724646],
-            &[981518.3496999252, 1686291.644297386, -587320.9431724646, 391289.45506440493],
+            &[
+                6820129.975754459,
+                13572752.699306121,
+                -1394666.699028031,
+                981518.3496999252,
+            ],
+            &[
+                13572752.699306121,
+                28163187.560147572,
+                -2337188.1079808697,
+                1686291.644297386,
+            ],
+            &[
+                -1394666.699028031,
+                -2337188.1079808697,
+                886875.9790719186,
+                -587320.9431724646,
+            ],
+            &[
+                981518.3496999252,
+                1686291.644297386,
+                -587320.9431724646,
+                391289.45506440493,
+            ],
         ]);
-        assert!(rel_err(&sol.p, &p_ref) < 1e-8, "P rel err {:e}", rel_err(&sol.p, &p_ref));
+        assert!(
+            rel_err(&sol.p, &p_ref) < 1e-8,
+            "P rel err {:e}",
+            rel_err(&sol.p, &p_ref)
+        );
         let l_ref = &p_ref * cy.transpose();
         assert!(rel_err(&sol.gain, &l_ref) < 1e-8);
         assert!(sol.residual < 1e-12, "residual {:e}", sol.residual);
@@ -1851,7 +1899,10 @@ mod tests {
         let r = mat(&[&[1.0]]);
         // Integrator that Q does not see: X = 0 leaves the pole at 0.
         let err = care(&mat(&[&[0.0]]), &mat(&[&[1.0]]), &mat(&[&[0.0]]), &r, None).unwrap_err();
-        assert!(matches!(err, RiccatiError::HamiltonianImaginaryAxis { .. }), "{err}");
+        assert!(
+            matches!(err, RiccatiError::HamiltonianImaginaryAxis { .. }),
+            "{err}"
+        );
         // Undamped oscillator, unobserved by Q = 0: Hamiltonian eigenvalues ±i.
         let a = mat(&[&[0.0, 1.0], &[-1.0, 0.0]]);
         let b = mat(&[&[0.0], &[1.0]]);
@@ -1863,8 +1914,18 @@ mod tests {
             e => panic!("unexpected {e}"),
         }
         // Same oscillator with no input at all.
-        let err = care(&a, &DMatrix::zeros(2, 1), &DMatrix::identity(2, 2), &r, None).unwrap_err();
-        assert!(matches!(err, RiccatiError::HamiltonianImaginaryAxis { .. }), "{err}");
+        let err = care(
+            &a,
+            &DMatrix::zeros(2, 1),
+            &DMatrix::identity(2, 2),
+            &r,
+            None,
+        )
+        .unwrap_err();
+        assert!(
+            matches!(err, RiccatiError::HamiltonianImaginaryAxis { .. }),
+            "{err}"
+        );
     }
 
     #[test]
@@ -1874,7 +1935,10 @@ mod tests {
         let q = DMatrix::identity(2, 2);
         let indefinite = mat(&[&[1.0, 2.0], &[2.0, 1.0]]);
         match care(&a, &b, &q, &indefinite, None).unwrap_err() {
-            RiccatiError::NotPositiveDefinite { matrix, min_eigenvalue } => {
+            RiccatiError::NotPositiveDefinite {
+                matrix,
+                min_eigenvalue,
+            } => {
                 assert_eq!(matrix, "R");
                 assert!((min_eigenvalue + 1.0).abs() < 1e-12);
             }
@@ -1901,10 +1965,20 @@ mod tests {
         ));
         let mut nan = a.clone();
         nan[(0, 1)] = f64::NAN;
-        assert_eq!(care(&nan, &b, &q, &q, None).unwrap_err(), RiccatiError::NonFinite { what: "A" });
+        assert_eq!(
+            care(&nan, &b, &q, &q, None).unwrap_err(),
+            RiccatiError::NonFinite { what: "A" }
+        );
+        assert_eq!(
+            kalman(&nan, &c, &q, &mat(&[&[1.0]])).unwrap_err(),
+            RiccatiError::NonFinite { what: "A" }
+        );
         let mut inf = q.clone();
         inf[(1, 1)] = f64::INFINITY;
-        assert_eq!(care(&a, &b, &inf, &q, None).unwrap_err(), RiccatiError::NonFinite { what: "Q" });
+        assert_eq!(
+            care(&a, &b, &inf, &q, None).unwrap_err(),
+            RiccatiError::NonFinite { what: "Q" }
+        );
     }
 
     #[test]
@@ -1912,30 +1986,84 @@ mod tests {
         let (a, b, c) = aircraft();
         let q = DMatrix::identity(4, 4);
         let r = DMatrix::identity(2, 2);
-        let cases: Vec<(Result<CareSolution, RiccatiError>, &str, (usize, usize), (usize, usize))> = vec![
-            (care(&a.rows(0, 3).into_owned(), &b, &q, &r, None), "A", (3, 3), (3, 4)),
-            (care(&a, &b.rows(0, 3).into_owned(), &q, &r, None), "B", (4, 2), (3, 2)),
-            (care(&a, &b, &DMatrix::identity(3, 3), &r, None), "Q", (4, 4), (3, 3)),
-            (care(&a, &b, &q, &DMatrix::identity(3, 3), None), "R", (2, 2), (3, 3)),
-            (care(&a, &b, &q, &r, Some(&DMatrix::zeros(2, 4))), "N", (4, 2), (2, 4)),
-            (care_warm(&a, &b, &q, &r, None, &DMatrix::zeros(3, 3)), "X0", (4, 4), (3, 3)),
+        type Case = (
+            Result<CareSolution, RiccatiError>,
+            &'static str,
+            (usize, usize),
+            (usize, usize),
+        );
+        let cases: Vec<Case> = vec![
+            (
+                care(&a.rows(0, 3).into_owned(), &b, &q, &r, None),
+                "A",
+                (3, 3),
+                (3, 4),
+            ),
+            (
+                care(&a, &b.rows(0, 3).into_owned(), &q, &r, None),
+                "B",
+                (4, 2),
+                (3, 2),
+            ),
+            (
+                care(&a, &b, &DMatrix::identity(3, 3), &r, None),
+                "Q",
+                (4, 4),
+                (3, 3),
+            ),
+            (
+                care(&a, &b, &q, &DMatrix::identity(3, 3), None),
+                "R",
+                (2, 2),
+                (3, 3),
+            ),
+            (
+                care(&a, &b, &q, &r, Some(&DMatrix::zeros(2, 4))),
+                "N",
+                (4, 2),
+                (2, 4),
+            ),
+            (
+                care_warm(&a, &b, &q, &r, None, &DMatrix::zeros(3, 3)),
+                "X0",
+                (4, 4),
+                (3, 3),
+            ),
         ];
         for (res, matrix, expected, actual) in cases {
             assert_eq!(
                 res.unwrap_err(),
-                RiccatiError::DimensionMismatch { matrix, expected, actual }
+                RiccatiError::DimensionMismatch {
+                    matrix,
+                    expected,
+                    actual
+                }
             );
         }
         assert_eq!(
             kalman(&a, &c.transpose(), &q, &DMatrix::identity(3, 3)).unwrap_err(),
-            RiccatiError::DimensionMismatch { matrix: "C", expected: (4, 4), actual: (4, 3) }
+            RiccatiError::DimensionMismatch {
+                matrix: "C",
+                expected: (4, 4),
+                actual: (4, 3)
+            }
         );
         assert_eq!(
             kalman(&a, &c, &q, &r).unwrap_err(),
-            RiccatiError::DimensionMismatch { matrix: "V", expected: (3, 3), actual: (2, 2) }
+            RiccatiError::DimensionMismatch {
+                matrix: "V",
+                expected: (3, 3),
+                actual: (2, 2)
+            }
         );
         assert!(matches!(
-            care(&DMatrix::zeros(0, 0), &DMatrix::zeros(0, 1), &DMatrix::zeros(0, 0), &mat(&[&[1.0]]), None),
+            care(
+                &DMatrix::zeros(0, 0),
+                &DMatrix::zeros(0, 1),
+                &DMatrix::zeros(0, 0),
+                &mat(&[&[1.0]]),
+                None
+            ),
             Err(RiccatiError::Empty { .. })
         ));
         assert!(matches!(
@@ -1951,7 +2079,11 @@ mod tests {
     #[test]
     fn lyapunov_solves_and_detects_singularity() {
         // Fᵀ X + X F + S = 0 with F = −I, S = 2I: X = I.
-        let x = lyapunov(&(-DMatrix::<f64>::identity(3, 3)), &(DMatrix::identity(3, 3) * 2.0)).unwrap();
+        let x = lyapunov(
+            &(-DMatrix::<f64>::identity(3, 3)),
+            &(DMatrix::identity(3, 3) * 2.0),
+        )
+        .unwrap();
         assert!(rel_err(&x, &DMatrix::identity(3, 3)) < 1e-15);
         let (a, _, c) = aircraft();
         let s = c.transpose() * &c;
@@ -1983,7 +2115,11 @@ mod tests {
         // Unstable plant: X0 = 0 is not stabilizing; −X is an anti-stabilizing guess.
         let a_unstable = &a + DMatrix::identity(4, 4) * 2.0;
         let cold_u = care(&a_unstable, &b, &q, &r, None).unwrap();
-        for x0 in [DMatrix::zeros(4, 4), -&cold_u.x * 3.0, DMatrix::from_element(4, 4, f64::NAN)] {
+        for x0 in [
+            DMatrix::zeros(4, 4),
+            -&cold_u.x * 3.0,
+            DMatrix::from_element(4, 4, f64::NAN),
+        ] {
             let w = care_warm(&a_unstable, &b, &q, &r, None, &x0).unwrap();
             assert!(rel_err(&w.x, &cold_u.x) < 1e-10);
             assert!(w.closed_loop_poles.iter().all(|p| p.re < 0.0));
@@ -2024,7 +2160,12 @@ mod tests {
         for lam in a.complex_eigenvalues().iter().filter(|l| l.re >= -0.2) {
             let m = DMatrix::from_fn(n, n + b.ncols(), |i, j| {
                 if j < n {
-                    Complex64::new(a[(i, j)], 0.0) - if i == j { *lam } else { Complex64::new(0.0, 0.0) }
+                    Complex64::new(a[(i, j)], 0.0)
+                        - if i == j {
+                            *lam
+                        } else {
+                            Complex64::new(0.0, 0.0)
+                        }
                 } else {
                     Complex64::new(b[(i, j - n)], 0.0)
                 }
@@ -2035,9 +2176,15 @@ mod tests {
     }
 
     /// Random problem: A, B arbitrary; joint weight [Q N; Nᵀ R] = LLᵀ + 0.1 I ≻ 0.
-    fn random_problem() -> impl Strategy<
-        Value = (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, Option<DMatrix<f64>>),
-    > {
+    type Problem = (
+        DMatrix<f64>,
+        DMatrix<f64>,
+        DMatrix<f64>,
+        DMatrix<f64>,
+        Option<DMatrix<f64>>,
+    );
+
+    fn random_problem() -> impl Strategy<Value = Problem> {
         (1usize..=6, 1usize..=3).prop_flat_map(|(n, m)| {
             (
                 prop::collection::vec(-2.0f64..2.0, n * n),
@@ -2130,4 +2277,3 @@ mod tests {
         }
     }
 }
-
