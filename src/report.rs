@@ -236,7 +236,7 @@ impl Report {
             );
             o += "robustness with the LTR compensator K(s)G(s):\n";
             o += &robust_text(&mf.robustness, "");
-            o += &analytic_text(&mf.analytic, "Eq. 42 (general form)", &paper("model_following.eq42"));
+            o += &analytic_text(&mf.analytic, "Eq. 42", &paper("model_following.eq42"));
             o += "\n";
         }
         if let Some((l, src)) = &self.literal {
@@ -286,12 +286,18 @@ fn robust_json(r: &Robustness) -> Value {
     })
 }
 
+/// Cancellation tolerance and folding frequency of the printed Eq. 33/42 forms.
+pub const REDUCED_FORM: (f64, f64) = (1e-3, 1000.0);
+
 fn analytic_json(a: &SigmaApprox) -> Value {
+    let r = a.reduced(REDUCED_FORM.0, REDUCED_FORM.1);
     json!({
         "gain": a.form.gain,
         "zeros": cplx_list(&a.form.zeros),
         "poles": cplx_list(&a.form.poles),
         "max_rel_error": a.max_rel_error,
+        "reduced": {"gain": r.gain, "zeros": cplx_list(&r.zeros), "poles": cplx_list(&r.poles),
+                    "cancel_tolerance": REDUCED_FORM.0, "folded_beyond_rad_s": REDUCED_FORM.1},
     })
 }
 
@@ -350,11 +356,12 @@ fn robust_text(r: &Robustness, paper_tau: &str) -> String {
 }
 
 fn analytic_text(a: &SigmaApprox, label: &str, paper: &str) -> String {
+    let r = a.reduced(REDUCED_FORM.0, REDUCED_FORM.1);
     format!(
         "  {label}: σ_min ≈ |{}| / {}|{}|   (max rel. error {:.2} % over {}–{} rad/s){paper}\n",
-        factors_string(&a.form.zeros, 4).replace("(s", "(jω"),
-        fmt_num(a.form.gain, 4),
-        factors_string(&a.form.poles, 4).replace("(s", "(jω"),
+        factors_string(&r.zeros, 4).replace("(s", "(jω"),
+        fmt_num(r.gain, 4),
+        factors_string(&r.poles, 4).replace("(s", "(jω"),
         100.0 * a.max_rel_error,
         a.omega_rad_s.first().copied().unwrap_or(0.0),
         a.omega_rad_s.last().copied().unwrap_or(0.0),

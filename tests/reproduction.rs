@@ -186,3 +186,15 @@ fn rho_locus_endpoints() {
     assert!((re0 + 0.4435).abs() < 5e-3, "ρ = 1e4 aeroelastic real part {re0}");
     assert!(re1 < -2.0, "aeroelastic branch did not move left: {last:?}");
 }
+
+#[test]
+fn eq42_printed_form() {
+    // Not a REPRODUCTION.md row: the paper's Eq. 42, printed to 2 significant digits, checked
+    // against the low-frequency form of our general Eq. 30 with the LTR compensator
+    // (pairs within 1e-3 cancelled, roots beyond 1000 rad/s folded into the gain).
+    let a = &studio().model_following.analytic;
+    let r = a.reduced(1e-3, 1000.0);
+    close("Eq. 42 gain", r.gain, 0.66, 0.005);
+    assert_roots("Eq. 42 zeros", &r.zeros, &conj_pairs(&[(-0.56, 1.1), (-0.73, 5.8)]), 0.06, false);
+    assert_roots("Eq. 42 poles", &r.poles, &conj_pairs(&[(-0.83, 1.0), (-4.6, 0.0)]), 0.07, false);
+}

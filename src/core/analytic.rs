@@ -100,6 +100,31 @@ pub struct SigmaApprox {
 }
 
 impl SigmaApprox {
+    /// The printed (Eq. 33/42) form: zero–pole pairs within `cancel_tol` (relative) cancelled
+    /// and roots beyond `fold_beyond_rad_s` folded into the gain (|jω − r| ≈ |r| for
+    /// ω ≪ |r|). Same convention as [`SigmaApprox::form`]: σ ≈ |Π(jω − z)| / (gain·|Π(jω − p)|).
+    pub fn reduced(&self, cancel_tol: f64, fold_beyond_rad_s: f64) -> Zpk {
+        let mut z = self.form.clone();
+        z.cancel(cancel_tol);
+        let mut gain = z.gain;
+        z.zeros.retain(|r| {
+            let far = r.norm() > fold_beyond_rad_s;
+            if far {
+                gain /= r.norm();
+            }
+            !far
+        });
+        z.poles.retain(|r| {
+            let far = r.norm() > fold_beyond_rad_s;
+            if far {
+                gain *= r.norm();
+            }
+            !far
+        });
+        z.gain = gain;
+        z
+    }
+
     /// Evaluates the approximation at ω.
     pub fn eval(&self, omega_rad_s: f64) -> f64 {
         let s = C64::new(0.0, omega_rad_s);
