@@ -4,7 +4,7 @@
 //! `WGPU_BACKEND` (e.g. `vulkan`, `gl`), `WGPU_ADAPTER_NAME` (a substring of the adapter's
 //! name) and `WGPU_POWER_PREF` (`low` / `high`). Without them the high-performance adapter of
 //! the preferred backend is taken; on a machine without a GPU that is a software rasteriser
-//! such as lavapipe (`Vulkan | llvmpipe (LLVM 15.0.6) | Cpu`).
+//! such as lavapipe (`Vulkan | llvmpipe (LLVM 15.0.6, 256 bits) | Cpu`).
 
 /// Errors raised while acquiring or using the GPU.
 #[derive(Debug, thiserror::Error)]
@@ -106,7 +106,7 @@ impl GpuContext {
         })
     }
 
-    /// One line describing the adapter, e.g. `"Vulkan | llvmpipe (LLVM 15.0.6) | Cpu"`.
+    /// One line describing the adapter, e.g. `"Vulkan | llvmpipe (LLVM 15.0.6, 256 bits) | Cpu"`.
     pub fn describe(&self) -> String {
         summary(&self.adapter_info)
     }
@@ -119,7 +119,10 @@ impl GpuContext {
 
 /// `backend | name | device type`, the format of [`GpuContext::describe`].
 fn summary(info: &wgpu::AdapterInfo) -> String {
-    format!("{:?} | {} | {:?}", info.backend, info.name, info.device_type)
+    format!(
+        "{:?} | {} | {:?}",
+        info.backend, info.name, info.device_type
+    )
 }
 
 #[cfg(test)]

@@ -271,12 +271,17 @@ impl OffscreenRenderer {
     /// # Errors
     /// [`RenderError::Gpu`] when no adapter or device is available.
     pub fn new() -> Result<Self, RenderError> {
+        Self::with_options(egui_wgpu::RendererOptions::PREDICTABLE)
+    }
+
+    /// Like [`Self::new`], with other egui-wgpu options (e.g. `RendererOptions::default()`,
+    /// with dithering and hardware texture filtering, as the live app renders).
+    ///
+    /// # Errors
+    /// [`RenderError::Gpu`] when no adapter or device is available.
+    pub fn with_options(options: egui_wgpu::RendererOptions) -> Result<Self, RenderError> {
         let gpu = GpuContext::new_blocking()?;
-        let renderer = egui_wgpu::Renderer::new(
-            &gpu.device,
-            TARGET_FORMAT,
-            egui_wgpu::RendererOptions::PREDICTABLE,
-        );
+        let renderer = egui_wgpu::Renderer::new(&gpu.device, TARGET_FORMAT, options);
         let ctx = egui::Context::default();
         ctx.all_styles_mut(|style| {
             style.animation_time = 0.0;
@@ -286,7 +291,7 @@ impl OffscreenRenderer {
         Ok(Self { gpu, renderer, ctx })
     }
 
-    /// The adapter in use, e.g. `"Vulkan | llvmpipe (LLVM 15.0.6) | Cpu"`.
+    /// The adapter in use, e.g. `"Vulkan | llvmpipe (LLVM 15.0.6, 256 bits) | Cpu"`.
     pub fn adapter(&self) -> String {
         self.gpu.describe()
     }
@@ -366,7 +371,13 @@ impl OffscreenRenderer {
         ui: &mut impl FnMut(&mut egui::Ui),
     ) -> egui::FullOutput {
         let mut output = self.ctx.run_ui(input, |root| {
-            egui::CentralPanel::default().show(root, |panel| ui(panel));
+            // The panel's fill is left to the clear colour (`paint` clears with
+            // `panel_fill`): same pixels, but a software rasteriser spends most of a frame
+            // shading one full-screen quad (≈60 ms at 1280×800 on lavapipe).
+            let frame = egui::Frame::central_panel(root.style()).fill(egui::Color32::TRANSPARENT);
+            egui::CentralPanel::default()
+                .frame(frame)
+                .show(root, |panel| ui(panel));
         });
         self.upload_textures(&mut output.textures_delta);
         output
@@ -442,6 +453,7 @@ impl OffscreenRenderer {
             self.renderer
                 .update_buffers(device, queue, &mut encoder, primitives, &screen);
 
+        // The central panel's background (see `run_pass`).
         let clear = self.ctx.global_style().visuals.panel_fill;
         {
             let mut pass = encoder
@@ -534,8 +546,7 @@ mod tests {
     fn sample_ui(ui: &mut egui::Ui) {
         ui.heading("Pitch loop");
         ui.label("short-period damping 0.7");
-        let (rect, _) =
-            ui.allocate_exact_size(egui::vec2(200.0, 80.0), egui::Sense::hover());
+        let (rect, _) = ui.allocate_exact_size(egui::vec2(200.0, 80.0), egui::Sense::hover());
         ui.painter().line_segment(
             [rect.left_bottom(), rect.right_top()],
             egui::Stroke::new(3.0, egui::Color32::from_rgb(230, 80, 40)),
@@ -659,19 +670,28 @@ mod tests {
                     )
                 })
                 .collect();
-            ui.painter()
-                .add(egui::Shape::line(points, egui::Stroke::new(1.5, egui::Color32::LIGHT_BLUE)));
+            ui.painter().add(egui::Shape::line(
+                points,
+                egui::Stroke::new(1.5, egui::Color32::LIGHT_BLUE),
+            ));
         };
         let warm = std::time::Instant::now();
-        let _ = r.render(1280, 800, 1.0, busy).unwrap_or_else(|err| panic!("{err}"));
+        let _ = r
+            .render(1280, 800, 1.0, busy)
+            .unwrap_or_else(|err| panic!("{err}"));
         let first = warm.elapsed();
         let n = 10;
         let start = std::time::Instant::now();
         for _ in 0..n {
-            let image = r.render(1280, 800, 1.0, busy).unwrap_or_else(|err| panic!("{err}"));
+            let image = r
+                .render(1280, 800, 1.0, busy)
+                .unwrap_or_else(|err| panic!("{err}"));
             assert!(!image.is_blank());
         }
         let each = start.elapsed() / n;
-        eprintln!("{}: first frame {first:?}, then {each:?} per 1280×800 frame", r.adapter());
+        eprintln!(
+            "{}: first frame {first:?}, then {each:?} per 1280×800 frame",
+            r.adapter()
+        );
     }
 }
