@@ -59,7 +59,8 @@ fn table2_transfer_functions() {
     // (output, input, gain, gain tolerance, zeros, zero tolerance, relative).
     // The α/δC gain is printed to 3 significant digits, so its tolerance is half a unit of
     // the last printed digit.
-    let rows: &[(&str, &str, f64, f64, &[(f64, f64)], f64, bool)] = &[
+    type Row<'a> = (&'a str, &'a str, f64, f64, &'a [(f64, f64)], f64, bool);
+    let rows: &[Row] = &[
         ("q", "elevator", -4.9717, 1e-3, &[(-0.3657, 0.0), (-0.1107, 4.8943)], 1e-3, false),
         ("q_cockpit", "canard", 15.448, 1e-3, &[(-0.0575, 0.0), (-0.7266, 2.9453)], 1e-3, false),
         ("alpha", "canard", 0.00221, 5e-6, &[(-1.8925, 8.9572), (-397.75, 0.0)], 1e-3, true),

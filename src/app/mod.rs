@@ -1,20 +1,425 @@
-//! The interactive studio (egui/eframe with the wgpu renderer). Placeholder: being built.
+//! The interactive studio (egui/eframe with the wgpu renderer).
+//!
+//! [`StudioApp`] holds an [`AppState`](state::AppState): the model and inputs the user edits,
+//! the last good computation (made off the UI thread by [`worker`]), view settings and the
+//! error banner. Each view lives in [`views`] and only draws what was computed.
+
+pub mod map_view;
+pub mod platform;
+pub mod state;
+pub mod views;
+pub mod worker;
+
+use std::sync::mpsc::Receiver;
+
+use state::{apply_theme, shipped_model, AppState, DesignFile, Tab, ViewStyle};
+use views::design::{design_ui, DesignAction};
+use views::ViewKind;
+
+use crate::core::model::Model;
+use crate::core::pipeline::DesignInputs;
+
+/// Options for building the app outside eframe's defaults (CLI, tests).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AppOptions {
+    /// Compute on a background thread (native only; the web always computes in place).
+    pub background: bool,
+    /// Restore the last design at start and autosave it (native only).
+    pub persist: bool,
+}
+
+impl Default for AppOptions {
+    fn default() -> Self {
+        AppOptions {
+            background: true,
+            persist: true,
+        }
+    }
+}
+
+/// A rendered PNG export: (file name, bytes), or the error.
+type PngResult = Result<(String, Vec<u8>), String>;
+
+/// What a pending file pick is for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum PickKind {
+    Model,
+    Design,
+}
 
 /// The studio application.
-pub struct StudioApp {}
+pub struct StudioApp {
+    state: AppState,
+    map: map_view::MapView,
+    pick: Option<(PickKind, Receiver<platform::PickedFile>)>,
+    png: Option<Receiver<PngResult>>,
+    theme_applied: Option<bool>,
+    persist: bool,
+    last_saved: Option<DesignFile>,
+}
 
 impl StudioApp {
-    /// Creates the app (native and web).
-    pub fn new(_cc: &eframe::CreationContext<'_>) -> Self {
-        StudioApp {}
+    /// Creates the app (native and web): the last design if one was saved, else the paper's.
+    pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
+        let mut app = Self::with_design(
+            Model::elastic_transport(),
+            "elastic_transport.toml".into(),
+            DesignInputs::default(),
+            AppOptions::default(),
+            Some(cc.egui_ctx.clone()),
+        );
+        if let Some(d) = autosave::load() {
+            if let Err(e) = app.state.load_design(&d) {
+                app.state.error = Some(format!("could not restore the last design: {e}"));
+            }
+        }
+        app
     }
+
+    /// Creates the app for a given model and inputs (the `gui --model` flag, tests).
+    pub fn with_design(
+        model: Model,
+        model_name: String,
+        inputs: DesignInputs,
+        options: AppOptions,
+        repaint: Option<egui::Context>,
+    ) -> Self {
+        let mut state = AppState::new(model, model_name, inputs, options.background, repaint);
+        state.request_if_changed(true);
+        StudioApp {
+            state,
+            map: map_view::MapView::new(),
+            pick: None,
+            png: None,
+            theme_applied: None,
+            persist: options.persist && cfg!(not(target_arch = "wasm32")),
+            last_saved: None,
+        }
+    }
+
+    /// The state (inputs, last computation, marker positions).
+    pub fn state(&self) -> &AppState {
+        &self.state
+    }
+
+    /// The state, mutable.
+    pub fn state_mut(&mut self) -> &mut AppState {
+        &mut self.state
+    }
+
+    /// Draws the whole app into `ui` (what [`eframe::App::ui`] calls; tests call it directly).
+    pub fn show(&mut self, ui: &mut egui::Ui) {
+        if self.theme_applied != Some(self.state.view.presentation) {
+            apply_theme(ui.ctx(), self.state.view.presentation);
+            self.theme_applied = Some(self.state.view.presentation);
+        }
+        self.state.poll();
+        self.poll_files();
+        let style = ViewStyle::new(self.state.view.presentation);
+
+        egui::Panel::top("tabs").show(ui, |ui| self.top_bar(ui));
+        egui::Panel::bottom("status").show(ui, |ui| self.status_line(ui));
+        let mut actions = Vec::new();
+        egui::Panel::left("design")
+            .resizable(true)
+            .default_size(300.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| {
+                    actions = design_ui(ui, &mut self.state);
+                });
+            });
+        egui::CentralPanel::default().show(ui, |ui| {
+            if let Some(e) = self.state.error.clone() {
+                error_banner(ui, &e, &mut self.state.error);
+            }
+            match self.state.view.tab {
+                Tab::Map => {
+                    let model = self.state.model.clone();
+                    self.map.ui(ui, &model, &mut self.state.inputs);
+                }
+                tab => match (&self.state.computed, tab_view(tab)) {
+                    (Some(c), Some(kind)) => {
+                        let c = c.clone();
+                        views::view_ui(ui, kind, &c, self.state.view.tau_s, &style);
+                    }
+                    _ => {
+                        ui.spinner();
+                        ui.label("computing…");
+                    }
+                },
+            }
+        });
+        for a in actions {
+            self.act(a);
+        }
+        self.state.request_if_changed(false);
+        self.autosave();
+        if self.state.is_busy() || self.pick.is_some() || self.png.is_some() {
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_millis(30));
+        }
+    }
+
+    fn top_bar(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal_wrapped(|ui| {
+            ui.strong("aeroservo");
+            ui.separator();
+            for t in Tab::ALL {
+                ui.selectable_value(&mut self.state.view.tab, t, t.title());
+            }
+            ui.separator();
+            ui.toggle_value(&mut self.state.view.presentation, "Presentation mode")
+                .on_hover_text("large fonts, thick lines, light high-contrast theme");
+            if let Some(kind) = tab_view(self.state.view.tab) {
+                if ui.button("Export PNG").clicked() {
+                    self.export_png(ui.ctx(), kind);
+                }
+                if ui.button("Export CSV").clicked() {
+                    self.export_csv(kind);
+                }
+            }
+        });
+    }
+
+    fn status_line(&self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            let s = &self.state;
+            let t = match s.last_compute_ms {
+                Some(_) if !s.view.show_timing => "last recompute: done".to_string(),
+                Some(ms) if ms.is_finite() => format!("last recompute {ms:.1} ms"),
+                Some(_) => "last recompute: done".to_string(),
+                None => "computing…".to_string(),
+            };
+            ui.label(t);
+            if s.is_busy() {
+                ui.spinner();
+            }
+            ui.separator();
+            ui.label(format!("model: {} ({})", s.model.name, s.model_name));
+            if let Some(info) = &s.info {
+                ui.separator();
+                ui.label(info);
+            }
+        });
+    }
+
+    fn act(&mut self, a: DesignAction) {
+        match a {
+            DesignAction::ShippedModel(name) => match shipped_model(&name) {
+                Ok(m) => self.state.set_model(m, name, None),
+                Err(e) => self.state.error = Some(e),
+            },
+            DesignAction::LoadModelFile => {
+                self.pick = Some((
+                    PickKind::Model,
+                    platform::pick_file("Load model", &["toml"]),
+                ));
+            }
+            DesignAction::LoadDesign => {
+                self.pick = Some((
+                    PickKind::Design,
+                    platform::pick_file("Load design", &["toml"]),
+                ));
+            }
+            DesignAction::SaveDesign => {
+                let text = self.state.design_file().to_toml_string();
+                self.report_save(platform::save_file("design.toml", text.into_bytes()));
+            }
+        }
+    }
+
+    fn report_save(&mut self, r: Result<String, String>) {
+        match r {
+            Ok(where_) => self.state.info = Some(format!("saved {where_}")),
+            Err(e) => self.state.error = Some(e),
+        }
+    }
+
+    fn poll_files(&mut self) {
+        if let Some((kind, rx)) = &self.pick {
+            match rx.try_recv() {
+                Ok(Ok((name, bytes))) => {
+                    let kind = *kind;
+                    self.pick = None;
+                    self.open_file(kind, &name, &bytes);
+                }
+                Ok(Err(e)) => {
+                    self.pick = None;
+                    self.state.error = Some(e);
+                }
+                Err(std::sync::mpsc::TryRecvError::Empty) => {}
+                Err(std::sync::mpsc::TryRecvError::Disconnected) => self.pick = None,
+            }
+        }
+        if let Some(rx) = &self.png {
+            match rx.try_recv() {
+                Ok(Ok((name, bytes))) => {
+                    self.png = None;
+                    let r = platform::save_file(&name, bytes);
+                    self.report_save(r);
+                }
+                Ok(Err(e)) => {
+                    self.png = None;
+                    self.state.error = Some(e);
+                }
+                Err(std::sync::mpsc::TryRecvError::Empty) => {}
+                Err(std::sync::mpsc::TryRecvError::Disconnected) => self.png = None,
+            }
+        }
+    }
+
+    /// Opens a picked model or design file; errors go to the banner, the design is kept.
+    fn open_file(&mut self, kind: PickKind, name: &str, bytes: &[u8]) {
+        let text = match std::str::from_utf8(bytes) {
+            Ok(t) => t,
+            Err(_) => {
+                self.state.error = Some(format!("{name}: not a UTF-8 text file"));
+                return;
+            }
+        };
+        match kind {
+            PickKind::Model => match Model::from_toml_str(text, name) {
+                Ok(m) => self
+                    .state
+                    .set_model(m, name.to_string(), Some(text.to_string())),
+                Err(e) => self.state.error = Some(format!("{name}: {e}")),
+            },
+            PickKind::Design => {
+                let r = DesignFile::from_toml_str(text).and_then(|d| self.state.load_design(&d));
+                if let Err(e) = r {
+                    self.state.error = Some(format!("{name}: {e}"));
+                }
+            }
+        }
+    }
+
+    fn export_csv(&mut self, kind: ViewKind) {
+        let Some(c) = &self.state.computed else {
+            return;
+        };
+        let csv = views::view_csv(kind, c, self.state.view.tau_s);
+        let r = platform::save_file(&format!("{}.csv", kind.name()), csv.into_bytes());
+        self.report_save(r);
+    }
+
+    /// Renders the view offscreen (as `aeroservo snapshot` does) on a helper thread.
+    #[cfg(not(target_arch = "wasm32"))]
+    fn export_png(&mut self, ctx: &egui::Context, kind: ViewKind) {
+        let Some(c) = self.state.computed.clone() else {
+            return;
+        };
+        let (tx, rx) = std::sync::mpsc::channel();
+        let tau = self.state.view.tau_s;
+        let presentation = self.state.view.presentation;
+        let ctx = ctx.clone();
+        self.state.info = Some(format!("rendering {}.png…", kind.name()));
+        std::thread::spawn(move || {
+            let opts = crate::snapshot::views::SnapshotOptions {
+                tau_s: tau,
+                presentation,
+                ..Default::default()
+            };
+            let r = crate::snapshot::views::render_png(kind, &c, &opts)
+                .map(|bytes| (format!("{}.png", kind.name()), bytes))
+                .map_err(|e| format!("PNG export failed: {e}"));
+            let _ = tx.send(r);
+            ctx.request_repaint();
+        });
+        self.png = Some(rx);
+    }
+
+    /// In the browser the offscreen renderer is not available: export the CSV instead.
+    #[cfg(target_arch = "wasm32")]
+    fn export_png(&mut self, _ctx: &egui::Context, kind: ViewKind) {
+        self.export_csv(kind);
+        self.state.info = Some("PNG export is native only; exported the CSV".into());
+    }
+
+    fn autosave(&mut self) {
+        if !self.persist || self.state.computed.is_none() || self.state.error.is_some() {
+            return;
+        }
+        let d = self.state.design_file();
+        if self.last_saved.as_ref() != Some(&d) {
+            autosave::store(&d);
+            self.last_saved = Some(d);
+        }
+    }
+}
+
+fn tab_view(tab: Tab) -> Option<ViewKind> {
+    match tab {
+        Tab::RootLoci => Some(ViewKind::RootLoci),
+        Tab::Bode => Some(ViewKind::Bode),
+        Tab::Robustness => Some(ViewKind::Robustness),
+        Tab::Tables => Some(ViewKind::Tables),
+        Tab::Steps => Some(ViewKind::Steps),
+        Tab::Map => None,
+    }
+}
+
+fn error_banner(ui: &mut egui::Ui, e: &str, slot: &mut Option<String>) {
+    egui::Frame::new()
+        .fill(egui::Color32::from_rgb(150, 20, 20))
+        .inner_margin(6.0)
+        .show(ui, |ui| {
+            ui.horizontal_wrapped(|ui| {
+                ui.colored_label(
+                    egui::Color32::WHITE,
+                    format!("Error: {e} — showing the last good design"),
+                );
+                if ui.button("dismiss").clicked() {
+                    *slot = None;
+                }
+            });
+        });
 }
 
 impl eframe::App for StudioApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
-        ui.heading("aeroservo");
+        self.show(ui);
     }
 }
 
-pub mod map_view;
-pub mod platform;
+/// The last design, kept as TOML in the user's config folder (native only).
+mod autosave {
+    use super::DesignFile;
+
+    #[cfg(not(target_arch = "wasm32"))]
+    fn path() -> Option<std::path::PathBuf> {
+        let base = std::env::var_os("XDG_CONFIG_HOME")
+            .map(std::path::PathBuf::from)
+            .filter(|p| p.is_absolute())
+            .or_else(|| std::env::var_os("APPDATA").map(std::path::PathBuf::from))
+            .or_else(|| {
+                std::env::var_os("HOME").map(|h| std::path::PathBuf::from(h).join(".config"))
+            })?;
+        Some(base.join("aeroservo").join("last_design.toml"))
+    }
+
+    /// The saved design, if any and valid.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn load() -> Option<DesignFile> {
+        let text = std::fs::read_to_string(path()?).ok()?;
+        DesignFile::from_toml_str(&text).ok()
+    }
+
+    /// Saves the design (errors ignored: persistence is best effort).
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn store(d: &DesignFile) {
+        if let Some(p) = path() {
+            if let Some(dir) = p.parent() {
+                let _ = std::fs::create_dir_all(dir);
+            }
+            let _ = std::fs::write(p, d.to_toml_string());
+        }
+    }
+
+    #[cfg(target_arch = "wasm32")]
+    pub fn load() -> Option<DesignFile> {
+        None
+    }
+
+    #[cfg(target_arch = "wasm32")]
+    pub fn store(_d: &DesignFile) {}
+}

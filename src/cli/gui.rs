@@ -1,12 +1,88 @@
-//! `aeroservo gui` (not implemented yet).
+//! `aeroservo gui [--model FILE] [design flags]`: the interactive studio in a native window
+//! (eframe with the wgpu renderer).
 
+use anyhow::Context as _;
 use clap::Args;
+
+use super::design_flags::DesignFlags;
+use crate::app::{AppOptions, StudioApp};
 
 /// Arguments of `aeroservo gui`.
 #[derive(Args, Debug, Default)]
-pub struct GuiArgs {}
+pub struct GuiArgs {
+    /// Model and design parameters (default: the last saved design, else the paper's).
+    #[command(flatten)]
+    pub design: DesignFlags,
+}
+
+impl GuiArgs {
+    fn any_flag(&self) -> bool {
+        let d = &self.design;
+        d.model.is_some()
+            || d.k22.is_some()
+            || d.kcf.is_some()
+            || d.k11.is_some()
+            || d.p.is_some()
+            || d.rho.is_some()
+            || d.ltr_q.is_some()
+    }
+}
 
 /// Runs `aeroservo gui`.
-pub fn run(_a: &GuiArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`aeroservo gui` is not implemented yet")
+///
+/// # Errors
+/// A bad model file or flag, or no window/GPU.
+pub fn run(a: &GuiArgs) -> anyhow::Result<()> {
+    // Validate the flags before opening a window.
+    let preset = if a.any_flag() {
+        let (model, inputs) = a.design.load()?;
+        let name = a
+            .design
+            .model
+            .as_ref()
+            .and_then(|p| p.file_name())
+            .map_or("elastic_transport.toml".to_string(), |n| {
+                n.to_string_lossy().into_owned()
+            });
+        let text = match &a.design.model {
+            Some(p) => Some(
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?,
+            ),
+            None => None,
+        };
+        Some((model, name, inputs, text))
+    } else {
+        None
+    };
+    let options = eframe::NativeOptions {
+        renderer: eframe::Renderer::Wgpu,
+        viewport: egui::ViewportBuilder::default()
+            .with_title("aeroservo — flight-control design studio")
+            .with_inner_size([1400.0, 860.0]),
+        ..Default::default()
+    };
+    eframe::run_native(
+        "aeroservo",
+        options,
+        Box::new(move |cc| {
+            let app = match preset {
+                Some((model, name, inputs, text)) => {
+                    let mut app = StudioApp::with_design(
+                        model.clone(),
+                        name.clone(),
+                        inputs,
+                        AppOptions::default(),
+                        Some(cc.egui_ctx.clone()),
+                    );
+                    if text.is_some() {
+                        app.state_mut().set_model(model, name, text);
+                    }
+                    app
+                }
+                None => StudioApp::new(cc),
+            };
+            Ok(Box::new(app))
+        }),
+    )
+    .map_err(|e| anyhow::anyhow!("could not open the studio window: {e}"))
 }

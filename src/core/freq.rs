@@ -30,7 +30,7 @@ pub fn adaptive_grid(omega_min: f64, omega_max: f64, n_base: usize, features: &[
     let mut w = log_grid(omega_min, omega_max, n_base);
     for &r in features {
         let (zeta, wn) = damping(r);
-        if r.im <= 0.0 && r.im != 0.0 {
+        if r.im < 0.0 {
             continue; // each pair once
         }
         if !(wn > omega_min && wn < omega_max) || zeta.abs() >= 0.5 {

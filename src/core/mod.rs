@@ -9,6 +9,7 @@ pub mod classical;
 pub mod error;
 pub mod freq;
 pub mod linalg;
+pub mod map;
 pub mod model;
 pub mod model_following;
 pub mod plant;

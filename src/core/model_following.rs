@@ -211,7 +211,7 @@ impl MfProblem {
         let hb = h * &sys.b;
         let smin = sigma_min_real(&hb);
         let smax = hb.norm();
-        if !(smin > 1e-12 * smax) {
+        if smin.is_nan() || smin <= 1e-12 * smax {
             return Err(CoreError::InvalidParameter {
                 name: "followed".into(),
                 value: format!("σ_min(H·B) = {smin:.3e}"),
@@ -221,7 +221,8 @@ impl MfProblem {
             });
         }
         let mut mm = DMatrix::zeros(2, nx + 1);
-        mm.view_mut((0, 0), (2, nx)).copy_from(&(h * &sys.a - &am * h));
+        mm.view_mut((0, 0), (2, nx))
+            .copy_from(&(h * &sys.a - &am * h));
         mm.view_mut((0, nx), (2, 1)).copy_from(&(-&bm));
         let q = DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&params.q_weights));
         let mut az = DMatrix::zeros(nx + 1, nx + 1);
@@ -245,17 +246,36 @@ impl MfProblem {
     /// The LQR at ρ (cold start).
     pub fn solve(&self, rho: f64) -> CoreResult<CareSolution> {
         check_rho(rho)?;
-        Ok(care(&self.az, &self.bz, &self.qz, &self.r(rho), Some(&self.n))?)
+        Ok(care(
+            &self.az,
+            &self.bz,
+            &self.qz,
+            &self.r(rho),
+            Some(&self.n),
+        )?)
     }
 
     /// The LQR at ρ warm-started from a nearby solution.
     pub fn solve_warm(&self, rho: f64, x0: &DMatrix<f64>) -> CoreResult<CareSolution> {
         check_rho(rho)?;
-        Ok(care_warm(&self.az, &self.bz, &self.qz, &self.r(rho), Some(&self.n), x0)?)
+        Ok(care_warm(
+            &self.az,
+            &self.bz,
+            &self.qz,
+            &self.r(rho),
+            Some(&self.n),
+            x0,
+        )?)
     }
 
     /// Closed-loop poles versus ρ, falling from `range.1` to `range.0` in `points` log steps.
-    pub fn rho_locus(&self, range: (f64, f64), points: usize, current: &CareSolution, rho: f64) -> CoreResult<ParametricLocus> {
+    pub fn rho_locus(
+        &self,
+        range: (f64, f64),
+        points: usize,
+        current: &CareSolution,
+        rho: f64,
+    ) -> CoreResult<ParametricLocus> {
         check_rho(range.0)?;
         check_rho(range.1)?;
         let points = points.max(2);
@@ -265,12 +285,18 @@ impl MfProblem {
             .collect();
         let mut cols = Vec::with_capacity(points);
         let mut prev: Option<DMatrix<f64>> = None;
+        let mut before: Option<DMatrix<f64>> = None;
         for &r in &values {
-            let sol = match &prev {
-                Some(x) => self.solve_warm(r, x)?,
-                None => self.solve(r)?,
+            let sol = match (&prev, &before) {
+                // Predictor: X is smooth in log ρ and the points are equally spaced in log ρ,
+                // so 2X₁ − X₀ starts Newton–Kleinman closer than X₁ (care_warm falls back to
+                // the cold solver if the guess is not stabilizing: same solution either way).
+                (Some(x1), Some(x0)) => self.solve_warm(r, &(x1 * 2.0 - x0))?,
+                (Some(x), None) => self.solve_warm(r, x)?,
+                _ => self.solve(r)?,
             };
-            cols.push(sol.closed_loop_poles.clone());
+            cols.push(sol.closed_loop_poles);
+            before = prev.take();
             prev = Some(sol.x);
         }
         Ok(ParametricLocus::from_columns(

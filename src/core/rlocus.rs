@@ -157,7 +157,11 @@ pub fn root_locus(
         .map(|i| cols.iter().map(|c| c[i]).collect())
         .collect();
     let open_loop_poles = den.roots()?;
-    let open_loop_zeros = if num.is_zero() { Vec::new() } else { num.roots()? };
+    let open_loop_zeros = if num.is_zero() {
+        Vec::new()
+    } else {
+        num.roots()?
+    };
     let (np, nz) = (den.degree(), num.degree());
     let asymptotes = if np > nz && !num.is_zero() {
         let sp: f64 = open_loop_poles.iter().map(|p| p.re).sum();
@@ -165,7 +169,11 @@ pub fn root_locus(
         let q = (np - nz) as f64;
         // The branches at infinity satisfy s^q ≈ −k·(num_lead/den_lead).
         let sign = -(k1.signum()) * (num.leading() / den.leading()).signum();
-        let base = if sign > 0.0 { 0.0 } else { std::f64::consts::PI };
+        let base = if sign > 0.0 {
+            0.0
+        } else {
+            std::f64::consts::PI
+        };
         Some(Asymptotes {
             centroid: (sp - sz) / q,
             angles_rad: (0..(np - nz))
@@ -190,9 +198,49 @@ pub fn root_locus(
     })
 }
 
+/// Roots of `den + k·num` at each of the given `gains` (a fixed-gain root locus, as
+/// python-control's `root_locus_map`): the first by the companion method, each next one by the
+/// Aberth–Ehrlich iteration warm-started at the previous gain's roots, so that `out[k][i]` is
+/// branch i at `gains[k]` (NaN while a root is at infinity).
+pub fn roots_at_gains(den: &Poly, num: &Poly, gains: &[f64]) -> CoreResult<Vec<Vec<C64>>> {
+    if den.is_zero() {
+        return Err(numerical("root locus", "the open-loop denominator is zero"));
+    }
+    let n = den.degree().max(num.degree());
+    let mut out: Vec<Vec<C64>> = Vec::with_capacity(gains.len());
+    let mut guess: Vec<C64> = Vec::with_capacity(n);
+    for (idx, &k) in gains.iter().enumerate() {
+        let p = den.add_scaled(num, k);
+        // Predictor: linear extrapolation of each branch from the two previous gains (exact
+        // for equally spaced gains up to second order), so the corrector needs 1–2 steps.
+        let r = match (idx, out.last()) {
+            (0, _) | (_, None) => roots_padded(&p, n, None)?,
+            (1, Some(prev)) => roots_padded(&p, n, Some(prev))?,
+            (_, Some(prev)) => {
+                let before = &out[idx - 2];
+                let (k0, k1) = (gains[idx - 2], gains[idx - 1]);
+                let t = if k1 != k0 { (k - k1) / (k1 - k0) } else { 0.0 };
+                guess.clear();
+                guess.extend(prev.iter().zip(before).map(|(a, b)| a + (a - b) * t));
+                if p.degree() == n && guess.iter().all(finite) {
+                    p.roots_from(&guess)?
+                } else {
+                    roots_padded(&p, n, Some(prev))?
+                }
+            }
+        };
+        out.push(r);
+    }
+    Ok(out)
+}
+
 /// Breakaway points: roots of `den′·num − den·num′` where `k = −den/num` is real and inside
 /// the gain range.
-pub fn breakaway_points(den: &Poly, num: &Poly, gain_range: (f64, f64)) -> CoreResult<Vec<Breakaway>> {
+pub fn breakaway_points(
+    den: &Poly,
+    num: &Poly,
+    gain_range: (f64, f64),
+) -> CoreResult<Vec<Breakaway>> {
     if num.is_zero() {
         return Ok(Vec::new());
     }
@@ -201,7 +249,10 @@ pub fn breakaway_points(den: &Poly, num: &Poly, gain_range: (f64, f64)) -> CoreR
     if q.degree() == 0 {
         return Ok(Vec::new());
     }
-    let (lo, hi) = (gain_range.0.min(gain_range.1), gain_range.0.max(gain_range.1));
+    let (lo, hi) = (
+        gain_range.0.min(gain_range.1),
+        gain_range.0.max(gain_range.1),
+    );
     let mut out = Vec::new();
     for s in q.roots()? {
         let nv = num.eval(s);
@@ -210,7 +261,10 @@ pub fn breakaway_points(den: &Poly, num: &Poly, gain_range: (f64, f64)) -> CoreR
         }
         let k = -den.eval(s) / nv;
         if k.im.abs() <= 1e-8 * (1.0 + k.re.abs()) && k.re >= lo && k.re <= hi && s.im >= 0.0 {
-            out.push(Breakaway { gain: k.re, point: s });
+            out.push(Breakaway {
+                gain: k.re,
+                point: s,
+            });
         }
     }
     Ok(out)
@@ -250,7 +304,12 @@ impl ParametricLocus {
             matched.push(c);
         }
         let branches = (0..n)
-            .map(|i| matched.iter().map(|c| c.get(i).copied().unwrap_or(C64::new(f64::NAN, f64::NAN))).collect())
+            .map(|i| {
+                matched
+                    .iter()
+                    .map(|c| c.get(i).copied().unwrap_or(C64::new(f64::NAN, f64::NAN)))
+                    .collect()
+            })
             .collect();
         ParametricLocus {
             parameter: parameter.to_string(),

@@ -12,7 +12,9 @@
 
 use super::error::CoreResult;
 use super::freq::adaptive_grid;
-use super::linalg::{sigma_max, CMatrix, C64};
+use std::cell::RefCell;
+
+use super::linalg::{sigma_max, svd2, CMatrix, C64};
 use super::statespace::{FreqEvaluator, StateSpace};
 
 /// The result of a robustness sweep.
@@ -56,35 +58,49 @@ impl LoopEvaluator {
     }
 
     /// σ_min[I + L⁻¹] at one frequency (`f64::INFINITY` where L(I+L)⁻¹ vanishes).
+    ///
+    /// Uses a per-thread scratch loop matrix and solve buffer, so a sweep does not allocate.
     pub fn sigma(&self, omega_rad_s: f64) -> CoreResult<f64> {
-        let l = self.loop_at(omega_rad_s)?;
-        Ok(sigma_from_loop(&l, self.m))
+        SCRATCH.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut scratch) => {
+                let (l, work) = &mut *scratch;
+                if l.nrows() != self.m || l.ncols() != self.m {
+                    *l = CMatrix::zeros(self.m, self.m);
+                }
+                self.ev.eval_into(C64::new(0.0, omega_rad_s), l, work)?;
+                Ok(sigma_from_loop(l, self.m))
+            }
+            // Re-entered (cannot happen today): fall back to fresh buffers.
+            Err(_) => {
+                let l = self.loop_at(omega_rad_s)?;
+                Ok(sigma_from_loop(&l, self.m))
+            }
+        })
     }
+}
+
+thread_local! {
+    /// Scratch of [`LoopEvaluator::sigma`]: the loop matrix and the Hessenberg solve buffer.
+    static SCRATCH: RefCell<(CMatrix, Vec<C64>)> = RefCell::new((CMatrix::zeros(0, 0), Vec::new()));
 }
 
 /// σ_min[I + L⁻¹] = 1/σ_max[L(I + L)⁻¹] from L at one frequency.
 pub fn sigma_from_loop(l: &CMatrix, m: usize) -> f64 {
     let one = C64::new(1.0, 0.0);
-    let t = if m == 2 {
-        // (I+L)⁻¹ = adj/det in closed form.
+    let s = if m == 2 {
+        // (I+L)⁻¹ = adj/det in closed form; T = L(I+L)⁻¹ entry by entry (no allocation).
         let (a, b, c, d) = (l[(0, 0)] + one, l[(0, 1)], l[(1, 0)], l[(1, 1)] + one);
         let det = a * d - b * c;
         let inv = [d / det, -b / det, -c / det, a / det];
-        let mut t = CMatrix::zeros(2, 2);
-        for i in 0..2 {
-            for j in 0..2 {
-                t[(i, j)] = l[(i, 0)] * inv[j] + l[(i, 1)] * inv[2 + j];
-            }
-        }
-        t
+        let t = |i: usize, j: usize| l[(i, 0)] * inv[j] + l[(i, 1)] * inv[2 + j];
+        svd2(t(0, 0), t(0, 1), t(1, 0), t(1, 1)).0
     } else {
         let ipl = CMatrix::identity(m, m) + l;
         match ipl.lu().try_inverse() {
-            Some(inv) => l * inv,
+            Some(inv) => sigma_max(&(l * inv)),
             None => return 0.0,
         }
     };
-    let s = sigma_max(&t);
     if s == 0.0 {
         f64::INFINITY
     } else {
@@ -151,7 +167,11 @@ fn refined_min(omega: &[f64], vals: &[f64], f: impl Fn(f64) -> f64) -> (f64, f64
             continue;
         }
         let left = if k > 0 { vals[k - 1] } else { f64::INFINITY };
-        let right = if k + 1 < n { vals[k + 1] } else { f64::INFINITY };
+        let right = if k + 1 < n {
+            vals[k + 1]
+        } else {
+            f64::INFINITY
+        };
         if v <= left && v <= right {
             let lo = omega[k.saturating_sub(1)];
             let hi = omega[(k + 1).min(n - 1)];

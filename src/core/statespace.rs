@@ -56,11 +56,7 @@ impl StateSpace {
         }
         let d = d.unwrap_or_else(|| DMatrix::zeros(c.nrows(), b.ncols()));
         if d.nrows() != c.nrows() || d.ncols() != b.ncols() {
-            return Err(dim(
-                "D",
-                format!("{}×{}", c.nrows(), b.ncols()),
-                shape(&d),
-            ));
+            return Err(dim("D", format!("{}×{}", c.nrows(), b.ncols()), shape(&d)));
         }
         for (name, m) in [("A", &a), ("B", &b), ("C", &c), ("D", &d)] {
             if m.iter().any(|v| !v.is_finite()) {
@@ -137,7 +133,7 @@ impl StateSpace {
     pub fn zero_polynomial(&self) -> CoreResult<Zpk> {
         let zeros = self.zeros()?;
         let poles = self.poles()?;
-        let gain = gain_from_eval(self, &zeros, &poles, |g| det(g))?;
+        let gain = gain_from_eval(self, &zeros, &poles, det)?;
         Ok(Zpk {
             gain,
             zeros,
@@ -219,7 +215,10 @@ fn gain_from_eval(
     let ev = FreqEvaluator::new(sys);
     // Two points off the real axis at twice the largest root radius; average for safety.
     let mut acc = 0.0;
-    let pts = [C64::new(0.6, 1.7) * (2.0 * r), C64::new(-0.4, 2.3) * (2.0 * r)];
+    let pts = [
+        C64::new(0.6, 1.7) * (2.0 * r),
+        C64::new(-0.4, 2.3) * (2.0 * r),
+    ];
     for s0 in pts {
         let g = f(&ev.eval(s0)?);
         let mut ratio = g;
@@ -324,7 +323,7 @@ impl FreqEvaluator {
                 }
             }
             let piv = mm[k * n + k];
-            if piv.norm() == 0.0 || !piv.re.is_finite() {
+            if (piv.re == 0.0 && piv.im == 0.0) || !piv.re.is_finite() || !piv.im.is_finite() {
                 return Err(numerical(
                     "frequency response (Hessenberg solve)",
                     format!("sI − A is singular at s = {s}: s is a pole"),
@@ -332,7 +331,7 @@ impl FreqEvaluator {
             }
             if k + 1 < n {
                 let f = mm[(k + 1) * n + k] / piv;
-                if f.norm() != 0.0 {
+                if f.re != 0.0 || f.im != 0.0 {
                     for j in k..n {
                         let v = mm[k * n + j];
                         mm[(k + 1) * n + j] -= f * v;

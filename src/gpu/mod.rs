@@ -1,2 +1,3 @@
 //! GPU layer: wgpu device acquisition and WGSL compute pipelines (each with a CPU twin).
 pub mod device;
+pub mod map;

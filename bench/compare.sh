@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Runs the python-control workload and `aeroservo bench --json` on this machine, one after the
+# other, and prints both medians and their ratio.
+#
+# Usage: bench/compare.sh [UPDATES_PY] [UPDATES_RS]
+#   PYTHON      python with numpy, scipy and control (default: /tmp/pcvenv/bin/python, else python3)
+#   WORKLOAD    the python script (default: ../shared/bench/python_control_workload.py)
+#   AEROSERVO   the binary (default: target/release/aeroservo, built if missing)
+# Setup once: python3 -m venv /tmp/pcvenv && /tmp/pcvenv/bin/pip install numpy scipy control
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+n_py="${1:-20}"
+n_rs="${2:-500}"
+py="${PYTHON:-}"
+if [[ -z "$py" ]]; then
+  if [[ -x /tmp/pcvenv/bin/python ]]; then py=/tmp/pcvenv/bin/python; else py=python3; fi
+fi
+workload="${WORKLOAD:-$root/../shared/bench/python_control_workload.py}"
+bin="${AEROSERVO:-$root/target/release/aeroservo}"
+if [[ ! -x "$bin" ]]; then
+  cargo build --release --bin aeroservo >&2
+fi
+# numpy's own BLAS settings, not the ones this environment may export for other tools.
+py_json="$(env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE "$py" "$workload" --updates "$n_py")"
+rs_json="$("$bin" bench --updates "$n_rs" --json)"
+echo "$py_json"
+echo "$rs_json"
+"$py" - "$py_json" "$rs_json" <<'PY'
+import json, sys
+p, r = json.loads(sys.argv[1]), json.loads(sys.argv[2])
+tp, tr = p["update_s_median"], r["update_s_median"]
+print(f"python-control: {tp*1e3:.2f} ms   aeroservo: {tr*1e3:.4f} ms   "
+      f"ratio (python / aeroservo): {tp/tr:.0f}x   target >= 300x: {'met' if tp/tr >= 300 else 'NOT met'}")
+PY

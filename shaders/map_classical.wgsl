@@ -1,0 +1,446 @@
+// Classical design map (f32): one invocation per grid point of two of k22, kcf, k11.
+//
+// Per point: L(jω) = K·G(jω), K = [[k11, 0], [kcf·k11, k22]], from a table of G(jω_k) and
+// det G(jω_k) computed on the CPU in f64. σ_min[I + L⁻¹] = |1 + tr L + det L| /
+// σ_max[L + det(L)·I] (L·adj(I+L) = L + det(L)·I), det L = k11·k22·det G. σ_max of a 2×2
+// complex matrix: sqrt((p+t)/2 + hypot((p−t)/2, |r|)) after scaling by the largest modulus.
+// Complex division: Smith's algorithm; asin by its series (the built-in is too coarse). The best grid local minima (within 5 % of the grid
+// minimum, at most 3) of the τ bound 2·asin(σ/2)/ω and of σ are refined by golden-section
+// search in ln ω, evaluating G from its modal form D + Σ R_k/(s − λ_k) and det G = g·Π(s−z)/Π(s−λ).
+// Closed-loop poles: roots of d + k11·n11 + kcf·k11·n12 + k22·n22 + k11·k22·ψ_G by the
+// Durand–Kerner (Weierstrass) iteration.
+// Mirrors src/core/map.rs (the f64 CPU twin) and src/gpu/map.rs (the Pod structs).
+
+struct Params {
+    nx: u32,
+    ny: u32,
+    n_freq: u32,
+    n_poles: u32,
+    x_gain: u32, // 0 = k22, 1 = kcf, 2 = k11
+    y_gain: u32,
+    n_zeros: u32,
+    degree: u32,
+    k22: f32,
+    kcf: f32,
+    k11: f32,
+    psi_gain: f32,
+    d00: f32,
+    d01: f32,
+    d10: f32,
+    d11: f32,
+    stride: u32, // invocations per dispatch row (workgroups along x × 64)
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
+};
+
+struct FreqSample {
+    g00: vec2<f32>,
+    g01: vec2<f32>,
+    g10: vec2<f32>,
+    g11: vec2<f32>,
+    det_g: vec2<f32>,
+    omega: vec2<f32>, // (ω, ln ω)
+};
+
+struct Pole {
+    lambda: vec2<f32>,
+    r00: vec2<f32>,
+    r01: vec2<f32>,
+    r10: vec2<f32>,
+    r11: vec2<f32>,
+};
+
+struct PointOut {
+    tau: f32,      // < 0: unbounded or unstable
+    tau_w: f32,
+    sigma: f32,    // ≥ 1e38: infinite
+    sigma_w: f32,
+    zeta_sp: f32,  // NaN markers are not portable: wn < 0 means "no such mode"
+    wn_sp: f32,
+    zeta_f1: f32,
+    wn_f1: f32,
+    stable: u32,
+    n_complex: u32,
+};
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read> freq: array<FreqSample>;
+@group(0) @binding(2) var<storage, read> poles: array<Pole>;
+@group(0) @binding(3) var<storage, read> zeros: array<vec2<f32>>;
+@group(0) @binding(4) var<storage, read> char_basis: array<f32>; // 5 × (degree + 1), ascending
+@group(0) @binding(5) var<storage, read> axes: array<f32>;       // nx x-values, then ny y-values
+@group(0) @binding(6) var<storage, read_write> out: array<PointOut>;
+
+const BIG: f32 = 3.0e38;
+const MAX_DEG: u32 = 8u;
+const N_CAND: u32 = 3u;
+const REFINE_WITHIN: f32 = 1.05;
+const GOLDEN_ITERS: u32 = 32u;
+
+fn cmul(a: vec2<f32>, b: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x);
+}
+
+fn conj(a: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(a.x, -a.y);
+}
+
+// Smith (1962): a / b without forming |b|².
+fn cdiv(a: vec2<f32>, b: vec2<f32>) -> vec2<f32> {
+    if (abs(b.x) >= abs(b.y)) {
+        let r = b.y / b.x;
+        let d = b.x + b.y * r;
+        return vec2<f32>((a.x + a.y * r) / d, (a.y - a.x * r) / d);
+    }
+    let r = b.x / b.y;
+    let d = b.x * r + b.y;
+    return vec2<f32>((a.x * r + a.y) / d, (a.y * r - a.x) / d);
+}
+
+// |a| with scaling (no overflow of the squares).
+fn cabs(a: vec2<f32>) -> f32 {
+    let m = max(abs(a.x), abs(a.y));
+    if (m == 0.0) {
+        return 0.0;
+    }
+    let u = a / m;
+    return m * sqrt(dot(u, u));
+}
+
+fn sigma_max2(a0: vec2<f32>, b0: vec2<f32>, c0: vec2<f32>, d0: vec2<f32>) -> f32 {
+    let s = max(max(max(abs(a0.x), abs(a0.y)), max(abs(b0.x), abs(b0.y))),
+                max(max(abs(c0.x), abs(c0.y)), max(abs(d0.x), abs(d0.y))));
+    if (s == 0.0) {
+        return 0.0;
+    }
+    let a = a0 / s;
+    let b = b0 / s;
+    let c = c0 / s;
+    let d = d0 / s;
+    let p = dot(a, a) + dot(b, b);
+    let t = dot(c, c) + dot(d, d);
+    let r = cmul(a, conj(c)) + cmul(b, conj(d));
+    let lam = 0.5 * (p + t) + cabs(vec2<f32>(0.5 * (p - t), cabs(r)));
+    return s * sqrt(lam);
+}
+
+struct Gains {
+    k11: f32,
+    kc: f32,   // kcf·k11
+    k22: f32,
+    dk: f32,   // k11·k22
+};
+
+// σ_min[I + L⁻¹] from G and det G.
+fn sigma_of(k: Gains, g00: vec2<f32>, g01: vec2<f32>, g10: vec2<f32>, g11: vec2<f32>, det_g: vec2<f32>) -> f32 {
+    let l00 = k.k11 * g00;
+    let l01 = k.k11 * g01;
+    let l10 = k.kc * g00 + k.k22 * g10;
+    let l11 = k.kc * g01 + k.k22 * g11;
+    let det_l = k.dk * det_g;
+    let det_ipl = vec2<f32>(1.0, 0.0) + l00 + l11 + det_l;
+    let smax = sigma_max2(l00 + det_l, l01, l10, l11 + det_l);
+    if (smax == 0.0) {
+        return BIG;
+    }
+    return cabs(det_ipl) / smax;
+}
+
+// asin on [0, 1] to ~1 ulp: the built-in asin may be far less accurate (Vulkan allows
+// errors of order 1e-4 for the trigonometric built-ins, and lavapipe shows them). Maclaurin
+// series on [0, 1/2] (15 terms, truncation < 1e-10), and asin x = π/2 − 2·asin(√((1−x)/2))
+// above.
+fn asin_series(x: f32) -> f32 {
+    let c = array<f32, 15>(1.0, 1.6666666667e-01, 7.5e-02, 4.4642857143e-02, 3.0381944444e-02,
+        2.2372159091e-02, 1.7352764423e-02, 1.396484375e-02, 1.1551800896e-02, 9.7616095292e-03,
+        8.3903358096e-03, 7.3125258736e-03, 6.4472103119e-03, 5.7400376708e-03, 5.1533096823e-03);
+    let x2 = x * x;
+    var acc = c[14];
+    for (var i = 13; i >= 0; i = i - 1) {
+        acc = acc * x2 + c[i];
+    }
+    return x * acc;
+}
+
+fn asin_accurate(x: f32) -> f32 {
+    if (x <= 0.5) {
+        return asin_series(x);
+    }
+    return 1.5707963268 - 2.0 * asin_series(sqrt(0.5 * (1.0 - x)));
+}
+
+fn tau_of(sigma: f32, omega: f32) -> f32 {
+    if (sigma < 2.0) {
+        return 2.0 * asin_accurate(0.5 * sigma) / omega;
+    }
+    return BIG;
+}
+
+// σ at any frequency from the modal form.
+fn sigma_at(k: Gains, omega: f32) -> f32 {
+    let s = vec2<f32>(0.0, omega);
+    var g00 = vec2<f32>(params.d00, 0.0);
+    var g01 = vec2<f32>(params.d01, 0.0);
+    var g10 = vec2<f32>(params.d10, 0.0);
+    var g11 = vec2<f32>(params.d11, 0.0);
+    var det_g = vec2<f32>(params.psi_gain, 0.0);
+    let n = max(params.n_poles, params.n_zeros);
+    for (var i = 0u; i < n; i = i + 1u) {
+        if (i < params.n_zeros) {
+            det_g = cmul(det_g, s - zeros[i]);
+        }
+        if (i < params.n_poles) {
+            let p = poles[i];
+            let sp = s - p.lambda;
+            let inv = cdiv(vec2<f32>(1.0, 0.0), sp);
+            g00 = g00 + cmul(p.r00, inv);
+            g01 = g01 + cmul(p.r01, inv);
+            g10 = g10 + cmul(p.r10, inv);
+            g11 = g11 + cmul(p.r11, inv);
+            det_g = cdiv(det_g, sp);
+        }
+    }
+    return sigma_of(k, g00, g01, g10, g11, det_g);
+}
+
+// which = 0: the τ bound; which = 1: σ.
+fn objective(k: Gains, which: u32, ln_w: f32) -> f32 {
+    let w = exp(ln_w);
+    let s = sigma_at(k, w);
+    if (which == 0u) {
+        return tau_of(s, w);
+    }
+    return s;
+}
+
+// Golden-section search in ln ω over [lo, hi]; returns (ln ω*, f(ω*)).
+fn golden(k: Gains, which: u32, lo: f32, hi: f32) -> vec2<f32> {
+    let g = 0.6180339887;
+    var a = lo;
+    var b = hi;
+    var c = b - g * (b - a);
+    var d = a + g * (b - a);
+    var fc = objective(k, which, c);
+    var fd = objective(k, which, d);
+    for (var it = 0u; it < GOLDEN_ITERS; it = it + 1u) {
+        if (fc < fd) {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - g * (b - a);
+            fc = objective(k, which, c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + g * (b - a);
+            fd = objective(k, which, d);
+        }
+    }
+    let x = 0.5 * (a + b);
+    return vec2<f32>(x, objective(k, which, x));
+}
+
+struct Cands {
+    v: array<f32, 3>,
+    k: array<u32, 3>,
+};
+
+fn cands_new() -> Cands {
+    var c: Cands;
+    for (var i = 0u; i < N_CAND; i = i + 1u) {
+        c.v[i] = BIG;
+        c.k[i] = 0u;
+    }
+    return c;
+}
+
+// Inserts a grid local minimum (value v at index k), keeping the best N_CAND sorted.
+fn cands_push(c: ptr<function, Cands>, v: f32, k: u32) {
+    if (!(v < 0.5 * BIG)) {
+        return;
+    }
+    var pos = N_CAND;
+    for (var i = 0u; i < N_CAND; i = i + 1u) {
+        if (pos == N_CAND && v < (*c).v[i]) {
+            pos = i;
+        }
+    }
+    if (pos == N_CAND) {
+        return;
+    }
+    for (var j = N_CAND - 1u; j > pos; j = j - 1u) {
+        (*c).v[j] = (*c).v[j - 1u];
+        (*c).k[j] = (*c).k[j - 1u];
+    }
+    (*c).v[pos] = v;
+    (*c).k[pos] = k;
+}
+
+// Refines the candidates; returns (ω*, f*) with f* = BIG when there is none.
+fn refine(k: Gains, which: u32, c: Cands) -> vec2<f32> {
+    var best = vec2<f32>(0.0, BIG);
+    let n = params.n_freq;
+    let lim = c.v[0] * REFINE_WITHIN;
+    for (var i = 0u; i < N_CAND; i = i + 1u) {
+        let v = c.v[i];
+        if (!(v < 0.5 * BIG) || v > lim) {
+            continue;
+        }
+        let kk = c.k[i];
+        let lo = freq[select(kk - 1u, 0u, kk == 0u)].omega.y;
+        let hi = freq[min(kk + 1u, n - 1u)].omega.y;
+        let r = golden(k, which, lo, hi);
+        var cand = vec2<f32>(exp(r.x), r.y);
+        if (!(r.y <= v)) {
+            cand = vec2<f32>(freq[kk].omega.x, v);
+        }
+        if (cand.y < best.y) {
+            best = cand;
+        }
+    }
+    return best;
+}
+
+fn poly_eval(c: array<f32, 9>, deg: u32, z: vec2<f32>) -> vec2<f32> {
+    var acc = vec2<f32>(c[deg], 0.0);
+    for (var j = deg; j > 0u; j = j - 1u) {
+        acc = cmul(acc, z) + vec2<f32>(c[j - 1u], 0.0);
+    }
+    return acc;
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let idx = gid.x + gid.y * params.stride;
+    let total = params.nx * params.ny;
+    if (idx >= total) {
+        return;
+    }
+    let ix = idx % params.nx;
+    let iy = idx / params.nx;
+    var gains = array<f32, 3>(params.k22, params.kcf, params.k11);
+    gains[params.x_gain] = axes[ix];
+    gains[params.y_gain] = axes[params.nx + iy];
+    var k: Gains;
+    k.k22 = gains[0];
+    k.k11 = gains[2];
+    k.kc = gains[1] * gains[2];
+    k.dk = gains[2] * gains[0];
+
+    // Grid sweep with on-the-fly local-minimum detection.
+    var ct = cands_new();
+    var cs = cands_new();
+    var t_prev2 = BIG;
+    var t_prev = BIG;
+    var s_prev2 = BIG;
+    var s_prev = BIG;
+    let n = params.n_freq;
+    for (var i = 0u; i < n; i = i + 1u) {
+        let f = freq[i];
+        let s = sigma_of(k, f.g00, f.g01, f.g10, f.g11, f.det_g);
+        let t = tau_of(s, f.omega.x);
+        if (i >= 1u) {
+            if (t_prev <= t_prev2 && t_prev <= t) {
+                cands_push(&ct, t_prev, i - 1u);
+            }
+            if (s_prev <= s_prev2 && s_prev <= s) {
+                cands_push(&cs, s_prev, i - 1u);
+            }
+        }
+        t_prev2 = t_prev;
+        t_prev = t;
+        s_prev2 = s_prev;
+        s_prev = s;
+    }
+    // The last grid point (its right neighbour is +∞).
+    if (t_prev <= t_prev2) {
+        cands_push(&ct, t_prev, n - 1u);
+    }
+    if (s_prev <= s_prev2) {
+        cands_push(&cs, s_prev, n - 1u);
+    }
+    let rt = refine(k, 0u, ct);
+    let rs = refine(k, 1u, cs);
+
+    // Closed-loop characteristic polynomial and its roots (Durand–Kerner).
+    let deg = min(params.degree, MAX_DEG);
+    let stride_c = params.degree + 1u;
+    var c: array<f32, 9>;
+    for (var j = 0u; j <= deg; j = j + 1u) {
+        c[j] = char_basis[j] + k.k11 * char_basis[stride_c + j] + k.kc * char_basis[2u * stride_c + j]
+            + k.k22 * char_basis[3u * stride_c + j] + k.dk * char_basis[4u * stride_c + j];
+    }
+    let lead = c[deg];
+    var radius = 0.0;
+    for (var j = 0u; j < deg; j = j + 1u) {
+        radius = max(radius, pow(abs(c[j] / lead), 1.0 / f32(deg - j)));
+    }
+    radius = max(2.0 * radius, 1e-3);
+    var z: array<vec2<f32>, 8>;
+    for (var j = 0u; j < deg; j = j + 1u) {
+        let ang = 6.2831853 * f32(j) / f32(deg) + 0.4;
+        z[j] = radius * vec2<f32>(cos(ang), sin(ang));
+    }
+    for (var it = 0u; it < 200u; it = it + 1u) {
+        var moved = 0.0;
+        for (var j = 0u; j < deg; j = j + 1u) {
+            var den = vec2<f32>(lead, 0.0);
+            for (var m = 0u; m < deg; m = m + 1u) {
+                if (m != j) {
+                    den = cmul(den, z[j] - z[m]);
+                }
+            }
+            let step = cdiv(poly_eval(c, deg, z[j]), den);
+            z[j] = z[j] - step;
+            moved = max(moved, cabs(step) / max(cabs(z[j]), 1e-20));
+        }
+        if (moved < 1e-7) {
+            break;
+        }
+    }
+    var stable = 1u;
+    var wn0 = BIG;
+    var z0 = 0.0;
+    var wn1 = BIG;
+    var z1 = 0.0;
+    var nc = 0u;
+    for (var j = 0u; j < deg; j = j + 1u) {
+        let r = z[j];
+        let m = cabs(r);
+        if (!(r.x < 0.0)) {
+            stable = 0u;
+        }
+        if (r.y > 1e-4 * m) {
+            nc = nc + 1u;
+            let zeta = -r.x / m;
+            if (m < wn0) {
+                wn1 = wn0;
+                z1 = z0;
+                wn0 = m;
+                z0 = zeta;
+            } else if (m < wn1) {
+                wn1 = m;
+                z1 = zeta;
+            }
+        }
+    }
+
+    var o: PointOut;
+    o.tau = -1.0;
+    o.tau_w = 0.0;
+    if (stable == 1u && rt.y < 0.5 * BIG) {
+        o.tau = rt.y;
+        o.tau_w = rt.x;
+    }
+    o.sigma = rs.y;
+    o.sigma_w = rs.x;
+    o.zeta_sp = z0;
+    o.wn_sp = select(-1.0, wn0, nc >= 1u);
+    o.zeta_f1 = z1;
+    o.wn_f1 = select(-1.0, wn1, nc >= 2u);
+    o.stable = stable;
+    o.n_complex = nc;
+    out[idx] = o;
+}

@@ -1,0 +1,445 @@
+//! The app's state: the model and inputs the user edits, the last good computation, the
+//! error banner, view settings, and the small TOML design file (save/load/restore).
+
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use super::worker::{Computed, Done, Job, Worker};
+use crate::core::classical::ClassicalGains;
+use crate::core::linalg::C64;
+use crate::core::model::{Model, SHIPPED_MODELS};
+use crate::core::model_following::FollowedModel;
+use crate::core::pipeline::DesignInputs;
+
+/// The central views (tabs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum Tab {
+    /// Four root loci (Figs. 4–6, 8).
+    #[default]
+    RootLoci,
+    /// Bode plots (Figs. 1–3).
+    Bode,
+    /// σ_min and τ_max (Figs. 11–12).
+    Robustness,
+    /// Tables 2–3 and the analytic forms.
+    Tables,
+    /// Step responses.
+    Steps,
+    /// Design-space map.
+    Map,
+}
+
+impl Tab {
+    /// All tabs in display order.
+    pub const ALL: [Tab; 6] = [
+        Tab::RootLoci,
+        Tab::Bode,
+        Tab::Robustness,
+        Tab::Tables,
+        Tab::Steps,
+        Tab::Map,
+    ];
+
+    /// Display name.
+    pub fn title(self) -> &'static str {
+        match self {
+            Tab::RootLoci => "Root loci",
+            Tab::Bode => "Bode",
+            Tab::Robustness => "Robustness",
+            Tab::Tables => "Tables",
+            Tab::Steps => "Step responses",
+            Tab::Map => "Map",
+        }
+    }
+}
+
+/// Drawing style shared by every view (normal or presentation mode).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ViewStyle {
+    /// Curve width (points).
+    pub line_width: f32,
+    /// Radius of the current closed-loop pole markers (points).
+    pub marker_radius: f32,
+    /// Presentation mode (light, high contrast, large).
+    pub presentation: bool,
+}
+
+impl ViewStyle {
+    /// The style for normal or presentation mode.
+    pub fn new(presentation: bool) -> Self {
+        if presentation {
+            ViewStyle {
+                line_width: 3.5,
+                marker_radius: 7.0,
+                presentation,
+            }
+        } else {
+            ViewStyle {
+                line_width: 1.5,
+                marker_radius: 4.5,
+                presentation,
+            }
+        }
+    }
+
+    /// Colour of the open-loop curves.
+    pub fn open_loop_color(&self) -> egui::Color32 {
+        if self.presentation {
+            egui::Color32::from_rgb(90, 90, 90)
+        } else {
+            egui::Color32::from_rgb(170, 170, 170)
+        }
+    }
+
+    /// Colour of the classical design.
+    pub fn classical_color(&self) -> egui::Color32 {
+        if self.presentation {
+            egui::Color32::from_rgb(0, 70, 200)
+        } else {
+            egui::Color32::from_rgb(90, 160, 255)
+        }
+    }
+
+    /// Colour of the model-following design.
+    pub fn mf_color(&self) -> egui::Color32 {
+        if self.presentation {
+            egui::Color32::from_rgb(200, 40, 0)
+        } else {
+            egui::Color32::from_rgb(255, 130, 60)
+        }
+    }
+
+    /// Colour of reference lines (grids, rays, envelopes).
+    pub fn guide_color(&self) -> egui::Color32 {
+        if self.presentation {
+            egui::Color32::from_rgb(150, 150, 150)
+        } else {
+            egui::Color32::from_rgb(85, 85, 85)
+        }
+    }
+}
+
+/// Applies normal or presentation visuals (light, high-contrast, large fonts) to a context.
+pub fn apply_theme(ctx: &egui::Context, presentation: bool) {
+    let mut style = egui::Style::default();
+    if presentation {
+        let mut v = egui::Visuals::light();
+        v.override_text_color = Some(egui::Color32::BLACK);
+        v.panel_fill = egui::Color32::WHITE;
+        v.window_fill = egui::Color32::WHITE;
+        v.extreme_bg_color = egui::Color32::WHITE;
+        style.visuals = v;
+        for font in style.text_styles.values_mut() {
+            font.size *= 1.5;
+        }
+    } else {
+        style.visuals = egui::Visuals::dark();
+    }
+    let style = std::sync::Arc::new(style);
+    ctx.set_style_of(egui::Theme::Dark, style.clone());
+    ctx.set_style_of(egui::Theme::Light, style);
+}
+
+/// View settings not part of the design.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ViewState {
+    /// Selected tab.
+    pub tab: Tab,
+    /// Presentation mode.
+    pub presentation: bool,
+    /// Delay of the phase-loss envelope |e^(−jωτ) − 1| (s).
+    pub tau_s: f64,
+    /// Show the recompute time in the status line (off for reproducible test images).
+    pub show_timing: bool,
+}
+
+impl Default for ViewState {
+    fn default() -> Self {
+        ViewState {
+            tab: Tab::RootLoci,
+            presentation: false,
+            tau_s: 0.05,
+            show_timing: true,
+        }
+    }
+}
+
+/// The small design file (TOML): model, gains and weights.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DesignFile {
+    /// Name of the model (a shipped model's file name, or the loaded file's).
+    pub model_name: String,
+    /// The model's TOML text when it is not a shipped model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_toml: Option<String>,
+    /// q' to δC gain.
+    pub k22: f64,
+    /// Crossfeed.
+    pub kcf: f64,
+    /// q to δE gain.
+    pub k11: f64,
+    /// Prefilter.
+    pub p: f64,
+    /// LQR weight ρ.
+    pub rho: f64,
+    /// Q weight on α.
+    pub q_alpha: f64,
+    /// Q weight on q.
+    pub q_q: f64,
+    /// Followed model ωn (rad/s).
+    pub model_wn: f64,
+    /// Followed model ζ.
+    pub model_zeta: f64,
+    /// LTR recovery gain.
+    pub ltr_q: f64,
+    /// Phase-loss delay τ (s).
+    #[serde(default = "default_tau")]
+    pub tau_s: f64,
+    /// Presentation mode.
+    #[serde(default)]
+    pub presentation: bool,
+}
+
+fn default_tau() -> f64 {
+    ViewState::default().tau_s
+}
+
+impl DesignFile {
+    /// Parses a design file.
+    ///
+    /// # Errors
+    /// A message naming the problem when the TOML is malformed or a number is not finite.
+    pub fn from_toml_str(text: &str) -> Result<Self, String> {
+        let d: DesignFile = toml::from_str(text).map_err(|e| format!("bad design file: {e}"))?;
+        for (name, v) in [
+            ("k22", d.k22),
+            ("kcf", d.kcf),
+            ("k11", d.k11),
+            ("p", d.p),
+            ("rho", d.rho),
+            ("q_alpha", d.q_alpha),
+            ("q_q", d.q_q),
+            ("model_wn", d.model_wn),
+            ("model_zeta", d.model_zeta),
+            ("ltr_q", d.ltr_q),
+            ("tau_s", d.tau_s),
+        ] {
+            if !v.is_finite() {
+                return Err(format!(
+                    "bad design file: {name} = {v} is not a finite number"
+                ));
+            }
+        }
+        Ok(d)
+    }
+
+    /// The TOML text.
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(self).unwrap_or_default()
+    }
+
+    /// The model this file names.
+    ///
+    /// # Errors
+    /// A message when the model is neither shipped nor embedded, or does not parse.
+    pub fn model(&self) -> Result<Model, String> {
+        if let Some(text) = &self.model_toml {
+            return Model::from_toml_str(text, &self.model_name).map_err(|e| e.to_string());
+        }
+        shipped_model(&self.model_name)
+    }
+
+    /// Applies the gains and weights to `inputs` (other inputs unchanged).
+    pub fn apply(&self, inputs: &mut DesignInputs) {
+        inputs.classical = ClassicalGains {
+            k22: self.k22,
+            kcf: self.kcf,
+            k11: self.k11,
+            p: self.p,
+        };
+        inputs.mf.rho = self.rho;
+        inputs.mf.q_weights = [self.q_alpha, self.q_q];
+        inputs.mf.model.wn = self.model_wn;
+        inputs.mf.model.zeta = self.model_zeta;
+        inputs.mf.ltr_q = self.ltr_q;
+    }
+}
+
+/// A shipped model by file name.
+///
+/// # Errors
+/// A message when the name is unknown or the model does not parse.
+pub fn shipped_model(name: &str) -> Result<Model, String> {
+    let (file, text) = SHIPPED_MODELS
+        .iter()
+        .find(|(f, _)| *f == name)
+        .ok_or_else(|| format!("unknown shipped model {name:?}"))?;
+    Model::from_toml_str(text, file).map_err(|e| e.to_string())
+}
+
+/// The app state (everything but the widgets' own memory).
+pub struct AppState {
+    /// The model being designed for.
+    pub model: Arc<Model>,
+    /// Its name (shipped file name or loaded file name).
+    pub model_name: String,
+    /// The model's TOML text when loaded from a file (for the design file).
+    pub model_toml: Option<String>,
+    /// The inputs as edited.
+    pub inputs: DesignInputs,
+    /// The last good computation.
+    pub computed: Option<Arc<Computed>>,
+    /// The error of the last computation or action (shown as a banner).
+    pub error: Option<String>,
+    /// A transient information message (exports).
+    pub info: Option<String>,
+    /// Recompute time of the last finished computation (ms).
+    pub last_compute_ms: Option<f64>,
+    /// View settings.
+    pub view: ViewState,
+    worker: Worker,
+    next_id: u64,
+    last_submitted: Option<(u64, DesignInputs)>,
+    last_done: u64,
+}
+
+impl AppState {
+    /// A state for `model` and `inputs`; `background` computes on a worker thread.
+    pub fn new(
+        model: Model,
+        model_name: String,
+        inputs: DesignInputs,
+        background: bool,
+        repaint: Option<egui::Context>,
+    ) -> Self {
+        AppState {
+            model: Arc::new(model),
+            model_name,
+            model_toml: None,
+            inputs,
+            computed: None,
+            error: None,
+            info: None,
+            last_compute_ms: None,
+            view: ViewState::default(),
+            worker: Worker::new(background, repaint),
+            next_id: 0,
+            last_submitted: None,
+            last_done: 0,
+        }
+    }
+
+    /// Submits a computation when the inputs changed since the last request (or `force`).
+    pub fn request_if_changed(&mut self, force: bool) {
+        let changed = self
+            .last_submitted
+            .as_ref()
+            .is_none_or(|(_, i)| *i != self.inputs);
+        if changed || force {
+            self.next_id += 1;
+            self.last_submitted = Some((self.next_id, self.inputs));
+            self.worker.submit(Job {
+                id: self.next_id,
+                model: self.model.clone(),
+                inputs: self.inputs,
+            });
+        }
+    }
+
+    /// Takes finished results; returns true when something new arrived.
+    pub fn poll(&mut self) -> bool {
+        let Some(done): Option<Done> = self.worker.poll() else {
+            return false;
+        };
+        self.last_done = done.id;
+        self.last_compute_ms = Some(done.elapsed_ms);
+        match done.result {
+            Ok(c) => {
+                self.computed = Some(c);
+                self.error = None;
+            }
+            Err(e) => self.error = Some(e),
+        }
+        true
+    }
+
+    /// True while a requested computation has not come back.
+    pub fn is_busy(&self) -> bool {
+        self.last_submitted
+            .as_ref()
+            .is_some_and(|(id, _)| *id != self.last_done)
+    }
+
+    /// Replaces the model (keeps the inputs) and recomputes.
+    pub fn set_model(&mut self, model: Model, name: String, toml_text: Option<String>) {
+        self.model = Arc::new(model);
+        self.model_name = name;
+        self.model_toml = toml_text;
+        self.request_if_changed(true);
+    }
+
+    /// The closed-loop poles drawn as the current-value markers on a locus: `"k22"`, `"kcf"`,
+    /// `"k11"` (classical) or `"rho"` (model following). Empty before the first result.
+    pub fn rlocus_markers(&self, locus: &str) -> Vec<C64> {
+        let Some(c) = &self.computed else {
+            return Vec::new();
+        };
+        let s = &c.studio;
+        match locus {
+            "k22" => s.classical.locus_k22.current_poles.clone(),
+            "kcf" => s.classical.locus_kcf.current_poles.clone(),
+            "k11" => s.classical.locus_k11.current_poles.clone(),
+            "rho" => s.model_following.rho_locus.current_poles.clone(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// The current design as a design file.
+    pub fn design_file(&self) -> DesignFile {
+        let i = &self.inputs;
+        DesignFile {
+            model_name: self.model_name.clone(),
+            model_toml: self.model_toml.clone(),
+            k22: i.classical.k22,
+            kcf: i.classical.kcf,
+            k11: i.classical.k11,
+            p: i.classical.p,
+            rho: i.mf.rho,
+            q_alpha: i.mf.q_weights[0],
+            q_q: i.mf.q_weights[1],
+            model_wn: i.mf.model.wn,
+            model_zeta: i.mf.model.zeta,
+            ltr_q: i.mf.ltr_q,
+            tau_s: self.view.tau_s,
+            presentation: self.view.presentation,
+        }
+    }
+
+    /// Loads a design file (model included); on error nothing changes.
+    ///
+    /// # Errors
+    /// The file's or model's problem.
+    pub fn load_design(&mut self, d: &DesignFile) -> Result<(), String> {
+        let model = d.model()?;
+        d.apply(&mut self.inputs);
+        self.view.tau_s = d.tau_s;
+        self.view.presentation = d.presentation;
+        self.set_model(model, d.model_name.clone(), d.model_toml.clone());
+        Ok(())
+    }
+
+    /// Resets the classical gains to the paper's.
+    pub fn reset_classical(&mut self) {
+        self.inputs.classical = ClassicalGains::PAPER;
+    }
+
+    /// Resets the model-following parameters to the paper's.
+    pub fn reset_mf(&mut self) {
+        let d = DesignInputs::default().mf;
+        self.inputs.mf.rho = d.rho;
+        self.inputs.mf.q_weights = d.q_weights;
+        self.inputs.mf.model = FollowedModel::paper();
+        self.inputs.mf.ltr_q = d.ltr_q;
+    }
+}

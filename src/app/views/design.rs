@@ -1,0 +1,157 @@
+//! The design panel: classical gains (sliders with typed entry, paper reset), model-following
+//! ρ (log), Q weights, followed model ωn and ζ, q_ltr (log), the phase-loss τ, and the model
+//! choice (shipped models, or a model file).
+
+use crate::app::state::AppState;
+use crate::core::model::SHIPPED_MODELS;
+
+/// What the panel asks the app to do (file dialogs and the like live in the app).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum DesignAction {
+    /// Switch to a shipped model (file name).
+    ShippedModel(String),
+    /// Open the "load model file" dialog.
+    LoadModelFile,
+    /// Save the design as TOML.
+    SaveDesign,
+    /// Load a design TOML.
+    LoadDesign,
+}
+
+fn gain_slider(
+    ui: &mut egui::Ui,
+    v: &mut f64,
+    range: std::ops::RangeInclusive<f64>,
+    label: &str,
+    unit: &str,
+) {
+    ui.add(
+        egui::Slider::new(v, range)
+            .text(label)
+            .clamping(egui::SliderClamping::Never)
+            .max_decimals(4)
+            .drag_value_speed(0.001),
+    )
+    .on_hover_text(format!(
+        "{label} ({unit}); click the number to type a value"
+    ));
+}
+
+fn log_slider(
+    ui: &mut egui::Ui,
+    v: &mut f64,
+    range: std::ops::RangeInclusive<f64>,
+    label: &str,
+    hover: &str,
+) {
+    ui.add(
+        egui::Slider::new(v, range)
+            .text(label)
+            .logarithmic(true)
+            .clamping(egui::SliderClamping::Never)
+            .max_decimals(4),
+    )
+    .on_hover_text(hover);
+}
+
+/// Draws the panel, editing `state.inputs` and `state.view.tau_s` in place; returns the
+/// actions the user asked for.
+pub fn design_ui(ui: &mut egui::Ui, state: &mut AppState) -> Vec<DesignAction> {
+    let mut actions = Vec::new();
+    ui.horizontal(|ui| {
+        ui.label("Model:");
+        ui.menu_button(state.model_name.clone(), |ui| {
+            for (file, _) in SHIPPED_MODELS {
+                if ui.button(*file).clicked() {
+                    actions.push(DesignAction::ShippedModel(file.to_string()));
+                    ui.close();
+                }
+            }
+            ui.separator();
+            if ui.button("Load model file…").clicked() {
+                actions.push(DesignAction::LoadModelFile);
+                ui.close();
+            }
+        });
+    });
+    ui.label(egui::RichText::new(&state.model.name).small());
+    ui.horizontal(|ui| {
+        if ui.button("Save design…").clicked() {
+            actions.push(DesignAction::SaveDesign);
+        }
+        if ui.button("Load design…").clicked() {
+            actions.push(DesignAction::LoadDesign);
+        }
+    });
+    ui.separator();
+
+    ui.heading("Classical (Fig. 7)");
+    let c = &mut state.inputs.classical;
+    gain_slider(ui, &mut c.k22, 0.0..=0.2, "k22", "rad per rad/s, q' to δC");
+    gain_slider(
+        ui,
+        &mut c.kcf,
+        -3.0..=0.0,
+        "kcf",
+        "rad/rad, δE to δC crossfeed",
+    );
+    gain_slider(ui, &mut c.k11, -0.2..=0.0, "k11", "rad per rad/s, q to δE");
+    gain_slider(ui, &mut c.p, 0.0..=2.0, "p", "rad/rad, prefilter on δ");
+    if ui.button("Paper values (classical)").clicked() {
+        state.reset_classical();
+    }
+    ui.separator();
+
+    ui.heading("Model following");
+    let mf = &mut state.inputs.mf;
+    log_slider(
+        ui,
+        &mut mf.rho,
+        1e-3..=1e4,
+        "ρ",
+        "LQR control weight, R = ρI",
+    );
+    ui.add(
+        egui::Slider::new(&mut mf.q_weights[0], 0.0..=10.0)
+            .text("Q weight α")
+            .clamping(egui::SliderClamping::Never),
+    );
+    ui.add(
+        egui::Slider::new(&mut mf.q_weights[1], 0.0..=10.0)
+            .text("Q weight q")
+            .clamping(egui::SliderClamping::Never),
+    );
+    ui.add(
+        egui::Slider::new(&mut mf.model.wn, 0.2..=5.0)
+            .text("model ωn (rad/s)")
+            .clamping(egui::SliderClamping::Never),
+    );
+    ui.add(
+        egui::Slider::new(&mut mf.model.zeta, 0.05..=1.5)
+            .text("model ζ")
+            .clamping(egui::SliderClamping::Never),
+    );
+    log_slider(
+        ui,
+        &mut mf.ltr_q,
+        1.0..=1e5,
+        "q_ltr",
+        "LTR recovery gain q (W = I + q²BB^T)",
+    );
+    if ui.button("Paper values (model following)").clicked() {
+        state.reset_mf();
+    }
+    ui.separator();
+
+    ui.heading("Robustness");
+    ui.add(
+        egui::Slider::new(&mut state.view.tau_s, 0.0..=1.0)
+            .text("phase-loss τ (s)")
+            .clamping(egui::SliderClamping::Never),
+    )
+    .on_hover_text("delay of the envelope |e^(−jωτ) − 1| on the σ_min plots");
+    if !(state.view.tau_s.is_finite() && state.view.tau_s >= 0.0) {
+        state.view.tau_s = 0.0;
+    }
+    actions
+}

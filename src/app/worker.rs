@@ -1,0 +1,168 @@
+//! Background computation: the core pipeline runs off the UI thread natively (one worker
+//! thread fed by a channel; rapid slider changes coalesce to the newest request), and
+//! synchronously on the web (it takes milliseconds).
+
+use std::sync::mpsc::{Receiver, Sender};
+use std::sync::Arc;
+
+use crate::core::model::Model;
+use crate::core::pipeline::{run, DesignInputs, Studio};
+use crate::report::Report;
+
+/// Everything the views draw, computed once per change (no computation while drawing).
+#[derive(Clone, Debug)]
+pub struct Computed {
+    /// The full pipeline result.
+    pub studio: Studio,
+    /// The text report (Tables 2–3, modes, ψ, τ_max, Eqs. 33/37/38/42 beside the paper).
+    pub report_text: String,
+}
+
+/// One computation request.
+#[derive(Clone, Debug)]
+pub struct Job {
+    /// Increasing request number.
+    pub id: u64,
+    /// The model.
+    pub model: Arc<Model>,
+    /// The inputs.
+    pub inputs: DesignInputs,
+}
+
+/// A finished computation.
+#[derive(Debug)]
+pub struct Done {
+    /// The request number it answers.
+    pub id: u64,
+    /// The result, or the error message to show.
+    pub result: Result<Arc<Computed>, String>,
+    /// Wall time of the computation (ms).
+    pub elapsed_ms: f64,
+}
+
+/// Runs the pipeline and builds the report text, turning errors (and panics) into messages.
+pub fn compute(model: &Model, inputs: &DesignInputs) -> Result<Computed, String> {
+    let work = || -> Result<Computed, String> {
+        let studio = run(model, inputs).map_err(|e| e.to_string())?;
+        let report = Report {
+            model: studio.model.clone(),
+            plant: studio.plant.clone(),
+            classical: Some(studio.classical.clone()),
+            model_following: Some(studio.model_following.clone()),
+            literal: studio.literal.clone(),
+        };
+        // The UI fonts lack a few glyphs the report uses.
+        let report_text = report
+            .to_text()
+            .replace("⁻¹", "^-1")
+            .replace('′', "'")
+            .replace('○', "o")
+            .replace('→', "->")
+            .replace('ᵀ', "^T");
+        Ok(Computed {
+            studio,
+            report_text,
+        })
+    };
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)) {
+        Ok(r) => r,
+        Err(_) => Err("internal error while computing this design (kept the last good one)".into()),
+    }
+}
+
+fn timed(job: &Job) -> Done {
+    let t0 = web_time_now();
+    let result = compute(&job.model, &job.inputs).map(Arc::new);
+    Done {
+        id: job.id,
+        result,
+        elapsed_ms: elapsed_ms(t0),
+    }
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+type Instant = std::time::Instant;
+#[cfg(not(target_arch = "wasm32"))]
+fn web_time_now() -> Instant {
+    std::time::Instant::now()
+}
+#[cfg(not(target_arch = "wasm32"))]
+fn elapsed_ms(t0: Instant) -> f64 {
+    t0.elapsed().as_secs_f64() * 1e3
+}
+#[cfg(target_arch = "wasm32")]
+type Instant = ();
+#[cfg(target_arch = "wasm32")]
+fn web_time_now() -> Instant {}
+/// No monotonic clock without extra crates on the web: the status line shows "—".
+#[cfg(target_arch = "wasm32")]
+fn elapsed_ms(_t0: Instant) -> f64 {
+    f64::NAN
+}
+
+/// The computation service.
+pub struct Worker {
+    /// Where requests go (native background mode).
+    tx: Option<Sender<Job>>,
+    /// Where results come from.
+    rx: Receiver<Done>,
+    /// Results produced synchronously (web, or synchronous mode).
+    sync_tx: Sender<Done>,
+}
+
+impl Worker {
+    /// A worker. `background` runs a thread (ignored on wasm32, which computes in place);
+    /// `repaint` is asked to repaint when a result is ready.
+    pub fn new(background: bool, repaint: Option<egui::Context>) -> Self {
+        let (done_tx, done_rx) = std::sync::mpsc::channel::<Done>();
+        let tx = if background && cfg!(not(target_arch = "wasm32")) {
+            let (job_tx, job_rx) = std::sync::mpsc::channel::<Job>();
+            let out = done_tx.clone();
+            let spawned = std::thread::Builder::new()
+                .name("aeroservo-compute".into())
+                .spawn(move || {
+                    while let Ok(mut job) = job_rx.recv() {
+                        // Coalesce: only the newest request matters.
+                        while let Ok(newer) = job_rx.try_recv() {
+                            job = newer;
+                        }
+                        if out.send(timed(&job)).is_err() {
+                            break;
+                        }
+                        if let Some(ctx) = &repaint {
+                            ctx.request_repaint();
+                        }
+                    }
+                });
+            spawned.ok().map(|_| job_tx)
+        } else {
+            None
+        };
+        Worker {
+            tx,
+            rx: done_rx,
+            sync_tx: done_tx,
+        }
+    }
+
+    /// Submits a request (computes it right away when there is no thread).
+    pub fn submit(&self, job: Job) {
+        if let Some(tx) = &self.tx {
+            if let Err(e) = tx.send(job) {
+                let job = e.0;
+                let _ = self.sync_tx.send(timed(&job));
+            }
+        } else {
+            let _ = self.sync_tx.send(timed(&job));
+        }
+    }
+
+    /// The newest finished result, if any arrived since the last call.
+    pub fn poll(&self) -> Option<Done> {
+        let mut last = None;
+        while let Ok(d) = self.rx.try_recv() {
+            last = Some(d);
+        }
+        last
+    }
+}

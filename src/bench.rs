@@ -1,0 +1,426 @@
+//! The interactive-update benchmark: exactly the workload of
+//! `shared/bench/python_control_workload.py` (one "update" = what the studio recomputes after a
+//! slider moves), built from the compute core's own functions so that every number is the one
+//! the `report` pipeline shows.
+//!
+//! One update, stage by stage ([`STAGES`]):
+//!
+//! 1. `plant` — open-loop analysis ([`PlantAnalysis::new`]: poles, numerators `n_ij`, ψ_G);
+//! 2. `locus_k22`, `locus_kcf`, `locus_k11` — the three root loci of Figs. 4–6 at 400 fixed
+//!    gains each, as the script: `d + k·n22` for k ∈ [0, 0.2]; the zero-locus form
+//!    `(n11 + k22ψ_G) + k·n12` for k ∈ [0, 3] (the script's `loop1[0,1]/loop1[0,0]`, whose
+//!    common closed-loop denominator cancels); `(d + k22 n22) − k·(n11 + k22ψ_G + kcf n12)` for
+//!    k ∈ [0, 0.2] (the script's `−eff`). Roots by the Aberth–Ehrlich iteration warm-started
+//!    at the previous gain ([`roots_at_gains`]);
+//! 3. `classical_freq` — the classical closed loop `A − BKC_fb` and its responses α, q, q′
+//!    from δ on the script's 1000 log frequencies 0.01…100 rad/s;
+//! 4. `classical_sigma` — σ_min[I + (KG)⁻¹] and τ_max by [`analyze`] (the script's 1000 log
+//!    points as the base grid, refined near lightly damped roots, minima refined by golden
+//!    section: the report's method, so τ_max and min σ agree with [`crate::core::pipeline::run`]);
+//! 5. `mf_lqr`, `mf_rho_locus` — the model-following LQR at the current ρ and the ρ locus of
+//!    100 warm-started LQR solves (ρ 1e4 → 1e-3, [`MfProblem::rho_locus`]);
+//! 6. `mf_ltr` — the LTR Kalman filter at the current q and the compensator
+//!    ([`ltr_loop_compensator`], the state space of [`ltr_compensator`](crate::core::model_following::ltr_compensator));
+//! 7. `mf_freq` — the observer-based closed loop (plant + compensator, 8 states, as the
+//!    script's `feedback(G, comp)`) and its responses α, q, q′ from δ on the 1000 frequencies;
+//! 8. `mf_sigma` — σ_min and τ_max of the LTR loop `K(s)G(s)` by [`analyze`].
+
+use std::time::Instant;
+
+use nalgebra::DMatrix;
+
+use crate::core::classical::{hurwitz, ClassicalGains, SweepOptions};
+use crate::core::error::{CoreError, CoreResult};
+use crate::core::freq::{log_grid, responses_from_input, FrequencyResponse};
+use crate::core::linalg::{eig, C64};
+use crate::core::model::Model;
+use crate::core::model_following::{MfParams, MfProblem};
+use crate::core::pipeline::DesignInputs;
+use crate::core::plant::PlantAnalysis;
+use crate::core::riccati::kalman;
+use crate::core::rlocus::{roots_at_gains, ParametricLocus};
+use crate::core::robustness::{analyze, Robustness};
+use crate::core::statespace::StateSpace;
+
+/// Number of gains per root locus in the script (`np.linspace(0, 1, 400)`).
+pub const LOCUS_GAINS: usize = 400;
+/// Number of frequencies in the script (`np.logspace(-2, 2, 1000)`).
+pub const N_FREQ: usize = 1000;
+
+/// Names of the timed stages of one update, in order.
+pub const STAGES: [&str; 11] = [
+    "plant",
+    "locus_k22",
+    "locus_kcf",
+    "locus_k11",
+    "classical_freq",
+    "classical_sigma",
+    "mf_lqr",
+    "mf_rho_locus",
+    "mf_ltr",
+    "mf_freq",
+    "mf_sigma",
+];
+
+/// The workload's fixed data: the model, the inputs and the frequency grid.
+#[derive(Clone, Debug)]
+pub struct Workload {
+    /// The aircraft model (the paper's Table 1 for the comparison).
+    pub model: Model,
+    /// The design inputs (the script's gains, ρ = 70, q = 1000; sweep base grid 1000 points).
+    pub inputs: DesignInputs,
+    /// The 1000 log frequencies of the responses (rad/s).
+    pub omega_rad_s: Vec<f64>,
+}
+
+/// What one update produces.
+#[derive(Clone, Debug)]
+pub struct UpdateOutput {
+    /// Roots of the three loci (k22, kcf, k11), `[locus][gain][root]`.
+    pub loci: [Vec<Vec<C64>>; 3],
+    /// Classical closed-loop responses α, q, q′ from δ.
+    pub classical_freq: Vec<FrequencyResponse>,
+    /// Classical robustness (σ_min sweep, τ_max).
+    pub classical: Robustness,
+    /// The ρ locus.
+    pub rho_locus: ParametricLocus,
+    /// Model-following (observer-based) closed-loop responses α, q, q′ from δ.
+    pub mf_freq: Vec<FrequencyResponse>,
+    /// Robustness of the LTR loop.
+    pub mf: Robustness,
+}
+
+/// Seconds spent in each of [`STAGES`] during one update.
+pub type StageTimes = [f64; STAGES.len()];
+
+impl Workload {
+    /// The comparison workload on the paper's model: the script's gains (k22 = 0.05,
+    /// kcf = −1.5, k11 = −0.05, p = 0.6), ρ = 70, q = 1000, 100 ρ-locus points, and a base
+    /// grid of [`N_FREQ`] log points over 0.01…100 rad/s.
+    pub fn paper() -> Self {
+        let inputs = DesignInputs {
+            classical: ClassicalGains::PAPER,
+            mf: MfParams::default(),
+            ranges: Default::default(),
+            sweep: SweepOptions {
+                omega_range_rad_s: (0.01, 100.0),
+                n_base: N_FREQ,
+            },
+        };
+        Workload::new(Model::elastic_transport(), inputs)
+    }
+
+    /// A workload for any model and inputs (responses on `inputs.sweep.n_base` log points).
+    pub fn new(model: Model, inputs: DesignInputs) -> Self {
+        let (w0, w1) = inputs.sweep.omega_range_rad_s;
+        let omega_rad_s = log_grid(w0, w1, inputs.sweep.n_base);
+        Workload {
+            model,
+            inputs,
+            omega_rad_s,
+        }
+    }
+
+    /// One update, without timing.
+    pub fn update(&self) -> CoreResult<UpdateOutput> {
+        self.update_timed().map(|(o, _)| o)
+    }
+
+    /// One update with the time of each stage.
+    pub fn update_timed(&self) -> CoreResult<(UpdateOutput, StageTimes)> {
+        let mut times = [0.0; STAGES.len()];
+        let mut t = Instant::now();
+        let mut lap = |k: usize, t: &mut Instant| {
+            let now = Instant::now();
+            times[k] = now.duration_since(*t).as_secs_f64();
+            *t = now;
+        };
+        let model = &self.model;
+        let inp = &self.inputs;
+        let gains = &inp.classical;
+        let plant = PlantAnalysis::new(model)?;
+        lap(0, &mut t);
+
+        // Root loci (the script's three `root_locus_map` calls).
+        let unit: Vec<f64> = (0..LOCUS_GAINS)
+            .map(|k| k as f64 / (LOCUS_GAINS - 1) as f64)
+            .collect();
+        let scaled = |s: f64| unit.iter().map(|u| u * s).collect::<Vec<f64>>();
+        let d = &plant.d;
+        let n = &plant.n;
+        let psi = plant.psi_g.numerator();
+        let (n11, n12, n22) = (&n[0][0], &n[0][1], &n[1][1]);
+        let locus_k22 = roots_at_gains(d, n22, &scaled(0.2))?;
+        lap(1, &mut t);
+        let den2 = n11.add_scaled(&psi, gains.k22);
+        let locus_kcf = roots_at_gains(&den2, n12, &scaled(3.0))?;
+        lap(2, &mut t);
+        let den3 = d.add_scaled(n22, gains.k22);
+        let num3 = den2.add_scaled(n12, gains.kcf);
+        let locus_k11 = roots_at_gains(&den3, &num3, &scaled(-0.2))?;
+        lap(3, &mut t);
+
+        // Classical closed loop and its frequency responses.
+        let sys = &plant.sys;
+        let g = &plant.g;
+        let k = gains.k_matrix();
+        let cl = StateSpace::new(
+            &sys.a - &sys.b * &k * &g.c,
+            &sys.b * gains.prefilter(),
+            sys.c.clone(),
+            None,
+        )?;
+        let cl_poles = eig(&cl.a)?;
+        let classical_freq = responses_from_input(&cl, 0, &self.omega_rad_s)?;
+        lap(4, &mut t);
+        let loop_ss = StateSpace::new(sys.a.clone(), sys.b.clone(), &k * &g.c, None)?;
+        let features: Vec<C64> = plant
+            .poles
+            .iter()
+            .chain(cl_poles.iter())
+            .chain(plant.zeros_feedback.iter())
+            .copied()
+            .collect();
+        let classical = analyze(
+            &loop_ss,
+            inp.sweep.omega_range_rad_s,
+            inp.sweep.n_base,
+            &features,
+            hurwitz(&cl_poles),
+        )?;
+        lap(5, &mut t);
+
+        // Model following: LQR, ρ locus, LTR.
+        let h = model.followed_plant().c;
+        let problem = MfProblem::new(&plant, &h, &inp.mf)?;
+        let lqr = problem.solve(inp.mf.rho)?;
+        lap(6, &mut t);
+        let rho_locus = problem.rho_locus(inp.mf.rho_range, inp.mf.rho_points, &lqr, inp.mf.rho)?;
+        lap(7, &mut t);
+        let nx = sys.n_states();
+        let kx = lqr.gain.columns(0, nx).into_owned();
+        let kd = lqr.gain.columns(nx, 1).into_owned();
+        let (comp, observer_poles) = ltr_loop_compensator(&plant, &kx, inp.mf.ltr_q)?;
+        lap(8, &mut t);
+
+        // Observer-based closed loop from δ: plant x, compensator x̂ (u = −Kx x̂ − Kδ δ).
+        let nc = comp.n_states();
+        let mut a_cl = DMatrix::zeros(nx + nc, nx + nc);
+        a_cl.view_mut((0, 0), (nx, nx)).copy_from(&sys.a);
+        a_cl.view_mut((0, nx), (nx, nc))
+            .copy_from(&(-(&sys.b * &comp.c)));
+        a_cl.view_mut((nx, 0), (nc, nx))
+            .copy_from(&(&comp.b * &g.c));
+        a_cl.view_mut((nx, nx), (nc, nc)).copy_from(&comp.a);
+        let bkd = -(&sys.b * &kd);
+        let mut b_cl = DMatrix::zeros(nx + nc, 1);
+        b_cl.view_mut((0, 0), (nx, 1)).copy_from(&bkd);
+        b_cl.view_mut((nx, 0), (nc, 1)).copy_from(&bkd);
+        let mut c_cl = DMatrix::zeros(sys.n_outputs(), nx + nc);
+        c_cl.view_mut((0, 0), (sys.n_outputs(), nx))
+            .copy_from(&sys.c);
+        let mf_cl = StateSpace::new(a_cl, b_cl, c_cl, None)?;
+        let mf_freq = responses_from_input(&mf_cl, 0, &self.omega_rad_s)?;
+        lap(9, &mut t);
+
+        let mut sf_poles = eig(&(&sys.a - &sys.b * &kx))?;
+        let mf_features: Vec<C64> = plant
+            .poles
+            .iter()
+            .chain(sf_poles.iter())
+            .chain(plant.zeros_feedback.iter())
+            .copied()
+            .collect();
+        sf_poles.extend(observer_poles.iter().copied());
+        let ltr_loop = g.series(&comp)?;
+        let mf = analyze(
+            &ltr_loop,
+            inp.sweep.omega_range_rad_s,
+            inp.sweep.n_base,
+            &mf_features,
+            hurwitz(&sf_poles),
+        )?;
+        lap(10, &mut t);
+
+        Ok((
+            UpdateOutput {
+                loci: [locus_k22, locus_kcf, locus_k11],
+                classical_freq,
+                classical,
+                rho_locus,
+                mf_freq,
+                mf,
+            },
+            times,
+        ))
+    }
+}
+
+/// The LTR compensator `K(s) = K_x(sI − A + BK_x + LC_y)⁻¹L` and the observer poles, exactly
+/// as [`ltr_compensator`](crate::core::model_following::ltr_compensator) builds them (Kalman filter with `W = I + q²BBᵀ`, `V = I`), without
+/// the per-entry ZPK forms the report displays (the script's `lqe` + `ss` do not form them
+/// either).
+pub fn ltr_loop_compensator(
+    plant: &PlantAnalysis,
+    kx: &DMatrix<f64>,
+    q: f64,
+) -> CoreResult<(StateSpace, Vec<C64>)> {
+    if !(q.is_finite() && q >= 0.0) {
+        return Err(CoreError::InvalidParameter {
+            name: "--ltr-q".into(),
+            value: q.to_string(),
+            reason: "the recovery gain q must be a non-negative finite number".into(),
+        });
+    }
+    let sys = &plant.sys;
+    let cy = &plant.g.c;
+    let (nx, ny) = (sys.n_states(), cy.nrows());
+    let w = DMatrix::identity(nx, nx) + &sys.b * sys.b.transpose() * (q * q);
+    let v = DMatrix::identity(ny, ny);
+    let kf = kalman(&sys.a, cy, &w, &v)?;
+    let l = kf.gain;
+    let ak = &sys.a - &sys.b * kx - &l * cy;
+    Ok((StateSpace::new(ak, l, kx.clone(), None)?, kf.observer_poles))
+}
+
+/// Median of a sample (NaN when empty).
+pub fn median(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    }
+}
+
+/// Timings of repeated updates.
+#[derive(Clone, Debug, Default)]
+pub struct BenchTimes {
+    /// Total seconds of each update.
+    pub total: Vec<f64>,
+    /// `stages[k]`: seconds of stage `STAGES[k]` in each update.
+    pub stages: Vec<Vec<f64>>,
+}
+
+/// Runs one warm-up update, then `updates` timed ones.
+pub fn run_updates(w: &Workload, updates: usize) -> CoreResult<BenchTimes> {
+    w.update()?;
+    let mut out = BenchTimes {
+        total: Vec::with_capacity(updates),
+        stages: vec![Vec::with_capacity(updates); STAGES.len()],
+    };
+    for _ in 0..updates {
+        let t0 = Instant::now();
+        let (_, st) = w.update_timed()?;
+        out.total.push(t0.elapsed().as_secs_f64());
+        for (k, s) in st.iter().enumerate() {
+            out.stages[k].push(*s);
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::model_following::ltr_compensator;
+    use crate::core::pipeline::run;
+
+    fn rel(a: f64, b: f64) -> f64 {
+        (a - b).abs() / b.abs().max(1e-300)
+    }
+
+    #[test]
+    fn update_matches_report_pipeline() {
+        let w = Workload::paper();
+        let out = w.update().expect("update");
+        // Same inputs (base grid of 1000 points): the same functions, the same numbers.
+        let studio = run(&w.model, &w.inputs).expect("pipeline");
+        // The report's own inputs (base grid of 400 points): the refined minima agree.
+        let report = run(&w.model, &DesignInputs::default()).expect("pipeline");
+        for (got, want) in [
+            (&out.classical, &studio.classical.robustness),
+            (&out.mf, &studio.model_following.robustness),
+            (&out.classical, &report.classical.robustness),
+            (&out.mf, &report.model_following.robustness),
+        ] {
+            let (t, tw) = (
+                got.tau_max_s.expect("τ_max"),
+                want.tau_max_s.expect("τ_max"),
+            );
+            assert!(rel(t, tw) < 1e-9, "τ_max {t} vs {tw}");
+            assert!(
+                rel(got.sigma_min_min, want.sigma_min_min) < 1e-9,
+                "σ_min {} vs {}",
+                got.sigma_min_min,
+                want.sigma_min_min
+            );
+        }
+        assert!((out.classical.tau_max_s.unwrap_or(0.0) - 0.27143).abs() < 1e-4);
+        assert!((out.mf.tau_max_s.unwrap_or(0.0) - 0.34860).abs() < 1e-3);
+    }
+
+    #[test]
+    fn update_shapes_and_responses() {
+        let w = Workload::paper();
+        let out = w.update().expect("update");
+        for l in &out.loci {
+            assert_eq!(l.len(), LOCUS_GAINS);
+            assert!(l
+                .iter()
+                .flatten()
+                .all(|z| z.re.is_finite() && z.im.is_finite()));
+        }
+        assert_eq!(out.rho_locus.values.len(), 100);
+        // The observer-based closed loop from δ equals the state-feedback one (the observer
+        // error is not excited by δ), i.e. the report's closed loop.
+        let studio = run(&w.model, &w.inputs).expect("pipeline");
+        let sf = responses_from_input(&studio.model_following.closed_loop, 0, &w.omega_rad_s)
+            .expect("responses");
+        for (a, b) in out.mf_freq.iter().zip(&sf) {
+            assert_eq!(a.response.len(), N_FREQ);
+            for (x, y) in a.response.iter().zip(&b.response) {
+                assert!((x - y).norm() <= 1e-7 * (1.0 + y.norm()), "{x} vs {y}");
+            }
+        }
+        let cl = responses_from_input(&studio.classical.closed_loop, 0, &w.omega_rad_s)
+            .expect("responses");
+        assert_eq!(out.classical_freq, cl);
+        // Locus end points: the k22 locus at k = 0 starts at the open-loop poles.
+        let mut start = out.loci[0][0].clone();
+        crate::core::linalg::sort_roots(&mut start);
+        for (a, b) in start.iter().zip(&studio.plant.poles) {
+            assert!((a - b).norm() < 1e-8);
+        }
+    }
+
+    #[test]
+    fn compensator_is_the_reports() {
+        let w = Workload::paper();
+        let studio = run(&w.model, &w.inputs).expect("pipeline");
+        let kx = studio.model_following.k.columns(0, 4).into_owned();
+        let (ss, poles) = ltr_loop_compensator(&studio.plant, &kx, w.inputs.mf.ltr_q).expect("ltr");
+        let (comp, _, want_poles) = ltr_compensator(
+            &studio.plant,
+            &kx,
+            w.inputs.mf.ltr_q,
+            w.inputs.mf.cancel_tol,
+        )
+        .expect("ltr");
+        assert_eq!(ss, comp.ss);
+        assert_eq!(poles, want_poles);
+        assert!(ltr_loop_compensator(&studio.plant, &kx, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn median_of_even_and_odd() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+        assert!(median(&[]).is_nan());
+    }
+}

@@ -1,0 +1,1103 @@
+//! Design-space maps: τ_max, σ_min and the damping of both modes over a plane of two gains.
+//!
+//! **Classical** (Fig. 7 law, `K = [[k11, 0], [kcf·k11, k22]]`): any two of k22, kcf, k11 are
+//! swept, the third and p fixed. The loop at the plant input is `L(jω) = K·G(jω)` with
+//! `G = C_fb(sI − A)⁻¹B`, so `G(jω)` and `det G(jω)` are evaluated once per frequency (Hessenberg
+//! solves, Laub 1981) and every grid point only forms `L = K·G` (2×2). With
+//! `adj(I + L) = I + adj L`, `L·adj(I + L) = L + det(L)·I`, hence
+//! `σ_min[I + L⁻¹] = 1/σ_max[L(I+L)⁻¹] = |1 + tr L + det L| / σ_max[L + det(L)·I]`, where
+//! `det L = k11·k22·det G` comes from the precomputed `det G` (no cancellation between the
+//! entries of `L`). σ_max of a 2×2 complex matrix is the largest eigenvalue of `MMᴴ`,
+//! `(p + t)/2 + hypot((p − t)/2, |r|)` with `p, t` the squared row norms and `r` the row
+//! inner product: no difference of nearly equal squares. Closed-loop poles: eigenvalues of
+//! `A − BKC_fb` (balanced real Schur, [`super::linalg::eig`]).
+//!
+//! **Model following** (ρ × q_ltr): the LQR depends only on ρ and the Kalman filter only on
+//! q, so each is solved once per grid column/row and reused; the closed-loop poles of the
+//! observer-based loop are the state-feedback poles ∪ the observer poles (separation
+//! principle). The loop is `L(jω) = K(jω)G(jω)` with the LTR compensator `K(s)`.
+//!
+//! **τ bound.** On a fixed logarithmic grid (default 512 points, 0.01–100 rad/s) the bound
+//! `2·asin(σ/2)/ω` (σ < 2) is sampled; its best grid local minima (those within 5 % of the
+//! grid minimum, at most three) are refined by golden-section search in log ω (Kiefer 1953)
+//! between the neighbouring grid points, as [`super::robustness`] does, so τ_max matches the
+//! `report` pipeline. σ_min is refined the same way. For the refinement the classical path
+//! evaluates `G` from its modal (partial-fraction) form `G(s) = D + Σ R_k/(s − λ_k)` with
+//! residues `R_k = N(λ_k)/d′(λ_k)`, and `det G = ψ_G/d` in product form; the same data feed
+//! the GPU path ([`crate::gpu::map`]).
+//!
+//! The CPU path runs in `f64` on all cores with rayon natively, serially on wasm32.
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use nalgebra::DMatrix;
+
+use super::classical::{hurwitz, ClassicalGains};
+use super::error::CoreError;
+use super::freq::log_grid;
+use super::linalg::{eig, CMatrix, C64};
+use super::model::Model;
+use super::model_following::MfProblem;
+use super::plant::{modes, PlantAnalysis};
+use super::riccati::kalman;
+use super::statespace::{FreqEvaluator, StateSpace};
+
+/// Default number of frequencies of a map sweep (the benchmark size).
+pub const DEFAULT_N_FREQ: usize = 512;
+
+/// Grid local minima within this factor of the grid minimum are refined.
+pub const REFINE_WITHIN: f64 = 1.05;
+
+/// At most this many grid local minima are refined per point.
+pub const MAX_REFINE: usize = 3;
+
+/// Errors of the map sweep.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MapError {
+    /// An axis or grid setting is not admissible.
+    #[error("invalid map setting {what}: {reason}")]
+    InvalidSpec {
+        /// What is wrong (e.g. `--x`).
+        what: String,
+        /// Why.
+        reason: String,
+    },
+    /// The compute core failed (Riccati, eigenvalues, …).
+    #[error(transparent)]
+    Core(#[from] CoreError),
+    /// The sweep was cancelled through [`MapProgress::cancel`].
+    #[error("the map computation was cancelled")]
+    Cancelled,
+}
+
+fn invalid(what: &str, reason: impl Into<String>) -> MapError {
+    MapError::InvalidSpec {
+        what: what.to_string(),
+        reason: reason.into(),
+    }
+}
+
+/// A gain that can be swept.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MapGain {
+    /// q′ → δC gain k22 (classical).
+    K22,
+    /// Elevator-to-canard crossfeed kcf (classical).
+    Kcf,
+    /// q → δE gain k11 (classical).
+    K11,
+    /// LQR control weight ρ (model following, log spaced).
+    Rho,
+    /// LTR recovery gain q (model following, log spaced).
+    LtrQ,
+}
+
+impl MapGain {
+    /// All gains.
+    pub const ALL: [MapGain; 5] = [
+        MapGain::K22,
+        MapGain::Kcf,
+        MapGain::K11,
+        MapGain::Rho,
+        MapGain::LtrQ,
+    ];
+
+    /// The name used on the command line and as the CSV column (`k22`, …, `ltr_q`).
+    pub fn name(self) -> &'static str {
+        match self {
+            MapGain::K22 => "k22",
+            MapGain::Kcf => "kcf",
+            MapGain::K11 => "k11",
+            MapGain::Rho => "rho",
+            MapGain::LtrQ => "ltr_q",
+        }
+    }
+
+    /// Unit for axis labels.
+    pub fn unit(self) -> &'static str {
+        match self {
+            MapGain::K22 | MapGain::K11 => "rad/(rad/s)",
+            MapGain::Kcf => "rad/rad",
+            MapGain::Rho | MapGain::LtrQ => "–",
+        }
+    }
+
+    /// Whether the axis is log spaced (ρ and q_ltr).
+    pub fn is_log(self) -> bool {
+        matches!(self, MapGain::Rho | MapGain::LtrQ)
+    }
+
+    /// Whether the gain belongs to the classical design.
+    pub fn is_classical(self) -> bool {
+        matches!(self, MapGain::K22 | MapGain::Kcf | MapGain::K11)
+    }
+
+    /// Parses a name (`k22`, `kcf`, `k11`, `rho`, `ltr_q` / `ltr-q` / `q`).
+    pub fn parse(s: &str) -> Option<MapGain> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "k22" => Some(MapGain::K22),
+            "kcf" => Some(MapGain::Kcf),
+            "k11" => Some(MapGain::K11),
+            "rho" | "ρ" => Some(MapGain::Rho),
+            "ltr_q" | "ltr-q" | "q" | "q_ltr" => Some(MapGain::LtrQ),
+            _ => None,
+        }
+    }
+}
+
+/// One axis of the map: `count` values from `from` to `to`, both ends included (linear, or
+/// logarithmic for ρ and q_ltr).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MapAxis {
+    /// The swept gain.
+    pub gain: MapGain,
+    /// First value.
+    pub from: f64,
+    /// Last value.
+    pub to: f64,
+    /// Number of values (≥ 2, or 1 when `from == to`).
+    pub count: usize,
+}
+
+impl MapAxis {
+    /// Parses `NAME:FROM:TO:COUNT` (e.g. `k22:0:0.2:256`).
+    pub fn parse(spec: &str) -> Result<MapAxis, MapError> {
+        let parts: Vec<&str> = spec.split(':').collect();
+        if parts.len() != 4 {
+            return Err(invalid(
+                spec,
+                "an axis is NAME:FROM:TO:COUNT, e.g. k22:0:0.2:256",
+            ));
+        }
+        let gain = MapGain::parse(parts[0]).ok_or_else(|| {
+            invalid(
+                spec,
+                format!(
+                    "unknown gain `{}` (one of k22, kcf, k11, rho, ltr_q)",
+                    parts[0]
+                ),
+            )
+        })?;
+        let num = |s: &str, what: &str| -> Result<f64, MapError> {
+            s.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| invalid(spec, format!("{what} `{s}` is not a finite number")))
+        };
+        let from = num(parts[1], "FROM")?;
+        let to = num(parts[2], "TO")?;
+        let count: usize = parts[3]
+            .trim()
+            .parse()
+            .map_err(|_| invalid(spec, format!("COUNT `{}` is not a whole number", parts[3])))?;
+        let axis = MapAxis {
+            gain,
+            from,
+            to,
+            count,
+        };
+        axis.validate()?;
+        Ok(axis)
+    }
+
+    /// Checks the axis.
+    pub fn validate(&self) -> Result<(), MapError> {
+        let what = self.gain.name();
+        if !(self.from.is_finite() && self.to.is_finite()) {
+            return Err(invalid(what, "the axis ends must be finite"));
+        }
+        if self.count == 0 || self.count > 4096 {
+            return Err(invalid(what, "COUNT must be between 1 and 4096"));
+        }
+        if self.count == 1 && self.from != self.to {
+            return Err(invalid(what, "COUNT 1 needs FROM == TO"));
+        }
+        if self.count > 1 && self.from == self.to {
+            return Err(invalid(what, "FROM and TO must differ"));
+        }
+        if self.gain.is_log() && !(self.from > 0.0 && self.to > 0.0) {
+            return Err(invalid(
+                what,
+                "ρ and q_ltr are log spaced: both ends must be positive",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The axis values.
+    pub fn values(&self) -> Vec<f64> {
+        if self.count <= 1 {
+            return vec![self.from];
+        }
+        let n = (self.count - 1) as f64;
+        (0..self.count)
+            .map(|k| {
+                let t = k as f64 / n;
+                if self.gain.is_log() {
+                    let (a, b) = (self.from.ln(), self.to.ln());
+                    (a + (b - a) * t).exp()
+                } else {
+                    self.from + (self.to - self.from) * t
+                }
+            })
+            .collect()
+    }
+}
+
+/// Which design a map sweeps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MapDesign {
+    /// The classical design (two of k22, kcf, k11).
+    Classical,
+    /// The model-following design with LTR (ρ × q_ltr).
+    ModelFollowing,
+}
+
+/// A complete map request.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MapSpec {
+    /// The design.
+    pub design: MapDesign,
+    /// Horizontal axis.
+    pub x: MapAxis,
+    /// Vertical axis.
+    pub y: MapAxis,
+    /// The fixed gains (classical: the one not swept and p; model following: everything but
+    /// ρ and q_ltr).
+    pub fixed_classical: ClassicalGains,
+    /// Fixed model-following parameters.
+    pub fixed_mf: super::model_following::MfParams,
+    /// Number of log-spaced frequencies.
+    pub n_freq: usize,
+    /// Frequency range (rad/s).
+    pub omega_range_rad_s: (f64, f64),
+}
+
+impl MapSpec {
+    /// A spec with the paper's fixed gains and the default frequency grid.
+    pub fn new(design: MapDesign, x: MapAxis, y: MapAxis) -> MapSpec {
+        MapSpec {
+            design,
+            x,
+            y,
+            fixed_classical: ClassicalGains::PAPER,
+            fixed_mf: Default::default(),
+            n_freq: DEFAULT_N_FREQ,
+            omega_range_rad_s: (0.01, 100.0),
+        }
+    }
+
+    /// Checks the axes against the design and the frequency grid.
+    pub fn validate(&self) -> Result<(), MapError> {
+        self.x.validate()?;
+        self.y.validate()?;
+        if self.x.gain == self.y.gain {
+            return Err(invalid(
+                "axes",
+                format!("--x and --y both sweep {}", self.x.gain.name()),
+            ));
+        }
+        match self.design {
+            MapDesign::Classical => {
+                for a in [&self.x, &self.y] {
+                    if !a.gain.is_classical() {
+                        return Err(invalid(
+                            a.gain.name(),
+                            "the classical map sweeps two of k22, kcf, k11",
+                        ));
+                    }
+                }
+                let g = &self.fixed_classical;
+                for (n, v) in [("k22", g.k22), ("kcf", g.kcf), ("k11", g.k11), ("p", g.p)] {
+                    if !v.is_finite() {
+                        return Err(invalid(n, "the fixed gains must be finite"));
+                    }
+                }
+            }
+            MapDesign::ModelFollowing => {
+                for a in [&self.x, &self.y] {
+                    if a.gain.is_classical() {
+                        return Err(invalid(
+                            a.gain.name(),
+                            "the model-following map sweeps rho × ltr_q",
+                        ));
+                    }
+                }
+            }
+        }
+        if !(2..=65536).contains(&self.n_freq) {
+            return Err(invalid("frequencies", "between 2 and 65536 points"));
+        }
+        let (w0, w1) = self.omega_range_rad_s;
+        if !(w0 > 0.0 && w1 > w0 && w1.is_finite()) {
+            return Err(invalid(
+                "frequency range",
+                "need 0 < omega_min < omega_max < ∞",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Number of grid points.
+    pub fn n_points(&self) -> usize {
+        self.x.count * self.y.count
+    }
+
+    /// The classical gains at axis values `(x, y)`.
+    pub fn classical_gains_at(&self, x: f64, y: f64) -> ClassicalGains {
+        let mut g = self.fixed_classical;
+        for (gain, v) in [(self.x.gain, x), (self.y.gain, y)] {
+            match gain {
+                MapGain::K22 => g.k22 = v,
+                MapGain::Kcf => g.kcf = v,
+                MapGain::K11 => g.k11 = v,
+                MapGain::Rho | MapGain::LtrQ => {}
+            }
+        }
+        g
+    }
+
+    /// The frequency grid.
+    pub fn omega(&self) -> Vec<f64> {
+        log_grid(
+            self.omega_range_rad_s.0,
+            self.omega_range_rad_s.1,
+            self.n_freq,
+        )
+    }
+}
+
+/// Results at one grid point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MapPoint {
+    /// Allowable delay τ_max (s); `None` when unbounded (σ ≥ 2 everywhere) or unstable.
+    pub tau_max_s: Option<f64>,
+    /// Binding frequency of τ_max (rad/s), NaN when `tau_max_s` is `None`.
+    pub tau_freq_rad_s: f64,
+    /// Minimum of σ_min[I + L⁻¹] over the frequency range (∞ when L vanishes).
+    pub sigma_min: f64,
+    /// Its frequency (rad/s).
+    pub sigma_min_freq_rad_s: f64,
+    /// Nominal closed-loop stability.
+    pub stable: bool,
+    /// Short-period (lower-ωn complex pair) damping ratio; NaN if there is no such pair.
+    pub zeta_sp: f64,
+    /// Short-period natural frequency (rad/s).
+    pub wn_sp: f64,
+    /// Aeroelastic (higher-ωn pair) damping ratio; NaN if there is no such pair.
+    pub zeta_f1: f64,
+    /// Aeroelastic natural frequency (rad/s).
+    pub wn_f1: f64,
+}
+
+/// A computed map; `points` is row-major with y outer: index `iy·nx + ix`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DesignMap {
+    /// The request.
+    pub spec: MapSpec,
+    /// x axis values.
+    pub x_values: Vec<f64>,
+    /// y axis values.
+    pub y_values: Vec<f64>,
+    /// Per-point results.
+    pub points: Vec<MapPoint>,
+}
+
+impl DesignMap {
+    /// The point at `(ix, iy)`.
+    pub fn at(&self, ix: usize, iy: usize) -> Option<&MapPoint> {
+        if ix >= self.x_values.len() {
+            return None;
+        }
+        self.points.get(iy * self.x_values.len() + ix)
+    }
+
+    /// The CSV header.
+    pub fn csv_header(&self) -> String {
+        format!(
+            "{},{},tau_max_s,sigma_min,sigma_min_freq_rad_s,stable,zeta_sp,wn_sp,zeta_f1,wn_f1",
+            self.spec.x.gain.name(),
+            self.spec.y.gain.name()
+        )
+    }
+
+    /// The whole map as CSV (header + one row per point, y outer).
+    pub fn to_csv(&self) -> String {
+        let f = |v: f64| {
+            if v.is_nan() {
+                String::new()
+            } else {
+                format!("{v:.9e}")
+            }
+        };
+        let mut out = self.csv_header();
+        out.push('\n');
+        for (iy, &y) in self.y_values.iter().enumerate() {
+            for (ix, &x) in self.x_values.iter().enumerate() {
+                let p = &self.points[iy * self.x_values.len() + ix];
+                out.push_str(&format!(
+                    "{x:.9e},{y:.9e},{},{},{},{},{},{},{},{}\n",
+                    p.tau_max_s.map(|t| format!("{t:.9e}")).unwrap_or_default(),
+                    if p.sigma_min.is_finite() {
+                        format!("{:.9e}", p.sigma_min)
+                    } else {
+                        "inf".into()
+                    },
+                    f(p.sigma_min_freq_rad_s),
+                    p.stable,
+                    f(p.zeta_sp),
+                    f(p.wn_sp),
+                    f(p.zeta_f1),
+                    f(p.wn_f1),
+                ));
+            }
+        }
+        out
+    }
+
+    /// Finite τ_max range `(min, max)` over the map, if any point has one.
+    pub fn tau_range(&self) -> Option<(f64, f64)> {
+        let mut r: Option<(f64, f64)> = None;
+        for t in self.points.iter().filter_map(|p| p.tau_max_s) {
+            r = Some(match r {
+                None => (t, t),
+                Some((a, b)) => (a.min(t), b.max(t)),
+            });
+        }
+        r
+    }
+}
+
+/// Shared progress counter and cancel flag of a running sweep.
+#[derive(Debug, Default)]
+pub struct MapProgress {
+    /// Grid points done.
+    pub done: AtomicUsize,
+    /// Set to stop the sweep early (it returns [`MapError::Cancelled`]).
+    pub cancel: AtomicBool,
+}
+
+impl MapProgress {
+    fn add(&self, n: usize) {
+        self.done.fetch_add(n, Ordering::Relaxed);
+    }
+    fn cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Loop numerics shared by both designs (and mirrored by the shaders)
+// ---------------------------------------------------------------------------
+
+/// σ_max of the 2×2 complex matrix `[[a, b], [c, d]]`: √λ_max(MMᴴ) with
+/// λ_max = (p + t)/2 + hypot((p − t)/2, |r|), after scaling by the largest modulus.
+pub fn sigma_max_2x2(m: [C64; 4]) -> f64 {
+    let s = m
+        .iter()
+        .fold(0.0f64, |acc, z| acc.max(z.re.abs()).max(z.im.abs()));
+    if s == 0.0 || !s.is_finite() {
+        return s;
+    }
+    let [a, b, c, d] = m.map(|z| z / s);
+    let p = a.norm_sqr() + b.norm_sqr();
+    let t = c.norm_sqr() + d.norm_sqr();
+    let r = a * c.conj() + b * d.conj();
+    let lam = 0.5 * (p + t) + (0.5 * (p - t)).hypot(r.norm());
+    s * lam.sqrt()
+}
+
+/// σ_min[I + L⁻¹] = |1 + tr L + det L| / σ_max[L + det(L)·I] for a 2×2 loop `l` (row-major)
+/// with determinant `det_l` (∞ where the loop vanishes).
+pub fn sigma_from_parts(l: [C64; 4], det_l: C64) -> f64 {
+    let one = C64::new(1.0, 0.0);
+    let det_ipl = one + l[0] + l[3] + det_l;
+    let n = [l[0] + det_l, l[1], l[2], l[3] + det_l];
+    let smax = sigma_max_2x2(n);
+    if smax == 0.0 {
+        f64::INFINITY
+    } else {
+        det_ipl.norm() / smax
+    }
+}
+
+/// The delay bound 2·asin(σ/2)/ω (σ < 2), +∞ otherwise.
+pub fn tau_bound(sigma: f64, omega: f64) -> f64 {
+    if sigma < 2.0 {
+        2.0 * (0.5 * sigma).asin() / omega
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Golden-section minimisation of `f` over log ω in `[lo, hi]`, to a bracket of 1e-10 in ln ω.
+fn golden_log(f: &impl Fn(f64) -> f64, lo: f64, hi: f64) -> (f64, f64) {
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut a, mut b) = (lo.ln(), hi.ln());
+    let mut c = b - g * (b - a);
+    let mut d = a + g * (b - a);
+    let (mut fc, mut fd) = (f(c.exp()), f(d.exp()));
+    for _ in 0..200 {
+        if (b - a).abs() <= 1e-10 {
+            break;
+        }
+        if fc < fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - g * (b - a);
+            fc = f(c.exp());
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + g * (b - a);
+            fd = f(d.exp());
+        }
+    }
+    let x = (0.5 * (a + b)).exp();
+    (x, f(x))
+}
+
+/// Indices of the best grid local minima of `vals` (finite, within [`REFINE_WITHIN`] of the
+/// smallest, at most [`MAX_REFINE`], best first).
+pub fn best_local_minima(vals: &[f64]) -> Vec<usize> {
+    let n = vals.len();
+    let mut cand: Vec<usize> = (0..n)
+        .filter(|&k| {
+            let v = vals[k];
+            let left = if k > 0 { vals[k - 1] } else { f64::INFINITY };
+            let right = if k + 1 < n {
+                vals[k + 1]
+            } else {
+                f64::INFINITY
+            };
+            v.is_finite() && v <= left && v <= right
+        })
+        .collect();
+    cand.sort_by(|&i, &j| vals[i].total_cmp(&vals[j]));
+    if let Some(&best) = cand.first() {
+        let lim = vals[best] * REFINE_WITHIN;
+        cand.retain(|&k| vals[k] <= lim);
+    }
+    cand.truncate(MAX_REFINE);
+    cand
+}
+
+/// Refined minimum `(ω, value)` of `f` sampled as `vals` on `omega` (NaN/∞ when none).
+fn refine(omega: &[f64], vals: &[f64], f: impl Fn(f64) -> f64) -> (f64, f64) {
+    let n = omega.len();
+    let mut best = (f64::NAN, f64::INFINITY);
+    for k in best_local_minima(vals) {
+        let lo = omega[k.saturating_sub(1)];
+        let hi = omega[(k + 1).min(n - 1)];
+        let (x, fx) = golden_log(&f, lo, hi);
+        let cand = if fx <= vals[k] {
+            (x, fx)
+        } else {
+            (omega[k], vals[k])
+        };
+        if cand.1 < best.1 {
+            best = cand;
+        }
+    }
+    best
+}
+
+/// The per-point summary from sampled σ and an evaluator of σ at any frequency.
+fn summarise(
+    omega: &[f64],
+    sigma: &[f64],
+    sig_at: impl Fn(f64) -> f64,
+    poles: &[C64],
+    stable: bool,
+) -> MapPoint {
+    let taus: Vec<f64> = omega
+        .iter()
+        .zip(sigma)
+        .map(|(&w, &s)| tau_bound(s, w))
+        .collect();
+    let (w_t, t) = refine(omega, &taus, |w| tau_bound(sig_at(w), w));
+    let (w_s, s) = refine(omega, sigma, &sig_at);
+    let (w_s, s) = if s.is_finite() {
+        (w_s, s)
+    } else {
+        (f64::NAN, f64::INFINITY)
+    };
+    let (tau, tau_w) = if stable && t.is_finite() {
+        (Some(t), w_t)
+    } else {
+        (None, f64::NAN)
+    };
+    let m = modes(poles);
+    let (zeta_sp, wn_sp) = m.first().map_or((f64::NAN, f64::NAN), |m| (m.zeta, m.wn));
+    let (zeta_f1, wn_f1) = m.get(1).map_or((f64::NAN, f64::NAN), |m| (m.zeta, m.wn));
+    MapPoint {
+        tau_max_s: tau,
+        tau_freq_rad_s: tau_w,
+        sigma_min: s,
+        sigma_min_freq_rad_s: w_s,
+        stable,
+        zeta_sp,
+        wn_sp,
+        zeta_f1,
+        wn_f1,
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Classical
+// ---------------------------------------------------------------------------
+
+/// Modal (partial-fraction) form of the 2×2 feedback plant:
+/// `G(s) = D + Σ_k R_k/(s − λ_k)` and `det G(s) = g_ψ·Π(s − z_i)/Π(s − λ_k)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModalForm {
+    /// Poles λ_k (eigenvalues of A).
+    pub poles: Vec<C64>,
+    /// Residues R_k (row-major 2×2: measurement × input).
+    pub residues: Vec<[C64; 4]>,
+    /// Feedthrough D (row-major).
+    pub d: [f64; 4],
+    /// Gain of ψ_G.
+    pub psi_gain: f64,
+    /// Zeros of ψ_G (transmission zeros of G).
+    pub psi_zeros: Vec<C64>,
+}
+
+impl ModalForm {
+    /// `(G(jω), det G(jω))`.
+    pub fn eval(&self, omega: f64) -> ([C64; 4], C64) {
+        let s = C64::new(0.0, omega);
+        let mut g = self.d.map(|v| C64::new(v, 0.0));
+        let mut den = C64::new(1.0, 0.0);
+        for (p, r) in self.poles.iter().zip(&self.residues) {
+            let inv = (s - p).inv();
+            for (gi, ri) in g.iter_mut().zip(r) {
+                *gi += ri * inv;
+            }
+            den *= s - p;
+        }
+        let mut num = C64::new(self.psi_gain, 0.0);
+        for z in &self.psi_zeros {
+            num *= s - z;
+        }
+        (g, num / den)
+    }
+}
+
+/// Everything a classical map needs from the plant, computed once in `f64` (shared with the
+/// GPU path, which uploads it in `f32`).
+#[derive(Clone, Debug)]
+pub struct ClassicalMapData {
+    /// Frequency grid (rad/s).
+    pub omega: Vec<f64>,
+    /// G(jω_k), row-major (measurement × input).
+    pub g: Vec<[C64; 4]>,
+    /// det G(jω_k).
+    pub det_g: Vec<C64>,
+    /// Modal form for evaluation between grid points (`None` when the poles are repeated or
+    /// the reconstruction is inaccurate; the CPU then uses Hessenberg solves).
+    pub modal: Option<ModalForm>,
+    /// Ascending coefficients of d, n11, n12, n22 and ψ_G (each of length n + 1): the
+    /// closed-loop characteristic polynomial is
+    /// `d + k11·n11 + kcf·k11·n12 + k22·n22 + k11·k22·ψ_G`.
+    pub char_basis: [Vec<f64>; 5],
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    c: DMatrix<f64>,
+    hess: FreqEvaluator,
+}
+
+fn to4(m: &CMatrix) -> [C64; 4] {
+    [m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]]
+}
+
+fn det4(m: &[C64; 4]) -> C64 {
+    m[0] * m[3] - m[1] * m[2]
+}
+
+impl ClassicalMapData {
+    /// Precomputes the plant data for `spec` (which must be a classical spec).
+    pub fn new(plant: &PlantAnalysis, spec: &MapSpec) -> Result<Self, MapError> {
+        spec.validate()?;
+        let gsys = &plant.g;
+        if gsys.n_inputs() != 2 || gsys.n_outputs() != 2 || plant.n.len() != 2 {
+            return Err(invalid(
+                "model",
+                "the classical map needs 2 inputs and 2 feedback measurements",
+            ));
+        }
+        let omega = spec.omega();
+        let hess = FreqEvaluator::new(gsys);
+        let mut g = Vec::with_capacity(omega.len());
+        let mut det_g = Vec::with_capacity(omega.len());
+        for &w in &omega {
+            let m = to4(&hess.eval(C64::new(0.0, w))?);
+            det_g.push(det4(&m));
+            g.push(m);
+        }
+        let nx = gsys.n_states();
+        let pad = |c: &[f64]| {
+            let mut v = c.to_vec();
+            v.resize(nx + 1, 0.0);
+            v
+        };
+        let psi = plant.psi_g.numerator();
+        let char_basis = [
+            pad(&plant.d.coeffs),
+            pad(&plant.n[0][0].coeffs),
+            pad(&plant.n[0][1].coeffs),
+            pad(&plant.n[1][1].coeffs),
+            pad(&psi.coeffs),
+        ];
+        let modal = modal_form(plant, &omega, &g, &det_g);
+        Ok(ClassicalMapData {
+            omega,
+            g,
+            det_g,
+            modal,
+            char_basis,
+            a: gsys.a.clone(),
+            b: gsys.b.clone(),
+            c: gsys.c.clone(),
+            hess,
+        })
+    }
+
+    /// `(G(jω), det G(jω))` at any frequency.
+    pub fn eval(&self, omega: f64) -> ([C64; 4], C64) {
+        match &self.modal {
+            Some(m) => m.eval(omega),
+            None => match self.hess.eval(C64::new(0.0, omega)) {
+                Ok(m) => {
+                    let m = to4(&m);
+                    (m, det4(&m))
+                }
+                Err(_) => ([C64::new(f64::NAN, 0.0); 4], C64::new(f64::NAN, 0.0)),
+            },
+        }
+    }
+
+    /// The map point at `gains`.
+    pub fn point(&self, gains: &ClassicalGains) -> Result<MapPoint, MapError> {
+        let k = gains.k_matrix();
+        let poles = eig(&(&self.a - &self.b * &k * &self.c))?;
+        let stable = hurwitz(&poles);
+        let (k11, kc, k22) = (gains.k11, gains.kcf * gains.k11, gains.k22);
+        let dk = k11 * k22;
+        let loop_of = |g: &[C64; 4], dg: C64| -> f64 {
+            let l = [
+                k11 * g[0],
+                k11 * g[1],
+                kc * g[0] + k22 * g[2],
+                kc * g[1] + k22 * g[3],
+            ];
+            sigma_from_parts(l, dg * dk)
+        };
+        let sigma: Vec<f64> = self
+            .g
+            .iter()
+            .zip(&self.det_g)
+            .map(|(g, &dg)| loop_of(g, dg))
+            .collect();
+        let sig_at = |w: f64| {
+            let (g, dg) = self.eval(w);
+            let s = loop_of(&g, dg);
+            if s.is_nan() {
+                f64::INFINITY
+            } else {
+                s
+            }
+        };
+        Ok(summarise(&self.omega, &sigma, sig_at, &poles, stable))
+    }
+}
+
+/// The modal form of the feedback plant, checked against the Hessenberg evaluation.
+fn modal_form(
+    plant: &PlantAnalysis,
+    omega: &[f64],
+    g: &[[C64; 4]],
+    det_g: &[C64],
+) -> Option<ModalForm> {
+    let poles = plant.poles.clone();
+    let n = poles.len();
+    let scale = poles.iter().fold(1.0f64, |m, p| m.max(p.norm()));
+    let mut residues = Vec::with_capacity(n);
+    for (k, &p) in poles.iter().enumerate() {
+        let mut dprime = C64::new(1.0, 0.0);
+        for (j, &q) in poles.iter().enumerate() {
+            if j != k {
+                if (p - q).norm() < 1e-6 * scale {
+                    return None;
+                }
+                dprime *= p - q;
+            }
+        }
+        let r = [
+            plant.n[0][0].eval(p) / dprime,
+            plant.n[0][1].eval(p) / dprime,
+            plant.n[1][0].eval(p) / dprime,
+            plant.n[1][1].eval(p) / dprime,
+        ];
+        residues.push(r);
+    }
+    let dm = &plant.g.d;
+    let form = ModalForm {
+        poles,
+        residues,
+        d: [dm[(0, 0)], dm[(0, 1)], dm[(1, 0)], dm[(1, 1)]],
+        psi_gain: plant.psi_g.gain,
+        psi_zeros: plant.psi_g.zeros.clone(),
+    };
+    // Check the reconstruction at every 16th grid frequency.
+    for k in (0..omega.len()).step_by(16) {
+        let (gm, dm) = form.eval(omega[k]);
+        let gmax = g[k].iter().fold(0.0f64, |m, z| m.max(z.norm()));
+        for (a, b) in gm.iter().zip(&g[k]) {
+            let err = (a - b).norm();
+            if err.is_nan() || err > 1e-7 * gmax.max(1e-300) {
+                return None;
+            }
+        }
+        let dref = g[k][0].norm() * g[k][3].norm() + g[k][1].norm() * g[k][2].norm();
+        let err = (dm - det_g[k]).norm();
+        if err.is_nan() || err > 1e-7 * dref.max(1e-300) {
+            return None;
+        }
+    }
+    Some(form)
+}
+
+// ---------------------------------------------------------------------------
+// Sweeps
+// ---------------------------------------------------------------------------
+
+/// Runs `f(iy)` for every row, in parallel natively, collecting rows in order.
+fn rows<T: Send>(
+    ny: usize,
+    progress: Option<&MapProgress>,
+    f: impl Fn(usize) -> Result<Vec<T>, MapError> + Sync + Send,
+) -> Result<Vec<T>, MapError> {
+    let run = |iy: usize| -> Result<Vec<T>, MapError> {
+        if progress.is_some_and(|p| p.cancelled()) {
+            return Err(MapError::Cancelled);
+        }
+        let r = f(iy)?;
+        if let Some(p) = progress {
+            p.add(r.len());
+        }
+        Ok(r)
+    };
+    #[cfg(not(target_arch = "wasm32"))]
+    let out: Result<Vec<Vec<T>>, MapError> = {
+        use rayon::prelude::*;
+        (0..ny).into_par_iter().map(run).collect()
+    };
+    #[cfg(target_arch = "wasm32")]
+    let out: Result<Vec<Vec<T>>, MapError> = (0..ny).map(run).collect();
+    Ok(out?.into_iter().flatten().collect())
+}
+
+/// Runs the map on the CPU (`f64`, rayon over rows natively).
+///
+/// # Errors
+/// [`MapError::InvalidSpec`] for a bad spec, [`MapError::Core`] when a Riccati equation or an
+/// eigenvalue problem fails, [`MapError::Cancelled`] when `progress.cancel` is set.
+pub fn sweep_cpu(
+    model: &Model,
+    spec: &MapSpec,
+    progress: Option<&MapProgress>,
+) -> Result<DesignMap, MapError> {
+    spec.validate()?;
+    let plant = PlantAnalysis::new(model)?;
+    sweep_cpu_with_plant(&plant, model, spec, progress)
+}
+
+/// [`sweep_cpu`] with the plant analysis already done.
+///
+/// # Errors
+/// As [`sweep_cpu`].
+pub fn sweep_cpu_with_plant(
+    plant: &PlantAnalysis,
+    model: &Model,
+    spec: &MapSpec,
+    progress: Option<&MapProgress>,
+) -> Result<DesignMap, MapError> {
+    spec.validate()?;
+    let xs = spec.x.values();
+    let ys = spec.y.values();
+    let points = match spec.design {
+        MapDesign::Classical => {
+            let data = ClassicalMapData::new(plant, spec)?;
+            rows(ys.len(), progress, |iy| {
+                xs.iter()
+                    .map(|&x| data.point(&spec.classical_gains_at(x, ys[iy])))
+                    .collect()
+            })?
+        }
+        MapDesign::ModelFollowing => mf_points(plant, model, spec, &xs, &ys, progress)?,
+    };
+    Ok(DesignMap {
+        spec: *spec,
+        x_values: xs,
+        y_values: ys,
+        points,
+    })
+}
+
+/// Per-ρ data: state-feedback gain K_x and the state-feedback poles.
+struct RhoData {
+    kx: DMatrix<f64>,
+    poles: Vec<C64>,
+}
+
+/// Per-q data: the Kalman gain and the observer poles.
+struct QData {
+    l: DMatrix<f64>,
+    poles: Vec<C64>,
+}
+
+fn par_map<T: Send>(
+    v: &[f64],
+    f: impl Fn(f64) -> Result<T, MapError> + Sync + Send,
+) -> Result<Vec<T>, MapError> {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        use rayon::prelude::*;
+        v.par_iter().map(|&x| f(x)).collect()
+    }
+    #[cfg(target_arch = "wasm32")]
+    {
+        v.iter().map(|&x| f(x)).collect()
+    }
+}
+
+fn mf_points(
+    plant: &PlantAnalysis,
+    model: &Model,
+    spec: &MapSpec,
+    xs: &[f64],
+    ys: &[f64],
+    progress: Option<&MapProgress>,
+) -> Result<Vec<MapPoint>, MapError> {
+    let h = model.followed_plant().c;
+    let problem = MfProblem::new(plant, &h, &spec.fixed_mf)?;
+    let nx = plant.sys.n_states();
+    let (rhos, qs, rho_is_x) = if spec.x.gain == MapGain::Rho {
+        (xs, ys, true)
+    } else {
+        (ys, xs, false)
+    };
+    let rho_data = par_map(rhos, |rho| {
+        let sol = problem.solve(rho)?;
+        let kx = sol.gain.columns(0, nx).into_owned();
+        let poles = eig(&(&problem.az - &problem.bz * &sol.gain))?;
+        Ok(RhoData { kx, poles })
+    })?;
+    // The Kalman filter (W = I + q²BBᵀ, V = I) does not depend on K_x.
+    let q_data = par_map(qs, |q| {
+        let sys = &plant.sys;
+        let cy = &plant.g.c;
+        let w = DMatrix::identity(nx, nx) + &sys.b * sys.b.transpose() * (q * q);
+        let v = DMatrix::identity(cy.nrows(), cy.nrows());
+        let kf = kalman(&sys.a, cy, &w, &v).map_err(CoreError::from)?;
+        Ok(QData {
+            l: kf.gain,
+            poles: kf.observer_poles,
+        })
+    })?;
+    let omega = spec.omega();
+    let gev = FreqEvaluator::new(&plant.g);
+    let g_grid: Vec<CMatrix> = omega
+        .iter()
+        .map(|&w| gev.eval(C64::new(0.0, w)))
+        .collect::<Result<_, _>>()?;
+    let sys = &plant.sys;
+    let cy = &plant.g.c;
+    let point = |r: &RhoData, q: &QData| -> Result<MapPoint, MapError> {
+        let ak = &sys.a - &sys.b * &r.kx - &q.l * cy;
+        let comp = StateSpace::new(ak, q.l.clone(), r.kx.clone(), None)?;
+        let kev = FreqEvaluator::new(&comp);
+        let sig = |k: &CMatrix, g: &CMatrix| -> f64 {
+            let l = to4(&(k * g));
+            sigma_from_parts(l, det4(&l))
+        };
+        let mut sigma = Vec::with_capacity(omega.len());
+        for (w, g) in omega.iter().zip(&g_grid) {
+            let k = kev.eval(C64::new(0.0, *w))?;
+            sigma.push(sig(&k, g));
+        }
+        let sig_at = |w: f64| match (kev.eval(C64::new(0.0, w)), gev.eval(C64::new(0.0, w))) {
+            (Ok(k), Ok(g)) => sig(&k, &g),
+            _ => f64::INFINITY,
+        };
+        let mut all = r.poles.clone();
+        all.extend(q.poles.iter().copied());
+        Ok(summarise(&omega, &sigma, sig_at, &r.poles, hurwitz(&all)))
+    };
+    rows(ys.len(), progress, |iy| {
+        (0..xs.len())
+            .map(|ix| {
+                let (ir, iq) = if rho_is_x { (ix, iy) } else { (iy, ix) };
+                point(&rho_data[ir], &q_data[iq])
+            })
+            .collect()
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axis_parsing() {
+        let a = MapAxis::parse("k22:0:0.2:5").unwrap();
+        assert_eq!(a.values(), vec![0.0, 0.05, 0.1, 0.15000000000000002, 0.2]);
+        let r = MapAxis::parse("rho:0.001:10000:8").unwrap();
+        let v = r.values();
+        assert!((v[0] - 1e-3).abs() < 1e-15 && (v[7] - 1e4).abs() < 1e-9);
+        for bad in [
+            "k22:0:0.2",
+            "x:0:1:3",
+            "k22:a:1:3",
+            "k22:0:1:0",
+            "rho:0:1:3",
+            "k22:1:1:3",
+        ] {
+            assert!(MapAxis::parse(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn sigma_max_matches_general_svd() {
+        let m = [
+            C64::new(1.0, 2.0),
+            C64::new(-0.5, 0.1),
+            C64::new(3.0, -1.0),
+            C64::new(0.2, 0.7),
+        ];
+        let mm = CMatrix::from_row_slice(2, 2, &m);
+        let sv = mm.singular_values();
+        assert!((sigma_max_2x2(m) - sv.max()).abs() < 1e-12 * sv.max());
+    }
+
+    #[test]
+    fn paper_point_matches_the_reproduction() {
+        let model = Model::elastic_transport();
+        let plant = PlantAnalysis::new(&model).unwrap();
+        let spec = MapSpec::new(
+            MapDesign::Classical,
+            MapAxis::parse("k22:0.05:0.05:1").unwrap(),
+            MapAxis::parse("k11:-0.05:-0.05:1").unwrap(),
+        );
+        let data = ClassicalMapData::new(&plant, &spec).unwrap();
+        assert!(data.modal.is_some());
+        let p = data.point(&ClassicalGains::PAPER).unwrap();
+        assert!((p.tau_max_s.unwrap() - 0.27143).abs() < 1e-4, "{p:?}");
+        assert!((p.sigma_min - 1.46376).abs() < 1e-4, "{p:?}");
+        assert!((p.zeta_sp - 0.5362).abs() < 1e-3 && (p.zeta_f1 - 0.1243).abs() < 1e-3);
+    }
+}

@@ -1,0 +1,83 @@
+//! Headless snapshots of the app's views: each view drawn by the same `*_ui` function as in
+//! the app, rendered offscreen through [`OffscreenRenderer`] into PNG.
+
+use super::render::{OffscreenRenderer, RenderError, RgbaImage};
+use crate::app::state::{apply_theme, ViewStyle};
+use crate::app::views::{view_ui, ViewKind};
+use crate::app::worker::Computed;
+
+/// Size, scale and view settings of a snapshot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SnapshotOptions {
+    /// Width (px).
+    pub width: u32,
+    /// Height (px).
+    pub height: u32,
+    /// Physical pixels per egui point.
+    pub pixels_per_point: f32,
+    /// Phase-loss delay τ for the robustness envelope (s).
+    pub tau_s: f64,
+    /// Presentation mode (light, large, thick).
+    pub presentation: bool,
+}
+
+impl Default for SnapshotOptions {
+    fn default() -> Self {
+        SnapshotOptions {
+            width: 1280,
+            height: 800,
+            pixels_per_point: 1.0,
+            tau_s: 0.05,
+            presentation: false,
+        }
+    }
+}
+
+/// Draws a view with a one-line caption (what the snapshot and the app's PNG export show).
+pub fn snapshot_ui(ui: &mut egui::Ui, kind: ViewKind, c: &Computed, opts: &SnapshotOptions) {
+    let s = &c.studio;
+    let g = &s.inputs.classical;
+    ui.label(
+        egui::RichText::new(format!(
+            "aeroservo · {} · {} · k22 = {}, kcf = {}, k11 = {}, p = {} · ρ = {}",
+            kind.name(),
+            s.model.name,
+            g.k22,
+            g.kcf,
+            g.k11,
+            g.p,
+            s.inputs.mf.rho
+        ))
+        .small(),
+    );
+    view_ui(ui, kind, c, opts.tau_s, &ViewStyle::new(opts.presentation));
+}
+
+/// Renders one view with an existing renderer.
+///
+/// # Errors
+/// The renderer's errors (bad size, GPU failure).
+pub fn render_view(
+    renderer: &mut OffscreenRenderer,
+    kind: ViewKind,
+    c: &Computed,
+    opts: &SnapshotOptions,
+) -> Result<RgbaImage, RenderError> {
+    apply_theme(renderer.context(), opts.presentation);
+    renderer.render(opts.width, opts.height, opts.pixels_per_point, |ui| {
+        snapshot_ui(ui, kind, c, opts)
+    })
+}
+
+/// Renders one view with a fresh renderer and encodes it as PNG.
+///
+/// # Errors
+/// No GPU adapter, a bad size, or an encoding failure.
+pub fn render_png(
+    kind: ViewKind,
+    c: &Computed,
+    opts: &SnapshotOptions,
+) -> Result<Vec<u8>, RenderError> {
+    let mut r = OffscreenRenderer::new()?;
+    render_view(&mut r, kind, c, opts)?.encode_png()
+}

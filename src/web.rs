@@ -1,0 +1,179 @@
+//! Browser entry point: runs [`StudioApp`] on a `<canvas>` through eframe's web runner
+//! (wgpu: WebGPU where the browser has it, WebGL2 otherwise).
+//!
+//! `web/index.html` loads the wasm-bindgen glue and calls [`start`] with the canvas id. All
+//! models are compiled into the wasm (`core::model::SHIPPED_MODELS`), so the page needs no
+//! network after it has loaded its own files.
+//!
+//! The page also gets a small probe object, `window.__aeroservo`, updated every frame:
+//! `frames` (passes run so far) and `firstFrameMs` (`performance.now()` when the first frame
+//! was laid out). With `?testhooks` in the page URL the probe also turns on egui's
+//! AccessKit tree and publishes `widgets`: a JSON list of the labelled widgets with their role,
+//! label, value and bounds in CSS pixels relative to the canvas — the browser test finds the
+//! k22 slider with it (eframe's web backend does not expose AccessKit to the browser itself).
+
+use std::cell::RefCell;
+
+use wasm_bindgen::prelude::*;
+
+use crate::app::StudioApp;
+
+thread_local! {
+    /// The running app; kept here so that it lives as long as the page.
+    static RUNNER: RefCell<Option<eframe::WebRunner>> = const { RefCell::new(None) };
+}
+
+/// Name of the probe object on `window`.
+const PROBE: &str = "__aeroservo";
+
+/// Starts the studio on the canvas with id `canvas_id`. Resolves once the app is created;
+/// rejects with a message if the canvas is missing or the graphics context cannot be made.
+#[wasm_bindgen]
+pub async fn start(canvas_id: String) -> Result<(), JsValue> {
+    // A second call (e.g. a hot reload) would log "already initialised": harmless.
+    let _ = eframe::WebLogger::init(log::LevelFilter::Info);
+
+    let window = web_sys::window().ok_or("no window")?;
+    let document = window.document().ok_or("no document")?;
+    let canvas: web_sys::HtmlCanvasElement = document
+        .get_element_by_id(&canvas_id)
+        .ok_or_else(|| format!("no element with id {canvas_id:?}"))?
+        .dyn_into()
+        .map_err(|_| format!("element {canvas_id:?} is not a <canvas>"))?;
+    let test_hooks = window
+        .location()
+        .search()
+        .is_ok_and(|query| query.contains("testhooks"));
+
+    let runner = eframe::WebRunner::new();
+    runner
+        .start(
+            canvas,
+            eframe::WebOptions::default(),
+            Box::new(move |cc| {
+                if test_hooks {
+                    cc.egui_ctx.enable_accesskit();
+                }
+                cc.egui_ctx.add_plugin(Probe {
+                    frames: 0,
+                    widgets: test_hooks,
+                });
+                Ok(Box::new(StudioApp::new(cc)))
+            }),
+        )
+        .await?;
+    RUNNER.with(|r| *r.borrow_mut() = Some(runner));
+    Ok(())
+}
+
+/// The panic message if the app has panicked (the page shows it instead of a frozen canvas).
+#[wasm_bindgen]
+pub fn panic_message() -> Option<String> {
+    RUNNER.with(|r| {
+        r.borrow()
+            .as_ref()
+            .and_then(|runner| runner.panic_summary())
+            .map(|summary| summary.message())
+    })
+}
+
+/// Publishes frame counts (and, with test hooks, widget bounds) to `window.__aeroservo`.
+struct Probe {
+    /// Passes run so far.
+    frames: u64,
+    /// Whether to publish the AccessKit widgets.
+    widgets: bool,
+}
+
+impl egui::Plugin for Probe {
+    fn debug_name(&self) -> &'static str {
+        "aeroservo web probe"
+    }
+
+    fn output_hook(&mut self, ctx: &egui::Context, output: &mut egui::FullOutput) {
+        self.frames += 1;
+        let Some(window) = web_sys::window() else {
+            return;
+        };
+        let probe = probe_object(&window);
+        set(&probe, "frames", &JsValue::from_f64(self.frames as f64));
+        if self.frames == 1 {
+            if let Some(perf) = window.performance() {
+                set(&probe, "firstFrameMs", &JsValue::from_f64(perf.now()));
+            }
+        }
+        if self.widgets {
+            if let Some(update) = &output.platform_output.accesskit_update {
+                let css_per_point = f64::from(ctx.pixels_per_point()) / window.device_pixel_ratio();
+                set(
+                    &probe,
+                    "widgets",
+                    &widgets_json(update, css_per_point).into(),
+                );
+            }
+        }
+    }
+}
+
+/// `window.__aeroservo`, created on first use.
+fn probe_object(window: &web_sys::Window) -> js_sys::Object {
+    match js_sys::Reflect::get(window, &PROBE.into()) {
+        Ok(v) if v.is_object() => v.unchecked_into(),
+        _ => {
+            let obj = js_sys::Object::new();
+            set(window, PROBE, &obj);
+            obj
+        }
+    }
+}
+
+fn set(target: &JsValue, key: &str, value: &JsValue) {
+    let _ = js_sys::Reflect::set(target, &key.into(), value);
+}
+
+/// A node's text: egui puts a text label's text in `value`, other widgets' in `label`.
+fn node_text(node: &egui::accesskit::Node) -> Option<&str> {
+    node.label().or_else(|| node.value())
+}
+
+/// The labelled nodes of an AccessKit update as a JSON list, bounds scaled to CSS pixels.
+/// A node without its own text (a slider labelled by the text beside it) takes the text of
+/// the nodes that label it.
+fn widgets_json(update: &egui::accesskit::TreeUpdate, css_per_point: f64) -> String {
+    let by_id: std::collections::HashMap<_, _> = update
+        .nodes
+        .iter()
+        .filter_map(|(id, node)| Some((*id, node_text(node)?)))
+        .collect();
+    let list: Vec<serde_json::Value> = update
+        .nodes
+        .iter()
+        .filter_map(|(_, node)| {
+            let label = match node_text(node) {
+                Some(label) => label.to_string(),
+                None => {
+                    let parts: Vec<&str> = node
+                        .labelled_by()
+                        .iter()
+                        .filter_map(|id| by_id.get(id).copied())
+                        .collect();
+                    if parts.is_empty() {
+                        return None;
+                    }
+                    parts.join(" ")
+                }
+            };
+            let b = node.bounds()?;
+            Some(serde_json::json!({
+                "role": format!("{:?}", node.role()),
+                "label": label,
+                "value": node.numeric_value(),
+                "x0": b.x0 * css_per_point,
+                "y0": b.y0 * css_per_point,
+                "x1": b.x1 * css_per_point,
+                "y1": b.y1 * css_per_point,
+            }))
+        })
+        .collect();
+    serde_json::Value::Array(list).to_string()
+}

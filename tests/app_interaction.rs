@@ -1,0 +1,172 @@
+//! Interaction: moving the k22 slider (drag, then an exact value) and the ρ slider moves the
+//! locus markers to the closed-loop poles the core computes for the new value; a design that
+//! cannot be computed shows an error and keeps the last good one.
+
+use std::time::Duration;
+
+use aeroservo::app::{AppOptions, StudioApp};
+use aeroservo::core::linalg::C64;
+use aeroservo::core::model::Model;
+use aeroservo::core::pipeline::{run, DesignInputs};
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+
+fn app_harness() -> Harness<'static, StudioApp> {
+    let app = StudioApp::with_design(
+        Model::elastic_transport(),
+        "elastic_transport.toml".into(),
+        DesignInputs::default(),
+        AppOptions {
+            background: true,
+            persist: false,
+        },
+        None,
+    );
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1200.0, 760.0))
+        .with_pixels_per_point(1.0)
+        .build_ui_state(|ui, app: &mut StudioApp| app.show(ui), app);
+    settle(&mut h);
+    h
+}
+
+/// Steps frames until the background computation has come back.
+fn settle(h: &mut Harness<'static, StudioApp>) {
+    for _ in 0..1000 {
+        h.step();
+        if !h.state().state().is_busy() && h.state().state().computed.is_some() {
+            h.step();
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    panic!("the computation did not finish");
+}
+
+/// Every pole of `a` has a partner in `b` within `tol` (same count).
+fn same_poles(a: &[C64], b: &[C64], tol: f64) {
+    assert_eq!(a.len(), b.len(), "{a:?} vs {b:?}");
+    let mut left: Vec<C64> = b.to_vec();
+    for p in a {
+        let (i, d) = left
+            .iter()
+            .enumerate()
+            .map(|(i, q)| (i, (p - q).norm()))
+            .min_by(|x, y| x.1.total_cmp(&y.1))
+            .expect("non-empty");
+        assert!(
+            d < tol * (1.0 + p.norm()),
+            "pole {p} has no match in {b:?} (distance {d})"
+        );
+        left.remove(i);
+    }
+}
+
+fn slider(h: &Harness<'static, StudioApp>, label: &'static str) -> egui::Rect {
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, label)
+        .rect()
+}
+
+fn check_k22(h: &Harness<'static, StudioApp>) -> f64 {
+    let st = h.state().state();
+    let inputs = st.inputs;
+    let shown = st.computed.as_ref().expect("computed").studio.inputs;
+    assert_eq!(shown, inputs, "the drawn design is the edited one");
+    let core = run(&Model::elastic_transport(), &inputs).expect("core");
+    let markers = st.rlocus_markers("k22");
+    assert!(!markers.is_empty());
+    same_poles(&markers, &core.classical.locus_k22.current_poles, 1e-9);
+    inputs.classical.k22
+}
+
+#[test]
+fn k22_slider_moves_the_locus_markers() {
+    let mut h = app_harness();
+    let before = h.state().state().rlocus_markers("k22");
+
+    // Drag the k22 handle to the right.
+    let r = slider(&h, "k22");
+    let k22_0 = h.state().state().inputs.classical.k22;
+    let from = egui::pos2(r.left() + (r.width() * 0.25), r.center().y);
+    let to = egui::pos2(r.left() + r.width() * 0.8, r.center().y);
+    h.hover_at(from);
+    h.drag_at(from);
+    h.step();
+    h.hover_at(to);
+    h.step();
+    h.drop_at(to);
+    settle(&mut h);
+    let k22_1 = check_k22(&h);
+    assert!(
+        k22_1 > k22_0 + 0.02,
+        "drag should raise k22: {k22_0} → {k22_1}"
+    );
+    let after = h.state().state().rlocus_markers("k22");
+    assert!(
+        before
+            .iter()
+            .zip(&after)
+            .any(|(a, b)| (a - b).norm() > 1e-3),
+        "markers did not move"
+    );
+
+    // An exact value, as assistive technology (or typed entry) would set it.
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "k22")
+        .set_value_accesskit(0.12);
+    settle(&mut h);
+    let k22 = check_k22(&h);
+    assert!((k22 - 0.12).abs() < 1e-12, "k22 = {k22}");
+    // The classical closed loop carries the new gain too.
+    let st = h.state().state();
+    let core = run(&Model::elastic_transport(), &st.inputs).expect("core");
+    same_poles(
+        &st.computed
+            .as_ref()
+            .expect("computed")
+            .studio
+            .classical
+            .closed_loop_poles,
+        &core.classical.closed_loop_poles,
+        1e-9,
+    );
+}
+
+#[test]
+fn rho_slider_moves_the_rho_locus_markers() {
+    let mut h = app_harness();
+    let before = h.state().state().rlocus_markers("rho");
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "ρ")
+        .set_value_accesskit(2.0);
+    settle(&mut h);
+    let st = h.state().state();
+    assert!(
+        (st.inputs.mf.rho - 2.0).abs() < 1e-12,
+        "ρ = {}",
+        st.inputs.mf.rho
+    );
+    let core = run(&Model::elastic_transport(), &st.inputs).expect("core");
+    let markers = st.rlocus_markers("rho");
+    same_poles(
+        &markers,
+        &core.model_following.rho_locus.current_poles,
+        1e-9,
+    );
+    assert!(
+        before
+            .iter()
+            .zip(&markers)
+            .any(|(a, b)| (a - b).norm() > 1e-3),
+        "markers did not move"
+    );
+}
+
+#[test]
+fn bad_weight_shows_error_and_keeps_last_good_design() {
+    let mut h = app_harness();
+    let good = h.state().state().rlocus_markers("rho");
+    h.state_mut().state_mut().inputs.mf.model.wn = -1.0;
+    settle(&mut h);
+    let st = h.state().state();
+    assert!(st.error.is_some(), "an error banner is expected");
+    assert_eq!(st.rlocus_markers("rho"), good, "the last good design stays");
+}

@@ -1,0 +1,290 @@
+//! Design-map tests: shader validation (naga), CPU vs the `report` pipeline, CPU vs GPU
+//! (lavapipe in CI), and the `aeroservo map` command.
+
+use std::process::Command;
+
+use aeroservo::core::classical::{design_classical, ClassicalGains, LocusRanges, SweepOptions};
+use aeroservo::core::map::{sweep_cpu, DesignMap, MapAxis, MapDesign, MapSpec};
+use aeroservo::core::model::Model;
+use aeroservo::core::plant::PlantAnalysis;
+use aeroservo::gpu::device::GpuContext;
+use aeroservo::gpu::map::{GpuMapper, MAP_CLASSICAL_WGSL};
+
+fn spec(x: &str, y: &str) -> MapSpec {
+    MapSpec::new(
+        MapDesign::Classical,
+        MapAxis::parse(x).unwrap(),
+        MapAxis::parse(y).unwrap(),
+    )
+}
+
+#[test]
+fn shaders_parse_and_validate_with_naga() {
+    // every shader of the crate (one .wgsl per pipeline)
+    const SHADERS: &[(&str, &str)] = &[("map_classical.wgsl", MAP_CLASSICAL_WGSL)];
+    for &(name, src) in SHADERS {
+        let module = naga::front::wgsl::parse_str(src)
+            .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::empty(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
+    }
+}
+
+#[test]
+fn cpu_map_matches_the_report_pipeline_at_sampled_points() {
+    let model = Model::elastic_transport();
+    let plant = PlantAnalysis::new(&model).unwrap();
+    let s = spec("k22:0:0.2:21", "k11:-0.2:0:21");
+    let map = sweep_cpu(&model, &s, None).unwrap();
+    let mut checked = 0;
+    for (ix, iy) in [(5, 15), (10, 10), (3, 18), (15, 5), (8, 12), (20, 0)] {
+        let (x, y) = (map.x_values[ix], map.y_values[iy]);
+        let gains = s.classical_gains_at(x, y);
+        let d = design_classical(
+            &plant,
+            &model.outputs,
+            &gains,
+            &LocusRanges::default(),
+            &SweepOptions::default(),
+        )
+        .unwrap();
+        let p = map.at(ix, iy).unwrap();
+        assert_eq!(
+            p.stable, d.robustness.nominal_stable,
+            "stability at {gains:?}"
+        );
+        match (p.tau_max_s, d.robustness.tau_max_s) {
+            (Some(a), Some(b)) => {
+                assert!(
+                    (a - b).abs() <= 1e-3 * b,
+                    "τ at {gains:?}: map {a}, report {b}"
+                );
+                checked += 1;
+            }
+            (None, None) => {}
+            (a, b) => panic!("τ at {gains:?}: map {a:?}, report {b:?}"),
+        }
+    }
+    assert!(checked >= 5, "only {checked} bounded points compared");
+    // The paper's design itself.
+    let paper = spec("k22:0.05:0.05:1", "k11:-0.05:-0.05:1");
+    let p = sweep_cpu(&model, &paper, None).unwrap().points[0];
+    assert!((p.tau_max_s.unwrap() - 0.27143).abs() < 1e-4, "{p:?}");
+    assert_eq!(ClassicalGains::PAPER, paper.classical_gains_at(0.05, -0.05));
+}
+
+fn compare(cpu: &DesignMap, gpu: &DesignMap) -> (f64, usize) {
+    let mut worst: f64 = 0.0;
+    let mut bounded = 0;
+    for (k, (a, b)) in cpu.points.iter().zip(&gpu.points).enumerate() {
+        assert_eq!(
+            a.stable, b.stable,
+            "stability at point {k}: cpu {a:?} gpu {b:?}"
+        );
+        match (a.tau_max_s, b.tau_max_s) {
+            (Some(x), Some(y)) => {
+                let rel = (x - y).abs() / x;
+                assert!(rel <= 1e-3, "τ at point {k}: cpu {x}, gpu {y} ({rel:.2e})");
+                worst = worst.max(rel);
+                bounded += 1;
+            }
+            (None, None) => {}
+            (x, y) => panic!("τ at point {k}: cpu {x:?}, gpu {y:?} ({a:?} / {b:?})"),
+        }
+        if a.sigma_min.is_finite() {
+            assert!(
+                (a.sigma_min - b.sigma_min).abs() <= 1e-3 * a.sigma_min,
+                "σ at point {k}: {a:?} / {b:?}"
+            );
+        }
+        for (u, v) in [(a.zeta_sp, b.zeta_sp), (a.zeta_f1, b.zeta_f1)] {
+            if u.is_finite() && v.is_finite() {
+                assert!((u - v).abs() < 2e-3, "ζ at point {k}: {a:?} / {b:?}");
+            }
+        }
+    }
+    (worst, bounded)
+}
+
+#[test]
+fn cpu_and_gpu_paths_agree_on_lavapipe() {
+    let gpu = match GpuContext::new_blocking() {
+        Ok(g) => g,
+        Err(e) => {
+            println!("SKIPPED: no GPU adapter ({e})");
+            return;
+        }
+    };
+    let model = Model::elastic_transport();
+    let plant = PlantAnalysis::new(&model).unwrap();
+    let mapper = GpuMapper::new(&gpu).unwrap();
+    // Grids chosen off exactly marginal points (no gain exactly zero).
+    for (x, y) in [
+        ("k22:0.003:0.2:12", "k11:-0.2:-0.004:12"),
+        ("kcf:-3:0.1:12", "k11:-0.15:-0.01:12"),
+        ("k22:0.01:0.3:12", "kcf:-2.5:0.5:12"),
+    ] {
+        let s = spec(x, y);
+        let cpu = sweep_cpu(&model, &s, None).unwrap();
+        let g = mapper.sweep(&gpu, &plant, &s).unwrap();
+        let (worst, bounded) = compare(&cpu, &g);
+        println!(
+            "{x} × {y} on {}: worst τ rel. diff {worst:.2e} over {bounded} bounded points",
+            gpu.describe()
+        );
+        assert!(bounded > 20);
+        assert!(worst < 1e-4, "f32 path drifted: {worst:.2e}");
+    }
+}
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_aeroservo"));
+    c.env("XDG_RUNTIME_DIR", std::env::temp_dir());
+    c
+}
+
+#[test]
+fn cli_writes_png_and_csv() {
+    let dir = std::env::temp_dir().join(format!("aeroservo-map-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("map.png");
+    let csv = dir.join("map.csv");
+    let out = bin()
+        .args([
+            "map",
+            "--design",
+            "classical",
+            "--x",
+            "k22:0:0.2:9",
+            "--y",
+            "k11:-0.2:0:7",
+        ])
+        .arg("--out")
+        .arg(&png)
+        .arg("--csv")
+        .arg(&csv)
+        .arg("--cpu")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if !out.status.success() && stderr.contains("no GPU adapter") {
+        println!("SKIPPED PNG: no GPU adapter for the renderer");
+        return;
+    }
+    assert!(out.status.success(), "stdout: {stdout}\nstderr: {stderr}");
+    assert!(stdout.contains("CPU"), "{stdout}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "k22,k11,tau_max_s,sigma_min,sigma_min_freq_rad_s,stable,zeta_sp,wn_sp,zeta_f1,wn_f1"
+    );
+    assert_eq!(lines.count(), 9 * 7);
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn cli_model_following_csv() {
+    let dir = std::env::temp_dir().join(format!("aeroservo-mfmap-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("mf.csv");
+    let out = bin()
+        .args([
+            "map",
+            "--design",
+            "model-following",
+            "--x",
+            "rho:1:1000:3",
+            "--y",
+            "ltr_q:10:1000:3",
+        ])
+        .arg("--out")
+        .arg(dir.join("mf.png"))
+        .arg("--csv")
+        .arg(&csv)
+        .arg("--no-png")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("rho,ltr_q,tau_max_s,"));
+    assert_eq!(text.lines().count(), 1 + 9);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn cli_bad_input_exits_2() {
+    for args in [
+        vec![
+            "map",
+            "--x",
+            "k22:0:0.2",
+            "--y",
+            "k11:-0.2:0:4",
+            "--out",
+            "/tmp/x.png",
+        ],
+        vec![
+            "map",
+            "--x",
+            "k22:0:0.2:4",
+            "--y",
+            "k22:-0.2:0:4",
+            "--out",
+            "/tmp/x.png",
+        ],
+        vec![
+            "map",
+            "--x",
+            "rho:0:1:4",
+            "--y",
+            "k11:-0.2:0:4",
+            "--out",
+            "/tmp/x.png",
+        ],
+        vec![
+            "map",
+            "--x",
+            "k22:0:0.2:4",
+            "--y",
+            "k11:-0.2:0:4",
+            "--kcf",
+            "nan",
+            "--out",
+            "/tmp/x.png",
+        ],
+        vec![
+            "map",
+            "--design",
+            "model-following",
+            "--x",
+            "rho:1:10:3",
+            "--y",
+            "ltr_q:1:10:3",
+            "--gpu",
+            "--out",
+            "/tmp/x.png",
+        ],
+    ] {
+        let out = bin().args(&args).output().unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("error"), "{err}");
+    }
+}

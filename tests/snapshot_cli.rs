@@ -1,0 +1,78 @@
+//! The `snapshot` command: every view is written at the requested size with real content,
+//! and bad input exits 2 with a clear message.
+
+use std::process::Command;
+
+use aeroservo::snapshot::render::RgbaImage;
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_aeroservo"));
+    let xdg = std::env::temp_dir().join("aeroservo-xdg");
+    let _ = std::fs::create_dir_all(&xdg);
+    c.env("XDG_RUNTIME_DIR", xdg);
+    c
+}
+
+fn tmpdir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("aeroservo-snapshot-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn snapshot_all_views_have_size_and_content() {
+    let out = tmpdir("all");
+    let o = bin()
+        .args([
+            "snapshot", "--view", "all", "--width", "640", "--height", "400", "--out",
+        ])
+        .arg(&out)
+        .output()
+        .expect("run the binary");
+    assert!(
+        o.status.success(),
+        "snapshot failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    for name in ["rlocus", "bode", "robustness", "tables", "steps"] {
+        let path = out.join(format!("{name}.png"));
+        let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let img = RgbaImage::decode_png(&bytes).expect("valid PNG");
+        assert_eq!((img.width, img.height), (640, 400), "{name}.png size");
+        assert!(!img.is_blank(), "{name}.png is blank");
+        assert!(
+            img.distinct_colors() > 20,
+            "{name}.png has too few colours: {}",
+            img.distinct_colors()
+        );
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn snapshot_bad_input_exits_2() {
+    let out = tmpdir("bad");
+    for args in [
+        vec!["snapshot", "--view", "nyquist", "--out"],
+        vec!["snapshot", "--view", "bode", "--width", "0", "--out"],
+        vec!["snapshot", "--view", "bode", "--rho", "-1", "--out"],
+        vec![
+            "snapshot",
+            "--view",
+            "bode",
+            "--model",
+            "/nonexistent/model.toml",
+            "--out",
+        ],
+    ] {
+        let o = bin()
+            .args(&args)
+            .arg(out.join("x.png"))
+            .output()
+            .expect("run the binary");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("error"), "{args:?}: no message: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}

@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Browser CI step: installs what the web build and the browser test need (only what is
+# missing), builds dist/ and runs the headless-Chromium test. Called from .ci/run.
+#
+# Installs (pinned): rustup target wasm32-unknown-unknown, wasm-bindgen-cli 0.2.130 (cargo,
+# ≈3 min the first time), Debian's chromium (apt), playwright-core 1.65.2 (npm ci in web/test).
+# With the tools present it takes the wasm release build (≈2.5 min clean on 2 cores, seconds
+# incremental) plus ≈30–60 s of test.
+set -euo pipefail
+
+WASM_BINDGEN_VERSION=0.2.130   # = the wasm-bindgen pin in Cargo.toml and web/build.sh
+
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+if ! rustup target list --installed | grep -qx wasm32-unknown-unknown; then
+  rustup target add wasm32-unknown-unknown
+fi
+
+if ! wasm-bindgen --version 2>/dev/null | grep -qx "wasm-bindgen $WASM_BINDGEN_VERSION"; then
+  # Without --locked: the locked build fails on this toolchain (see shared/TECH-NOTES.md).
+  cargo install wasm-bindgen-cli --version "$WASM_BINDGEN_VERSION" --force
+fi
+
+CHROMIUM=${CHROMIUM:-/usr/bin/chromium}
+if [ ! -x "$CHROMIUM" ]; then
+  SUDO=""
+  [ "$(id -u)" = 0 ] || SUDO=sudo
+  $SUDO apt-get update
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y --no-install-recommends chromium
+fi
+
+(
+  cd web/test
+  want=$(node -p "require('./package.json').dependencies['playwright-core']")
+  have=$(node -p "try { require('./node_modules/playwright-core/package.json').version } catch { '' }")
+  if [ "$want" != "$have" ]; then
+    npm ci --no-audit --no-fund
+  fi
+)
+
+bash web/build.sh
+CHROMIUM="$CHROMIUM" timeout 600 node web/test/browser-test.mjs

@@ -1,0 +1,422 @@
+// Browser test for the web build of aeroservo (run `bash web/build.sh` first).
+//
+//   node web/test/browser-test.mjs            (or: cd web/test && npm test)
+//
+// What it does:
+//  1. serves dist/ on a loopback port (node's http module, nothing else);
+//  2. starts Debian's /usr/bin/chromium headless (flags from shared/TECH-NOTES.md, a fresh
+//     --user-data-dir) through playwright-core;
+//  3. records every request and fails if one goes anywhere but the loopback server (they are
+//     also blocked, so the page must work without them);
+//  4. waits for the first frame (the app's `window.__aeroservo` probe, see src/web.rs), then
+//     for the canvas to show plots: many colours, and coloured (non-grey) pixels right of the
+//     design panel;
+//  5. finds the k22 slider through the probe's widget list (`?testhooks`: egui's AccessKit
+//     nodes with bounds), drags it, and checks that the root-locus region of the canvas
+//     changed;
+//  6. prints the wasm size (raw, gzip -9) and the time to first frame; exits 1 on failure.
+//
+// Environment: DIST (default: <repo>/dist), CHROMIUM (default /usr/bin/chromium),
+// OUT_DIR (screenshots; default web/test/out), TIMEOUT_S (default 180),
+// AEROSERVO_K22_LABEL (regex for the slider label, default k22 in its usual spellings),
+// AEROSERVO_RLOCUS_REGION ("x0,y0,x1,y1" in CSS px: where the root locus is drawn; by default
+// the area from a "Root locus" label to the bottom right, or else everything right of the
+// design panel).
+
+import { chromium } from 'playwright-core';
+import http from 'node:http';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import zlib from 'node:zlib';
+import { fileURLToPath } from 'node:url';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const DIST = path.resolve(process.env.DIST || path.join(here, '..', '..', 'dist'));
+const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
+const OUT_DIR = path.resolve(process.env.OUT_DIR || path.join(here, 'out'));
+const TIMEOUT_MS = Number(process.env.TIMEOUT_S || 180) * 1000;
+const K22 = new RegExp(process.env.AEROSERVO_K22_LABEL || 'k\\s*[_ ]?\\s*\\{?22\\}?|k₂₂', 'i');
+const VIEW = { width: 1280, height: 800 };
+
+const failures = [];
+function check(ok, what) {
+  console.log(`${ok ? 'ok  ' : 'FAIL'} ${what}`);
+  if (!ok) failures.push(what);
+  return ok;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Loopback static server for dist/.
+
+const MIME = {
+  '.html': 'text/html; charset=utf-8',
+  '.js': 'text/javascript; charset=utf-8',
+  '.mjs': 'text/javascript; charset=utf-8',
+  '.wasm': 'application/wasm',
+  '.css': 'text/css; charset=utf-8',
+  '.json': 'application/json',
+  '.png': 'image/png',
+  '.svg': 'image/svg+xml',
+  '.ico': 'image/x-icon',
+};
+
+function serve(root) {
+  const server = http.createServer((req, res) => {
+    let rel;
+    try {
+      rel = decodeURIComponent(new URL(req.url, 'http://x').pathname);
+    } catch {
+      res.writeHead(400).end();
+      return;
+    }
+    if (rel.endsWith('/')) rel += 'index.html';
+    const file = path.join(root, path.normalize(rel));
+    if (!file.startsWith(root + path.sep) || !fs.existsSync(file) || !fs.statSync(file).isFile()) {
+      res.writeHead(404).end('not found');
+      return;
+    }
+    res.writeHead(200, { 'Content-Type': MIME[path.extname(file)] || 'application/octet-stream' });
+    fs.createReadStream(file).pipe(res);
+  });
+  return new Promise((resolve) => server.listen(0, '127.0.0.1', () => resolve(server)));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Minimal PNG decoder (8-bit RGB/RGBA, not interlaced: what Chromium's screenshots are).
+
+function decodePng(buf) {
+  let pos = 8;
+  let width = 0, height = 0, colorType = 0;
+  const idat = [];
+  while (pos < buf.length) {
+    const len = buf.readUInt32BE(pos);
+    const type = buf.toString('ascii', pos + 4, pos + 8);
+    const data = buf.subarray(pos + 8, pos + 8 + len);
+    if (type === 'IHDR') {
+      width = data.readUInt32BE(0);
+      height = data.readUInt32BE(4);
+      if (data[8] !== 8 || data[12] !== 0) throw new Error('unsupported PNG (depth/interlace)');
+      colorType = data[9];
+    } else if (type === 'IDAT') idat.push(data);
+    else if (type === 'IEND') break;
+    pos += 12 + len;
+  }
+  const bpp = { 2: 3, 6: 4 }[colorType];
+  if (!bpp) throw new Error(`unsupported PNG colour type ${colorType}`);
+  const raw = zlib.inflateSync(Buffer.concat(idat));
+  const stride = width * bpp;
+  const out = Buffer.alloc(width * height * 4);
+  let prev = Buffer.alloc(stride);
+  for (let y = 0; y < height; y++) {
+    const f = raw[y * (stride + 1)];
+    const line = Buffer.from(raw.subarray(y * (stride + 1) + 1, (y + 1) * (stride + 1)));
+    for (let i = 0; i < stride; i++) {
+      const a = i >= bpp ? line[i - bpp] : 0;
+      const b = prev[i];
+      const c = i >= bpp ? prev[i - bpp] : 0;
+      let v = line[i];
+      if (f === 1) v += a;
+      else if (f === 2) v += b;
+      else if (f === 3) v += (a + b) >> 1;
+      else if (f === 4) {
+        const p = a + b - c, pa = Math.abs(p - a), pb = Math.abs(p - b), pc = Math.abs(p - c);
+        v += pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
+      }
+      line[i] = v & 0xff;
+    }
+    for (let x = 0; x < width; x++) {
+      out[(y * width + x) * 4] = line[x * bpp];
+      out[(y * width + x) * 4 + 1] = line[x * bpp + 1];
+      out[(y * width + x) * 4 + 2] = line[x * bpp + 2];
+      out[(y * width + x) * 4 + 3] = bpp === 4 ? line[x * bpp + 3] : 255;
+    }
+    prev = line;
+  }
+  return { width, height, data: out };
+}
+
+/// Colour statistics of an image, optionally inside a region {x0,y0,x1,y1} (image px).
+function stats(img, region) {
+  const r = clampRegion(img, region);
+  const counts = new Map();
+  let saturated = 0, total = 0;
+  for (let y = r.y0; y < r.y1; y++) {
+    for (let x = r.x0; x < r.x1; x++) {
+      const i = (y * img.width + x) * 4;
+      const R = img.data[i], G = img.data[i + 1], B = img.data[i + 2];
+      const key = (R << 16) | (G << 8) | B;
+      counts.set(key, (counts.get(key) || 0) + 1);
+      if (Math.max(R, G, B) - Math.min(R, G, B) > 60) saturated++;
+      total++;
+    }
+  }
+  let background = 0;
+  for (const n of counts.values()) background = Math.max(background, n);
+  return { distinct: counts.size, nonBackground: (total - background) / Math.max(total, 1), saturated, total };
+}
+
+function clampRegion(img, region) {
+  const r = region || { x0: 0, y0: 0, x1: img.width, y1: img.height };
+  return {
+    x0: Math.max(0, Math.floor(r.x0)), y0: Math.max(0, Math.floor(r.y0)),
+    x1: Math.min(img.width, Math.ceil(r.x1)), y1: Math.min(img.height, Math.ceil(r.y1)),
+  };
+}
+
+/// Pixels that differ (any channel by more than 24) between two images inside a region, and
+/// the bounding box of all differences.
+function diff(a, b, region) {
+  const r = clampRegion(a, region);
+  let changed = 0;
+  const box = { x0: Infinity, y0: Infinity, x1: -Infinity, y1: -Infinity };
+  for (let y = 0; y < a.height; y++) {
+    for (let x = 0; x < a.width; x++) {
+      const i = (y * a.width + x) * 4;
+      const d = Math.max(Math.abs(a.data[i] - b.data[i]), Math.abs(a.data[i + 1] - b.data[i + 1]),
+        Math.abs(a.data[i + 2] - b.data[i + 2]));
+      if (d > 24) {
+        box.x0 = Math.min(box.x0, x); box.y0 = Math.min(box.y0, y);
+        box.x1 = Math.max(box.x1, x); box.y1 = Math.max(box.y1, y);
+        if (x >= r.x0 && x < r.x1 && y >= r.y0 && y < r.y1) changed++;
+      }
+    }
+  }
+  return { changed, fraction: changed / Math.max((r.x1 - r.x0) * (r.y1 - r.y0), 1), box };
+}
+
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+const fmtBox = (b) => `[${Math.round(b.x0)},${Math.round(b.y0)} .. ${Math.round(b.x1)},${Math.round(b.y1)}]`;
+
+// ---------------------------------------------------------------------------------------------
+
+async function main() {
+  const wasmPath = path.join(DIST, 'app_bg.wasm');
+  if (!fs.existsSync(path.join(DIST, 'index.html')) || !fs.existsSync(wasmPath)) {
+    throw new Error(`${DIST} has no index.html/app_bg.wasm: run \`bash web/build.sh\` first`);
+  }
+  const wasm = fs.readFileSync(wasmPath);
+  const gz = zlib.gzipSync(wasm, { level: 9 }).length;
+  console.log(`wasm size: ${wasm.length} bytes raw (${(wasm.length / 1048576).toFixed(2)} MiB), ` +
+    `${gz} bytes gzip -9 (${(gz / 1048576).toFixed(2)} MiB)`);
+  fs.mkdirSync(OUT_DIR, { recursive: true });
+
+  const server = await serve(DIST);
+  const origin = `http://127.0.0.1:${server.address().port}`;
+  const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'aeroservo-chromium-'));
+  const context = await chromium.launchPersistentContext(userDataDir, {
+    executablePath: CHROMIUM,
+    headless: true,
+    viewport: VIEW,
+    deviceScaleFactor: 1,
+    args: [
+      '--no-sandbox', '--disable-background-networking', '--disable-component-update',
+      '--disable-sync', '--no-first-run', '--enable-unsafe-swiftshader',
+    ],
+  });
+  try {
+    await run(context, origin);
+  } finally {
+    await context.close().catch(() => {});
+    server.close();
+    fs.rmSync(userDataDir, { recursive: true, force: true });
+  }
+}
+
+async function run(context, origin) {
+  // Every request is recorded; anything not from the loopback server is blocked and fails.
+  const requests = [];
+  const foreign = [];
+  await context.route('**/*', (route) => {
+    const url = route.request().url();
+    if (!requests.includes(url)) requests.push(url);
+    if (url.startsWith(origin + '/') || url.startsWith('data:') || url.startsWith('blob:')) {
+      route.continue();
+    } else {
+      foreign.push(url);
+      route.abort('blockedbyclient');
+    }
+  });
+  context.on('request', (req) => {
+    const u = req.url();
+    if (!requests.includes(u)) requests.push(u);
+    if (!u.startsWith(origin + '/') && !u.startsWith('data:') && !u.startsWith('blob:') && !foreign.includes(u)) {
+      foreign.push(u);
+    }
+  });
+
+  const page = context.pages()[0] || (await context.newPage());
+  const consoleLines = [];
+  const pageErrors = [];
+  page.on('console', (m) => consoleLines.push(`[${m.type()}] ${m.text()}`));
+  page.on('pageerror', (e) => pageErrors.push(String(e)));
+
+  const t0 = Date.now();
+  await page.goto(`${origin}/?testhooks`, { waitUntil: 'load', timeout: TIMEOUT_MS });
+
+  // 1. First frame, reported by the app itself.
+  const first = await page
+    .waitForFunction(() => window.__aeroservo && window.__aeroservo.frames >= 1, null, {
+      timeout: TIMEOUT_MS, polling: 100,
+    })
+    .then(() => true)
+    .catch(() => false);
+  const tFirstWall = Date.now() - t0;
+  if (!check(first, 'the app ran its first frame')) {
+    dumpConsole(consoleLines, pageErrors);
+    const status = await page.textContent('#status').catch(() => '');
+    console.log(`page status: ${status}`);
+    return;
+  }
+  const firstFrameMs = await page.evaluate(() => window.__aeroservo.firstFrameMs);
+
+  // 2. The canvas shows plots: wait until it is not blank (or time runs out).
+  const canvasBox = await page.locator('#aeroservo_canvas').boundingBox();
+  let shot, img, st, widgets = [], tPlots = null;
+  const deadline = Date.now() + TIMEOUT_MS;
+  for (;;) {
+    shot = await page.screenshot();
+    img = decodePng(shot);
+    widgets = JSON.parse(await page.evaluate(() => window.__aeroservo.widgets || '[]'));
+    const panelRight = designPanelRight(widgets, canvasBox);
+    st = { all: stats(img), plots: stats(img, { x0: panelRight, y0: 0, x1: img.width, y1: img.height }), panelRight };
+    if (st.all.distinct >= 64 && st.all.nonBackground > 0.03 && st.plots.saturated >= 200) {
+      tPlots = Date.now() - t0;
+      break;
+    }
+    if (Date.now() > deadline) break;
+    await sleep(500);
+  }
+  fs.writeFileSync(path.join(OUT_DIR, 'first.png'), shot);
+  console.log(`time to first frame: ${firstFrameMs.toFixed(0)} ms after navigation start (app probe); ` +
+    `${tFirstWall} ms wall incl. browser start-up of the page; plots visible after ` +
+    `${tPlots === null ? 'never' : tPlots + ' ms'} wall`);
+  console.log(`canvas: ${st.all.distinct} distinct colours, ${(100 * st.all.nonBackground).toFixed(1)}% ` +
+    `non-background; right of the design panel (x > ${Math.round(st.panelRight)}): ` +
+    `${st.plots.saturated} coloured pixels`);
+  check(st.all.distinct >= 64 && st.all.nonBackground > 0.03, 'the canvas is not blank');
+  check(st.plots.saturated >= 200, 'the canvas shows plot content (coloured curves right of the design panel)');
+
+  // 3. The k22 slider.
+  const sliders = widgets.filter((w) => w.role === 'Slider');
+  const k22 = sliders.find((w) => K22.test(w.label));
+  if (!check(Boolean(k22), `found the k22 slider (${sliders.length} sliders: ${sliders.map((s) => JSON.stringify(s.label)).join(', ') || 'none'})`)) {
+    finish(requests, foreign, consoleLines, pageErrors);
+    return;
+  }
+  const region = rlocusRegion(widgets, k22, canvasBox, img);
+  console.log(`k22 slider at ${fmtBox(k22)} value ${k22.value}; root-locus region ${fmtBox(region)}`);
+
+  // Settle: wait until two screenshots a second apart agree in the region (background work done).
+  let before = img;
+  for (let i = 0; i < 20; i++) {
+    await sleep(1000);
+    const next = decodePng(await page.screenshot());
+    const d = diff(before, next, region);
+    before = next;
+    if (d.changed === 0) break;
+  }
+  fs.writeFileSync(path.join(OUT_DIR, 'before.png'), await page.screenshot());
+
+  // 4. Drag the slider from its centre to 80 % of its width (egui sliders jump to the pointer).
+  const y = canvasBox.y + (k22.y0 + k22.y1) / 2;
+  const xa = canvasBox.x + k22.x0 + 0.5 * (k22.x1 - k22.x0);
+  const xb = canvasBox.x + k22.x0 + 0.8 * (k22.x1 - k22.x0);
+  await page.mouse.move(xa, y);
+  await page.mouse.down();
+  await page.mouse.move(xb, y, { steps: 12 });
+  await page.mouse.up();
+
+  let after, d;
+  const until = Date.now() + 30000;
+  for (;;) {
+    await sleep(750);
+    const s = await page.screenshot();
+    after = decodePng(s);
+    d = diff(before, after, region);
+    if (d.fraction > 0.002 && d.changed > 150) {
+      fs.writeFileSync(path.join(OUT_DIR, 'after.png'), s);
+      break;
+    }
+    if (Date.now() > until) {
+      fs.writeFileSync(path.join(OUT_DIR, 'after.png'), s);
+      break;
+    }
+  }
+  const widgetsAfter = JSON.parse(await page.evaluate(() => window.__aeroservo.widgets || '[]'));
+  const k22After = widgetsAfter.find((w) => w.role === 'Slider' && K22.test(w.label));
+  console.log(`after the drag: k22 = ${k22After ? k22After.value : '?'}; ${d.changed} pixels changed in the ` +
+    `root-locus region (${(100 * d.fraction).toFixed(2)}%), all changes within ${fmtBox(d.box)}`);
+  check(k22After && k22After.value !== k22.value, 'the drag changed k22');
+  check(d.fraction > 0.002 && d.changed > 150, 'the root-locus view changed');
+
+  finish(requests, foreign, consoleLines, pageErrors);
+}
+
+/// The right edge of the design panel (CSS px in the canvas): the right-most edge of the
+/// sliders and of the widgets on their rows, or 0 without sliders.
+function designPanelRight(widgets, canvasBox) {
+  const sliders = widgets.filter((w) => w.role === 'Slider' && w.x0 < canvasBox.width / 2);
+  if (sliders.length === 0) return 0;
+  let right = 0;
+  for (const s of sliders) {
+    right = Math.max(right, s.x1);
+    for (const w of widgets) {
+      const sameRow = w.y0 < s.y1 && w.y1 > s.y0;
+      if (sameRow && w.x0 >= s.x1 - 1 && w.x0 < s.x1 + 200) right = Math.max(right, w.x1);
+    }
+  }
+  return right + 8;
+}
+
+function rlocusRegion(widgets, k22, canvasBox, img) {
+  const env = process.env.AEROSERVO_RLOCUS_REGION;
+  if (env) {
+    const [x0, y0, x1, y1] = env.split(',').map(Number);
+    return { x0, y0, x1, y1 };
+  }
+  const panelRight = designPanelRight(widgets, canvasBox);
+  const inViews = widgets.filter((w) => w.role === 'Label' && w.x0 >= panelRight - 8);
+  // The k22 locus is titled "… locus vs k22 …"; its plot reaches to the next locus title to the
+  // right and below (or the canvas edge).
+  const title = inViews.find((w) => /locus\s+(vs\.?|versus)\s+k\s*_?22/i.test(w.label)) ||
+    inViews.find((w) => /root[\s-]*loc(us|i)/i.test(w.label));
+  if (title) {
+    const others = inViews.filter((w) => w !== title && /locus|loci/i.test(w.label));
+    let x1 = img.width, y1 = img.height;
+    for (const o of others) {
+      const sameRow = Math.abs(o.y0 - title.y0) < 20;
+      const sameColumn = Math.abs(o.x0 - title.x0) < 40;
+      if (sameRow && o.x0 > title.x0 + 20) x1 = Math.min(x1, o.x0 - 4);
+      if (sameColumn && o.y0 > title.y1) y1 = Math.min(y1, o.y0 - 4);
+    }
+    console.log(`root-locus view: under ${JSON.stringify(title.label)}`);
+    return { x0: title.x0 - 8, y0: title.y1, x1, y1 };
+  }
+  console.log('no root-locus title found: using everything right of the design panel');
+  return { x0: Math.max(panelRight, k22.x1 + 8), y0: 0, x1: img.width, y1: img.height };
+}
+
+function dumpConsole(lines, errors) {
+  for (const l of lines.slice(-40)) console.log(`  console ${l}`);
+  for (const e of errors) console.log(`  page error: ${e}`);
+}
+
+function finish(requests, foreign, consoleLines, pageErrors) {
+  const backend = consoleLines.filter((l) => /webgpu|webgl|adapter|wgpu/i.test(l)).slice(0, 6);
+  for (const l of backend) console.log(`  console ${l}`);
+  console.log(`requests: ${requests.length}, all to the loopback server: ${requests.map((u) => u.replace(/^https?:\/\/[^/]+/, '')).join(' ')}`);
+  check(foreign.length === 0, `no request left the machine${foreign.length ? ': ' + foreign.join(' ') : ''}`);
+  check(pageErrors.length === 0, `no uncaught page errors${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);
+  if (failures.length) dumpConsole(consoleLines, []);
+}
+
+main()
+  .catch((e) => {
+    console.error(e);
+    failures.push(String(e));
+  })
+  .finally(() => {
+    console.log(failures.length ? `browser test FAILED (${failures.length})` : 'browser test passed');
+    process.exit(failures.length ? 1 : 0);
+  });
