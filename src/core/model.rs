@@ -44,7 +44,7 @@ pub const SHIPPED_MODELS: &[(&str, &str)] = &[
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("model {origin}: {field}: {message}")]
 pub struct ModelError {
-    /// The file (or "<embedded NAME>") the model came from.
+    /// The file (or "`<embedded NAME>`") the model came from.
     pub origin: String,
     /// The field at fault (`B`, `feedback`, `derivatives.M_q`, `file`, `toml`, …).
     pub field: String,
