@@ -41,7 +41,11 @@ pub struct Report {
 
 impl Report {
     /// Computes the requested designs.
-    pub fn compute(model: &Model, inputs: &DesignInputs, choice: DesignChoice) -> CoreResult<Report> {
+    pub fn compute(
+        model: &Model,
+        inputs: &DesignInputs,
+        choice: DesignChoice,
+    ) -> CoreResult<Report> {
         let plant = PlantAnalysis::new(model)?;
         let classical = match choice {
             DesignChoice::ModelFollowing => None,
@@ -144,7 +148,11 @@ impl Report {
         let mut o = String::new();
         let m = &self.model;
         let p = &self.plant;
-        let paper = |k: &str| m.paper_value(k).map(|v| format!("   [paper: {v}]")).unwrap_or_default();
+        let paper = |k: &str| {
+            m.paper_value(k)
+                .map(|v| format!("   [paper: {v}]"))
+                .unwrap_or_default()
+        };
         o += &format!("aeroservo report — {}\n", m.name);
         o += &format!("model: {}\n\n", m.origin);
         o += "== Open loop (Table 2) ==\n";
@@ -172,7 +180,11 @@ impl Report {
         o += &format!(
             "transmission zeros [{}] = {}{}\n\n",
             fo.join(", "),
-            p.zeros_followed.iter().map(|z| cfmt(*z)).collect::<Vec<_>>().join(", "),
+            p.zeros_followed
+                .iter()
+                .map(|z| cfmt(*z))
+                .collect::<Vec<_>>()
+                .join(", "),
             paper("zeros_followed")
         );
         if let Some(c) = &self.classical {
@@ -186,7 +198,10 @@ impl Report {
                 factors_string(&c.closed_loop_poles, 5),
                 paper("classical.poles")
             );
-            o += &modes_text(&c.modes, &[paper("classical.zeta_sp"), paper("classical.zeta_f1")]);
+            o += &modes_text(
+                &c.modes,
+                &[paper("classical.zeta_sp"), paper("classical.zeta_f1")],
+            );
             o += &tfs_text(&c.closed_loop_tfs, "classical", &paper);
             o += &robust_text(&c.robustness, &paper("classical.tau_max_s"));
             o += &analytic_text(&c.analytic, "Eq. 33", &paper("classical.eq33"));
@@ -199,7 +214,9 @@ impl Report {
             );
             o += "state-feedback gain K (u = −K·[x, δ]):\n";
             for i in 0..mf.k.nrows() {
-                let row: Vec<String> = (0..mf.k.ncols()).map(|j| format!("{:>12.5e}", mf.k[(i, j)])).collect();
+                let row: Vec<String> = (0..mf.k.ncols())
+                    .map(|j| format!("{:>12.5e}", mf.k[(i, j)]))
+                    .collect();
                 o += &format!("  [{}]\n", row.join(" "));
             }
             o += &format!(
@@ -207,15 +224,31 @@ impl Report {
                 factors_string(&mf.state_feedback_poles, 5),
                 paper("model_following.poles")
             );
-            o += &modes_text(&mf.modes, &[paper("model_following.zeta_sp"), paper("model_following.zeta_f1")]);
+            o += &modes_text(
+                &mf.modes,
+                &[
+                    paper("model_following.zeta_sp"),
+                    paper("model_following.zeta_f1"),
+                ],
+            );
             o += &tfs_text(&mf.closed_loop_tfs, "model_following", &paper);
             o += "robustness, state-feedback loop Kx(sI−A)⁻¹B:\n";
-            o += &robust_text(&mf.robustness_state_feedback, &paper("model_following.tau_max_s"));
+            o += &robust_text(
+                &mf.robustness_state_feedback,
+                &paper("model_following.tau_max_s"),
+            );
             o += &format!(
                 "LTR: observer poles = {}\n",
-                mf.observer_poles.iter().map(|z| cfmt(*z)).collect::<Vec<_>>().join(", ")
+                mf.observer_poles
+                    .iter()
+                    .map(|z| cfmt(*z))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             );
-            o += &format!("compensator K(s) (cancellations at relative tolerance {:e}):\n", mf.params.cancel_tol);
+            o += &format!(
+                "compensator K(s) (cancellations at relative tolerance {:e}):\n",
+                mf.params.cancel_tol
+            );
             for (i, row) in mf.compensator.entries.iter().enumerate() {
                 for (j, z) in row.iter().enumerate() {
                     o += &format!(
@@ -244,14 +277,27 @@ impl Report {
             let row = |name: &str, t: &crate::core::analytic::LiteralTerm, pk: &str| {
                 format!(
                     "{name:<28} {:.4} + {:.4} = {:.4}   exact {:.4}{}\n",
-                    t.first, t.second, t.total, t.exact,
-                    m.paper_value(pk).map(|v| format!("   [paper: {v}]")).unwrap_or_default()
+                    t.first,
+                    t.second,
+                    t.total,
+                    t.exact,
+                    m.paper_value(pk)
+                        .map(|v| format!("   [paper: {v}]"))
+                        .unwrap_or_default()
                 )
             };
             o += &row("(ω²)_f1 (1/s²)", &l.omega_sq_f1, "eq37_omega_sq");
-            o += &row("(2ζω)_f1 (1/s)", &l.two_zeta_omega_f1, "eq37_two_zeta_omega");
+            o += &row(
+                "(2ζω)_f1 (1/s)",
+                &l.two_zeta_omega_f1,
+                "eq37_two_zeta_omega",
+            );
             o += &row("q′/δC zeros ω² (1/s²)", &l.omega_sq_zero, "eq38_omega_sq");
-            o += &row("q′/δC zeros 2ζω (1/s)", &l.two_zeta_omega_zero, "eq38_two_zeta_omega");
+            o += &row(
+                "q′/δC zeros 2ζω (1/s)",
+                &l.two_zeta_omega_zero,
+                "eq38_two_zeta_omega",
+            );
         }
         o
     }
@@ -266,7 +312,11 @@ fn cplx_list(v: &[C64]) -> Value {
 }
 
 fn modes_json(m: &[Mode]) -> Value {
-    Value::Array(m.iter().map(|m| json!({"wn": m.wn, "zeta": m.zeta})).collect())
+    Value::Array(
+        m.iter()
+            .map(|m| json!({"wn": m.wn, "zeta": m.zeta}))
+            .collect(),
+    )
 }
 
 fn tf_json(t: &ChannelTf) -> Value {
@@ -306,7 +356,12 @@ pub fn cfmt(z: C64) -> String {
     if z.im == 0.0 {
         fmt_num(z.re, 5)
     } else {
-        format!("{}{}j{}", fmt_num(z.re, 5), if z.im < 0.0 { "−" } else { "+" }, fmt_num(z.im.abs(), 5))
+        format!(
+            "{}{}j{}",
+            fmt_num(z.re, 5),
+            if z.im < 0.0 { "−" } else { "+" },
+            fmt_num(z.im.abs(), 5)
+        )
     }
 }
 
@@ -348,7 +403,9 @@ fn robust_text(r: &Robustness, paper_tau: &str) -> String {
         o += "  nominal closed loop UNSTABLE: the phase-loss test does not apply\n";
     } else {
         match (r.tau_max_s, r.tau_max_freq_rad_s) {
-            (Some(t), Some(w)) => o += &format!("  τ_max = {t:.5} s (binding at {w:.4} rad/s){paper_tau}\n"),
+            (Some(t), Some(w)) => {
+                o += &format!("  τ_max = {t:.5} s (binding at {w:.4} rad/s){paper_tau}\n")
+            }
             _ => o += "  τ_max unbounded (σ_min ≥ 2 at every frequency)\n",
         }
     }

@@ -2,8 +2,8 @@
 //! 6-state one (the paper's model with a second elastic mode), through the whole pipeline.
 
 use aeroservo::core::model::{Model, ELASTIC_TRANSPORT_TOML};
-use aeroservo::report::{DesignChoice, Report};
 use aeroservo::core::pipeline::DesignInputs;
+use aeroservo::report::{DesignChoice, Report};
 
 #[test]
 fn unstable_open_loop_model() {
@@ -11,7 +11,10 @@ fn unstable_open_loop_model() {
     let text = ELASTIC_TRANSPORT_TOML.replace("0.764, -0.986]]", "0.764, 1.2]]");
     let m = Model::from_toml_str(&text, "unstable.toml").unwrap();
     let r = Report::compute(&m, &DesignInputs::default(), DesignChoice::Both).unwrap();
-    assert!(r.plant.poles.iter().any(|p| p.re > 0.0), "model should be unstable");
+    assert!(
+        r.plant.poles.iter().any(|p| p.re > 0.0),
+        "model should be unstable"
+    );
     // The LQR stabilises it whatever the open loop does.
     let mf = r.model_following.as_ref().unwrap();
     assert!(mf.state_feedback_poles.iter().all(|p| p.re < 0.0));

@@ -7,6 +7,8 @@
 pub mod map_view;
 pub mod platform;
 pub mod state;
+#[cfg(any(target_arch = "wasm32", test))]
+mod view_png;
 pub mod views;
 pub mod worker;
 
@@ -53,6 +55,10 @@ pub struct StudioApp {
     map: map_view::MapView,
     pick: Option<(PickKind, Receiver<platform::PickedFile>)>,
     png: Option<Receiver<PngResult>>,
+    /// Where the current view was drawn in the last frame (points): the browser's PNG export
+    /// crops a screenshot to it.
+    #[cfg(target_arch = "wasm32")]
+    view_rect: Option<egui::Rect>,
     theme_applied: Option<bool>,
     persist: bool,
     last_saved: Option<DesignFile>,
@@ -91,6 +97,8 @@ impl StudioApp {
             map: map_view::MapView::new(),
             pick: None,
             png: None,
+            #[cfg(target_arch = "wasm32")]
+            view_rect: None,
             theme_applied: None,
             persist: options.persist && cfg!(not(target_arch = "wasm32")),
             last_saved: None,
@@ -140,7 +148,14 @@ impl StudioApp {
                 tab => match (&self.state.computed, tab_view(tab)) {
                     (Some(c), Some(kind)) => {
                         let c = c.clone();
+                        #[cfg(target_arch = "wasm32")]
+                        let top_left = ui.cursor().min;
                         views::view_ui(ui, kind, &c, self.state.view.tau_s, &style);
+                        #[cfg(target_arch = "wasm32")]
+                        {
+                            self.view_rect =
+                                Some(egui::Rect::from_min_max(top_left, ui.min_rect().max));
+                        }
                     }
                     _ => {
                         ui.spinner();
@@ -263,7 +278,10 @@ impl StudioApp {
                     self.state.error = Some(e);
                 }
                 Err(std::sync::mpsc::TryRecvError::Empty) => {}
-                Err(std::sync::mpsc::TryRecvError::Disconnected) => self.png = None,
+                Err(std::sync::mpsc::TryRecvError::Disconnected) => {
+                    self.png = None;
+                    self.state.error = Some("PNG export failed: no image came back".into());
+                }
             }
         }
     }
@@ -328,11 +346,26 @@ impl StudioApp {
         self.png = Some(rx);
     }
 
-    /// In the browser the offscreen renderer is not available: export the CSV instead.
+    /// In the browser (no offscreen renderer): asks eframe for a screenshot of the next frame
+    /// and crops it to the view's rectangle of the last frame; [`Self::poll_files`] downloads it.
     #[cfg(target_arch = "wasm32")]
-    fn export_png(&mut self, _ctx: &egui::Context, kind: ViewKind) {
-        self.export_csv(kind);
-        self.state.info = Some("PNG export is native only; exported the CSV".into());
+    fn export_png(&mut self, ctx: &egui::Context, kind: ViewKind) {
+        let Some(rect) = self.view_rect else {
+            return;
+        };
+        let (tx, rx) = std::sync::mpsc::channel();
+        let pixels_per_point = ctx.pixels_per_point();
+        let repaint = ctx.clone();
+        self.state.info = Some(format!("rendering {}.png…", kind.name()));
+        ctx.send_viewport_cmd(egui::ViewportCommand::Screenshot(
+            egui::ScreenshotCallback::new(move |image| {
+                let r = view_png::crop_to_png(&image, rect, pixels_per_point)
+                    .map(|bytes| (format!("{}.png", kind.name()), bytes));
+                let _ = tx.send(r);
+                repaint.request_repaint();
+            }),
+        ));
+        self.png = Some(rx);
     }
 
     fn autosave(&mut self) {

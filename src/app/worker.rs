@@ -90,14 +90,18 @@ fn web_time_now() -> Instant {
 fn elapsed_ms(t0: Instant) -> f64 {
     t0.elapsed().as_secs_f64() * 1e3
 }
+/// On the web: `performance.now()` in ms (NaN without it: the status line then shows "done").
 #[cfg(target_arch = "wasm32")]
-type Instant = ();
+type Instant = f64;
 #[cfg(target_arch = "wasm32")]
-fn web_time_now() -> Instant {}
-/// No monotonic clock without extra crates on the web: the status line shows "—".
+fn web_time_now() -> Instant {
+    web_sys::window()
+        .and_then(|w| w.performance())
+        .map_or(f64::NAN, |p| p.now())
+}
 #[cfg(target_arch = "wasm32")]
-fn elapsed_ms(_t0: Instant) -> f64 {
-    f64::NAN
+fn elapsed_ms(t0: Instant) -> f64 {
+    web_time_now() - t0
 }
 
 /// The computation service.

@@ -75,7 +75,9 @@ impl DesignFlags {
         }
         if let Some(q) = self.ltr_q {
             if !(q.is_finite() && q >= 0.0) {
-                bail!("invalid --ltr-q {q}: the recovery gain must be a non-negative finite number");
+                bail!(
+                    "invalid --ltr-q {q}: the recovery gain must be a non-negative finite number"
+                );
             }
             inputs.mf.ltr_q = q;
         }

@@ -86,15 +86,15 @@ pub fn run(a: &MapArgs) -> anyhow::Result<()> {
     if a.out.is_none() && !a.no_png {
         bail!("--out FILE.png is required (or pass --no-png)");
     }
-    if a.gpu && design == MapDesign::ModelFollowing {
-        bail!("the GPU path maps the classical design only; run the model-following map with --cpu (or without --gpu)");
-    }
     let plant = PlantAnalysis::new(&model)?;
     let dims = format!(
         "{}×{} points × {} frequencies",
         spec.x.count, spec.y.count, spec.n_freq
     );
 
+    if a.gpu && design == MapDesign::ModelFollowing {
+        bail!("the GPU path maps the classical design only (the model-following shader is not yet validated); run the model-following map with --cpu (or without --gpu)");
+    }
     let want_gpu = !a.cpu && design == MapDesign::Classical;
     let mut gpu_ctx = None;
     if want_gpu {
@@ -120,7 +120,7 @@ pub fn run(a: &MapArgs) -> anyhow::Result<()> {
         let mapper = GpuMapper::new(g)?;
         let compile = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let map = mapper.sweep(g, &plant, &spec)?;
+        let map = mapper.sweep(g, &plant, &model, &spec)?;
         println!(
             "path: GPU (f32, {}): {dims} in {:.3} s (pipeline compile {:.3} s, excluded)",
             g.describe(),

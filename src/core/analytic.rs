@@ -153,10 +153,16 @@ pub fn sigma_approximation(
     let psi = kp.psi.mul(&gp.psi);
     let nk = &kp.n;
     let ng = &gp.n;
-    let n11 = nk[1][0].mul(&ng[0][1]).add(&nk[1][1].mul(&ng[1][1])).add(&psi);
+    let n11 = nk[1][0]
+        .mul(&ng[0][1])
+        .add(&nk[1][1].mul(&ng[1][1]))
+        .add(&psi);
     let n12 = nk[0][0].mul(&ng[0][1]).add(&nk[0][1].mul(&ng[1][1]));
     let n21 = nk[1][0].mul(&ng[0][0]).add(&nk[1][1].mul(&ng[1][0]));
-    let n22 = nk[0][0].mul(&ng[0][0]).add(&nk[0][1].mul(&ng[1][0])).add(&psi);
+    let n22 = nk[0][0]
+        .mul(&ng[0][0])
+        .add(&nk[0][1].mul(&ng[1][0]))
+        .add(&psi);
     let n = [[n11, n12], [n21, n22]];
     let mut p = Poly::zero();
     for row in &n {
@@ -183,7 +189,11 @@ pub fn sigma_approximation(
     let roots = p.roots()?;
     let mut stable: Vec<C64> = roots.iter().copied().filter(|r| r.re < 0.0).collect();
     // Roots on the axis (Re = 0) come in pairs; take one of each.
-    let on_axis: Vec<C64> = roots.iter().copied().filter(|r| r.re >= 0.0 && r.re.abs() <= 1e-9 * (1.0 + r.norm())).collect();
+    let on_axis: Vec<C64> = roots
+        .iter()
+        .copied()
+        .filter(|r| r.re >= 0.0 && r.re.abs() <= 1e-9 * (1.0 + r.norm()))
+        .collect();
     stable.extend(on_axis.iter().step_by(2));
     let gain = p.leading().abs().sqrt();
     let phi_cl = Poly::from_roots(1.0, closed_loop_poles);

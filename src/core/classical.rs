@@ -50,7 +50,12 @@ impl ClassicalGains {
     }
 
     fn check(&self) -> CoreResult<()> {
-        for (name, v) in [("k22", self.k22), ("kcf", self.kcf), ("k11", self.k11), ("p", self.p)] {
+        for (name, v) in [
+            ("k22", self.k22),
+            ("kcf", self.kcf),
+            ("k11", self.k11),
+            ("p", self.p),
+        ] {
             if !v.is_finite() {
                 return Err(CoreError::InvalidParameter {
                     name: format!("--{name}"),
@@ -156,7 +161,11 @@ pub fn hurwitz(poles: &[C64]) -> bool {
 }
 
 /// Closed-loop channels from the single reference input of `cl`.
-pub fn closed_loop_channels(cl: &StateSpace, outputs: &[String], input: &str) -> CoreResult<Vec<ChannelTf>> {
+pub fn closed_loop_channels(
+    cl: &StateSpace,
+    outputs: &[String],
+    input: &str,
+) -> CoreResult<Vec<ChannelTf>> {
     outputs
         .iter()
         .enumerate()
@@ -182,7 +191,11 @@ pub fn design_classical(
     if plant.sys.n_inputs() != 2 || plant.n.len() != 2 {
         return Err(CoreError::InvalidParameter {
             name: "model".into(),
-            value: format!("{} inputs, {} feedback", plant.sys.n_inputs(), plant.n.len()),
+            value: format!(
+                "{} inputs, {} feedback",
+                plant.sys.n_inputs(),
+                plant.n.len()
+            ),
             reason: "the classical law of Fig. 7 needs 2 inputs and 2 feedback measurements".into(),
         });
     }
@@ -195,7 +208,13 @@ pub fn design_classical(
     let locus_kcf = root_locus("kcf", &den2, n12, include(ranges.kcf, gains.kcf), gains.kcf)?;
     let den3 = d.add_scaled(n22, gains.k22);
     let num3 = den2.add_scaled(n12, gains.kcf);
-    let locus_k11 = root_locus("k11", &den3, &num3, include(ranges.k11, gains.k11), gains.k11)?;
+    let locus_k11 = root_locus(
+        "k11",
+        &den3,
+        &num3,
+        include(ranges.k11, gains.k11),
+        gains.k11,
+    )?;
 
     let k = gains.k_matrix();
     let prefilter = gains.prefilter();

@@ -40,6 +40,8 @@ use super::model::Model;
 use super::model_following::MfProblem;
 use super::plant::{modes, PlantAnalysis};
 use super::riccati::kalman;
+use super::robustness::refined_min;
+pub use super::robustness::tau_bound;
 use super::statespace::{FreqEvaluator, StateSpace};
 
 /// Default number of frequencies of a map sweep (the benchmark size).
@@ -522,44 +524,6 @@ pub fn sigma_from_parts(l: [C64; 4], det_l: C64) -> f64 {
     }
 }
 
-/// The delay bound 2·asin(σ/2)/ω (σ < 2), +∞ otherwise.
-pub fn tau_bound(sigma: f64, omega: f64) -> f64 {
-    if sigma < 2.0 {
-        2.0 * (0.5 * sigma).asin() / omega
-    } else {
-        f64::INFINITY
-    }
-}
-
-/// Golden-section minimisation of `f` over log ω in `[lo, hi]`, to a bracket of 1e-10 in ln ω.
-fn golden_log(f: &impl Fn(f64) -> f64, lo: f64, hi: f64) -> (f64, f64) {
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    let (mut a, mut b) = (lo.ln(), hi.ln());
-    let mut c = b - g * (b - a);
-    let mut d = a + g * (b - a);
-    let (mut fc, mut fd) = (f(c.exp()), f(d.exp()));
-    for _ in 0..200 {
-        if (b - a).abs() <= 1e-10 {
-            break;
-        }
-        if fc < fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - g * (b - a);
-            fc = f(c.exp());
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + g * (b - a);
-            fd = f(d.exp());
-        }
-    }
-    let x = (0.5 * (a + b)).exp();
-    (x, f(x))
-}
-
 /// Indices of the best grid local minima of `vals` (finite, within [`REFINE_WITHIN`] of the
 /// smallest, at most [`MAX_REFINE`], best first).
 pub fn best_local_minima(vals: &[f64]) -> Vec<usize> {
@@ -585,24 +549,15 @@ pub fn best_local_minima(vals: &[f64]) -> Vec<usize> {
     cand
 }
 
-/// Refined minimum `(ω, value)` of `f` sampled as `vals` on `omega` (NaN/∞ when none).
+/// Refined minimum `(ω, value)` of `f` sampled as `vals` on `omega` (NaN/∞ when none): only
+/// the [`best_local_minima`] are refined, by [`refined_min`] on the samples with all other
+/// entries masked to +∞ (the shaders refine the same candidates).
 fn refine(omega: &[f64], vals: &[f64], f: impl Fn(f64) -> f64) -> (f64, f64) {
-    let n = omega.len();
-    let mut best = (f64::NAN, f64::INFINITY);
+    let mut masked = vec![f64::INFINITY; vals.len()];
     for k in best_local_minima(vals) {
-        let lo = omega[k.saturating_sub(1)];
-        let hi = omega[(k + 1).min(n - 1)];
-        let (x, fx) = golden_log(&f, lo, hi);
-        let cand = if fx <= vals[k] {
-            (x, fx)
-        } else {
-            (omega[k], vals[k])
-        };
-        if cand.1 < best.1 {
-            best = cand;
-        }
+        masked[k] = vals[k];
     }
-    best
+    refined_min(omega, &masked, f)
 }
 
 /// The per-point summary from sampled σ and an evaluator of σ at any frequency.
@@ -620,6 +575,14 @@ fn summarise(
         .collect();
     let (w_t, t) = refine(omega, &taus, |w| tau_bound(sig_at(w), w));
     let (w_s, s) = refine(omega, sigma, &sig_at);
+    finish_point((w_t, t), (w_s, s), poles, stable)
+}
+
+/// A map point from the refined `(ω, τ bound)` and `(ω, σ)` minima (value +∞ when there is
+/// none), the poles whose modes are reported and the nominal stability (shared by the CPU
+/// and GPU paths).
+pub fn finish_point(tau: (f64, f64), sigma: (f64, f64), poles: &[C64], stable: bool) -> MapPoint {
+    let ((w_t, t), (w_s, s)) = (tau, sigma);
     let (w_s, s) = if s.is_finite() {
         (w_s, s)
     } else {
@@ -938,7 +901,7 @@ pub fn sweep_cpu_with_plant(
                     .collect()
             })?
         }
-        MapDesign::ModelFollowing => mf_points(plant, model, spec, &xs, &ys, progress)?,
+        MapDesign::ModelFollowing => mf_points(plant, model, spec, progress)?,
     };
     Ok(DesignMap {
         spec: *spec,
@@ -948,16 +911,174 @@ pub fn sweep_cpu_with_plant(
     })
 }
 
-/// Per-ρ data: state-feedback gain K_x and the state-feedback poles.
-struct RhoData {
-    kx: DMatrix<f64>,
-    poles: Vec<C64>,
+/// Per-ρ data of a model-following map.
+#[derive(Clone, Debug)]
+pub struct MfRho {
+    /// The swept ρ.
+    pub rho: f64,
+    /// State-feedback gain `K_x` (inputs × plant states; the LQR gain without its
+    /// followed-model column).
+    pub kx: DMatrix<f64>,
+    /// `A − B·K_x`.
+    pub a_bk: DMatrix<f64>,
+    /// State-feedback poles (eigenvalues of `A_z − B_z·K`); their modes are reported.
+    pub poles: Vec<C64>,
 }
 
-/// Per-q data: the Kalman gain and the observer poles.
-struct QData {
-    l: DMatrix<f64>,
-    poles: Vec<C64>,
+/// Per-q data of a model-following map.
+#[derive(Clone, Debug)]
+pub struct MfQ {
+    /// The swept recovery gain q.
+    pub q: f64,
+    /// Kalman gain `L_q` (plant states × measurements), `W = I + q²BBᵀ`, `V = I`.
+    pub l: DMatrix<f64>,
+    /// `L_q·C_y`.
+    pub lc: DMatrix<f64>,
+    /// Observer poles (eigenvalues of `A − L_q·C_y`).
+    pub poles: Vec<C64>,
+}
+
+/// Everything a model-following map needs, computed once in `f64`: the LQR per ρ, the
+/// Kalman filter per q, the table of `G(jω_k)` and the modal form of `G` (shared with the GPU
+/// path, which uploads it in `f32`).
+#[derive(Clone, Debug)]
+pub struct MfMapData {
+    /// Frequency grid (rad/s).
+    pub omega: Vec<f64>,
+    /// G(jω_k), row-major (measurement × input).
+    pub g: Vec<[C64; 4]>,
+    /// Modal form of `G` for evaluation between grid points (`None` when the poles are
+    /// repeated or the reconstruction is inaccurate).
+    pub modal: Option<ModalForm>,
+    /// One entry per ρ value.
+    pub rho: Vec<MfRho>,
+    /// One entry per q value.
+    pub q: Vec<MfQ>,
+    /// Whether ρ is the x axis (else q is).
+    pub rho_is_x: bool,
+    gev: FreqEvaluator,
+}
+
+impl MfMapData {
+    /// Solves the LQR for every ρ and the Kalman filter for every q of `spec` (which must be
+    /// a model-following spec) and tabulates `G(jω)`.
+    ///
+    /// # Errors
+    /// [`MapError::InvalidSpec`] for a bad spec or a model without two inputs and two
+    /// measurements, [`MapError::Core`] when a Riccati equation or an eigenvalue problem fails.
+    pub fn new(plant: &PlantAnalysis, model: &Model, spec: &MapSpec) -> Result<Self, MapError> {
+        spec.validate()?;
+        if spec.design != MapDesign::ModelFollowing {
+            return Err(invalid("design", "MfMapData needs a model-following spec"));
+        }
+        let sys = &plant.sys;
+        let cy = &plant.g.c;
+        if plant.g.n_inputs() != 2 || plant.g.n_outputs() != 2 || plant.n.len() != 2 {
+            return Err(invalid(
+                "model",
+                "the model-following map needs 2 inputs and 2 feedback measurements",
+            ));
+        }
+        let h = model.followed_plant().c;
+        let problem = MfProblem::new(plant, &h, &spec.fixed_mf)?;
+        let nx = sys.n_states();
+        let rho_is_x = spec.x.gain == MapGain::Rho;
+        let (rhos, qs) = if rho_is_x {
+            (spec.x.values(), spec.y.values())
+        } else {
+            (spec.y.values(), spec.x.values())
+        };
+        let rho = par_map(&rhos, |rho| {
+            let sol = problem.solve(rho)?;
+            let kx = sol.gain.columns(0, nx).into_owned();
+            let poles = eig(&(&problem.az - &problem.bz * &sol.gain))?;
+            Ok(MfRho {
+                rho,
+                a_bk: &sys.a - &sys.b * &kx,
+                kx,
+                poles,
+            })
+        })?;
+        // The Kalman filter (W = I + q²BBᵀ, V = I) does not depend on K_x.
+        let q = par_map(&qs, |q| {
+            let w = DMatrix::identity(nx, nx) + &sys.b * sys.b.transpose() * (q * q);
+            let v = DMatrix::identity(cy.nrows(), cy.nrows());
+            let kf = kalman(&sys.a, cy, &w, &v).map_err(CoreError::from)?;
+            Ok(MfQ {
+                q,
+                lc: &kf.gain * cy,
+                l: kf.gain,
+                poles: kf.observer_poles,
+            })
+        })?;
+        let omega = spec.omega();
+        let gev = FreqEvaluator::new(&plant.g);
+        let mut g = Vec::with_capacity(omega.len());
+        let mut det_g = Vec::with_capacity(omega.len());
+        for &w in &omega {
+            let m = to4(&gev.eval(C64::new(0.0, w))?);
+            det_g.push(det4(&m));
+            g.push(m);
+        }
+        let modal = modal_form(plant, &omega, &g, &det_g);
+        Ok(MfMapData {
+            omega,
+            g,
+            modal,
+            rho,
+            q,
+            rho_is_x,
+            gev,
+        })
+    }
+
+    /// `(index into rho, index into q)` of grid point `(ix, iy)`.
+    pub fn indices(&self, ix: usize, iy: usize) -> (usize, usize) {
+        if self.rho_is_x {
+            (ix, iy)
+        } else {
+            (iy, ix)
+        }
+    }
+
+    /// Closed-loop stability (separation principle: state-feedback ∪ observer poles).
+    pub fn stable(&self, ir: usize, iq: usize) -> bool {
+        hurwitz(&self.rho[ir].poles) && hurwitz(&self.q[iq].poles)
+    }
+
+    /// The map point at `(ρ index, q index)` (CPU, `f64`).
+    ///
+    /// # Errors
+    /// [`MapError::Core`] when the compensator cannot be evaluated on the grid.
+    pub fn point(&self, ir: usize, iq: usize) -> Result<MapPoint, MapError> {
+        let (r, q) = (&self.rho[ir], &self.q[iq]);
+        let comp = StateSpace::new(&r.a_bk - &q.lc, q.l.clone(), r.kx.clone(), None)?;
+        let kev = FreqEvaluator::new(&comp);
+        let sig = |k: &CMatrix, g: &[C64; 4]| -> f64 {
+            let gm = CMatrix::from_row_slice(2, 2, g);
+            let l = to4(&(k * gm));
+            sigma_from_parts(l, det4(&l))
+        };
+        let mut sigma = Vec::with_capacity(self.omega.len());
+        for (w, g) in self.omega.iter().zip(&self.g) {
+            let k = kev.eval(C64::new(0.0, *w))?;
+            sigma.push(sig(&k, g));
+        }
+        let sig_at = |w: f64| {
+            let s = C64::new(0.0, w);
+            match (kev.eval(s), self.gev.eval(s)) {
+                (Ok(k), Ok(g)) => sig(&k, &to4(&g)),
+                _ => f64::INFINITY,
+            }
+        };
+        Ok(summarise(
+            &self.omega,
+            &sigma,
+            sig_at,
+            &r.poles,
+            self.stable(ir, iq),
+        ))
+    }
 }
 
 fn par_map<T: Send>(
@@ -979,70 +1100,14 @@ fn mf_points(
     plant: &PlantAnalysis,
     model: &Model,
     spec: &MapSpec,
-    xs: &[f64],
-    ys: &[f64],
     progress: Option<&MapProgress>,
 ) -> Result<Vec<MapPoint>, MapError> {
-    let h = model.followed_plant().c;
-    let problem = MfProblem::new(plant, &h, &spec.fixed_mf)?;
-    let nx = plant.sys.n_states();
-    let (rhos, qs, rho_is_x) = if spec.x.gain == MapGain::Rho {
-        (xs, ys, true)
-    } else {
-        (ys, xs, false)
-    };
-    let rho_data = par_map(rhos, |rho| {
-        let sol = problem.solve(rho)?;
-        let kx = sol.gain.columns(0, nx).into_owned();
-        let poles = eig(&(&problem.az - &problem.bz * &sol.gain))?;
-        Ok(RhoData { kx, poles })
-    })?;
-    // The Kalman filter (W = I + q²BBᵀ, V = I) does not depend on K_x.
-    let q_data = par_map(qs, |q| {
-        let sys = &plant.sys;
-        let cy = &plant.g.c;
-        let w = DMatrix::identity(nx, nx) + &sys.b * sys.b.transpose() * (q * q);
-        let v = DMatrix::identity(cy.nrows(), cy.nrows());
-        let kf = kalman(&sys.a, cy, &w, &v).map_err(CoreError::from)?;
-        Ok(QData {
-            l: kf.gain,
-            poles: kf.observer_poles,
-        })
-    })?;
-    let omega = spec.omega();
-    let gev = FreqEvaluator::new(&plant.g);
-    let g_grid: Vec<CMatrix> = omega
-        .iter()
-        .map(|&w| gev.eval(C64::new(0.0, w)))
-        .collect::<Result<_, _>>()?;
-    let sys = &plant.sys;
-    let cy = &plant.g.c;
-    let point = |r: &RhoData, q: &QData| -> Result<MapPoint, MapError> {
-        let ak = &sys.a - &sys.b * &r.kx - &q.l * cy;
-        let comp = StateSpace::new(ak, q.l.clone(), r.kx.clone(), None)?;
-        let kev = FreqEvaluator::new(&comp);
-        let sig = |k: &CMatrix, g: &CMatrix| -> f64 {
-            let l = to4(&(k * g));
-            sigma_from_parts(l, det4(&l))
-        };
-        let mut sigma = Vec::with_capacity(omega.len());
-        for (w, g) in omega.iter().zip(&g_grid) {
-            let k = kev.eval(C64::new(0.0, *w))?;
-            sigma.push(sig(&k, g));
-        }
-        let sig_at = |w: f64| match (kev.eval(C64::new(0.0, w)), gev.eval(C64::new(0.0, w))) {
-            (Ok(k), Ok(g)) => sig(&k, &g),
-            _ => f64::INFINITY,
-        };
-        let mut all = r.poles.clone();
-        all.extend(q.poles.iter().copied());
-        Ok(summarise(&omega, &sigma, sig_at, &r.poles, hurwitz(&all)))
-    };
-    rows(ys.len(), progress, |iy| {
-        (0..xs.len())
+    let data = MfMapData::new(plant, model, spec)?;
+    rows(spec.y.count, progress, |iy| {
+        (0..spec.x.count)
             .map(|ix| {
-                let (ir, iq) = if rho_is_x { (ix, iy) } else { (iy, ix) };
-                point(&rho_data[ir], &q_data[iq])
+                let (ir, iq) = data.indices(ix, iy);
+                data.point(ir, iq)
             })
             .collect()
     })

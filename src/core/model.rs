@@ -24,8 +24,7 @@ use serde::Deserialize;
 use super::statespace::StateSpace;
 
 /// The paper's model (Table 1), embedded so that the app and the browser build always have it.
-pub const ELASTIC_TRANSPORT_TOML: &str =
-    include_str!("../../assets/models/elastic_transport.toml");
+pub const ELASTIC_TRANSPORT_TOML: &str = include_str!("../../assets/models/elastic_transport.toml");
 
 /// The paper's physical model (Eqs. 39–40), embedded.
 pub const ELASTIC_TRANSPORT_DERIVATIVES_TOML: &str =
@@ -301,7 +300,11 @@ impl Model {
         if p == 0 {
             return Err(err("outputs", "at least one output is needed".into()));
         }
-        for (field, names) in [("states", &f.states), ("inputs", &f.inputs), ("outputs", &f.outputs)] {
+        for (field, names) in [
+            ("states", &f.states),
+            ("inputs", &f.inputs),
+            ("outputs", &f.outputs),
+        ] {
             for (i, a) in names.iter().enumerate() {
                 if names[..i].contains(a) {
                     return Err(err(field, format!("name \"{a}\" appears twice")));
@@ -312,7 +315,10 @@ impl Model {
             (Some(der), None, None, None) => {
                 for (k, v) in der.fields() {
                     if !v.is_finite() {
-                        return Err(err(&format!("derivatives.{k}"), format!("{v} is not finite")));
+                        return Err(err(
+                            &format!("derivatives.{k}"),
+                            format!("{v} is not finite"),
+                        ));
                     }
                 }
                 if n != 4 || m != 2 || p != 3 {
@@ -393,10 +399,16 @@ impl Model {
         let input_units = fill_units(&units.inputs, m, "rad");
         let output_units = fill_units(&units.outputs, p, "");
         if !units.inputs.is_empty() && units.inputs.len() != m {
-            return Err(err("units.inputs", format!("expected {m} entries, got {}", units.inputs.len())));
+            return Err(err(
+                "units.inputs",
+                format!("expected {m} entries, got {}", units.inputs.len()),
+            ));
         }
         if !units.outputs.is_empty() && units.outputs.len() != p {
-            return Err(err("units.outputs", format!("expected {p} entries, got {}", units.outputs.len())));
+            return Err(err(
+                "units.outputs",
+                format!("expected {p} entries, got {}", units.outputs.len()),
+            ));
         }
         Ok(Model {
             name: f.name,
@@ -456,7 +468,10 @@ fn rows_to_matrix(
     if rows.len() != nr {
         return Err((
             name,
-            format!("has {} rows, expected {nr} (one per {row_role})", rows.len()),
+            format!(
+                "has {} rows, expected {nr} (one per {row_role})",
+                rows.len()
+            ),
         ));
     }
     for (i, r) in rows.iter().enumerate() {
@@ -472,7 +487,10 @@ fn rows_to_matrix(
         }
         for (j, v) in r.iter().enumerate() {
             if !v.is_finite() {
-                return Err((name, format!("entry ({}, {}) = {v} is not finite", i + 1, j + 1)));
+                return Err((
+                    name,
+                    format!("entry ({}, {}) = {v} is not finite", i + 1, j + 1),
+                ));
             }
         }
     }

@@ -2,7 +2,9 @@
 //! number the report, the app, the snapshots and the benchmark show.
 
 use super::analytic::{literal_dipole, LiteralDipole};
-use super::classical::{design_classical, ClassicalDesign, ClassicalGains, LocusRanges, SweepOptions};
+use super::classical::{
+    design_classical, ClassicalDesign, ClassicalGains, LocusRanges, SweepOptions,
+};
 use super::error::CoreResult;
 use super::freq::{adaptive_grid, responses_from_input, FrequencyResponse};
 use super::linalg::C64;
@@ -107,7 +109,12 @@ pub fn run(model: &Model, inputs: &DesignInputs) -> CoreResult<Studio> {
         .iter()
         .chain(classical.closed_loop_poles.iter())
         .chain(model_following.state_feedback_poles.iter())
-        .chain(plant.transfer_functions.iter().flat_map(|t| t.zpk.zeros.iter()))
+        .chain(
+            plant
+                .transfer_functions
+                .iter()
+                .flat_map(|t| t.zpk.zeros.iter()),
+        )
         .copied()
         .collect();
     let (w0, w1) = inputs.sweep.omega_range_rad_s;

@@ -92,11 +92,7 @@ impl PlantAnalysis {
             .iter()
             .map(|&fi| {
                 (0..sys.n_inputs())
-                    .map(|j| {
-                        transfer_functions[fi * sys.n_inputs() + j]
-                            .zpk
-                            .numerator()
-                    })
+                    .map(|j| transfer_functions[fi * sys.n_inputs() + j].zpk.numerator())
                     .collect()
             })
             .collect();

@@ -177,10 +177,7 @@ impl Poly {
     /// [`sort_roots`], conjugate pairs exact.
     pub fn roots(&self) -> CoreResult<Vec<C64>> {
         if self.coeffs.iter().any(|c| !c.is_finite()) {
-            return Err(numerical(
-                "polynomial roots",
-                "coefficients are not finite",
-            ));
+            return Err(numerical("polynomial roots", "coefficients are not finite"));
         }
         let n = self.degree();
         if n == 0 {
@@ -240,55 +237,92 @@ impl Poly {
             let r = self.roots()?;
             return Ok(match_to(guess, r));
         }
-        let mut z: Vec<C64> = guess.to_vec();
-        // Perturb exact duplicates so the Aberth correction is defined.
-        for i in 0..n {
-            for j in 0..i {
-                if (z[i] - z[j]).norm() < 1e-12 * (1.0 + z[i].norm()) {
-                    let bump = C64::new(1e-7, 1e-7) * (1.0 + z[i].norm());
-                    z[i] += bump;
-                }
+        match aberth_from(&self.coeffs, guess) {
+            Some(z) => Ok(z),
+            None => {
+                let r = self.roots()?;
+                Ok(match_to(guess, r))
             }
         }
-        let mut converged = false;
-        for _ in 0..60 {
-            let mut max_step: f64 = 0.0;
-            for i in 0..n {
-                let (p, dp) = self.eval_with_derivative(z[i]);
-                if p.norm() == 0.0 {
-                    continue;
-                }
-                let ratio = p / dp;
-                let mut sum = C64::new(0.0, 0.0);
-                for j in 0..n {
-                    if j != i {
-                        sum += C64::new(1.0, 0.0) / (z[i] - z[j]);
-                    }
-                }
-                let w = ratio / (C64::new(1.0, 0.0) - ratio * sum);
-                if !w.re.is_finite() || !w.im.is_finite() {
-                    continue;
-                }
-                z[i] -= w;
-                max_step = max_step.max(w.norm() / (1.0 + z[i].norm()));
-            }
-            if max_step < 1e-14 {
-                converged = true;
-                break;
-            }
-        }
-        if !converged || z.iter().any(|v| !v.re.is_finite() || !v.im.is_finite()) {
-            let r = self.roots()?;
-            return Ok(match_to(guess, r));
-        }
-        // Make real/conjugate structure exact without reordering.
-        for v in z.iter_mut() {
-            if v.im.abs() <= 1e-9 * v.norm().max(1e-300) {
-                v.im = 0.0;
-            }
-        }
-        Ok(z)
     }
+}
+
+/// Relative Newton–Aberth correction below which the iteration stops.
+pub const ABERTH_TOL: f64 = 1e-13;
+
+/// Horner evaluation of `p` and `p′` at `z` on ascending coefficients.
+#[inline]
+fn horner2(coeffs: &[f64], z: C64) -> (C64, C64) {
+    let mut p = C64::new(0.0, 0.0);
+    let mut dp = C64::new(0.0, 0.0);
+    for &c in coeffs.iter().rev() {
+        dp = dp * z + p;
+        p = p * z + c;
+    }
+    (p, dp)
+}
+
+/// The Aberth–Ehrlich iteration of [`Poly::roots_from`] on ascending coefficients `coeffs`
+/// (degree `guess.len()` ≥ 1, non-zero leading coefficient), started from `guess`; `None` when
+/// it does not converge (relative correction below [`ABERTH_TOL`] within 60 sweeps) or leaves
+/// a non-finite root. Imaginary parts below 1e-9 relative are zeroed.
+pub fn aberth_from(coeffs: &[f64], guess: &[C64]) -> Option<Vec<C64>> {
+    let n = guess.len();
+    debug_assert_eq!(coeffs.len(), n + 1);
+    let mut z: Vec<C64> = guess.to_vec();
+    // Perturb exact duplicates so the Aberth correction is defined.
+    for i in 0..n {
+        for j in 0..i {
+            if (z[i] - z[j]).norm() < 1e-12 * (1.0 + z[i].norm()) {
+                let bump = C64::new(1e-7, 1e-7) * (1.0 + z[i].norm());
+                z[i] += bump;
+            }
+        }
+    }
+    let one = C64::new(1.0, 0.0);
+    let tol2 = ABERTH_TOL * ABERTH_TOL;
+    let mut converged = false;
+    for _ in 0..60 {
+        let mut done = true;
+        for i in 0..n {
+            let zi = z[i];
+            let (p, dp) = horner2(coeffs, zi);
+            if p.re == 0.0 && p.im == 0.0 {
+                continue;
+            }
+            let ratio = p / dp;
+            let mut sum = C64::new(0.0, 0.0);
+            for (j, zj) in z.iter().enumerate() {
+                if j != i {
+                    sum += (zi - zj).inv();
+                }
+            }
+            let w = ratio / (one - ratio * sum);
+            if !w.re.is_finite() || !w.im.is_finite() {
+                continue;
+            }
+            let znew = zi - w;
+            z[i] = znew;
+            let scale = 1.0 + znew.norm_sqr().sqrt();
+            if w.norm_sqr() >= tol2 * scale * scale {
+                done = false;
+            }
+        }
+        if done {
+            converged = true;
+            break;
+        }
+    }
+    if !converged || z.iter().any(|v| !v.re.is_finite() || !v.im.is_finite()) {
+        return None;
+    }
+    // Make real/conjugate structure exact without reordering.
+    for v in z.iter_mut() {
+        if v.im.abs() <= 1e-9 * v.norm().max(1e-300) {
+            v.im = 0.0;
+        }
+    }
+    Some(z)
 }
 
 /// Reorders `roots` so that `roots[i]` is the one closest to `guess[i]` (greedy matching on
@@ -439,10 +473,7 @@ pub fn factors_string(roots: &[C64], digits: usize) -> String {
         let sign = if a < 0.0 { '-' } else { '+' };
         let a_s = fmt_num(a.abs(), digits);
         if r.im > 0.0 {
-            s.push_str(&format!(
-                "(s {sign} {a_s} ± j{})",
-                fmt_num(r.im, digits)
-            ));
+            s.push_str(&format!("(s {sign} {a_s} ± j{})", fmt_num(r.im, digits)));
         } else if a == 0.0 {
             s.push('s');
         } else {
@@ -478,7 +509,12 @@ mod tests {
 
     #[test]
     fn roots_with_wide_spread_and_zero() {
-        let r0 = [c(0.0, 0.0), c(-0.0575, 0.0), c(-397.75, 0.0), c(-21439.0, 0.0)];
+        let r0 = [
+            c(0.0, 0.0),
+            c(-0.0575, 0.0),
+            c(-397.75, 0.0),
+            c(-21439.0, 0.0),
+        ];
         let p = Poly::from_roots(2.5, &r0);
         let r = p.roots().unwrap();
         let mut want = r0.to_vec();

@@ -41,10 +41,14 @@
 //!   and quadratically. The LU factorisation of the Lyapunov operator is
 //!   reused for the next step (a chord step) as long as each step still
 //!   reduces the residual 100-fold, which near the solution saves most
-//!   factorisations. The iteration stops at a relative residual of
-//!   `max(8nε, 1e-15)` or at the rounding floor (no 4× progress once below
-//!   1e-11), returns the best iterate seen, and takes at most 12 steps (warm)
-//!   or 8 (refinement). The cold solve runs it after the sign function, whose
+//!   factorisations. The warm iteration stops at a relative residual of
+//!   1e-12, or once the correction is below `1e-13‖X‖_F` (with the residual
+//!   below 1e-11); the refinement of the cold solve polishes to
+//!   `max(8nε, 1e-15)`. Both stop at the rounding floor (no 4× progress once
+//!   below 1e-11), return the best iterate seen, and take at most 12 steps
+//!   (warm) or 8 (refinement). Along the UI's `ρ` locus a warm solve is
+//!   typically a single Newton step (relative residual 1e-4 → 1e-13) plus,
+//!   near the cheap-control end, one chord step. The cold solve runs it after the sign function, whose
 //!   solution usually already has a residual of 1e-15…1e-17 (otherwise 1–2
 //!   steps from ~1e-11). Work space is cached per thread, so a warm solve
 //!   allocates little more than its outputs.
@@ -254,6 +258,10 @@ const ACCEPT_RESIDUAL: f64 = 1e-8;
 const NK_FLOOR: f64 = 1e-11;
 const NK_COLD_MAX_ITER: usize = 8;
 const NK_WARM_MAX_ITER: usize = 12;
+/// Warm Newton–Kleinman: relative residual at which it stops.
+const NK_WARM_STOP: f64 = 1e-12;
+/// Warm Newton–Kleinman: stop once `‖Δ‖_F ≤ NK_WARM_STEP ‖X‖_F` (and the residual is small).
+const NK_WARM_STEP: f64 = 1e-13;
 /// Largest `n` for which the cold solve always refines with Newton–Kleinman.
 const NK_COLD_MAX_N: usize = 32;
 /// PSD check: eigenvalues of `X` must be `≥ −PSD_TOL ‖X‖_F`.
@@ -654,7 +662,7 @@ fn care_cold(p: &Prepared) -> Result<CareSolution, RiccatiError> {
     let rel0 = evaluate(p, &x, &mut work);
     let (x, rel, iters) = if n <= NK_COLD_MAX_N || rel0.is_nan() || rel0 > 1e-10 {
         let x_sign = x.clone();
-        let (x_nk, rel_nk, iters) = newton_kleinman(p, x, &mut work, NK_COLD_MAX_ITER);
+        let (x_nk, rel_nk, iters) = newton_kleinman(p, x, &mut work, NK_COLD_MAX_ITER, false);
         if rel_nk <= rel0 || !rel0.is_finite() {
             (x_nk, rel_nk, iters)
         } else {
@@ -772,7 +780,7 @@ fn care_warm_prepared(
         let mut x = x0.clone();
         symmetrize(&mut x);
         let mut work = NkWork::take(p.n, p.m);
-        let (x, rel, iterations) = newton_kleinman(p, x, &mut work, NK_WARM_MAX_ITER);
+        let (x, rel, iterations) = newton_kleinman(p, x, &mut work, NK_WARM_MAX_ITER, true);
         let result = if rel <= ACCEPT_RESIDUAL {
             finalize(p, x, &mut work, rel, "Newton–Kleinman", iterations).ok()
         } else {
@@ -849,28 +857,88 @@ impl NkWork {
 
 /// Evaluates gain, closed loop and residual at `x`; returns the relative
 /// residual (NaN/inf if something overflowed).
+///
+/// Hand-written column-major kernels (faster than `gemm` at `n ≈ 5`) that
+/// exploit the symmetry of `X`: `(XGX)ᵢⱼ = Σₖ X[k,i]·(GX)[k,j]` is a dot of two
+/// contiguous columns, and only the upper triangle of the symmetric residual is
+/// formed (mirrored into the lower one).
 fn evaluate(p: &Prepared, x: &DMatrix<f64>, w: &mut NkWork) -> f64 {
-    w.kbar.gemm(1.0, &p.rinv_bt, x, 0.0);
-    w.bk.gemm(1.0, p.b, &w.kbar, 0.0);
-    w.f.copy_from(&*p.abar);
-    w.f -= &w.bk;
-    w.atx.gemm_tr(1.0, &*p.abar, x, 0.0);
-    w.res.gemm(-1.0, x, &w.bk, 0.0);
-    let xgx = w.res.norm();
-    let atx = w.atx.norm();
-    let n = p.n;
+    let (n, m) = (p.n, p.m);
+    let xs = x.as_slice();
+    let rb = p.rinv_bt.as_slice();
+    let bs = p.b.as_slice();
+    let abar = p.abar.as_slice();
+    let qbar = p.qbar.as_slice();
+    // K̄ = R⁻¹Bᵀ X (m×n): column j of K̄ is R⁻¹Bᵀ·(column j of X).
+    let kbar = w.kbar.as_mut_slice();
     for j in 0..n {
-        for i in 0..n {
-            w.res[(i, j)] += w.atx[(i, j)] + w.atx[(j, i)] + p.qbar[(i, j)];
+        let xj = &xs[j * n..(j + 1) * n];
+        let kj = &mut kbar[j * m..(j + 1) * m];
+        kj.iter_mut().for_each(|v| *v = 0.0);
+        for (i, &xij) in xj.iter().enumerate() {
+            for (kv, &r) in kj.iter_mut().zip(&rb[i * m..(i + 1) * m]) {
+                *kv += r * xij;
+            }
         }
     }
-    let denom = p.qbar_norm + 2.0 * atx + xgx;
-    let rn = w.res.norm();
+    // GX = B K̄ and F = Ā − GX (n×n).
+    let bk = w.bk.as_mut_slice();
+    let f = w.f.as_mut_slice();
+    for j in 0..n {
+        let bkj = &mut bk[j * n..(j + 1) * n];
+        bkj.iter_mut().for_each(|v| *v = 0.0);
+        for k in 0..m {
+            let c = kbar[j * m + k];
+            for (v, &b) in bkj.iter_mut().zip(&bs[k * n..(k + 1) * n]) {
+                *v += b * c;
+            }
+        }
+        for ((fv, &a), &g) in f[j * n..(j + 1) * n]
+            .iter_mut()
+            .zip(&abar[j * n..(j + 1) * n])
+            .zip(bkj.iter())
+        {
+            *fv = a - g;
+        }
+    }
+    // ĀᵀX: entry (i, j) is the dot of column i of Ā and column j of X.
+    let atx = w.atx.as_mut_slice();
+    let mut atx2 = 0.0;
+    for j in 0..n {
+        let xj = &xs[j * n..(j + 1) * n];
+        for i in 0..n {
+            let v = dot(&abar[i * n..(i + 1) * n], xj);
+            atx[j * n + i] = v;
+            atx2 += v * v;
+        }
+    }
+    // Upper triangle of ℛ = ĀᵀX + XĀ − XGX + Q̄, mirrored.
+    let res = w.res.as_mut_slice();
+    let (mut xgx2, mut res2) = (0.0, 0.0);
+    for j in 0..n {
+        let bkj = &bk[j * n..(j + 1) * n];
+        for i in 0..=j {
+            let xgx = dot(&xs[i * n..(i + 1) * n], bkj);
+            let r = atx[j * n + i] + atx[i * n + j] - xgx + qbar[j * n + i];
+            res[j * n + i] = r;
+            res[i * n + j] = r;
+            let wgt = if i == j { 1.0 } else { 2.0 };
+            xgx2 += wgt * xgx * xgx;
+            res2 += wgt * r * r;
+        }
+    }
+    let denom = p.qbar_norm + 2.0 * atx2.sqrt() + xgx2.sqrt();
+    let rn = res2.sqrt();
     if denom > 0.0 {
         rn / denom
     } else {
         rn
     }
+}
+
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// Newton–Kleinman in correction form from `x`; returns the best iterate,
@@ -885,8 +953,17 @@ fn newton_kleinman(
     mut x: DMatrix<f64>,
     w: &mut NkWork,
     max_iter: usize,
+    warm: bool,
 ) -> (DMatrix<f64>, f64, usize) {
-    let stop = (8.0 * p.n as f64 * f64::EPSILON).max(1e-15);
+    let floor = (8.0 * p.n as f64 * f64::EPSILON).max(1e-15);
+    // Warm solves stop at a relative residual of 1e-12 or once the correction
+    // is below 1e-13‖X‖ (the next step would only move X by rounding); the
+    // cold refinement polishes the sign-function solution to the floor.
+    let (stop, step_tol) = if warm {
+        (floor.max(NK_WARM_STOP), NK_WARM_STEP)
+    } else {
+        (floor, 0.0)
+    };
     let mut rel = evaluate(p, &x, w);
     let mut best_rel = rel;
     let mut best_iter = 0;
@@ -901,10 +978,16 @@ fn newton_kleinman(
             // x is the best iterate so far: keep it before stepping.
             w.best.copy_from(&x);
         }
-        x += &w.delta;
-        symmetrize(&mut x);
+        let (mut d2, mut x2) = (0.0, 0.0);
+        for (xv, &dv) in x.as_mut_slice().iter_mut().zip(w.delta.as_slice()) {
+            // Δ is exactly symmetric, so X stays exactly symmetric.
+            *xv += dv;
+            d2 += dv * dv;
+            x2 += *xv * *xv;
+        }
         iterations += 1;
         let new_rel = evaluate(p, &x, w);
+        let small_step = d2 <= step_tol * step_tol * x2;
         let stalled = new_rel.is_nan() || new_rel > 0.25 * rel;
         refactor = new_rel.is_nan() || new_rel > 1e-2 * rel;
         rel = new_rel;
@@ -912,7 +995,7 @@ fn newton_kleinman(
             best_rel = rel;
             best_iter = iterations;
         }
-        if stalled && best_rel <= NK_FLOOR {
+        if (stalled && best_rel <= NK_FLOOR) || (small_step && rel <= NK_FLOOR) {
             break;
         }
     }
@@ -950,7 +1033,7 @@ fn finalize(
             residual: rel,
         });
     }
-    check_psd(p, &x)?;
+    check_psd(p, &x, &mut w.best)?;
     let mut gain = w.kbar.clone();
     if let Some(rn) = &p.rinv_nt {
         gain += rn;
@@ -964,17 +1047,22 @@ fn finalize(
 }
 
 /// `X ≥ −PSD_TOL‖X‖ I`, enforced only when `Q̄ ≥ 0`.
-fn check_psd(p: &Prepared, x: &DMatrix<f64>) -> Result<(), RiccatiError> {
+/// `scratch` is an `n×n` work matrix (overwritten).
+fn check_psd(
+    p: &Prepared,
+    x: &DMatrix<f64>,
+    scratch: &mut DMatrix<f64>,
+) -> Result<(), RiccatiError> {
     let n = p.n;
     let xn = x.norm();
     if xn == 0.0 {
         return Ok(());
     }
-    let mut shifted = x.clone();
+    scratch.copy_from(x);
     for i in 0..n {
-        shifted[(i, i)] += PSD_TOL * xn;
+        scratch[(i, i)] += PSD_TOL * xn;
     }
-    if Cholesky::new(shifted).is_some() {
+    if cholesky_in_place(scratch.as_mut_slice(), n) {
         return Ok(());
     }
     let min_eigenvalue = min_sym_eigenvalue(x);
@@ -985,6 +1073,35 @@ fn check_psd(p: &Prepared, x: &DMatrix<f64>) -> Result<(), RiccatiError> {
         min_eigenvalue,
         norm: xn,
     })
+}
+
+/// In-place Cholesky factorisation of the lower triangle of the symmetric
+/// column-major `n×n` matrix `a` (no allocation); `false` if it is not
+/// (numerically) positive definite.
+fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
+    for j in 0..n {
+        let (left, right) = a.split_at_mut(j * n);
+        let colj = &mut right[..n];
+        // colj[j..] -= Σ_{k<j} L[j,k] · L[j.., k]
+        for k in 0..j {
+            let colk = &left[k * n..(k + 1) * n];
+            let l = colk[j];
+            if l != 0.0 {
+                for (v, &c) in colj[j..].iter_mut().zip(&colk[j..]) {
+                    *v -= l * c;
+                }
+            }
+        }
+        let d = colj[j];
+        if d.is_nan() || d <= 0.0 || !d.is_finite() {
+            return false;
+        }
+        let d = d.sqrt();
+        colj[j] = d;
+        let inv = 1.0 / d;
+        colj[j + 1..].iter_mut().for_each(|v| *v *= inv);
+    }
+    true
 }
 
 // ---------------------------------------------------------------------------

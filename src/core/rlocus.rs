@@ -11,7 +11,7 @@
 
 use super::error::{numerical, CoreResult};
 use super::linalg::C64;
-use super::poly::{match_to, Poly};
+use super::poly::{aberth_from, match_to, Poly};
 
 /// Largest relative root displacement accepted in one gain step.
 pub const MAX_MOVE: f64 = 0.01;
@@ -209,24 +209,42 @@ pub fn roots_at_gains(den: &Poly, num: &Poly, gains: &[f64]) -> CoreResult<Vec<V
     let n = den.degree().max(num.degree());
     let mut out: Vec<Vec<C64>> = Vec::with_capacity(gains.len());
     let mut guess: Vec<C64> = Vec::with_capacity(n);
+    // den + k·num, formed in place per gain (the same sums as `Poly::add_scaled`).
+    let mut buf: Vec<f64> = Vec::with_capacity(n + 1);
     for (idx, &k) in gains.iter().enumerate() {
-        let p = den.add_scaled(num, k);
+        buf.clear();
+        buf.extend((0..=n).map(|i| {
+            let d = den.coeffs.get(i).copied().unwrap_or(0.0);
+            match num.coeffs.get(i) {
+                Some(v) => d + k * v,
+                None => d,
+            }
+        }));
+        while buf.last() == Some(&0.0) {
+            buf.pop();
+        }
+        let full_degree = buf.len() == n + 1;
         // Predictor: linear extrapolation of each branch from the two previous gains (exact
         // for equally spaced gains up to second order), so the corrector needs 1–2 steps.
-        let r = match (idx, out.last()) {
-            (0, _) | (_, None) => roots_padded(&p, n, None)?,
-            (1, Some(prev)) => roots_padded(&p, n, Some(prev))?,
-            (_, Some(prev)) => {
-                let before = &out[idx - 2];
-                let (k0, k1) = (gains[idx - 2], gains[idx - 1]);
-                let t = if k1 != k0 { (k - k1) / (k1 - k0) } else { 0.0 };
-                guess.clear();
-                guess.extend(prev.iter().zip(before).map(|(a, b)| a + (a - b) * t));
-                if p.degree() == n && guess.iter().all(finite) {
-                    p.roots_from(&guess)?
-                } else {
-                    roots_padded(&p, n, Some(prev))?
+        let r = if idx >= 2 && full_degree && n > 0 {
+            let (prev, before) = (&out[idx - 1], &out[idx - 2]);
+            let (k0, k1) = (gains[idx - 2], gains[idx - 1]);
+            let t = if k1 != k0 { (k - k1) / (k1 - k0) } else { 0.0 };
+            guess.clear();
+            guess.extend(prev.iter().zip(before).map(|(a, b)| a + (a - b) * t));
+            if guess.iter().all(finite) {
+                match aberth_from(&buf, &guess) {
+                    Some(z) => z,
+                    None => match_to(&guess, Poly::new(buf.clone()).roots()?),
                 }
+            } else {
+                roots_padded(&Poly::new(buf.clone()), n, Some(prev))?
+            }
+        } else {
+            let p = Poly::new(buf.clone());
+            match (idx, out.last()) {
+                (0, _) | (_, None) => roots_padded(&p, n, None)?,
+                (_, Some(prev)) => roots_padded(&p, n, Some(prev))?,
             }
         };
         out.push(r);
@@ -345,6 +363,40 @@ mod tests {
         for b in &rl.branches {
             for w in b.windows(2) {
                 assert!((w[1] - w[0]).norm() < 0.2, "{w:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn fixed_gain_roots_solve_the_polynomial() {
+        // (s+0.4735±j1.18)(s+0.4435±j6.02) + k·(s+1)(s+3), k up to 20.
+        let den = Poly::from_roots(
+            1.0,
+            &[
+                C64::new(-0.4734, 1.1819),
+                C64::new(-0.4734, -1.1819),
+                C64::new(-0.4435, 6.0212),
+                C64::new(-0.4435, -6.0212),
+            ],
+        );
+        let num = Poly::new(vec![3.0, 4.0, 1.0]);
+        let gains: Vec<f64> = (0..200).map(|k| k as f64 * 0.1).collect();
+        let out = roots_at_gains(&den, &num, &gains).unwrap();
+        for (k, r) in gains.iter().zip(&out) {
+            let p = den.add_scaled(&num, *k);
+            let mut got = r.clone();
+            crate::core::linalg::sort_roots(&mut got);
+            for (a, b) in got.iter().zip(p.roots().unwrap().iter()) {
+                assert!(
+                    (a - b).norm() < 1e-9 * (1.0 + b.norm()),
+                    "k = {k}: {a} vs {b}"
+                );
+            }
+        }
+        // Branches continuous.
+        for w in out.windows(2) {
+            for (a, b) in w[0].iter().zip(&w[1]) {
+                assert!((a - b).norm() < 0.5);
             }
         }
     }

@@ -47,7 +47,7 @@ impl LoopEvaluator {
     /// The loop `L` (square, m×m) in state-space form.
     pub fn new(loop_ss: &StateSpace) -> Self {
         LoopEvaluator {
-            ev: FreqEvaluator::new(loop_ss),
+            ev: FreqEvaluator::new_sweep(loop_ss),
             m: loop_ss.n_inputs(),
         }
     }
@@ -127,8 +127,10 @@ pub fn tau_bound(sigma: f64, omega_rad_s: f64) -> f64 {
     }
 }
 
-/// Golden-section minimisation of `f` over log ω in [lo, hi].
-fn golden_log(f: &impl Fn(f64) -> f64, lo: f64, hi: f64) -> (f64, f64) {
+/// Golden-section minimisation (Kiefer 1953) of `f` over ln ω in `[lo, hi]` (`0 < lo < hi`),
+/// to a bracket of 1e-10 in ln ω (at most 200 steps); returns `(ω*, f(ω*))` at the middle of
+/// the final bracket. Shared with the design maps ([`super::map`]).
+pub fn golden_log(f: &impl Fn(f64) -> f64, lo: f64, hi: f64) -> (f64, f64) {
     let g = 0.5 * (5f64.sqrt() - 1.0);
     let (mut a, mut b) = (lo.ln(), hi.ln());
     let mut c = b - g * (b - a);
@@ -156,9 +158,11 @@ fn golden_log(f: &impl Fn(f64) -> f64, lo: f64, hi: f64) -> (f64, f64) {
     (x, f(x))
 }
 
-/// Refined global minimum of `f` sampled as `vals` on `omega`: every grid local minimum is
-/// refined between its neighbours.
-fn refined_min(omega: &[f64], vals: &[f64], f: impl Fn(f64) -> f64) -> (f64, f64) {
+/// Refined global minimum `(ω, value)` of `f` sampled as `vals` on the ascending grid
+/// `omega`: every finite grid local minimum is refined by [`golden_log`] between its
+/// neighbours (the refined value is kept only when it is no worse than the grid value);
+/// `(NaN, +∞)` when no sample is finite. Shared with the design maps ([`super::map`]).
+pub fn refined_min(omega: &[f64], vals: &[f64], f: impl Fn(f64) -> f64) -> (f64, f64) {
     let n = omega.len();
     let mut best = (f64::NAN, f64::INFINITY);
     for k in 0..n {

@@ -238,32 +238,101 @@ fn gain_from_eval(
 
 /// Evaluates `G(s) = C(sI − A)⁻¹B + D` at many points, using the Hessenberg form of `A`
 /// computed once (`A = Q H Qᵀ`, `B̃ = QᵀB`, `C̃ = CQ`).
+///
+/// [`FreqEvaluator::new_sweep`] also precomputes, when `A` is diagonalisable with a well
+/// conditioned eigenvector matrix, the modal form `A = VΛV⁻¹`, `G(s) = CV(sI − Λ)⁻¹V⁻¹B + D`,
+/// so that each frequency costs O(n·p·m) instead of an O(n²) solve per input. The modal form is
+/// accepted only when it reproduces the Hessenberg evaluation to [`MODAL_TOL`] (norm-wise
+/// relative) at every mode's natural frequency and at the ends of the decade range around them;
+/// otherwise (repeated or defective eigenvalues, an ill-conditioned basis) the evaluator uses
+/// the Hessenberg solve.
 #[derive(Clone, Debug)]
 pub struct FreqEvaluator {
-    h: DMatrix<f64>,
-    bt: DMatrix<f64>,
-    ct: DMatrix<f64>,
+    /// Order n.
+    n: usize,
+    /// `−H` row-major (only the Hessenberg band is read).
+    neg_h: Vec<f64>,
+    /// `B̃ = QᵀB`, row-major n×m.
+    bt: Vec<f64>,
+    /// `C̃ = CQ`, row-major p×n.
+    ct: Vec<f64>,
     d: DMatrix<f64>,
+    modal: Option<Modal>,
 }
+
+/// Modal form: eigenvalues λₖ, rows of `V⁻¹B` (n×m row-major) and columns of `CV`
+/// (n×p, mode-major).
+#[derive(Clone, Debug)]
+struct Modal {
+    lambda: Vec<C64>,
+    bm: Vec<C64>,
+    cm: Vec<C64>,
+}
+
+/// Acceptance tolerance of the modal form against the Hessenberg evaluation (norm-wise
+/// relative, `max|ΔG| ≤ MODAL_TOL·max|G|` at the check frequencies).
+///
+/// Why 1e-10 and not tighter: on the 8-state LTR loops (observer poles at −4131 and −21439)
+/// a 40-digit mpmath solve shows the Hessenberg result itself is 2.5–4e-12 off the exact
+/// G(jω) and the modal one 7–9e-12 off, so the two differ by up to 4e-11; at 1e-10 both agree
+/// to ten significant digits, far beyond the 4–6 digits any reported number carries.
+pub const MODAL_TOL: f64 = 1e-10;
+
+/// Largest accepted condition number ‖V‖_F·‖V⁻¹‖_F of the eigenvector basis.
+const MODAL_MAX_COND: f64 = 1e3;
 
 impl FreqEvaluator {
     /// Precomputes the Hessenberg form.
     pub fn new(sys: &StateSpace) -> Self {
         let n = sys.n_states();
+        let (m, p) = (sys.n_inputs(), sys.n_outputs());
         if n == 0 {
             return FreqEvaluator {
-                h: DMatrix::zeros(0, 0),
-                bt: DMatrix::zeros(0, sys.n_inputs()),
-                ct: DMatrix::zeros(sys.n_outputs(), 0),
+                n,
+                neg_h: Vec::new(),
+                bt: Vec::new(),
+                ct: Vec::new(),
                 d: sys.d.clone(),
+                modal: None,
             };
         }
         let (q, h) = sys.a.clone().hessenberg().unpack();
+        let bt = q.transpose() * &sys.b;
+        let ct = &sys.c * &q;
+        let mut neg_h = vec![0.0; n * n];
+        for i in 0..n {
+            for j in i.saturating_sub(1)..n {
+                neg_h[i * n + j] = -h[(i, j)];
+            }
+        }
         FreqEvaluator {
-            bt: q.transpose() * &sys.b,
-            ct: &sys.c * &q,
-            h,
+            n,
+            neg_h,
+            bt: (0..n * m).map(|k| bt[(k / m, k % m)]).collect(),
+            ct: (0..p * n).map(|k| ct[(k / n, k % n)]).collect(),
             d: sys.d.clone(),
+            modal: None,
+        }
+    }
+
+    /// Like [`FreqEvaluator::new`], plus the modal form when `A` is diagonalisable and well
+    /// conditioned (for sweeps over many frequencies; it costs one eigen-decomposition).
+    pub fn new_sweep(sys: &StateSpace) -> Self {
+        let mut ev = FreqEvaluator::new(sys);
+        ev.modal = Modal::new(sys).filter(|md| ev.modal_agrees(md));
+        ev
+    }
+
+    /// Whether the modal form is in use.
+    pub fn is_modal(&self) -> bool {
+        self.modal.is_some()
+    }
+
+    /// The evaluator without its modal form (Hessenberg solves only).
+    pub fn hessenberg_only(&self) -> Self {
+        FreqEvaluator {
+            modal: None,
+            ..self.clone()
         }
     }
 
@@ -287,7 +356,79 @@ impl FreqEvaluator {
 
     /// `G(s)` into `out` (p×m), reusing `work` (no allocation after the first call).
     pub fn eval_into(&self, s: C64, out: &mut CMatrix, work: &mut Vec<C64>) -> CoreResult<()> {
-        let n = self.h.nrows();
+        if let Some(md) = &self.modal {
+            if self.eval_modal(md, s, out) {
+                return Ok(());
+            }
+        }
+        self.eval_hessenberg(s, out, work)
+    }
+
+    /// Modal evaluation; false when some term is not finite (s at or near a pole).
+    fn eval_modal(&self, md: &Modal, s: C64, out: &mut CMatrix) -> bool {
+        let (m, p) = (self.n_inputs(), self.n_outputs());
+        let o = out.as_mut_slice(); // column-major p×m
+        for j in 0..m {
+            for i in 0..p {
+                o[j * p + i] = C64::new(self.d[(i, j)], 0.0);
+            }
+        }
+        for (k, &lam) in md.lambda.iter().enumerate() {
+            let r = (s - lam).inv();
+            let bk = &md.bm[k * m..(k + 1) * m];
+            let ck = &md.cm[k * p..(k + 1) * p];
+            for (j, b) in bk.iter().enumerate() {
+                let t = b * r;
+                for (i, c) in ck.iter().enumerate() {
+                    o[j * p + i] += c * t;
+                }
+            }
+        }
+        o.iter().all(|v| v.re.is_finite() && v.im.is_finite())
+    }
+
+    /// Whether the modal form reproduces the Hessenberg evaluation at the check frequencies.
+    fn modal_agrees(&self, md: &Modal) -> bool {
+        let (m, p) = (self.n_inputs(), self.n_outputs());
+        let mut wn: Vec<f64> = md
+            .lambda
+            .iter()
+            .map(|l| l.norm())
+            .filter(|w| *w > 0.0)
+            .collect();
+        let lo = wn.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = wn.iter().copied().fold(0.0f64, f64::max);
+        if lo.is_finite() {
+            wn.extend([lo * 1e-2, lo * 0.3, hi * 3.0, hi * 1e2]);
+        } else {
+            wn.extend([1e-2, 1.0, 1e2]);
+        }
+        let mut gm = CMatrix::zeros(p, m);
+        let mut gh = CMatrix::zeros(p, m);
+        let mut work = Vec::new();
+        for w in wn {
+            let s = C64::new(0.0, w);
+            if self.eval_hessenberg(s, &mut gh, &mut work).is_err() {
+                continue;
+            }
+            if !self.eval_modal(md, s, &mut gm) {
+                return false;
+            }
+            let scale = gh.iter().fold(0.0f64, |a, v| a.max(v.norm()));
+            let err = gm
+                .iter()
+                .zip(gh.iter())
+                .fold(0.0f64, |a, (x, y)| a.max((x - y).norm()));
+            if err.is_nan() || err > MODAL_TOL * scale {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// The Hessenberg solve (no allocation once `work` has grown).
+    fn eval_hessenberg(&self, s: C64, out: &mut CMatrix, work: &mut Vec<C64>) -> CoreResult<()> {
+        let n = self.n;
         let m = self.n_inputs();
         let p = self.n_outputs();
         for i in 0..p {
@@ -299,17 +440,21 @@ impl FreqEvaluator {
             return Ok(());
         }
         // work: n×n matrix M = sI − H (row-major) followed by n×m right-hand side.
-        work.clear();
-        work.resize(n * n + n * m, C64::new(0.0, 0.0));
+        let zero = C64::new(0.0, 0.0);
+        if work.len() != n * n + n * m {
+            work.clear();
+            work.resize(n * n + n * m, zero);
+        }
         let (mm, rhs) = work.split_at_mut(n * n);
         for i in 0..n {
-            for j in 0..n {
-                let hij = if j + 1 >= i { self.h[(i, j)] } else { 0.0 };
-                mm[i * n + j] = C64::new(-hij, 0.0);
+            let row = &mut mm[i * n..(i + 1) * n];
+            let hrow = &self.neg_h[i * n..(i + 1) * n];
+            for (j, (mv, &hv)) in row.iter_mut().zip(hrow).enumerate() {
+                *mv = if j + 1 >= i { C64::new(hv, 0.0) } else { zero };
             }
-            mm[i * n + i] += s;
+            row[i] += s;
             for j in 0..m {
-                rhs[i * m + j] = C64::new(self.bt[(i, j)], 0.0);
+                rhs[i * m + j] = C64::new(self.bt[i * m + j], 0.0);
             }
         }
         // Gaussian elimination on an upper Hessenberg matrix: pivot between rows k and k+1.
@@ -357,13 +502,101 @@ impl FreqEvaluator {
             for j in 0..m {
                 let mut v = out[(i, j)];
                 for l in 0..n {
-                    v += rhs[l * m + j] * self.ct[(i, l)];
+                    v += rhs[l * m + j] * self.ct[i * n + l];
                 }
                 out[(i, j)] = v;
             }
         }
         Ok(())
     }
+}
+
+impl Modal {
+    /// The eigen-decomposition `A = VΛV⁻¹` by inverse iteration on the eigenvalues, or `None`
+    /// when an eigenvalue is repeated, a residual is large or V is ill conditioned.
+    fn new(sys: &StateSpace) -> Option<Modal> {
+        let n = sys.n_states();
+        if n == 0 {
+            return None;
+        }
+        let lambda = eig(&sys.a).ok()?;
+        let anorm = sys.a.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+        // Distinct eigenvalues only (a repeated one is defective or needs a chosen basis).
+        for i in 0..n {
+            for j in 0..i {
+                if (lambda[i] - lambda[j]).norm() <= 1e-8 * anorm {
+                    return None;
+                }
+            }
+        }
+        let a = super::linalg::to_complex(&sys.a);
+        let mut v = CMatrix::zeros(n, n);
+        for k in 0..n {
+            let lam = lambda[k];
+            if k > 0 && lam.im < 0.0 && lambda[k - 1] == lam.conj() {
+                for i in 0..n {
+                    v[(i, k)] = v[(i, k - 1)].conj();
+                }
+                continue;
+            }
+            let x = inverse_iteration(&a, lam, anorm)?;
+            // Residual check: ‖Ax − λx‖ ≤ tol·‖A‖ (‖x‖ = 1).
+            let r = &a * &x - &x * lam;
+            if r.norm().is_nan() || r.norm() > 1e-12 * anorm * n as f64 {
+                return None;
+            }
+            v.set_column(k, &x);
+        }
+        let vinv = v.clone().lu().try_inverse()?;
+        let cond = v.norm() * vinv.norm();
+        if !(cond.is_finite() && cond <= MODAL_MAX_COND) {
+            return None;
+        }
+        let bm = &vinv * super::linalg::to_complex(&sys.b); // n×m
+        let cm = super::linalg::to_complex(&sys.c) * &v; // p×n
+        let (m, p) = (sys.n_inputs(), sys.n_outputs());
+        Some(Modal {
+            lambda,
+            bm: (0..n * m).map(|k| bm[(k / m, k % m)]).collect(),
+            cm: (0..n * p).map(|k| cm[(k % p, k / p)]).collect(),
+        })
+    }
+}
+
+/// A unit eigenvector of `a` for the (computed) eigenvalue `lam`: two steps of inverse
+/// iteration from a fixed start, the shift nudged off `lam` if `a − lam·I` is exactly singular.
+fn inverse_iteration(a: &CMatrix, lam: C64, anorm: f64) -> Option<nalgebra::DVector<C64>> {
+    let n = a.nrows();
+    let start = nalgebra::DVector::<C64>::from_fn(n, |i, _| {
+        C64::new(1.0 + 0.37 * i as f64, 0.21 * (i as f64 + 1.0).sqrt())
+    });
+    for nudge in [0.0, 1e-14, 1e-11] {
+        let mu = lam + C64::new(nudge * anorm, nudge * anorm);
+        let shifted = a - CMatrix::identity(n, n) * mu;
+        let lu = shifted.lu();
+        let mut x = start.clone();
+        let mut ok = true;
+        for _ in 0..3 {
+            match lu.solve(&x) {
+                Some(y) if y.iter().all(|v| v.re.is_finite() && v.im.is_finite()) => {
+                    let nrm = y.norm();
+                    if !(nrm > 0.0 && nrm.is_finite()) {
+                        ok = false;
+                        break;
+                    }
+                    x = y / C64::new(nrm, 0.0);
+                }
+                _ => {
+                    ok = false;
+                    break;
+                }
+            }
+        }
+        if ok {
+            return Some(x);
+        }
+    }
+    None
 }
 
 /// Converts a slice of row vectors into a matrix (rows × cols), checking each row length.
@@ -377,4 +610,107 @@ pub fn matrix_from_rows(rows: &[Vec<f64>], cols: usize) -> Option<DMatrix<f64>> 
 /// A column vector from a slice.
 pub fn col(v: &[f64]) -> DVector<f64> {
     DVector::from_column_slice(v)
+}
+
+#[cfg(test)]
+mod modal_tests {
+    use super::*;
+    use crate::bench::Workload;
+    use crate::core::freq::log_grid;
+    use crate::core::pipeline::run;
+
+    /// max over the grid of max|ΔG| / max|G| between the modal and the Hessenberg paths.
+    fn worst(sys: &StateSpace, omega: &[f64]) -> (bool, f64) {
+        let ev = FreqEvaluator::new_sweep(sys);
+        let hess = ev.hessenberg_only();
+        let mut worst = 0.0f64;
+        for &w in omega {
+            let s = C64::new(0.0, w);
+            let (a, b) = (ev.eval(s).unwrap(), hess.eval(s).unwrap());
+            let scale = b.iter().fold(0.0f64, |m, v| m.max(v.norm()));
+            let err = a
+                .iter()
+                .zip(b.iter())
+                .fold(0.0f64, |m, (x, y)| m.max((x - y).norm()));
+            worst = worst.max(err / scale);
+        }
+        (ev.is_modal(), worst)
+    }
+
+    #[test]
+    fn modal_matches_hessenberg_on_the_papers_systems() {
+        let w = Workload::paper();
+        let studio = run(&w.model, &w.inputs).unwrap();
+        let omega = log_grid(0.01, 100.0, 1000);
+        let gains = w.inputs.classical;
+        let g = &studio.plant.g;
+        let sys = &studio.plant.sys;
+        let loop_ss =
+            StateSpace::new(sys.a.clone(), sys.b.clone(), gains.k_matrix() * &g.c, None).unwrap();
+        for sys in [
+            sys,
+            g,
+            &studio.classical.closed_loop,
+            &studio.model_following.closed_loop,
+            &loop_ss,
+        ] {
+            let (modal, e) = worst(sys, &omega);
+            assert!(modal, "modal form rejected on a 4-state system");
+            assert!(e <= 1e-12, "modal vs Hessenberg {e:e}");
+        }
+    }
+
+    #[test]
+    fn modal_matches_hessenberg_on_random_systems() {
+        // A small deterministic generator (no dependency on the test crate's RNG).
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let omega = log_grid(0.01, 100.0, 400);
+        let mut accepted = 0;
+        for trial in 0..40 {
+            let (n, m, p) = (2 + trial % 6, 1 + trial % 2, 1 + trial % 3);
+            let a = DMatrix::from_fn(n, n, |_, _| 3.0 * rnd());
+            let b = DMatrix::from_fn(n, m, |_, _| rnd());
+            let c = DMatrix::from_fn(p, n, |_, _| rnd());
+            let d = DMatrix::from_fn(p, m, |_, _| 0.1 * rnd());
+            let sys = StateSpace::new(a, b, c, Some(d)).unwrap();
+            if eig(&sys.a).unwrap().iter().any(|l| l.re.abs() < 1e-3) {
+                continue; // a pole on the axis
+            }
+            let (modal, e) = worst(&sys, &omega);
+            if modal {
+                accepted += 1;
+                assert!(e <= 1e-12, "trial {trial}: modal vs Hessenberg {e:e}");
+            }
+        }
+        assert!(
+            accepted >= 20,
+            "modal form accepted on only {accepted} systems"
+        );
+    }
+
+    #[test]
+    fn defective_matrix_falls_back_to_hessenberg() {
+        // A Jordan block: no eigenvector basis.
+        let a = DMatrix::from_row_slice(2, 2, &[-1.0, 1.0, 0.0, -1.0]);
+        let sys = StateSpace::new(
+            a,
+            DMatrix::from_column_slice(2, 1, &[0.0, 1.0]),
+            DMatrix::from_row_slice(1, 2, &[1.0, 0.0]),
+            None,
+        )
+        .unwrap();
+        let ev = FreqEvaluator::new_sweep(&sys);
+        assert!(!ev.is_modal());
+        let g = ev.eval(C64::new(0.0, 2.0)).unwrap()[(0, 0)];
+        let want = (C64::new(1.0, 2.0) * C64::new(1.0, 2.0)).inv();
+        assert!((g - want).norm() < 1e-14);
+        // A pole hit exactly is still an error.
+        assert!(ev.eval(C64::new(-1.0, 0.0)).is_err());
+    }
 }

@@ -244,11 +244,7 @@ mod tests {
     fn mimo_singular_cb() {
         // Two decoupled channels: (s+5)/((s+1)(s+2)) [CB=0] and 1/(s+3) [CB≠0]:
         // transmission zeros = {−5}.
-        let a = DMatrix::from_row_slice(
-            3,
-            3,
-            &[0., 1., 0., -2., -3., 0., 0., 0., -3.],
-        );
+        let a = DMatrix::from_row_slice(3, 3, &[0., 1., 0., -2., -3., 0., 0., 0., -3.]);
         let b = DMatrix::from_row_slice(3, 2, &[0., 0., 1., 0., 0., 1.]);
         let c = DMatrix::from_row_slice(2, 3, &[5., 1., 0., 0., 0., 1.]);
         let z = transmission_zeros(&a, &b, &c, &DMatrix::zeros(2, 2)).unwrap();

@@ -12,7 +12,17 @@
 //! golden-section refinement in ln ω on the modal form, and the closed-loop poles by the
 //! Durand–Kerner iteration (ζ, ωn of both modes, stability).
 //!
-//! The model-following map (ρ × q_ltr) runs on the CPU only.
+//! The model-following map (ρ × q_ltr) uses [`MfMapData`]: the LQR gain `K_x` per ρ and the
+//! Kalman gain `L_q` per q are solved on the CPU in `f64` (with `A − B·K_x`, `L_q·C_y`, the table
+//! of `G(jω_k)` and the modal form of `G`) and uploaded as `f32`; `shaders/map_mf.wgsl` then
+//! solves, per point and frequency, the n×n complex system `(jωI − A_k)·X = L_q` (Gaussian
+//! elimination with power-of-two row equilibration and partial pivoting) for the LTR
+//! compensator `K = K_x·X`, forms `L = K·G` and proceeds as the classical shader (σ, τ bound,
+//! golden-section refinement). Stability (state-feedback ∪ observer poles) and the modes stay
+//! on the CPU. **Status:** this path does not yet agree with the CPU on lavapipe (the solve
+//! appears to return the unsolved right-hand side although a line-by-line port of the shader
+//! algorithm reproduces the CPU's `K(jω)`); [`GpuMapper::sweep`] therefore refuses
+//! model-following specs and the CLI keeps the CPU path for them.
 #![cfg(not(target_arch = "wasm32"))]
 
 use std::sync::mpsc;
@@ -23,7 +33,8 @@ use wgpu::util::DeviceExt;
 
 use super::device::{GpuContext, GpuError};
 use crate::core::map::{
-    ClassicalMapData, DesignMap, MapDesign, MapError, MapGain, MapPoint, MapSpec,
+    finish_point, ClassicalMapData, DesignMap, MapDesign, MapError, MapGain, MapPoint, MapSpec,
+    MfMapData,
 };
 use crate::core::model::Model;
 use crate::core::plant::PlantAnalysis;
@@ -31,8 +42,14 @@ use crate::core::plant::PlantAnalysis;
 /// WGSL source of the classical map pipeline.
 pub const MAP_CLASSICAL_WGSL: &str = include_str!("../../shaders/map_classical.wgsl");
 
+/// WGSL source of the model-following map pipeline.
+pub const MAP_MF_WGSL: &str = include_str!("../../shaders/map_mf.wgsl");
+
 /// Highest closed-loop polynomial degree the shader handles (states of the plant).
 pub const MAX_DEGREE: usize = 8;
+
+/// Most plant states the model-following shader handles.
+pub const MAX_MF_STATES: usize = 8;
 
 const WORKGROUP: u32 = 64;
 const GPU_TIMEOUT: Duration = Duration::from_secs(600);
@@ -85,6 +102,30 @@ pub struct Params {
     pub stride: u32,
     /// Padding to 16 bytes.
     pub pad: [u32; 3],
+}
+
+/// Mirror of `map_mf.wgsl`'s `Params` (uniform, 48 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct MfParams {
+    /// x axis count.
+    pub nx: u32,
+    /// y axis count.
+    pub ny: u32,
+    /// Frequencies.
+    pub n_freq: u32,
+    /// Plant poles (modal form of G).
+    pub n_poles: u32,
+    /// Plant states.
+    pub n: u32,
+    /// 1 when ρ is the x axis.
+    pub rho_is_x: u32,
+    /// Invocations per dispatch row.
+    pub stride: u32,
+    /// Padding.
+    pub pad: u32,
+    /// Feedthrough D of G (row-major).
+    pub d: [f32; 4],
 }
 
 /// Mirror of `FreqSample` (48 bytes).
@@ -150,10 +191,17 @@ fn gain_id(g: MapGain) -> Result<u32, GpuMapError> {
     }
 }
 
-/// A compiled classical-map pipeline on one device.
-pub struct GpuMapper {
+/// One compiled compute pipeline: bindings 0 (uniform), 1..=n_in (read-only storage) and
+/// n_in + 1 (the read-write output).
+struct Pipeline {
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
+}
+
+/// The compiled map pipelines (classical and model following) on one device.
+pub struct GpuMapper {
+    classical: Pipeline,
+    mf: Pipeline,
 }
 
 impl std::fmt::Debug for GpuMapper {
@@ -175,17 +223,13 @@ fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
     }
 }
 
-impl GpuMapper {
-    /// Compiles the pipeline.
-    ///
-    /// # Errors
-    /// [`GpuError::Validation`] when the device rejects the shader or the pipeline.
-    pub fn new(gpu: &GpuContext) -> Result<Self, GpuMapError> {
+impl Pipeline {
+    fn new(gpu: &GpuContext, label: &str, source: &str, n_in: u32) -> Result<Self, GpuMapError> {
         let device = &gpu.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("map_classical.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(MAP_CLASSICAL_WGSL.into()),
+            label: Some(label),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
         });
         let mut entries = vec![wgpu::BindGroupLayoutEntry {
             binding: 0,
@@ -197,21 +241,21 @@ impl GpuMapper {
             },
             count: None,
         }];
-        for b in 1..=5 {
+        for b in 1..=n_in {
             entries.push(storage(b, true));
         }
-        entries.push(storage(6, false));
+        entries.push(storage(n_in + 1, false));
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("map_classical layout"),
+            label: Some(label),
             entries: &entries,
         });
         let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("map_classical pipeline layout"),
+            label: Some(label),
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("map_classical"),
+            label: Some(label),
             layout: Some(&pl),
             module: &module,
             entry_point: Some("main"),
@@ -221,128 +265,37 @@ impl GpuMapper {
         if let Some(err) = pollster::block_on(scope.pop()) {
             return Err(GpuError::Validation(err.to_string()).into());
         }
-        Ok(GpuMapper { pipeline, layout })
+        Ok(Pipeline { pipeline, layout })
     }
 
-    /// Runs a classical map on the GPU.
-    ///
-    /// # Errors
-    /// [`GpuMapError::Unsupported`] for model-following specs, plants of more than
-    /// [`MAX_DEGREE`] states or without a modal form (repeated poles);
-    /// [`GpuMapError::Map`] for a bad spec; [`GpuMapError::Gpu`] when the GPU fails.
-    pub fn sweep(
+    /// Uploads `params` and the `inputs`, dispatches `(gx, gy)` workgroups and reads back
+    /// `total` outputs of type `T`.
+    fn run<T: Pod>(
         &self,
         gpu: &GpuContext,
-        plant: &PlantAnalysis,
-        spec: &MapSpec,
-    ) -> Result<DesignMap, GpuMapError> {
-        spec.validate()?;
-        if spec.design != MapDesign::Classical {
-            return Err(GpuMapError::Unsupported(
-                "the model-following map (ρ × q_ltr) runs on the CPU only".into(),
-            ));
-        }
-        let data = ClassicalMapData::new(plant, spec)?;
-        let modal = data.modal.as_ref().ok_or_else(|| {
-            GpuMapError::Unsupported(
-                "the plant has repeated poles (no modal form); use the CPU path".into(),
-            )
-        })?;
-        let degree = data.char_basis[0].len() - 1;
-        if degree > MAX_DEGREE || degree == 0 {
-            return Err(GpuMapError::Unsupported(format!(
-                "the shader handles 1 to {MAX_DEGREE} states, the plant has {degree}"
-            )));
-        }
-        let xs = spec.x.values();
-        let ys = spec.y.values();
-        let (nx, ny) = (xs.len(), ys.len());
-        let total = nx * ny;
-
-        let freq: Vec<FreqSample> = data
-            .omega
-            .iter()
-            .zip(&data.g)
-            .zip(&data.det_g)
-            .map(|((&w, g), &dg)| FreqSample {
-                g: [c32(g[0]), c32(g[1]), c32(g[2]), c32(g[3])],
-                det_g: c32(dg),
-                omega: [w as f32, w.ln() as f32],
-            })
-            .collect();
-        let poles: Vec<Pole> = modal
-            .poles
-            .iter()
-            .zip(&modal.residues)
-            .map(|(&p, r)| Pole {
-                lambda: c32(p),
-                r: [c32(r[0]), c32(r[1]), c32(r[2]), c32(r[3])],
-            })
-            .collect();
-        let mut zeros: Vec<[f32; 2]> = modal.psi_zeros.iter().map(|&z| c32(z)).collect();
-        if zeros.is_empty() {
-            zeros.push([0.0, 0.0]); // bindings must not be empty
-        }
-        let basis: Vec<f32> = data
-            .char_basis
-            .iter()
-            .flatten()
-            .map(|&v| v as f32)
-            .collect();
-        let axes: Vec<f32> = xs.iter().chain(&ys).map(|&v| v as f32).collect();
-
-        let groups = (total as u32).div_ceil(WORKGROUP);
-        let max_x = gpu
-            .device
-            .limits()
-            .max_compute_workgroups_per_dimension
-            .max(1);
-        let gx = groups.min(max_x);
-        let gy = groups.div_ceil(gx);
-        let fixed = spec.fixed_classical;
-        let params = Params {
-            nx: nx as u32,
-            ny: ny as u32,
-            n_freq: freq.len() as u32,
-            n_poles: poles.len() as u32,
-            x_gain: gain_id(spec.x.gain)?,
-            y_gain: gain_id(spec.y.gain)?,
-            n_zeros: modal.psi_zeros.len() as u32,
-            degree: degree as u32,
-            k22: fixed.k22 as f32,
-            kcf: fixed.kcf as f32,
-            k11: fixed.k11 as f32,
-            psi_gain: modal.psi_gain as f32,
-            d: modal.d.map(|v| v as f32),
-            stride: gx * WORKGROUP,
-            pad: [0; 3],
-        };
-
+        params: &[u8],
+        inputs: &[&[u8]],
+        (gx, gy): (u32, u32),
+        total: usize,
+    ) -> Result<Vec<T>, GpuMapError> {
         let device = &gpu.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let init = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| {
+        let init = |contents: &[u8], usage: wgpu::BufferUsages| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
+                label: Some("map input"),
                 contents,
                 usage,
             })
         };
-        let st = wgpu::BufferUsages::STORAGE;
-        let b_params = init(
-            "map params",
-            bytemuck::bytes_of(&params),
-            wgpu::BufferUsages::UNIFORM,
-        );
-        let b_freq = init("map freq", bytemuck::cast_slice(&freq), st);
-        let b_poles = init("map poles", bytemuck::cast_slice(&poles), st);
-        let b_zeros = init("map zeros", bytemuck::cast_slice(&zeros), st);
-        let b_basis = init("map basis", bytemuck::cast_slice(&basis), st);
-        let b_axes = init("map axes", bytemuck::cast_slice(&axes), st);
-        let out_size = (total * std::mem::size_of::<PointOut>()) as wgpu::BufferAddress;
+        let mut buffers = vec![init(params, wgpu::BufferUsages::UNIFORM)];
+        for bytes in inputs {
+            buffers.push(init(bytes, wgpu::BufferUsages::STORAGE));
+        }
+        let out_size = (total * std::mem::size_of::<T>()) as wgpu::BufferAddress;
         let b_out = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("map out"),
             size: out_size,
-            usage: st | wgpu::BufferUsages::COPY_SRC,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
         let b_read = device.create_buffer(&wgpu::BufferDescriptor {
@@ -351,11 +304,9 @@ impl GpuMapper {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let buffers = [
-            &b_params, &b_freq, &b_poles, &b_zeros, &b_basis, &b_axes, &b_out,
-        ];
         let entries: Vec<wgpu::BindGroupEntry> = buffers
             .iter()
+            .chain([&b_out])
             .enumerate()
             .map(|(i, b)| wgpu::BindGroupEntry {
                 binding: i as u32,
@@ -398,14 +349,260 @@ impl GpuMapper {
         rx.recv()
             .map_err(|_| GpuError::Readback("buffer map callback never ran".into()))?
             .map_err(|e| GpuError::Readback(format!("mapping the buffer: {e}")))?;
-        let raw: Vec<PointOut> = {
+        let raw: Vec<T> = {
             let mapped = slice
                 .get_mapped_range()
                 .map_err(|e| GpuError::Readback(format!("reading the mapped buffer: {e}")))?;
             bytemuck::pod_collect_to_vec(&mapped)
         };
         b_read.unmap();
+        Ok(raw)
+    }
+}
 
+/// Workgroup counts `(gx, gy)` covering `total` invocations within the device limit.
+fn dispatch_dims(gpu: &GpuContext, total: usize) -> (u32, u32) {
+    let groups = (total as u32).div_ceil(WORKGROUP);
+    let max_x = gpu
+        .device
+        .limits()
+        .max_compute_workgroups_per_dimension
+        .max(1);
+    let gx = groups.min(max_x);
+    (gx, groups.div_ceil(gx))
+}
+
+/// `G(jω_k)` rows and `(ω, ln ω)` in the shaders' `FreqSample` layout.
+fn freq_samples(
+    omega: &[f64],
+    g: &[[nalgebra::Complex<f64>; 4]],
+    det_g: Option<&[nalgebra::Complex<f64>]>,
+) -> Vec<FreqSample> {
+    omega
+        .iter()
+        .zip(g)
+        .enumerate()
+        .map(|(k, (&w, g))| FreqSample {
+            g: [c32(g[0]), c32(g[1]), c32(g[2]), c32(g[3])],
+            det_g: det_g.map_or([0.0; 2], |d| c32(d[k])),
+            omega: [w as f32, w.ln() as f32],
+        })
+        .collect()
+}
+
+fn modal_poles(modal: &crate::core::map::ModalForm) -> Vec<Pole> {
+    modal
+        .poles
+        .iter()
+        .zip(&modal.residues)
+        .map(|(&p, r)| Pole {
+            lambda: c32(p),
+            r: [c32(r[0]), c32(r[1]), c32(r[2]), c32(r[3])],
+        })
+        .collect()
+}
+
+fn no_modal() -> GpuMapError {
+    GpuMapError::Unsupported(
+        "the plant has repeated poles (no modal form); use the CPU path".into(),
+    )
+}
+
+impl GpuMapper {
+    /// Compiles both pipelines.
+    ///
+    /// # Errors
+    /// [`GpuError::Validation`] when the device rejects a shader or a pipeline.
+    pub fn new(gpu: &GpuContext) -> Result<Self, GpuMapError> {
+        Ok(GpuMapper {
+            classical: Pipeline::new(gpu, "map_classical.wgsl", MAP_CLASSICAL_WGSL, 5)?,
+            mf: Pipeline::new(gpu, "map_mf.wgsl", MAP_MF_WGSL, 4)?,
+        })
+    }
+
+    /// Runs a map on the GPU, the twin of
+    /// [`crate::core::map::sweep_cpu_with_plant`].
+    ///
+    /// `_model` will supply the followed outputs of the model-following design once its
+    /// shader is validated; model-following specs are refused for now.
+    ///
+    /// # Errors
+    /// [`GpuMapError::Unsupported`] for model-following specs, plants of more than
+    /// [`MAX_DEGREE`] states or without a modal form (repeated poles);
+    /// [`GpuMapError::Map`] for a bad spec or a failed CPU precomputation;
+    /// [`GpuMapError::Gpu`] when the GPU fails.
+    pub fn sweep(
+        &self,
+        gpu: &GpuContext,
+        plant: &PlantAnalysis,
+        _model: &Model,
+        spec: &MapSpec,
+    ) -> Result<DesignMap, GpuMapError> {
+        spec.validate()?;
+        match spec.design {
+            MapDesign::Classical => self.sweep_classical(gpu, plant, spec),
+            MapDesign::ModelFollowing => Err(GpuMapError::Unsupported(
+                "the model-following map runs on the CPU: its GPU twin (map_mf.wgsl) does not \
+                 yet agree with the CPU path"
+                    .into(),
+            )),
+        }
+    }
+
+    /// The model-following GPU path (`map_mf.wgsl`), **not yet validated**: on lavapipe its
+    /// results disagree with the CPU path (the compensator solve returns the unsolved
+    /// right-hand side); kept for the agreement test and debugging only.
+    ///
+    /// # Errors
+    /// As [`GpuMapper::sweep`].
+    pub fn sweep_mf_unchecked(
+        &self,
+        gpu: &GpuContext,
+        plant: &PlantAnalysis,
+        model: &Model,
+        spec: &MapSpec,
+    ) -> Result<DesignMap, GpuMapError> {
+        let data = MfMapData::new(plant, model, spec)?;
+        let modal = data.modal.as_ref().ok_or_else(no_modal)?;
+        let n = plant.sys.n_states();
+        if n == 0 || n > MAX_MF_STATES {
+            return Err(GpuMapError::Unsupported(format!(
+                "the shader handles 1 to {MAX_MF_STATES} states, the plant has {n}"
+            )));
+        }
+        let (nx, ny) = (spec.x.count, spec.y.count);
+        let total = nx * ny;
+        let freq = freq_samples(&data.omega, &data.g, None);
+        let poles = modal_poles(modal);
+        let f32s = |a: &nalgebra::DMatrix<f64>, b: &nalgebra::DMatrix<f64>| {
+            // row-major a, then row-major b
+            let mut v = Vec::with_capacity(a.len() + b.len());
+            for m in [a, b] {
+                for i in 0..m.nrows() {
+                    v.extend(m.row(i).iter().map(|&x| x as f32));
+                }
+            }
+            v
+        };
+        let rho_data: Vec<f32> = data.rho.iter().flat_map(|r| f32s(&r.a_bk, &r.kx)).collect();
+        let q_data: Vec<f32> = data.q.iter().flat_map(|q| f32s(&q.lc, &q.l)).collect();
+        let dims = dispatch_dims(gpu, total);
+        let params = MfParams {
+            nx: nx as u32,
+            ny: ny as u32,
+            n_freq: freq.len() as u32,
+            n_poles: poles.len() as u32,
+            n: n as u32,
+            rho_is_x: u32::from(data.rho_is_x),
+            stride: dims.0 * WORKGROUP,
+            pad: 0,
+            d: modal.d.map(|v| v as f32),
+        };
+        let raw: Vec<[f32; 4]> = self.mf.run(
+            gpu,
+            bytemuck::bytes_of(&params),
+            &[
+                bytemuck::cast_slice(&freq),
+                bytemuck::cast_slice(&poles),
+                bytemuck::cast_slice(&rho_data),
+                bytemuck::cast_slice(&q_data),
+            ],
+            dims,
+            total,
+        )?;
+        let big = |v: f32| v.is_nan() || v >= 1e38;
+        let points = raw
+            .iter()
+            .enumerate()
+            .map(|(idx, o)| {
+                let (ir, iq) = data.indices(idx % nx, idx / nx);
+                let val = |v: f32, w: f32| {
+                    if big(v) {
+                        (f64::NAN, f64::INFINITY)
+                    } else {
+                        (f64::from(w), f64::from(v))
+                    }
+                };
+                finish_point(
+                    val(o[0], o[1]),
+                    val(o[2], o[3]),
+                    &data.rho[ir].poles,
+                    data.stable(ir, iq),
+                )
+            })
+            .collect();
+        Ok(DesignMap {
+            spec: *spec,
+            x_values: spec.x.values(),
+            y_values: spec.y.values(),
+            points,
+        })
+    }
+
+    fn sweep_classical(
+        &self,
+        gpu: &GpuContext,
+        plant: &PlantAnalysis,
+        spec: &MapSpec,
+    ) -> Result<DesignMap, GpuMapError> {
+        let data = ClassicalMapData::new(plant, spec)?;
+        let modal = data.modal.as_ref().ok_or_else(no_modal)?;
+        let degree = data.char_basis[0].len() - 1;
+        if degree > MAX_DEGREE || degree == 0 {
+            return Err(GpuMapError::Unsupported(format!(
+                "the shader handles 1 to {MAX_DEGREE} states, the plant has {degree}"
+            )));
+        }
+        let xs = spec.x.values();
+        let ys = spec.y.values();
+        let (nx, ny) = (xs.len(), ys.len());
+        let total = nx * ny;
+
+        let freq = freq_samples(&data.omega, &data.g, Some(&data.det_g));
+        let poles = modal_poles(modal);
+        let mut zeros: Vec<[f32; 2]> = modal.psi_zeros.iter().map(|&z| c32(z)).collect();
+        if zeros.is_empty() {
+            zeros.push([0.0, 0.0]); // bindings must not be empty
+        }
+        let basis: Vec<f32> = data
+            .char_basis
+            .iter()
+            .flatten()
+            .map(|&v| v as f32)
+            .collect();
+        let axes: Vec<f32> = xs.iter().chain(&ys).map(|&v| v as f32).collect();
+        let dims = dispatch_dims(gpu, total);
+        let fixed = spec.fixed_classical;
+        let params = Params {
+            nx: nx as u32,
+            ny: ny as u32,
+            n_freq: freq.len() as u32,
+            n_poles: poles.len() as u32,
+            x_gain: gain_id(spec.x.gain)?,
+            y_gain: gain_id(spec.y.gain)?,
+            n_zeros: modal.psi_zeros.len() as u32,
+            degree: degree as u32,
+            k22: fixed.k22 as f32,
+            kcf: fixed.kcf as f32,
+            k11: fixed.k11 as f32,
+            psi_gain: modal.psi_gain as f32,
+            d: modal.d.map(|v| v as f32),
+            stride: dims.0 * WORKGROUP,
+            pad: [0; 3],
+        };
+        let raw: Vec<PointOut> = self.classical.run(
+            gpu,
+            bytemuck::bytes_of(&params),
+            &[
+                bytemuck::cast_slice(&freq),
+                bytemuck::cast_slice(&poles),
+                bytemuck::cast_slice(&zeros),
+                bytemuck::cast_slice(&basis),
+                bytemuck::cast_slice(&axes),
+            ],
+            dims,
+            total,
+        )?;
         let points = raw.iter().map(point_from_gpu).collect();
         Ok(DesignMap {
             spec: *spec,
@@ -443,6 +640,6 @@ pub fn sweep_gpu(model: &Model, spec: &MapSpec) -> Result<(DesignMap, String), G
     let plant = PlantAnalysis::new(model).map_err(MapError::from)?;
     let gpu = GpuContext::new_blocking()?;
     let mapper = GpuMapper::new(&gpu)?;
-    let map = mapper.sweep(&gpu, &plant, spec)?;
+    let map = mapper.sweep(&gpu, &plant, model, spec)?;
     Ok((map, gpu.describe()))
 }

@@ -14,7 +14,12 @@
 //  5. finds the k22 slider through the probe's widget list (`?testhooks`: egui's AccessKit
 //     nodes with bounds), drags it, and checks that the root-locus region of the canvas
 //     changed;
-//  6. prints the wasm size (raw, gzip -9) and the time to first frame; exits 1 on failure.
+//  6. clicks "Export PNG" on the root-locus view and checks the download: rlocus.png, a PNG
+//     that decodes to a non-blank image (saved as OUT_DIR/download-rlocus.png);
+//  7. opens the model menu, clicks "Load model file…", uploads assets/models/elastic_transport_derivatives.toml
+//     through the file chooser and checks that the status line names that model and that the
+//     view changed;
+//  8. prints the wasm size (raw, gzip -9) and the time to first frame; exits 1 on failure.
 //
 // Environment: DIST (default: <repo>/dist), CHROMIUM (default /usr/bin/chromium),
 // OUT_DIR (screenshots; default web/test/out), TIMEOUT_S (default 180),
@@ -32,6 +37,7 @@ import zlib from 'node:zlib';
 import { fileURLToPath } from 'node:url';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
+const MODEL_FILE = path.resolve(here, '..', '..', 'assets', 'models', 'elastic_transport_derivatives.toml');
 const DIST = path.resolve(process.env.DIST || path.join(here, '..', '..', 'dist'));
 const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
 const OUT_DIR = path.resolve(process.env.OUT_DIR || path.join(here, 'out'));
@@ -350,7 +356,112 @@ async function run(context, origin) {
   check(k22After && k22After.value !== k22.value, 'the drag changed k22');
   check(d.fraction > 0.002 && d.changed > 150, 'the root-locus view changed');
 
+  await exportPng(page, canvasBox);
+  await loadModelFile(page, canvasBox, region);
+
   finish(requests, foreign, consoleLines, pageErrors);
+}
+
+const PNG_SIGNATURE = Buffer.from([0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a]);
+
+async function widgetList(page) {
+  return JSON.parse(await page.evaluate(() => window.__aeroservo.widgets || '[]'));
+}
+
+/// Clicks the centre of a widget from the probe's list (CSS px relative to the canvas).
+async function clickWidget(page, canvasBox, w) {
+  await page.mouse.click(canvasBox.x + (w.x0 + w.x1) / 2, canvasBox.y + (w.y0 + w.y1) / 2);
+}
+
+/// Waits (up to `ms`) for a widget whose label matches `re` (and `role`, if given).
+async function findWidget(page, re, role, ms = 10000) {
+  const until = Date.now() + ms;
+  for (;;) {
+    const w = (await widgetList(page)).find((x) => re.test(x.label) && (!role || x.role === role));
+    if (w || Date.now() > until) return w;
+    await sleep(250);
+  }
+}
+
+/// "Export PNG" on the root-locus view: a download of rlocus.png that is a non-blank PNG.
+async function exportPng(page, canvasBox) {
+  const tab = await findWidget(page, /^Root loci$/);
+  if (tab) {
+    await clickWidget(page, canvasBox, tab);
+    await sleep(500);
+  }
+  const button = await findWidget(page, /^Export PNG$/, 'Button');
+  if (!check(Boolean(button), 'found the "Export PNG" button')) return;
+  const downloading = page.waitForEvent('download', { timeout: 30000 });
+  await clickWidget(page, canvasBox, button);
+  let download;
+  try {
+    download = await downloading;
+  } catch (e) {
+    check(false, `"Export PNG" started a download (${String(e).split('\n')[0]})`);
+    return;
+  }
+  const name = download.suggestedFilename();
+  const file = path.join(OUT_DIR, 'download-rlocus.png');
+  await download.saveAs(file);
+  const bytes = fs.readFileSync(file);
+  check(name === 'rlocus.png', `"Export PNG" downloaded rlocus.png (got ${JSON.stringify(name)}, ${bytes.length} bytes)`);
+  if (!check(bytes.length > 8 && bytes.subarray(0, 8).equals(PNG_SIGNATURE), 'the download has the PNG signature')) return;
+  let img;
+  try {
+    img = decodePng(bytes);
+  } catch (e) {
+    check(false, `the downloaded PNG decodes (${e})`);
+    return;
+  }
+  const s = stats(img);
+  console.log(`downloaded PNG: ${img.width}×${img.height} px, ${s.distinct} distinct colours, ` +
+    `${(100 * s.nonBackground).toFixed(1)}% non-background, ${s.saturated} coloured pixels`);
+  check(img.width >= 200 && img.height >= 150 && img.width <= canvasBox.width && img.height <= canvasBox.height,
+    'the PNG is the view, cropped from the canvas');
+  check(s.distinct >= 16 && s.nonBackground > 0.02 && s.saturated >= 100,
+    'the downloaded PNG is not blank (plot colours in it)');
+}
+
+/// "Load model file…": upload the stability-derivative model through the browser's file chooser.
+async function loadModelFile(page, canvasBox, region) {
+  // The entry is in the design panel's model menu (the button named after the current file).
+  const menu = await findWidget(page, /^elastic_transport\.toml$/);
+  if (!check(Boolean(menu), 'found the model menu (elastic_transport.toml)')) return;
+  await clickWidget(page, canvasBox, menu);
+  const button = await findWidget(page, /^Load model file/, 'Button');
+  if (!check(Boolean(button), 'found the "Load model file…" button')) return;
+  const before = decodePng(await page.screenshot());
+  const choosing = page.waitForEvent('filechooser', { timeout: 30000 });
+  await clickWidget(page, canvasBox, button);
+  let chooser;
+  try {
+    chooser = await choosing;
+  } catch (e) {
+    check(false, `"Load model file…" opened a file chooser (${String(e).split('\n')[0]})`);
+    return;
+  }
+  await chooser.setFiles(MODEL_FILE);
+  // The model menu takes the file's name; the panel and the status line show the model's name.
+  const file = await findWidget(page, /elastic_transport_derivatives\.toml/, null, 30000);
+  const named = await findWidget(page, /stability-derivative model/i, null, 5000);
+  console.log(`after the upload: ${file ? JSON.stringify(file.label) : 'no widget names the file'}; ` +
+    `${named ? JSON.stringify(named.label) : 'no widget names the model'}`);
+  check(Boolean(file) && Boolean(named),
+    'the app shows the uploaded model (elastic_transport_derivatives.toml, "…stability-derivative model…")');
+  let d;
+  const until = Date.now() + 30000;
+  for (;;) {
+    await sleep(750);
+    const s = await page.screenshot();
+    d = diff(before, decodePng(s), region);
+    if ((d.fraction > 0.002 && d.changed > 150) || Date.now() > until) {
+      fs.writeFileSync(path.join(OUT_DIR, 'model-loaded.png'), s);
+      break;
+    }
+  }
+  console.log(`after the upload: ${d.changed} pixels changed in the root-locus region (${(100 * d.fraction).toFixed(2)}%)`);
+  check(d.fraction > 0.002 && d.changed > 150, 'the uploaded model changed the root-locus view');
 }
 
 /// The right edge of the design panel (CSS px in the canvas): the right-most edge of the
