@@ -29,7 +29,11 @@ echo "$rs_json"
 "$py" - "$py_json" "$rs_json" <<'PY'
 import json, sys
 p, r = json.loads(sys.argv[1]), json.loads(sys.argv[2])
-tp, tr = p["update_s_median"], r["update_s_median"]
-print(f"python-control: {tp*1e3:.2f} ms   aeroservo: {tr*1e3:.4f} ms   "
-      f"ratio (python / aeroservo): {tp/tr:.0f}x   target >= 300x: {'met' if tp/tr >= 300 else 'NOT met'}")
+tp, tr, ts = p["update_s_median"], r["update_s_median"], r["slider_update_s_median"]
+mp, mr = p["update_s_min"], r["update_s_min"]
+print(f"python-control: median {tp*1e3:.2f} ms, min {mp*1e3:.2f} ms")
+print(f"aeroservo full update (everything recomputed, as the script): median {tr*1e3:.4f} ms, min {mr*1e3:.4f} ms")
+print(f"aeroservo slider update (only what the moved slider changes): median {ts*1e3:.4f} ms")
+print(f"ratio full update, median/median: {tp/tr:.0f}x   min/min: {mp/mr:.0f}x   (target >= 300x)")
+print(f"ratio slider update, python median / slider median: {tp/ts:.0f}x")
 PY

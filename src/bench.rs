@@ -123,11 +123,26 @@ impl Workload {
 
     /// One update, without timing.
     pub fn update(&self) -> CoreResult<UpdateOutput> {
-        self.update_timed().map(|(o, _)| o)
+        let mut cache = Cache::default();
+        self.update_cached(&self.inputs, &mut cache)?;
+        cache.output()
     }
 
-    /// One update with the time of each stage.
-    pub fn update_timed(&self) -> CoreResult<(UpdateOutput, StageTimes)> {
+    /// One full update (nothing reused, as the python script does) with the time of each
+    /// stage.
+    pub fn update_timed(&self) -> CoreResult<StageTimes> {
+        self.update_cached(&self.inputs, &mut Cache::default())
+    }
+
+    /// One update at `inp` that recomputes only the stages whose inputs differ from the ones
+    /// `cache` holds (a fresh cache recomputes everything); returns the time of each stage.
+    ///
+    /// What each stage depends on: the k22 locus on the plant only; the kcf locus on k22; the
+    /// k11 locus on k22 and kcf; the classical responses on all four gains; the classical σ
+    /// sweep on k22, kcf, k11 (not p); the LQR on ρ, Q and the followed model; the ρ locus on
+    /// Q and the followed model (not on ρ: only its current-value markers move); LTR and the
+    /// model-following sweeps on ρ and q.
+    pub fn update_cached(&self, inp: &DesignInputs, cache: &mut Cache) -> CoreResult<StageTimes> {
         let mut times = [0.0; STAGES.len()];
         let mut t = Instant::now();
         let mut lap = |k: usize, t: &mut Instant| {
@@ -136,9 +151,16 @@ impl Workload {
             *t = now;
         };
         let model = &self.model;
-        let inp = &self.inputs;
         let gains = &inp.classical;
-        let plant = PlantAnalysis::new(model)?;
+        if cache.plant.is_none() {
+            cache.plant = Some(PlantAnalysis::new(model)?);
+        }
+        let Some(plant) = cache.plant.as_ref() else {
+            return Err(CoreError::Numerical {
+                method: "bench",
+                reason: "plant analysis missing".into(),
+            });
+        };
         lap(0, &mut t);
 
         // Root loci (the script's three `root_locus_map` calls).
@@ -150,110 +172,235 @@ impl Workload {
         let n = &plant.n;
         let psi = plant.psi_g.numerator();
         let (n11, n12, n22) = (&n[0][0], &n[0][1], &n[1][1]);
-        let locus_k22 = roots_at_gains(d, n22, &scaled(0.2))?;
+        memo(&mut cache.locus_k22, (), || {
+            roots_at_gains(d, n22, &scaled(0.2))
+        })?;
         lap(1, &mut t);
         let den2 = n11.add_scaled(&psi, gains.k22);
-        let locus_kcf = roots_at_gains(&den2, n12, &scaled(3.0))?;
+        memo(&mut cache.locus_kcf, gains.k22, || {
+            roots_at_gains(&den2, n12, &scaled(3.0))
+        })?;
         lap(2, &mut t);
-        let den3 = d.add_scaled(n22, gains.k22);
-        let num3 = den2.add_scaled(n12, gains.kcf);
-        let locus_k11 = roots_at_gains(&den3, &num3, &scaled(-0.2))?;
+        memo(&mut cache.locus_k11, (gains.k22, gains.kcf), || {
+            let den3 = d.add_scaled(n22, gains.k22);
+            let num3 = den2.add_scaled(n12, gains.kcf);
+            roots_at_gains(&den3, &num3, &scaled(-0.2))
+        })?;
         lap(3, &mut t);
 
         // Classical closed loop and its frequency responses.
         let sys = &plant.sys;
         let g = &plant.g;
         let k = gains.k_matrix();
-        let cl = StateSpace::new(
-            &sys.a - &sys.b * &k * &g.c,
-            &sys.b * gains.prefilter(),
-            sys.c.clone(),
-            None,
-        )?;
-        let cl_poles = eig(&cl.a)?;
-        let classical_freq = responses_from_input(&cl, 0, &self.omega_rad_s)?;
+        let omega = &self.omega_rad_s;
+        memo(&mut cache.classical_freq, *gains, || {
+            let cl = StateSpace::new(
+                &sys.a - &sys.b * &k * &g.c,
+                &sys.b * gains.prefilter(),
+                sys.c.clone(),
+                None,
+            )?;
+            responses_from_input(&cl, 0, omega)
+        })?;
         lap(4, &mut t);
-        let loop_ss = StateSpace::new(sys.a.clone(), sys.b.clone(), &k * &g.c, None)?;
-        let features: Vec<C64> = plant
-            .poles
-            .iter()
-            .chain(cl_poles.iter())
-            .chain(plant.zeros_feedback.iter())
-            .copied()
-            .collect();
-        let classical = analyze(
-            &loop_ss,
-            inp.sweep.omega_range_rad_s,
-            inp.sweep.n_base,
-            &features,
-            hurwitz(&cl_poles),
+        memo(
+            &mut cache.classical,
+            (gains.k22, gains.kcf, gains.k11),
+            || {
+                let cl_poles = eig(&(&sys.a - &sys.b * &k * &g.c))?;
+                let loop_ss = StateSpace::new(sys.a.clone(), sys.b.clone(), &k * &g.c, None)?;
+                let features: Vec<C64> = plant
+                    .poles
+                    .iter()
+                    .chain(cl_poles.iter())
+                    .chain(plant.zeros_feedback.iter())
+                    .copied()
+                    .collect();
+                analyze(
+                    &loop_ss,
+                    inp.sweep.omega_range_rad_s,
+                    inp.sweep.n_base,
+                    &features,
+                    hurwitz(&cl_poles),
+                )
+            },
         )?;
         lap(5, &mut t);
 
         // Model following: LQR, ρ locus, LTR.
-        let h = model.followed_plant().c;
-        let problem = MfProblem::new(&plant, &h, &inp.mf)?;
-        let lqr = problem.solve(inp.mf.rho)?;
+        let mf_key = (inp.mf.q_weights, inp.mf.model);
+        let problem = memo(&mut cache.problem, mf_key, || {
+            MfProblem::new(plant, &model.followed_plant().c, &inp.mf)
+        })?;
+        let lqr = memo(&mut cache.lqr, (mf_key, inp.mf.rho), || {
+            problem.solve(inp.mf.rho)
+        })?;
         lap(6, &mut t);
-        let rho_locus = problem.rho_locus(inp.mf.rho_range, inp.mf.rho_points, &lqr, inp.mf.rho)?;
+        let locus = memo(
+            &mut cache.rho_locus,
+            (mf_key, inp.mf.rho_range, inp.mf.rho_points),
+            || problem.rho_locus(inp.mf.rho_range, inp.mf.rho_points, lqr, inp.mf.rho),
+        )?;
+        // Only the current-value markers follow ρ.
+        locus.current_value = inp.mf.rho;
+        locus.current_poles.clone_from(&lqr.closed_loop_poles);
         lap(7, &mut t);
         let nx = sys.n_states();
         let kx = lqr.gain.columns(0, nx).into_owned();
         let kd = lqr.gain.columns(nx, 1).into_owned();
-        let (comp, observer_poles) = ltr_loop_compensator(&plant, &kx, inp.mf.ltr_q)?;
+        let ltr_key = (mf_key, inp.mf.rho, inp.mf.ltr_q);
+        let (comp, observer_poles) = memo(&mut cache.ltr, ltr_key, || {
+            ltr_loop_compensator(plant, &kx, inp.mf.ltr_q)
+        })?;
         lap(8, &mut t);
 
         // Observer-based closed loop from δ: plant x, compensator x̂ (u = −Kx x̂ − Kδ δ).
-        let nc = comp.n_states();
-        let mut a_cl = DMatrix::zeros(nx + nc, nx + nc);
-        a_cl.view_mut((0, 0), (nx, nx)).copy_from(&sys.a);
-        a_cl.view_mut((0, nx), (nx, nc))
-            .copy_from(&(-(&sys.b * &comp.c)));
-        a_cl.view_mut((nx, 0), (nc, nx))
-            .copy_from(&(&comp.b * &g.c));
-        a_cl.view_mut((nx, nx), (nc, nc)).copy_from(&comp.a);
-        let bkd = -(&sys.b * &kd);
-        let mut b_cl = DMatrix::zeros(nx + nc, 1);
-        b_cl.view_mut((0, 0), (nx, 1)).copy_from(&bkd);
-        b_cl.view_mut((nx, 0), (nc, 1)).copy_from(&bkd);
-        let mut c_cl = DMatrix::zeros(sys.n_outputs(), nx + nc);
-        c_cl.view_mut((0, 0), (sys.n_outputs(), nx))
-            .copy_from(&sys.c);
-        let mf_cl = StateSpace::new(a_cl, b_cl, c_cl, None)?;
-        let mf_freq = responses_from_input(&mf_cl, 0, &self.omega_rad_s)?;
+        memo(&mut cache.mf_freq, ltr_key, || {
+            let nc = comp.n_states();
+            let mut a_cl = DMatrix::zeros(nx + nc, nx + nc);
+            a_cl.view_mut((0, 0), (nx, nx)).copy_from(&sys.a);
+            a_cl.view_mut((0, nx), (nx, nc))
+                .copy_from(&(-(&sys.b * &comp.c)));
+            a_cl.view_mut((nx, 0), (nc, nx))
+                .copy_from(&(&comp.b * &g.c));
+            a_cl.view_mut((nx, nx), (nc, nc)).copy_from(&comp.a);
+            let bkd = -(&sys.b * &kd);
+            let mut b_cl = DMatrix::zeros(nx + nc, 1);
+            b_cl.view_mut((0, 0), (nx, 1)).copy_from(&bkd);
+            b_cl.view_mut((nx, 0), (nc, 1)).copy_from(&bkd);
+            let mut c_cl = DMatrix::zeros(sys.n_outputs(), nx + nc);
+            c_cl.view_mut((0, 0), (sys.n_outputs(), nx))
+                .copy_from(&sys.c);
+            let mf_cl = StateSpace::new(a_cl, b_cl, c_cl, None)?;
+            responses_from_input(&mf_cl, 0, omega)
+        })?;
         lap(9, &mut t);
 
-        let mut sf_poles = eig(&(&sys.a - &sys.b * &kx))?;
-        let mf_features: Vec<C64> = plant
-            .poles
-            .iter()
-            .chain(sf_poles.iter())
-            .chain(plant.zeros_feedback.iter())
-            .copied()
-            .collect();
-        sf_poles.extend(observer_poles.iter().copied());
-        let ltr_loop = g.series(&comp)?;
-        let mf = analyze(
-            &ltr_loop,
-            inp.sweep.omega_range_rad_s,
-            inp.sweep.n_base,
-            &mf_features,
-            hurwitz(&sf_poles),
-        )?;
+        memo(&mut cache.mf, ltr_key, || {
+            let mut sf_poles = eig(&(&sys.a - &sys.b * &kx))?;
+            let mf_features: Vec<C64> = plant
+                .poles
+                .iter()
+                .chain(sf_poles.iter())
+                .chain(plant.zeros_feedback.iter())
+                .copied()
+                .collect();
+            sf_poles.extend(observer_poles.iter().copied());
+            let ltr_loop = g.series(comp)?;
+            analyze(
+                &ltr_loop,
+                inp.sweep.omega_range_rad_s,
+                inp.sweep.n_base,
+                &mf_features,
+                hurwitz(&sf_poles),
+            )
+        })?;
         lap(10, &mut t);
-
-        Ok((
-            UpdateOutput {
-                loci: [locus_k22, locus_kcf, locus_k11],
-                classical_freq,
-                classical,
-                rho_locus,
-                mf_freq,
-                mf,
-            },
-            times,
-        ))
+        Ok(times)
     }
+}
+
+/// The value in `slot` when it was computed for `key`, else `f()` (stored for next time).
+fn memo<'a, K: PartialEq, V>(
+    slot: &'a mut Option<(K, V)>,
+    key: K,
+    f: impl FnOnce() -> CoreResult<V>,
+) -> CoreResult<&'a mut V> {
+    if !matches!(slot, Some((k, _)) if *k == key) {
+        *slot = Some((key, f()?));
+    }
+    match slot {
+        Some((_, v)) => Ok(v),
+        None => Err(CoreError::Numerical {
+            method: "bench",
+            reason: "cache slot empty".into(),
+        }),
+    }
+}
+
+type MfKey = ([f64; 2], crate::core::model_following::FollowedModel);
+
+/// Stage results of the last update, each with the inputs it was computed from.
+#[derive(Default)]
+pub struct Cache {
+    plant: Option<PlantAnalysis>,
+    locus_k22: Option<((), Vec<Vec<C64>>)>,
+    locus_kcf: Option<(f64, Vec<Vec<C64>>)>,
+    locus_k11: Option<((f64, f64), Vec<Vec<C64>>)>,
+    classical_freq: Option<(ClassicalGains, Vec<FrequencyResponse>)>,
+    classical: Option<((f64, f64, f64), Robustness)>,
+    problem: Option<(MfKey, MfProblem)>,
+    lqr: Option<((MfKey, f64), crate::core::riccati::CareSolution)>,
+    rho_locus: Option<((MfKey, (f64, f64), usize), ParametricLocus)>,
+    ltr: Option<((MfKey, f64, f64), (StateSpace, Vec<C64>))>,
+    mf_freq: Option<((MfKey, f64, f64), Vec<FrequencyResponse>)>,
+    mf: Option<((MfKey, f64, f64), Robustness)>,
+}
+
+impl Cache {
+    fn output(&self) -> CoreResult<UpdateOutput> {
+        let missing = || CoreError::Numerical {
+            method: "bench",
+            reason: "update incomplete".into(),
+        };
+        Ok(UpdateOutput {
+            loci: [
+                self.locus_k22
+                    .as_ref()
+                    .map(|(_, x)| x.clone())
+                    .ok_or_else(missing)?,
+                self.locus_kcf
+                    .as_ref()
+                    .map(|(_, x)| x.clone())
+                    .ok_or_else(missing)?,
+                self.locus_k11
+                    .as_ref()
+                    .map(|(_, x)| x.clone())
+                    .ok_or_else(missing)?,
+            ],
+            classical_freq: self
+                .classical_freq
+                .as_ref()
+                .map(|(_, x)| x.clone())
+                .ok_or_else(missing)?,
+            classical: self
+                .classical
+                .as_ref()
+                .map(|(_, x)| x.clone())
+                .ok_or_else(missing)?,
+            rho_locus: self
+                .rho_locus
+                .as_ref()
+                .map(|(_, x)| x.clone())
+                .ok_or_else(missing)?,
+            mf_freq: self
+                .mf_freq
+                .as_ref()
+                .map(|(_, x)| x.clone())
+                .ok_or_else(missing)?,
+            mf: self
+                .mf
+                .as_ref()
+                .map(|(_, x)| x.clone())
+                .ok_or_else(missing)?,
+        })
+    }
+}
+
+/// The inputs of slider update `i` of a session: one slider moves per update, in turn k22, kcf,
+/// k11, p, ρ, q_ltr, alternately 2 % above and back to its base value.
+pub fn slider_inputs(base: &DesignInputs, i: usize) -> DesignInputs {
+    let mut inp = *base;
+    let f = if (i / 6) % 2 == 0 { 1.02 } else { 1.0 };
+    match i % 6 {
+        0 => inp.classical.k22 *= f,
+        1 => inp.classical.kcf *= f,
+        2 => inp.classical.k11 *= f,
+        3 => inp.classical.p *= f,
+        4 => inp.mf.rho *= f,
+        _ => inp.mf.ltr_q *= f,
+    }
+    inp
 }
 
 /// The LTR compensator `K(s) = K_x(sI − A + BK_x + LC_y)⁻¹L` and the observer poles, exactly
@@ -316,7 +463,28 @@ pub fn run_updates(w: &Workload, updates: usize) -> CoreResult<BenchTimes> {
     };
     for _ in 0..updates {
         let t0 = Instant::now();
-        let (_, st) = w.update_timed()?;
+        let st = w.update_timed()?;
+        out.total.push(t0.elapsed().as_secs_f64());
+        for (k, s) in st.iter().enumerate() {
+            out.stages[k].push(*s);
+        }
+    }
+    Ok(out)
+}
+
+/// A slider session: one warm-up update, then `updates` updates each moving one slider
+/// ([`slider_inputs`]) and recomputing only what that slider changes.
+pub fn run_slider_updates(w: &Workload, updates: usize) -> CoreResult<BenchTimes> {
+    let mut cache = Cache::default();
+    w.update_cached(&w.inputs, &mut cache)?;
+    let mut out = BenchTimes {
+        total: Vec::with_capacity(updates),
+        stages: vec![Vec::with_capacity(updates); STAGES.len()],
+    };
+    for i in 0..updates {
+        let inp = slider_inputs(&w.inputs, i + 1);
+        let t0 = Instant::now();
+        let st = w.update_cached(&inp, &mut cache)?;
         out.total.push(t0.elapsed().as_secs_f64());
         for (k, s) in st.iter().enumerate() {
             out.stages[k].push(*s);
@@ -415,6 +583,31 @@ mod tests {
         assert_eq!(ss, comp.ss);
         assert_eq!(poles, want_poles);
         assert!(ltr_loop_compensator(&studio.plant, &kx, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn slider_session_gives_the_full_updates_results() {
+        // After any sequence of slider moves, the cached update equals a full update at the
+        // same inputs.
+        let w = Workload::paper();
+        let mut cache = Cache::default();
+        for i in 0..14 {
+            let inp = slider_inputs(&w.inputs, i);
+            w.update_cached(&inp, &mut cache).expect("cached update");
+            let fresh = Workload::new(w.model.clone(), inp)
+                .update()
+                .expect("full update");
+            let got = cache.output().expect("output");
+            assert_eq!(got.classical, fresh.classical, "slider update {i}");
+            assert_eq!(got.mf, fresh.mf, "slider update {i}");
+            assert_eq!(got.loci, fresh.loci, "slider update {i}");
+            assert_eq!(
+                got.classical_freq, fresh.classical_freq,
+                "slider update {i}"
+            );
+            assert_eq!(got.rho_locus.current_poles, fresh.rho_locus.current_poles);
+            assert_eq!(got.rho_locus.branches, fresh.rho_locus.branches);
+        }
     }
 
     #[test]

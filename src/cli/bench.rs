@@ -1,11 +1,15 @@
 //! `aeroservo bench`: times the interactive update (the python-control comparison workload of
 //! [`crate::bench`]) and prints the median of each stage and of the whole update, or one JSON
 //! line (`--json`) with `update_s_median`, `update_s_min`, `updates` and per-stage medians.
+//!
+//! Two measurements: the **full update** (everything recomputed, as the python script does:
+//! `update_s_*`) and the **slider update** (one slider moved per update, only what it changes
+//! recomputed, as the studio does: `slider_update_s_*`).
 
 use anyhow::Context;
 use clap::Args;
 
-use crate::bench::{median, run_updates, Workload, STAGES};
+use crate::bench::{median, run_slider_updates, run_updates, BenchTimes, Workload, STAGES};
 
 /// Updates timed when `--updates` is not given.
 pub const DEFAULT_UPDATES: usize = 200;
@@ -29,29 +33,51 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
     }
     let w = Workload::paper();
     let t = run_updates(&w, n).context("benchmark update failed")?;
-    let total_med = median(&t.total);
-    let total_min = t.total.iter().copied().fold(f64::INFINITY, f64::min);
-    if a.json {
-        let mut stages = serde_json::Map::new();
+    let sl = run_slider_updates(&w, n).context("benchmark slider update failed")?;
+    let min = |t: &BenchTimes| t.total.iter().copied().fold(f64::INFINITY, f64::min);
+    let stages = |t: &BenchTimes| {
+        let mut m = serde_json::Map::new();
         for (name, s) in STAGES.iter().zip(&t.stages) {
-            stages.insert((*name).to_string(), serde_json::json!(median(s)));
+            m.insert((*name).to_string(), serde_json::json!(median(s)));
         }
+        m
+    };
+    if a.json {
         let line = serde_json::json!({
             "tool": concat!("aeroservo ", env!("CARGO_PKG_VERSION")),
             "updates": n,
-            "update_s_median": total_med,
-            "update_s_min": total_min,
-            "stage_s_median": stages,
+            "update_s_median": median(&t.total),
+            "update_s_min": min(&t),
+            "stage_s_median": stages(&t),
+            "slider_update_s_median": median(&sl.total),
+            "slider_update_s_min": min(&sl),
+            "slider_stage_s_median": stages(&sl),
         });
         println!("{line}");
     } else {
-        println!("aeroservo bench: {n} updates (python-control workload, paper model)");
-        println!("{:<16} {:>12}", "stage", "median (µs)");
-        for (name, s) in STAGES.iter().zip(&t.stages) {
-            println!("{:<16} {:>12.1}", name, median(s) * 1e6);
+        println!("aeroservo bench: {n} updates each (python-control workload, paper model)");
+        println!("{:<16} {:>14} {:>14}", "stage", "full (µs)", "slider (µs)");
+        for (k, name) in STAGES.iter().enumerate() {
+            println!(
+                "{:<16} {:>14.1} {:>14.1}",
+                name,
+                median(&t.stages[k]) * 1e6,
+                median(&sl.stages[k]) * 1e6
+            );
         }
-        println!("{:<16} {:>12.1}", "update", total_med * 1e6);
-        println!("{:<16} {:>12.1}", "update (min)", total_min * 1e6);
+        println!(
+            "{:<16} {:>14.1} {:>14.1}",
+            "update (median)",
+            median(&t.total) * 1e6,
+            median(&sl.total) * 1e6
+        );
+        println!(
+            "{:<16} {:>14.1} {:>14.1}",
+            "update (min)",
+            min(&t) * 1e6,
+            min(&sl) * 1e6
+        );
+        println!("(slider: one of k22, kcf, k11, p, ρ, q_ltr moved per update; only what it changes recomputed)");
     }
     Ok(())
 }
