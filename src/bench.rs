@@ -34,10 +34,9 @@ use crate::core::error::{CoreError, CoreResult};
 use crate::core::freq::{log_grid, responses_from_input, FrequencyResponse};
 use crate::core::linalg::{eig, C64};
 use crate::core::model::Model;
-use crate::core::model_following::{MfParams, MfProblem};
+use crate::core::model_following::{ltr_state_space, MfParams, MfProblem};
 use crate::core::pipeline::DesignInputs;
 use crate::core::plant::PlantAnalysis;
-use crate::core::riccati::kalman;
 use crate::core::rlocus::{roots_at_gains, ParametricLocus};
 use crate::core::robustness::{analyze, Robustness};
 use crate::core::statespace::StateSpace;
@@ -301,11 +300,11 @@ impl Workload {
 }
 
 /// The value in `slot` when it was computed for `key`, else `f()` (stored for next time).
-fn memo<'a, K: PartialEq, V>(
-    slot: &'a mut Option<(K, V)>,
+fn memo<K: PartialEq, V>(
+    slot: &mut Option<(K, V)>,
     key: K,
     f: impl FnOnce() -> CoreResult<V>,
-) -> CoreResult<&'a mut V> {
+) -> CoreResult<&mut V> {
     if !matches!(slot, Some((k, _)) if *k == key) {
         *slot = Some((key, f()?));
     }
@@ -319,22 +318,26 @@ fn memo<'a, K: PartialEq, V>(
 }
 
 type MfKey = ([f64; 2], crate::core::model_following::FollowedModel);
+/// A cache slot: the key the value was computed for, and the value.
+type Slot<K, V> = Option<(K, V)>;
+type Roots = Vec<Vec<C64>>;
+type LtrKey = (MfKey, f64, f64);
 
 /// Stage results of the last update, each with the inputs it was computed from.
 #[derive(Default)]
 pub struct Cache {
     plant: Option<PlantAnalysis>,
-    locus_k22: Option<((), Vec<Vec<C64>>)>,
-    locus_kcf: Option<(f64, Vec<Vec<C64>>)>,
-    locus_k11: Option<((f64, f64), Vec<Vec<C64>>)>,
-    classical_freq: Option<(ClassicalGains, Vec<FrequencyResponse>)>,
-    classical: Option<((f64, f64, f64), Robustness)>,
-    problem: Option<(MfKey, MfProblem)>,
-    lqr: Option<((MfKey, f64), crate::core::riccati::CareSolution)>,
-    rho_locus: Option<((MfKey, (f64, f64), usize), ParametricLocus)>,
-    ltr: Option<((MfKey, f64, f64), (StateSpace, Vec<C64>))>,
-    mf_freq: Option<((MfKey, f64, f64), Vec<FrequencyResponse>)>,
-    mf: Option<((MfKey, f64, f64), Robustness)>,
+    locus_k22: Slot<(), Roots>,
+    locus_kcf: Slot<f64, Roots>,
+    locus_k11: Slot<(f64, f64), Roots>,
+    classical_freq: Slot<ClassicalGains, Vec<FrequencyResponse>>,
+    classical: Slot<(f64, f64, f64), Robustness>,
+    problem: Slot<MfKey, MfProblem>,
+    lqr: Slot<(MfKey, f64), crate::core::riccati::CareSolution>,
+    rho_locus: Slot<(MfKey, (f64, f64), usize), ParametricLocus>,
+    ltr: Slot<LtrKey, (StateSpace, Vec<C64>)>,
+    mf_freq: Slot<LtrKey, Vec<FrequencyResponse>>,
+    mf: Slot<LtrKey, Robustness>,
 }
 
 impl Cache {
@@ -391,7 +394,7 @@ impl Cache {
 /// k11, p, ρ, q_ltr, alternately 2 % above and back to its base value.
 pub fn slider_inputs(base: &DesignInputs, i: usize) -> DesignInputs {
     let mut inp = *base;
-    let f = if (i / 6) % 2 == 0 { 1.02 } else { 1.0 };
+    let f = if (i / 6).is_multiple_of(2) { 1.02 } else { 1.0 };
     match i % 6 {
         0 => inp.classical.k22 *= f,
         1 => inp.classical.kcf *= f,
@@ -403,31 +406,17 @@ pub fn slider_inputs(base: &DesignInputs, i: usize) -> DesignInputs {
     inp
 }
 
-/// The LTR compensator `K(s) = K_x(sI − A + BK_x + LC_y)⁻¹L` and the observer poles, exactly
-/// as [`ltr_compensator`](crate::core::model_following::ltr_compensator) builds them (Kalman filter with `W = I + q²BBᵀ`, `V = I`), without
-/// the per-entry ZPK forms the report displays (the script's `lqe` + `ss` do not form them
-/// either).
+/// The LTR compensator `K(s) = K_x(sI − A + BK_x + LC_y)⁻¹L` and the observer poles
+/// ([`ltr_state_space`], the state space of
+/// [`ltr_compensator`](crate::core::model_following::ltr_compensator)), without the per-entry
+/// ZPK forms the report displays (the script's `lqe` + `ss` do not form them either).
 pub fn ltr_loop_compensator(
     plant: &PlantAnalysis,
     kx: &DMatrix<f64>,
     q: f64,
 ) -> CoreResult<(StateSpace, Vec<C64>)> {
-    if !(q.is_finite() && q >= 0.0) {
-        return Err(CoreError::InvalidParameter {
-            name: "--ltr-q".into(),
-            value: q.to_string(),
-            reason: "the recovery gain q must be a non-negative finite number".into(),
-        });
-    }
-    let sys = &plant.sys;
-    let cy = &plant.g.c;
-    let (nx, ny) = (sys.n_states(), cy.nrows());
-    let w = DMatrix::identity(nx, nx) + &sys.b * sys.b.transpose() * (q * q);
-    let v = DMatrix::identity(ny, ny);
-    let kf = kalman(&sys.a, cy, &w, &v)?;
-    let l = kf.gain;
-    let ak = &sys.a - &sys.b * kx - &l * cy;
-    Ok((StateSpace::new(ak, l, kx.clone(), None)?, kf.observer_poles))
+    let (ss, _, poles) = ltr_state_space(plant, kx, q)?;
+    Ok((ss, poles))
 }
 
 /// Median of a sample (NaN when empty).

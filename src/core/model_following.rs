@@ -320,13 +320,14 @@ fn check_rho(rho: f64) -> CoreResult<()> {
     Ok(())
 }
 
-/// The LTR compensator for state-feedback gain `kx` and recovery gain `q`.
-pub fn ltr_compensator(
+/// The LTR compensator's state space `K(s) = K_x(sI − A + BK_x + LC_y)⁻¹L` (Kalman filter on
+/// the feedback measurements with `W = I + q²BBᵀ`, `V = I`), the Kalman gain L and the
+/// observer poles.
+pub fn ltr_state_space(
     plant: &PlantAnalysis,
     kx: &DMatrix<f64>,
     q: f64,
-    cancel_tol: f64,
-) -> CoreResult<(Compensator, DMatrix<f64>, Vec<C64>)> {
+) -> CoreResult<(StateSpace, DMatrix<f64>, Vec<C64>)> {
     if !(q.is_finite() && q >= 0.0) {
         return Err(CoreError::InvalidParameter {
             name: "--ltr-q".into(),
@@ -340,9 +341,21 @@ pub fn ltr_compensator(
     let w = DMatrix::identity(nx, nx) + &sys.b * sys.b.transpose() * (q * q);
     let v = DMatrix::identity(ny, ny);
     let kf = kalman(&sys.a, cy, &w, &v)?;
-    let l = kf.gain.clone();
+    let l = kf.gain;
     let ak = &sys.a - &sys.b * kx - &l * cy;
     let ss = StateSpace::new(ak, l.clone(), kx.clone(), None)?;
+    Ok((ss, l, kf.observer_poles))
+}
+
+/// The LTR compensator for state-feedback gain `kx` and recovery gain `q`, with its entries in
+/// ZPK form (pairs within `cancel_tol` cancelled) and ψ_K.
+pub fn ltr_compensator(
+    plant: &PlantAnalysis,
+    kx: &DMatrix<f64>,
+    q: f64,
+    cancel_tol: f64,
+) -> CoreResult<(Compensator, DMatrix<f64>, Vec<C64>)> {
+    let (ss, l, observer_poles) = ltr_state_space(plant, kx, q)?;
     let mut entries = Vec::new();
     let mut cancelled = Vec::new();
     for i in 0..ss.n_outputs() {
@@ -365,7 +378,7 @@ pub fn ltr_compensator(
             psi_k,
         },
         l,
-        kf.observer_poles,
+        observer_poles,
     ))
 }
 
