@@ -145,7 +145,7 @@ fn cpu_and_gpu_paths_agree_on_lavapipe() {
 }
 
 #[test]
-#[ignore = "the model-following shader does not yet agree with the CPU on lavapipe (open bug, see gpu::map)"]
+#[ignore = "lavapipe's per-invocation loop limit (65 535 back-edges) cuts the MF shader's sweep short (open bug, see gpu::map)"]
 fn cpu_and_gpu_model_following_maps_agree_on_lavapipe() {
     let gpu = match GpuContext::new_blocking() {
         Ok(g) => g,

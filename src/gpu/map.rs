@@ -19,10 +19,15 @@
 //! elimination with power-of-two row equilibration and partial pivoting) for the LTR
 //! compensator `K = K_x·X`, forms `L = K·G` and proceeds as the classical shader (σ, τ bound,
 //! golden-section refinement). Stability (state-feedback ∪ observer poles) and the modes stay
-//! on the CPU. **Status:** this path does not yet agree with the CPU on lavapipe (the solve
-//! appears to return the unsolved right-hand side although a line-by-line port of the shader
-//! algorithm reproduces the CPU's `K(jω)`); [`GpuMapper::sweep`] therefore refuses
-//! model-following specs and the CLI keeps the CPU path for them.
+//! on the CPU. **Status:** this path does not yet agree with the CPU on lavapipe. The shader
+//! arithmetic is right (single `comp_at`/`sigma_of` calls match the CPU's `K(jω)` and σ to
+//! ~1e-5), but Mesa 22.3's gallivm (lavapipe) caps the loop back-edges of one invocation at
+//! 65 535 in total (`LP_MAX_TGSI_LOOP_ITERATIONS`, one limiter shared by all loops): the
+//! per-point frequency loop stops after 300 of 512 frequencies and every later loop runs
+//! once, so the solves in the refinement return the unsolved right-hand side. The fix needs
+//! far fewer back-edges per invocation (e.g. one invocation per point and frequency chunk,
+//! or loops the driver unrolls); until then [`GpuMapper::sweep`] refuses model-following
+//! specs and the CLI keeps the CPU path for them.
 #![cfg(not(target_arch = "wasm32"))]
 
 use std::sync::mpsc;
@@ -450,8 +455,9 @@ impl GpuMapper {
     }
 
     /// The model-following GPU path (`map_mf.wgsl`), **not yet validated**: on lavapipe its
-    /// results disagree with the CPU path (the compensator solve returns the unsolved
-    /// right-hand side); kept for the agreement test and debugging only.
+    /// results disagree with the CPU path (the driver's per-invocation loop limit cuts the
+    /// frequency sweep short, see the module docs); kept for the agreement test and
+    /// debugging only.
     ///
     /// # Errors
     /// As [`GpuMapper::sweep`].
