@@ -208,13 +208,7 @@ impl Workload {
             || {
                 let cl_poles = eig(&(&sys.a - &sys.b * &k * &g.c))?;
                 let loop_ss = StateSpace::new(sys.a.clone(), sys.b.clone(), &k * &g.c, None)?;
-                let features: Vec<C64> = plant
-                    .poles
-                    .iter()
-                    .chain(cl_poles.iter())
-                    .chain(plant.zeros_feedback.iter())
-                    .copied()
-                    .collect();
+                let features = plant.sweep_features(&cl_poles);
                 analyze(
                     &loop_ss,
                     inp.sweep.omega_range_rad_s,
@@ -277,13 +271,7 @@ impl Workload {
 
         memo(&mut cache.mf, ltr_key, || {
             let mut sf_poles = eig(&(&sys.a - &sys.b * &kx))?;
-            let mf_features: Vec<C64> = plant
-                .poles
-                .iter()
-                .chain(sf_poles.iter())
-                .chain(plant.zeros_feedback.iter())
-                .copied()
-                .collect();
+            let mf_features = plant.sweep_features(&sf_poles);
             sf_poles.extend(observer_poles.iter().copied());
             let ltr_loop = g.series(comp)?;
             analyze(

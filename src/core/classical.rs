@@ -225,13 +225,7 @@ pub fn design_classical(
     let closed_loop_poles = eig(&closed_loop.a)?;
     let closed_loop_tfs = closed_loop_channels(&closed_loop, outputs, "delta")?;
     let loop_ss = StateSpace::new(sys.a.clone(), sys.b.clone(), &k * &g.c, None)?;
-    let features: Vec<C64> = plant
-        .poles
-        .iter()
-        .chain(closed_loop_poles.iter())
-        .chain(plant.zeros_feedback.iter())
-        .copied()
-        .collect();
+    let features = plant.sweep_features(&closed_loop_poles);
     let robustness = analyze(
         &loop_ss,
         sweep.omega_range_rad_s,

@@ -416,13 +416,7 @@ pub fn finish_model_following(
     let closed_loop_tfs = closed_loop_channels(&closed_loop, outputs, "delta")?;
     let cl_poles = eig(&closed_loop.a)?;
     let sf_loop = StateSpace::new(sys.a.clone(), sys.b.clone(), kx.clone(), None)?;
-    let features: Vec<C64> = plant
-        .poles
-        .iter()
-        .chain(cl_poles.iter())
-        .chain(plant.zeros_feedback.iter())
-        .copied()
-        .collect();
+    let features = plant.sweep_features(&cl_poles);
     let robustness_state_feedback = analyze(
         &sf_loop,
         sweep.omega_range_rad_s,

@@ -115,6 +115,18 @@ impl PlantAnalysis {
         })
     }
 
+    /// The roots a robustness sweep must resolve for a loop with these closed-loop poles:
+    /// the plant's poles, the closed-loop poles and the feedback transmission zeros (the
+    /// frequency grid is refined around each lightly damped one).
+    pub fn sweep_features(&self, closed_loop_poles: &[C64]) -> Vec<C64> {
+        self.poles
+            .iter()
+            .chain(closed_loop_poles.iter())
+            .chain(self.zeros_feedback.iter())
+            .copied()
+            .collect()
+    }
+
     /// The channel `output/input` by names.
     pub fn channel(&self, output: &str, input: &str) -> Option<&ChannelTf> {
         self.transfer_functions

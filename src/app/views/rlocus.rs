@@ -32,44 +32,51 @@ pub struct LocusData<'a> {
     pub current: &'a [C64],
 }
 
+impl<'a> LocusData<'a> {
+    /// The drawing data of a gain locus.
+    fn gain_locus(
+        id: &'static str,
+        title: &str,
+        parameter: &'static str,
+        l: &'a crate::core::rlocus::RootLocus,
+    ) -> Self {
+        LocusData {
+            id,
+            title: title.into(),
+            parameter,
+            values: &l.gains,
+            branches: &l.branches,
+            poles: &l.open_loop_poles,
+            zeros: &l.open_loop_zeros,
+            current_value: l.current_gain,
+            current: &l.current_poles,
+        }
+    }
+}
+
 /// The four loci of a computed design.
 pub fn loci(s: &Studio) -> [LocusData<'_>; 4] {
     let c = &s.classical;
     let mf = &s.model_following;
     [
-        LocusData {
-            id: "rlocus_k22",
-            title: "q'-to-δC loop: locus vs k22 (Fig. 4)".into(),
-            parameter: "k22",
-            values: &c.locus_k22.gains,
-            branches: &c.locus_k22.branches,
-            poles: &c.locus_k22.open_loop_poles,
-            zeros: &c.locus_k22.open_loop_zeros,
-            current_value: c.locus_k22.current_gain,
-            current: &c.locus_k22.current_poles,
-        },
-        LocusData {
-            id: "rlocus_kcf",
-            title: "crossfeed: locus vs kcf (Fig. 5)".into(),
-            parameter: "kcf",
-            values: &c.locus_kcf.gains,
-            branches: &c.locus_kcf.branches,
-            poles: &c.locus_kcf.open_loop_poles,
-            zeros: &c.locus_kcf.open_loop_zeros,
-            current_value: c.locus_kcf.current_gain,
-            current: &c.locus_kcf.current_poles,
-        },
-        LocusData {
-            id: "rlocus_k11",
-            title: "q-to-δE loop: locus vs k11 (Fig. 6)".into(),
-            parameter: "k11",
-            values: &c.locus_k11.gains,
-            branches: &c.locus_k11.branches,
-            poles: &c.locus_k11.open_loop_poles,
-            zeros: &c.locus_k11.open_loop_zeros,
-            current_value: c.locus_k11.current_gain,
-            current: &c.locus_k11.current_poles,
-        },
+        LocusData::gain_locus(
+            "rlocus_k22",
+            "q'-to-δC loop: locus vs k22 (Fig. 4)",
+            "k22",
+            &c.locus_k22,
+        ),
+        LocusData::gain_locus(
+            "rlocus_kcf",
+            "crossfeed: locus vs kcf (Fig. 5)",
+            "kcf",
+            &c.locus_kcf,
+        ),
+        LocusData::gain_locus(
+            "rlocus_k11",
+            "q-to-δE loop: locus vs k11 (Fig. 6)",
+            "k11",
+            &c.locus_k11,
+        ),
         LocusData {
             id: "rlocus_rho",
             title: "model following: locus vs ρ (Fig. 8)".into(),
