@@ -328,52 +328,29 @@ pub struct Cache {
     mf: Slot<LtrKey, Robustness>,
 }
 
-impl Cache {
-    fn output(&self) -> CoreResult<UpdateOutput> {
-        let missing = || CoreError::Numerical {
+/// The value of a filled cache slot (an error when the update did not fill it).
+fn filled<K, V: Clone>(slot: &Slot<K, V>) -> CoreResult<V> {
+    slot.as_ref()
+        .map(|(_, v)| v.clone())
+        .ok_or_else(|| CoreError::Numerical {
             method: "bench",
             reason: "update incomplete".into(),
-        };
+        })
+}
+
+impl Cache {
+    fn output(&self) -> CoreResult<UpdateOutput> {
         Ok(UpdateOutput {
             loci: [
-                self.locus_k22
-                    .as_ref()
-                    .map(|(_, x)| x.clone())
-                    .ok_or_else(missing)?,
-                self.locus_kcf
-                    .as_ref()
-                    .map(|(_, x)| x.clone())
-                    .ok_or_else(missing)?,
-                self.locus_k11
-                    .as_ref()
-                    .map(|(_, x)| x.clone())
-                    .ok_or_else(missing)?,
+                filled(&self.locus_k22)?,
+                filled(&self.locus_kcf)?,
+                filled(&self.locus_k11)?,
             ],
-            classical_freq: self
-                .classical_freq
-                .as_ref()
-                .map(|(_, x)| x.clone())
-                .ok_or_else(missing)?,
-            classical: self
-                .classical
-                .as_ref()
-                .map(|(_, x)| x.clone())
-                .ok_or_else(missing)?,
-            rho_locus: self
-                .rho_locus
-                .as_ref()
-                .map(|(_, x)| x.clone())
-                .ok_or_else(missing)?,
-            mf_freq: self
-                .mf_freq
-                .as_ref()
-                .map(|(_, x)| x.clone())
-                .ok_or_else(missing)?,
-            mf: self
-                .mf
-                .as_ref()
-                .map(|(_, x)| x.clone())
-                .ok_or_else(missing)?,
+            classical_freq: filled(&self.classical_freq)?,
+            classical: filled(&self.classical)?,
+            rho_locus: filled(&self.rho_locus)?,
+            mf_freq: filled(&self.mf_freq)?,
+            mf: filled(&self.mf)?,
         })
     }
 }
@@ -431,16 +408,18 @@ pub struct BenchTimes {
     pub stages: Vec<Vec<f64>>,
 }
 
-/// Runs one warm-up update, then `updates` timed ones.
-pub fn run_updates(w: &Workload, updates: usize) -> CoreResult<BenchTimes> {
-    w.update()?;
+/// Times `updates` calls of `update(i)` (i = 1…updates), total and per stage.
+fn time_updates(
+    updates: usize,
+    mut update: impl FnMut(usize) -> CoreResult<StageTimes>,
+) -> CoreResult<BenchTimes> {
     let mut out = BenchTimes {
         total: Vec::with_capacity(updates),
         stages: vec![Vec::with_capacity(updates); STAGES.len()],
     };
-    for _ in 0..updates {
+    for i in 1..=updates {
         let t0 = Instant::now();
-        let st = w.update_timed()?;
+        let st = update(i)?;
         out.total.push(t0.elapsed().as_secs_f64());
         for (k, s) in st.iter().enumerate() {
             out.stages[k].push(*s);
@@ -449,25 +428,20 @@ pub fn run_updates(w: &Workload, updates: usize) -> CoreResult<BenchTimes> {
     Ok(out)
 }
 
+/// Runs one warm-up update, then `updates` timed full ones.
+pub fn run_updates(w: &Workload, updates: usize) -> CoreResult<BenchTimes> {
+    w.update()?;
+    time_updates(updates, |_| w.update_timed())
+}
+
 /// A slider session: one warm-up update, then `updates` updates each moving one slider
 /// ([`slider_inputs`]) and recomputing only what that slider changes.
 pub fn run_slider_updates(w: &Workload, updates: usize) -> CoreResult<BenchTimes> {
     let mut cache = Cache::default();
     w.update_cached(&w.inputs, &mut cache)?;
-    let mut out = BenchTimes {
-        total: Vec::with_capacity(updates),
-        stages: vec![Vec::with_capacity(updates); STAGES.len()],
-    };
-    for i in 0..updates {
-        let inp = slider_inputs(&w.inputs, i + 1);
-        let t0 = Instant::now();
-        let st = w.update_cached(&inp, &mut cache)?;
-        out.total.push(t0.elapsed().as_secs_f64());
-        for (k, s) in st.iter().enumerate() {
-            out.stages[k].push(*s);
-        }
-    }
-    Ok(out)
+    time_updates(updates, |i| {
+        w.update_cached(&slider_inputs(&w.inputs, i), &mut cache)
+    })
 }
 
 #[cfg(test)]
