@@ -423,24 +423,57 @@ async function exportPng(page, canvasBox) {
     'the downloaded PNG is not blank (plot colours in it)');
 }
 
-/// "Load model file…": upload the stability-derivative model through the browser's file chooser.
-async function loadModelFile(page, canvasBox, region) {
-  // The entry is in the design panel's model menu (the button named after the current file).
-  const menu = await findWidget(page, /^elastic_transport\.toml$/);
-  if (!check(Boolean(menu), 'found the model menu (elastic_transport.toml)')) return;
-  await clickWidget(page, canvasBox, menu);
-  const button = await findWidget(page, /^Load model file/, 'Button');
-  if (!check(Boolean(button), 'found the "Load model file…" button')) return;
-  const before = decodePng(await page.screenshot());
-  const choosing = page.waitForEvent('filechooser', { timeout: 30000 });
-  await clickWidget(page, canvasBox, button);
-  let chooser;
-  try {
-    chooser = await choosing;
-  } catch (e) {
-    check(false, `"Load model file…" opened a file chooser (${String(e).split('\n')[0]})`);
-    return;
+/// Waits for a widget as `findWidget` does, then until its rectangle is the same in two reads
+/// 300 ms apart: a popup's first frame is egui's invisible sizing pass, whose rectangle can
+/// differ from where the popup is finally drawn, so clicking it at once may miss.
+async function findSettledWidget(page, re, role, ms = 10000) {
+  const until = Date.now() + ms;
+  let w = await findWidget(page, re, role, ms);
+  while (w && Date.now() < until) {
+    await sleep(300);
+    const again = await findWidget(page, re, role, 1000);
+    if (!again) return undefined;
+    if (again.x0 === w.x0 && again.y0 === w.y0 && again.x1 === w.x1 && again.y1 === w.y1) return again;
+    w = again;
   }
+  return w;
+}
+
+/// "Load model file…": upload the stability-derivative model through the browser's file chooser.
+/// The menu is opened and the entry clicked up to three times (a busy CI machine can drop or
+/// delay a click on a popup); the check fails only when none of the tries opens a chooser.
+async function loadModelFile(page, canvasBox, region) {
+  const before = decodePng(await page.screenshot());
+  let chooser;
+  let lastError = 'no try made';
+  let foundMenu = false;
+  let foundButton = false;
+  for (let attempt = 1; attempt <= 3 && !chooser; attempt++) {
+    // The entry is in the design panel's model menu (the button named after the current file).
+    const menu = await findSettledWidget(page, /^elastic_transport\.toml$/);
+    if (!menu) continue;
+    foundMenu = true;
+    // Open the menu only when it is closed (a click on the menu button toggles it).
+    if (!(await findWidget(page, /^Load model file/, 'Button', 0))) {
+      await clickWidget(page, canvasBox, menu);
+    }
+    const button = await findSettledWidget(page, /^Load model file/, 'Button');
+    if (!button) continue;
+    foundButton = true;
+    const choosing = page.waitForEvent('filechooser', { timeout: attempt < 3 ? 10000 : 30000 });
+    await clickWidget(page, canvasBox, button);
+    try {
+      chooser = await choosing;
+    } catch (e) {
+      lastError = String(e).split('\n')[0];
+      console.log(`  try ${attempt}: no file chooser yet (${lastError})`);
+      await page.keyboard.press('Escape');
+      await sleep(500);
+    }
+  }
+  if (!check(foundMenu, 'found the model menu (elastic_transport.toml)')) return;
+  if (!check(foundButton, 'found the "Load model file…" button')) return;
+  if (!check(Boolean(chooser), `"Load model file…" opened a file chooser${chooser ? '' : ` (${lastError})`}`)) return;
   await chooser.setFiles(MODEL_FILE);
   // The model menu takes the file's name; the panel and the status line show the model's name.
   const file = await findWidget(page, /elastic_transport_derivatives\.toml/, null, 30000);
