@@ -112,3 +112,61 @@ proptest! {
         }
     }
 }
+
+/// The ρ locus by the symmetric root locus (the studio's method) against 100 warm-started LQR
+/// solves (the reference), on both shipped models and several weights. Source of the identity:
+/// Kalman's return difference (src/core/symmetric_locus.rs); tolerance 1e-8 relative.
+#[test]
+fn symmetric_rho_locus_matches_riccati_solves() {
+    use aeroservo::core::model::Model;
+    use aeroservo::core::model_following::{MfParams, MfProblem};
+    use aeroservo::core::plant::PlantAnalysis;
+    use std::path::Path;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models");
+    let models = [
+        Model::elastic_transport(),
+        Model::load(&root.join("elastic_transport_derivatives.toml")).expect("model"),
+    ];
+    for model in &models {
+        let plant = PlantAnalysis::new(model).expect("plant");
+        for q_weights in [[1.0, 1.0], [10.0, 0.1], [0.05, 3.0]] {
+            let params = MfParams {
+                q_weights,
+                ..MfParams::default()
+            };
+            let problem =
+                MfProblem::new(&plant, &model.followed_plant().c, &params).expect("problem");
+            let cur = problem.solve(params.rho).expect("lqr");
+            let fast = problem
+                .rho_locus_symmetric(params.rho_range, params.rho_points, &cur, params.rho)
+                .expect("symmetric locus");
+            // The checked method takes the symmetric locus here (its check passes).
+            let used = problem
+                .rho_locus(params.rho_range, params.rho_points, &cur, params.rho)
+                .expect("locus");
+            assert_eq!(used, fast);
+            let slow = problem
+                .rho_locus_riccati(params.rho_range, params.rho_points, &cur, params.rho)
+                .expect("reference");
+            assert_eq!(fast.values, slow.values);
+            assert_eq!(fast.branches.len(), slow.branches.len());
+            let column = |l: &aeroservo::core::rlocus::ParametricLocus, j: usize| -> Vec<C64> {
+                l.branches.iter().map(|b| b[j]).collect()
+            };
+            let mut worst = 0.0f64;
+            for j in 0..fast.values.len() {
+                let want = column(&slow, j);
+                let got = aeroservo::core::poly::match_to(&want, column(&fast, j));
+                for (f, s) in got.iter().zip(&want) {
+                    worst = worst.max((f - s).norm() / s.norm().max(1.0));
+                }
+            }
+            eprintln!("{}: Q = {q_weights:?}: worst {worst:.2e}", model.name);
+            assert!(
+                worst <= 1e-8,
+                "{}: Q = {q_weights:?}: worst relative difference {worst:.3e}",
+                model.name
+            );
+        }
+    }
+}

@@ -20,4 +20,5 @@ pub mod rlocus;
 pub mod robustness;
 pub mod statespace;
 pub mod step;
+pub mod symmetric_locus;
 pub mod zeros;

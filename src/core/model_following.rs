@@ -18,11 +18,12 @@ use super::classical::{closed_loop_channels, hurwitz, SweepOptions};
 use super::error::{CoreError, CoreResult};
 use super::linalg::{eig, sigma_min_real, C64};
 use super::plant::{modes, ChannelTf, Mode, PlantAnalysis};
-use super::poly::Zpk;
+use super::poly::{match_to, Zpk};
 use super::riccati::{care, care_warm, kalman, CareSolution};
 use super::rlocus::ParametricLocus;
 use super::robustness::{analyze, Robustness};
 use super::statespace::StateSpace;
+use super::symmetric_locus::SymmetricLocus;
 
 /// The followed model of Eq. 14: α_m/δ = k_α/(s² + 2ζωn s + ωn²),
 /// q_m/δ = k_q(s + z_q)/(s² + 2ζωn s + ωn²).
@@ -188,6 +189,10 @@ pub struct MfProblem {
     pub n: DMatrix<f64>,
     /// (HB)ᵀQ·HB.
     pub r0: DMatrix<f64>,
+    /// The weighted output `‖M z + HB·u‖` as a system: `T(s) = M(sI − A_z)⁻¹B_z + HB`.
+    pub cost_output: StateSpace,
+    /// Q = diag(q_weights).
+    pub q_weights: [f64; 2],
 }
 
 impl MfProblem {
@@ -230,12 +235,15 @@ impl MfProblem {
         az[(nx, nx)] = -100.0;
         let mut bz = DMatrix::zeros(nx + 1, m);
         bz.view_mut((0, 0), (nx, m)).copy_from(&sys.b);
+        let cost_output = StateSpace::new(az.clone(), bz.clone(), mm.clone(), Some(hb.clone()))?;
         Ok(MfProblem {
             az,
             bz,
             qz: mm.transpose() * &q * &mm,
             n: mm.transpose() * &q * &hb,
             r0: hb.transpose() * &q * &hb,
+            cost_output,
+            q_weights: params.q_weights,
         })
     }
 
@@ -269,6 +277,12 @@ impl MfProblem {
     }
 
     /// Closed-loop poles versus ρ, falling from `range.1` to `range.0` in `points` log steps.
+    ///
+    /// Method: the symmetric root locus ([`SymmetricLocus`], one degree-n root-finding per
+    /// point), accepted when it reproduces the LQR poles at the current ρ (`current`) and a
+    /// Riccati solve at the smallest ρ to [`LOCUS_CHECK_TOL`]; otherwise (or when the
+    /// polynomials cannot be formed) the LQR is solved at every point, warm-started along the
+    /// sweep ([`MfProblem::rho_locus_riccati`]).
     pub fn rho_locus(
         &self,
         range: (f64, f64),
@@ -276,17 +290,89 @@ impl MfProblem {
         current: &CareSolution,
         rho: f64,
     ) -> CoreResult<ParametricLocus> {
-        check_rho(range.0)?;
-        check_rho(range.1)?;
-        let points = points.max(2);
-        let (l0, l1) = (range.1.log10(), range.0.log10());
-        let values: Vec<f64> = (0..points)
-            .map(|k| 10f64.powf(l0 + (l1 - l0) * k as f64 / (points - 1) as f64))
-            .collect();
-        let mut cols = Vec::with_capacity(points);
+        let values = rho_values(range, points)?;
+        let cols = self
+            .symmetric_columns(&values, current, rho)
+            .map_or_else(|| self.riccati_columns(&values), Ok)?;
+        Ok(ParametricLocus::from_columns(
+            "rho",
+            values,
+            cols,
+            rho,
+            current.closed_loop_poles.clone(),
+        ))
+    }
+
+    /// [`MfProblem::rho_locus`] by a warm-started LQR solve at every point (the reference).
+    pub fn rho_locus_riccati(
+        &self,
+        range: (f64, f64),
+        points: usize,
+        current: &CareSolution,
+        rho: f64,
+    ) -> CoreResult<ParametricLocus> {
+        let values = rho_values(range, points)?;
+        let cols = self.riccati_columns(&values)?;
+        Ok(ParametricLocus::from_columns(
+            "rho",
+            values,
+            cols,
+            rho,
+            current.closed_loop_poles.clone(),
+        ))
+    }
+
+    /// [`MfProblem::rho_locus`] by the symmetric root locus alone (no check against the LQR).
+    pub fn rho_locus_symmetric(
+        &self,
+        range: (f64, f64),
+        points: usize,
+        current: &CareSolution,
+        rho: f64,
+    ) -> CoreResult<ParametricLocus> {
+        let values = rho_values(range, points)?;
+        let sl = SymmetricLocus::new(&self.cost_output, self.q_weights)?;
+        let cols = sl.sweep(&values)?;
+        Ok(ParametricLocus::from_columns(
+            "rho",
+            values,
+            cols,
+            rho,
+            current.closed_loop_poles.clone(),
+        ))
+    }
+
+    /// The symmetric-locus columns, or `None` when they cannot be formed or fail the check.
+    fn symmetric_columns(
+        &self,
+        values: &[f64],
+        current: &CareSolution,
+        rho: f64,
+    ) -> Option<Vec<Vec<C64>>> {
+        let sl = SymmetricLocus::new(&self.cost_output, self.q_weights).ok()?;
+        let cols = sl.sweep(values).ok()?;
+        let last = values.last().copied()?;
+        let check_cur = sl.sweep(&[rho]).ok()?;
+        let at_last = self.solve(last).ok()?;
+        let agree = |got: &[C64], want: &[C64]| {
+            got.len() == want.len()
+                && match_to(want, got.to_vec())
+                    .iter()
+                    .zip(want)
+                    .all(|(g, w)| (g - w).norm() <= LOCUS_CHECK_TOL * w.norm().max(1.0))
+        };
+        let ok = agree(&check_cur[0], &current.closed_loop_poles)
+            && cols
+                .last()
+                .is_some_and(|c| agree(c, &at_last.closed_loop_poles));
+        ok.then_some(cols)
+    }
+
+    fn riccati_columns(&self, values: &[f64]) -> CoreResult<Vec<Vec<C64>>> {
+        let mut cols = Vec::with_capacity(values.len());
         let mut prev: Option<DMatrix<f64>> = None;
         let mut before: Option<DMatrix<f64>> = None;
-        for &r in &values {
+        for &r in values {
             let sol = match (&prev, &before) {
                 // Predictor: X is smooth in log ρ and the points are equally spaced in log ρ,
                 // so 2X₁ − X₀ starts Newton–Kleinman closer than X₁ (care_warm falls back to
@@ -299,14 +385,23 @@ impl MfProblem {
             before = prev.take();
             prev = Some(sol.x);
         }
-        Ok(ParametricLocus::from_columns(
-            "rho",
-            values,
-            cols,
-            rho,
-            current.closed_loop_poles.clone(),
-        ))
+        Ok(cols)
     }
+}
+
+/// Relative agreement (`|Δs| ≤ tol·max(|s|, 1)`) the symmetric ρ locus must reach against the
+/// LQR before it is used.
+pub const LOCUS_CHECK_TOL: f64 = 1e-8;
+
+/// `points` values of ρ falling log-evenly from `range.1` to `range.0`.
+fn rho_values(range: (f64, f64), points: usize) -> CoreResult<Vec<f64>> {
+    check_rho(range.0)?;
+    check_rho(range.1)?;
+    let points = points.max(2);
+    let (l0, l1) = (range.1.log10(), range.0.log10());
+    Ok((0..points)
+        .map(|k| 10f64.powf(l0 + (l1 - l0) * k as f64 / (points - 1) as f64))
+        .collect())
 }
 
 fn check_rho(rho: f64) -> CoreResult<()> {
