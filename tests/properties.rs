@@ -94,6 +94,34 @@ proptest! {
         }
     }
 
+    /// The warm-started Aberth sweep (with its conjugate-pair fast path and early stop) against
+    /// the companion-matrix roots at every gain, through breakaways (real denominators with
+    /// complex pairs, gains crossing real-axis meetings). Tolerance 1e-7 relative.
+    #[test]
+    fn warm_started_locus_roots_match_companion_roots(dr in prop::collection::vec(-3.0f64..-0.1, 1..3), dp in prop::collection::vec((-1.0f64..-0.02, 0.3f64..8.0), 1..3), nr in prop::collection::vec(-4.0f64..4.0, 0..3), kmax in 0.5f64..50.0) {
+        let mut droots: Vec<C64> = dr.iter().map(|r| C64::new(*r, 0.0)).collect();
+        for (re, im) in &dp {
+            droots.push(C64::new(*re, *im));
+            droots.push(C64::new(*re, -*im));
+        }
+        let nroots: Vec<C64> = nr.iter().map(|r| C64::new(*r, 0.0)).collect();
+        let den = Poly::from_roots(1.0, &droots);
+        let num = Poly::from_roots(1.0, &nroots);
+        let gains: Vec<f64> = (0..200).map(|k| kmax * k as f64 / 199.0).collect();
+        let got = aeroservo::core::rlocus::roots_at_gains(&den, &num, &gains).unwrap();
+        for (k, roots) in gains.iter().zip(&got) {
+            let p = den.add_scaled(&num, *k);
+            let want = p.roots().unwrap();
+            let matched = aeroservo::core::poly::match_to(&want, roots.clone());
+            let scale = want.iter().fold(1.0f64, |a, r| a.max(r.norm()));
+            for (a, b) in matched.iter().zip(&want) {
+                // Near a double root (breakaway) both methods are accurate only to ~√ε.
+                let tol = 1e-7 * scale + 1e-6 * scale * want.iter().filter(|w| (*w - b).norm() < 1e-3 * scale).count().saturating_sub(1) as f64;
+                prop_assert!((a - b).norm() <= tol, "k = {}: {} vs {}", k, a, b);
+            }
+        }
+    }
+
     #[test]
     fn locus_points_solve_the_characteristic_equation(dr in prop::collection::vec(-3.0f64..-0.1, 2..5), nr in prop::collection::vec(-4.0f64..-0.1, 0..2), kmax in 0.5f64..20.0) {
         let droots: Vec<C64> = dr.iter().map(|r| C64::new(*r, 0.0)).collect();

@@ -15,14 +15,36 @@ use super::statespace::{FreqEvaluator, StateSpace};
 pub const OMEGA_RANGE_RAD_S: (f64, f64) = (0.01, 100.0);
 
 /// A logarithmic grid of `n` points from `omega_min` to `omega_max` (both included).
+///
+/// The last grid made on this thread is kept: sweeps ask for the same base grid after every
+/// slider move, and its `n` calls of `powf` cost more than the copy.
 pub fn log_grid(omega_min: f64, omega_max: f64, n: usize) -> Vec<f64> {
     if n < 2 {
         return vec![omega_min];
     }
+    let key = (omega_min.to_bits(), omega_max.to_bits(), n);
+    let cached = LAST_GRID.with(|c| {
+        c.borrow()
+            .as_ref()
+            .and_then(|(k, g)| (*k == key).then(|| g.clone()))
+    });
+    if let Some(g) = cached {
+        return g;
+    }
     let (l0, l1) = (omega_min.log10(), omega_max.log10());
-    (0..n)
+    let g: Vec<f64> = (0..n)
         .map(|k| 10f64.powf(l0 + (l1 - l0) * k as f64 / (n - 1) as f64))
-        .collect()
+        .collect();
+    LAST_GRID.with(|c| *c.borrow_mut() = Some((key, g.clone())));
+    g
+}
+
+type GridKey = (u64, u64, usize);
+
+thread_local! {
+    /// The last grid [`log_grid`] made on this thread, with its arguments.
+    static LAST_GRID: std::cell::RefCell<Option<(GridKey, Vec<f64>)>> =
+        const { std::cell::RefCell::new(None) };
 }
 
 /// A logarithmic grid refined near every lightly damped root in `features` (poles and zeros).
@@ -65,8 +87,8 @@ pub struct FrequencyResponse {
 impl FrequencyResponse {
     /// Builds magnitude and unwrapped phase from complex samples.
     pub fn from_samples(omega_rad_s: Vec<f64>, response: Vec<C64>) -> Self {
-        let magnitude_db = response.iter().map(|g| 20.0 * g.norm().log10()).collect();
-        let phase_rad = unwrap_phase(&response.iter().map(|g| g.arg()).collect::<Vec<_>>());
+        let magnitude_db = response.iter().map(|g| magnitude_db(*g)).collect();
+        let phase_rad = unwrapped_phase(&response);
         FrequencyResponse {
             omega_rad_s,
             response,
@@ -79,6 +101,91 @@ impl FrequencyResponse {
     pub fn phase_deg(&self) -> Vec<f64> {
         self.phase_rad.iter().map(|p| p.to_degrees()).collect()
     }
+}
+
+/// `20·log10|g|` (dB), as `10·log10|g|²` where `|g|²` is a normal number (no `hypot`), else
+/// through `|g|` (no overflow or underflow).
+pub fn magnitude_db(g: C64) -> f64 {
+    let n2 = g.norm_sqr();
+    if n2.is_normal() && n2 < 1e300 {
+        10.0 * n2.log10()
+    } else {
+        20.0 * g.norm().log10()
+    }
+}
+
+/// Unwrapped phase (rad) of complex samples, equal to [`unwrap_phase`] of their `arg`s.
+///
+/// Each step adds the principal angle of `g_k·ḡ_{k−1}`, which is the wrapped difference of the
+/// two `arg`s; small step angles (|tan| ≤ 1/20, the usual case on a dense grid) come from the
+/// arctangent series to degree 15 (truncation below 1e-19 relative) instead of `atan2`. Every
+/// 32nd sample is re-anchored on its own `arg`, so rounding cannot accumulate; steps whose
+/// product would under- or overflow use the difference of the `arg`s.
+pub fn unwrapped_phase(g: &[C64]) -> Vec<f64> {
+    use std::f64::consts::PI;
+    let mut out = Vec::with_capacity(g.len());
+    let Some(first) = g.first() else {
+        return out;
+    };
+    let mut u = first.arg();
+    out.push(u);
+    for k in 1..g.len() {
+        let (a, b) = (g[k], g[k - 1]);
+        if k % 32 == 0 {
+            // Re-anchor: the sample's own arg plus the multiple of 2π nearest the running value.
+            let p = a.arg();
+            let d = wrap(p - b.arg());
+            let predicted = u + d;
+            u = p + 2.0 * PI * ((predicted - p) / (2.0 * PI)).round();
+            out.push(u);
+            continue;
+        }
+        let r = a * b.conj();
+        let n2 = r.norm_sqr();
+        let d = if !(n2.is_normal() && n2 < 1e300) {
+            wrap(a.arg() - b.arg())
+        } else if r.re > 0.0 && r.im.abs() <= 0.05 * r.re {
+            small_atan(r.im / r.re)
+        } else {
+            r.arg()
+        };
+        u += d;
+        out.push(u);
+    }
+    out
+}
+
+/// `x` brought into (−π, π] (for differences of two `arg`s, |x| < 2π).
+fn wrap(x: f64) -> f64 {
+    use std::f64::consts::PI;
+    if x > PI {
+        x - 2.0 * PI
+    } else if x <= -PI {
+        x + 2.0 * PI
+    } else {
+        x
+    }
+}
+
+/// `atan t` for |t| ≤ 1/20: the series t − t³/3 + … − t¹⁵/15 (next term < 2.6e-22·|t|).
+#[inline]
+fn small_atan(t: f64) -> f64 {
+    let t2 = t * t;
+    let c = [
+        1.0,
+        -1.0 / 3.0,
+        1.0 / 5.0,
+        -1.0 / 7.0,
+        1.0 / 9.0,
+        -1.0 / 11.0,
+        1.0 / 13.0,
+        -1.0 / 15.0,
+    ];
+    let mut acc = c[7];
+    for &ck in c[..7].iter().rev() {
+        acc = acc * t2 + ck;
+    }
+    t * acc
 }
 
 /// Unwraps a phase sequence (rad): successive differences are brought into (−π, π].
@@ -136,6 +243,32 @@ mod tests {
         let near = w.iter().filter(|&&v| (v - wn).abs() <= zeta * wn).count();
         assert!(near >= 8, "only {near} points in the half-power band");
         assert!(w.windows(2).all(|x| x[1] > x[0]));
+    }
+
+    #[test]
+    fn unwrapped_phase_matches_unwrap_of_args() {
+        // Reference: unwrap_phase (numpy.unwrap semantics) of atan2 on the same samples, for a
+        // lightly damped pair, an integrator chain and a delay-like spiral; tolerance 1e-12 rad.
+        let w = log_grid(0.01, 100.0, 1000);
+        let cases: [&dyn Fn(f64) -> C64; 3] = [
+            &|w| C64::new(36.0, 0.0) / (C64::new(36.0 - w * w, 0.0) + C64::new(0.0, 0.9 * w)),
+            &|w| C64::new(1.0, 0.0) / (C64::new(0.0, w).powi(3) * C64::new(1.0, w)),
+            &|w| C64::from_polar(1.0 + w, -0.7 * w),
+        ];
+        for f in cases {
+            let g: Vec<C64> = w.iter().map(|&w| f(w)).collect();
+            let want = unwrap_phase(&g.iter().map(|v| v.arg()).collect::<Vec<_>>());
+            let got = unwrapped_phase(&g);
+            for (a, b) in got.iter().zip(&want) {
+                assert!((a - b).abs() <= 1e-12, "{a} vs {b}");
+            }
+        }
+        for t in [0.05, -0.01, 1e-5, 0.0321] {
+            assert!(
+                (small_atan(t) - t.atan()).abs() <= 2.0 * f64::EPSILON * t.abs(),
+                "{t}"
+            );
+        }
     }
 
     #[test]

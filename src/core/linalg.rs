@@ -129,7 +129,14 @@ pub fn to_complex(a: &DMatrix<f64>) -> CMatrix {
 /// σ_min is computed as |det M| / σ_max to avoid cancellation.
 pub fn svd2(a: C64, b: C64, c: C64, d: C64) -> (f64, f64) {
     let f2 = a.norm_sqr() + b.norm_sqr() + c.norm_sqr() + d.norm_sqr();
-    let det = (a * d - b * c).norm();
+    let det = a * d - b * c;
+    // |det| without `hypot` where |det|² is a normal number.
+    let det2 = det.norm_sqr();
+    let det = if det2.is_normal() && det2 < 1e300 {
+        det2.sqrt()
+    } else {
+        det.norm()
+    };
     let disc = (f2 * f2 - 4.0 * det * det).max(0.0).sqrt();
     let smax = (0.5 * (f2 + disc)).sqrt();
     let smin = if smax > 0.0 { det / smax } else { 0.0 };

@@ -82,7 +82,7 @@ impl PlantAnalysis {
                 transfer_functions.push(ChannelTf {
                     output: out.clone(),
                     input: inp.clone(),
-                    zpk: sys.siso_zpk(i, j)?,
+                    zpk: sys.siso_zpk_with_poles(i, j, poles.clone())?,
                 });
             }
         }

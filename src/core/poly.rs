@@ -271,54 +271,160 @@ pub fn aberth_from(coeffs: &[f64], guess: &[C64]) -> Option<Vec<C64>> {
     debug_assert_eq!(coeffs.len(), n + 1);
     let mut z: Vec<C64> = guess.to_vec();
     // Perturb exact duplicates so the Aberth correction is defined.
-    for i in 0..n {
-        for j in 0..i {
-            if (z[i] - z[j]).norm() < 1e-12 * (1.0 + z[i].norm()) {
-                let bump = C64::new(1e-7, 1e-7) * (1.0 + z[i].norm());
-                z[i] += bump;
-            }
-        }
-    }
-    let one = C64::new(1.0, 0.0);
-    let tol2 = ABERTH_TOL * ABERTH_TOL;
-    let mut converged = false;
-    for _ in 0..60 {
-        let mut done = true;
+    // (Squared moduli throughout: `norm()` is a `hypot` call, the iteration's main cost.)
+    let separate = |z: &mut [C64]| {
         for i in 0..n {
-            let zi = z[i];
-            let (p, dp) = horner2(coeffs, zi);
-            if p.re == 0.0 && p.im == 0.0 {
-                continue;
-            }
-            let ratio = p / dp;
-            let mut sum = C64::new(0.0, 0.0);
-            for (j, zj) in z.iter().enumerate() {
-                if j != i {
-                    sum += (zi - zj).inv();
+            for j in 0..i {
+                let scale = 1.0 + z[i].norm_sqr().sqrt();
+                if (z[i] - z[j]).norm_sqr() < 1e-24 * scale * scale {
+                    z[i] += C64::new(1e-7, 1e-7) * scale;
                 }
             }
-            let w = ratio / (one - ratio * sum);
-            if !w.re.is_finite() || !w.im.is_finite() {
-                continue;
-            }
-            let znew = zi - w;
-            z[i] = znew;
-            let scale = 1.0 + znew.norm_sqr().sqrt();
-            if w.norm_sqr() >= tol2 * scale * scale {
-                done = false;
-            }
         }
-        if done {
-            converged = true;
-            break;
+    };
+    separate(&mut z);
+    // A guess made of real roots and exact conjugate pairs (what a locus sweep carries from
+    // gain to gain) is iterated on one root per pair, keeping the structure; if that does not
+    // converge within a few sweeps (a pair meeting the real axis at a breakaway), the general
+    // iteration takes over from the same guess.
+    if let Some(layout) = conjugate_layout(&z) {
+        if aberth_sweeps(coeffs, &mut z, Some(&layout), 8) {
+            return finish_roots(z);
         }
+        z.copy_from_slice(guess);
+        separate(&mut z);
     }
-    if !converged || z.iter().any(|v| !v.re.is_finite() || !v.im.is_finite()) {
+    if aberth_sweeps(coeffs, &mut z, None, 60) {
+        finish_roots(z)
+    } else {
+        None
+    }
+}
+
+/// Which roots of a guess are real (`partner[i] == i`) and which are exact conjugates
+/// (`partner[i] = j` with `z_j = z̄ᵢ`); `None` when the guess is not structured so (or has
+/// more than [`MAX_FAST_DEGREE`] roots).
+struct ConjugateLayout {
+    partner: [usize; MAX_FAST_DEGREE],
+    /// The roots iterated on: the real ones and the member of each pair with Im > 0.
+    rep: [bool; MAX_FAST_DEGREE],
+}
+
+/// Degrees up to which the Aberth iteration keeps per-root work arrays on the stack.
+const MAX_FAST_DEGREE: usize = 16;
+
+fn conjugate_layout(z: &[C64]) -> Option<ConjugateLayout> {
+    let n = z.len();
+    if n > MAX_FAST_DEGREE {
         return None;
     }
-    // Make real/conjugate structure exact without reordering.
+    let mut l = ConjugateLayout {
+        partner: [usize::MAX; MAX_FAST_DEGREE],
+        rep: [false; MAX_FAST_DEGREE],
+    };
+    for i in 0..n {
+        if z[i].im == 0.0 {
+            (l.partner[i], l.rep[i]) = (i, true);
+        } else if z[i].im > 0.0 {
+            let j = (0..n).find(|&j| l.partner[j] == usize::MAX && z[j] == z[i].conj())?;
+            (l.partner[i], l.rep[i]) = (j, true);
+            l.partner[j] = i;
+        }
+    }
+    (0..n).all(|i| l.partner[i] != usize::MAX).then_some(l)
+}
+
+/// Gauss–Seidel Aberth sweeps on `z` (at most `max_sweeps`); true when converged. With a
+/// `layout`, only its representatives are iterated (real roots with real corrections, the
+/// conjugate partners mirrored); false as soon as a pair reaches the real axis.
+fn aberth_sweeps(
+    coeffs: &[f64],
+    z: &mut [C64],
+    layout: Option<&ConjugateLayout>,
+    max_sweeps: usize,
+) -> bool {
+    let n = z.len();
+    let tol2 = ABERTH_TOL * ABERTH_TOL;
+    // Per root: |w|² of the last correction, Σ_j 1/|zᵢ − z_j|² and the scale 1 + |zᵢ|.
+    let mut w2 = [0.0f64; MAX_FAST_DEGREE];
+    let mut k2 = [0.0f64; MAX_FAST_DEGREE];
+    let mut sc = [0.0f64; MAX_FAST_DEGREE];
+    let small = n <= MAX_FAST_DEGREE;
+    for _ in 0..max_sweeps {
+        let mut done = true;
+        for i in 0..n {
+            if layout.is_some_and(|l| !l.rep[i]) {
+                continue;
+            }
+            let zi = z[i];
+            let (p, dp) = horner2(coeffs, zi);
+            let (mut wn2, mut sum2) = (0.0, 0.0);
+            if p.re != 0.0 || p.im != 0.0 {
+                let mut sum = C64::new(0.0, 0.0);
+                for (j, zj) in z.iter().enumerate() {
+                    if j != i {
+                        let inv = (zi - zj).inv();
+                        sum += inv;
+                        sum2 += inv.norm_sqr();
+                    }
+                }
+                // w = (p/p′)/(1 − (p/p′)·Σ) = p/(p′ − p·Σ): one complex division.
+                let mut w = p / (dp - p * sum);
+                if !w.re.is_finite() || !w.im.is_finite() {
+                    if layout.is_some() {
+                        return false;
+                    }
+                    done = false;
+                    if small {
+                        (w2[i], sc[i]) = (f64::INFINITY, 1.0);
+                    }
+                    continue;
+                }
+                if let Some(l) = layout {
+                    if l.partner[i] == i {
+                        w.im = 0.0; // a real root of a real polynomial moves along the axis
+                    }
+                }
+                z[i] = zi - w;
+                wn2 = w.norm_sqr();
+            }
+            let scale = 1.0 + z[i].norm_sqr().sqrt();
+            if wn2 >= tol2 * scale * scale {
+                done = false;
+            }
+            if small {
+                (w2[i], k2[i], sc[i]) = (wn2, sum2, scale);
+            }
+            if let Some(l) = layout {
+                let j = l.partner[i];
+                if j != i {
+                    if z[i].im <= 0.0 {
+                        return false;
+                    }
+                    z[j] = z[i].conj();
+                    (w2[j], k2[j], sc[j]) = (w2[i], k2[i], sc[i]);
+                }
+            }
+        }
+        if !done && small {
+            // Aberth converges cubically: after a correction wᵢ the error is about
+            // |wᵢ|²·Σ_j |w_j|/|zᵢ − z_j|² (Aberth 1973; Bini 1996, §3). When that bound is ten
+            // times below the tolerance for every root, the confirming sweep is skipped.
+            let wmax = w2[..n].iter().fold(0.0f64, |a, &v| a.max(v)).sqrt();
+            done = (0..n).all(|i| w2[i] * wmax * k2[i].max(0.0) <= 0.1 * ABERTH_TOL * sc[i]);
+        }
+        if done {
+            return z.iter().all(|v| v.re.is_finite() && v.im.is_finite());
+        }
+    }
+    false
+}
+
+/// Makes real/conjugate structure exact without reordering (imaginary parts below 1e-9
+/// relative are zeroed).
+fn finish_roots(mut z: Vec<C64>) -> Option<Vec<C64>> {
     for v in z.iter_mut() {
-        if v.im.abs() <= 1e-9 * v.norm().max(1e-300) {
+        if v.im.abs() <= 1e-9 * v.norm_sqr().sqrt().max(1e-300) {
             v.im = 0.0;
         }
     }
@@ -332,10 +438,20 @@ pub fn match_to(guess: &[C64], roots: Vec<C64>) -> Vec<C64> {
         return roots;
     }
     let n = roots.len();
+    // Already matched (the usual case along a sweep): every root is strictly the closest one
+    // to its own guess and to no other guess before it, which is what the greedy pass returns.
+    let d2 = |i: usize, j: usize| (guess[i] - roots[j]).norm_sqr();
+    let identity = (0..n).all(|i| {
+        let own = d2(i, i);
+        (0..n).all(|j| j == i || (own < d2(i, j) && own < d2(j, i)))
+    });
+    if identity {
+        return roots;
+    }
     let mut pairs: Vec<(f64, usize, usize)> = Vec::with_capacity(n * n);
-    for (i, g) in guess.iter().enumerate() {
-        for (j, r) in roots.iter().enumerate() {
-            pairs.push(((g - r).norm(), i, j));
+    for i in 0..n {
+        for j in 0..n {
+            pairs.push((d2(i, j), i, j));
         }
     }
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0));

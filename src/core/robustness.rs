@@ -84,22 +84,53 @@ thread_local! {
     static SCRATCH: RefCell<(CMatrix, Vec<C64>)> = RefCell::new((CMatrix::zeros(0, 0), Vec::new()));
 }
 
-/// σ_min[I + L⁻¹] = 1/σ_max[L(I + L)⁻¹] from L at one frequency.
+/// σ_min[I + L⁻¹] from L at one frequency (`+∞` where L(I + L)⁻¹ vanishes).
+///
+/// For 2×2 loops in closed form without a division by det L:
+/// `I + L⁻¹ = (adj L + det L·I)/det L` and `det(adj L + det L·I) = det L·(1 + tr L + det L)`, so
+/// `σ_min[I + L⁻¹] = |1 + tr L + det L| / σ_max[adj L + det L·I]` (the singular values of
+/// `adj L + det L·I` are those of `L + det L·I`), with σ_max of the 2×2 in closed form. Other
+/// sizes: `1/σ_max[L(I + L)⁻¹]` by LU and SVD.
 pub fn sigma_from_loop(l: &CMatrix, m: usize) -> f64 {
     let one = C64::new(1.0, 0.0);
-    let s = if m == 2 {
-        // (I+L)⁻¹ = adj/det in closed form; T = L(I+L)⁻¹ entry by entry (no allocation).
-        let (a, b, c, d) = (l[(0, 0)] + one, l[(0, 1)], l[(1, 0)], l[(1, 1)] + one);
+    if m == 2 {
+        let (a, b, c, d) = (l[(0, 0)], l[(0, 1)], l[(1, 0)], l[(1, 1)]);
         let det = a * d - b * c;
-        let inv = [d / det, -b / det, -c / det, a / det];
-        let t = |i: usize, j: usize| l[(i, 0)] * inv[j] + l[(i, 1)] * inv[2 + j];
-        svd2(t(0, 0), t(0, 1), t(1, 0), t(1, 1)).0
-    } else {
-        let ipl = CMatrix::identity(m, m) + l;
-        match ipl.lu().try_inverse() {
-            Some(inv) => sigma_max(&(l * inv)),
-            None => return 0.0,
+        let num = one + a + d + det; // det(I + L)
+        let (n11, n22) = (a + det, d + det);
+        let f2 = n11.norm_sqr() + n22.norm_sqr() + b.norm_sqr() + c.norm_sqr();
+        // |det N| = |det L|·|det(I + L)|.
+        let num2 = num.norm_sqr();
+        if num2 == 0.0 {
+            return 0.0; // I + L singular: a closed-loop pole on the jω axis
         }
+        let det_n2 = det.norm_sqr() * num2;
+        let disc = (f2 * f2 - 4.0 * det_n2).max(0.0).sqrt();
+        let smax = (0.5 * (f2 + disc)).sqrt();
+        let (num_abs, ok) = if num2.is_normal() && num2 < 1e300 && f2.is_finite() && f2 < 1e150 {
+            (num2.sqrt(), true)
+        } else {
+            (num.norm(), false)
+        };
+        if ok {
+            return if smax == 0.0 {
+                f64::INFINITY
+            } else {
+                num_abs / smax
+            };
+        }
+        // Extreme magnitudes: the two-step form, which scales.
+        let r = (a + one) * (d + one) - b * c;
+        let r = r.inv();
+        let inv = [(d + one) * r, -b * r, -c * r, (a + one) * r];
+        let t = |i: usize, j: usize| l[(i, 0)] * inv[j] + l[(i, 1)] * inv[2 + j];
+        let s = svd2(t(0, 0), t(0, 1), t(1, 0), t(1, 1)).0;
+        return if s == 0.0 { f64::INFINITY } else { 1.0 / s };
+    }
+    let ipl = CMatrix::identity(m, m) + l;
+    let s = match ipl.lu().try_inverse() {
+        Some(inv) => sigma_max(&(l * inv)),
+        None => return 0.0,
     };
     if s == 0.0 {
         f64::INFINITY

@@ -121,9 +121,13 @@ impl StateSpace {
     /// The SISO transfer function from input `inp` to output `out` in ZPK form
     /// (all n poles kept; no cancellation).
     pub fn siso_zpk(&self, out: usize, inp: usize) -> CoreResult<Zpk> {
+        self.siso_zpk_with_poles(out, inp, self.poles()?)
+    }
+
+    /// [`StateSpace::siso_zpk`] with the poles (`eig A`) already known.
+    pub fn siso_zpk_with_poles(&self, out: usize, inp: usize, poles: Vec<C64>) -> CoreResult<Zpk> {
         let sub = self.select(&[out], &[inp]);
         let zeros = sub.zeros()?;
-        let poles = self.poles()?;
         let gain = gain_from_eval(&sub, &zeros, &poles, |g| g[(0, 0)])?;
         Ok(Zpk { gain, zeros, poles })
     }
@@ -260,13 +264,22 @@ pub struct FreqEvaluator {
     modal: Option<Modal>,
 }
 
-/// Modal form: eigenvalues λₖ, rows of `V⁻¹B` (n×m row-major) and columns of `CV`
-/// (n×p, mode-major).
+/// Modal form `G(s) = D + Σₖ Rₖ/(s − λₖ)` with the residues `Rₖ = (CV)ₖ(V⁻¹B)ₖ` (p×m,
+/// column-major like the output), a conjugate pair `(λ, λ̄)` folded into one real-coefficient
+/// term `(Q + sP)/((s − λ)(s − λ̄))` with `P = 2 Re R`, `Q = −2 Re(R λ̄)`.
 #[derive(Clone, Debug)]
 struct Modal {
     lambda: Vec<C64>,
-    bm: Vec<C64>,
-    cm: Vec<C64>,
+    terms: Vec<ModalTerm>,
+    /// Per term, p·m coefficients: `Rₖ` for a single pole, `P + jQ` for a pair.
+    coef: Vec<C64>,
+}
+
+/// One term of [`Modal`]: a pole, or a conjugate pair (`lam` the one with Im > 0).
+#[derive(Clone, Copy, Debug)]
+struct ModalTerm {
+    lam: C64,
+    pair: bool,
 }
 
 /// Acceptance tolerance of the modal form against the Hessenberg evaluation (norm-wise
@@ -367,20 +380,23 @@ impl FreqEvaluator {
     /// Modal evaluation; false when some term is not finite (s at or near a pole).
     fn eval_modal(&self, md: &Modal, s: C64, out: &mut CMatrix) -> bool {
         let (m, p) = (self.n_inputs(), self.n_outputs());
+        let pm = p * m;
         let o = out.as_mut_slice(); // column-major p×m
         for j in 0..m {
             for i in 0..p {
                 o[j * p + i] = C64::new(self.d[(i, j)], 0.0);
             }
         }
-        for (k, &lam) in md.lambda.iter().enumerate() {
-            let r = (s - lam).inv();
-            let bk = &md.bm[k * m..(k + 1) * m];
-            let ck = &md.cm[k * p..(k + 1) * p];
-            for (j, b) in bk.iter().enumerate() {
-                let t = b * r;
-                for (i, c) in ck.iter().enumerate() {
-                    o[j * p + i] += c * t;
+        for (t, c) in md.terms.iter().zip(md.coef.chunks_exact(pm)) {
+            if t.pair {
+                let r = ((s - t.lam) * (s - t.lam.conj())).inv();
+                for (o, pq) in o.iter_mut().zip(c) {
+                    *o += C64::new(pq.im + pq.re * s.re, pq.re * s.im) * r;
+                }
+            } else {
+                let r = (s - t.lam).inv();
+                for (o, rk) in o.iter_mut().zip(c) {
+                    *o += rk * r;
                 }
             }
         }
@@ -555,10 +571,35 @@ impl Modal {
         let bm = &vinv * super::linalg::to_complex(&sys.b); // n×m
         let cm = super::linalg::to_complex(&sys.c) * &v; // p×n
         let (m, p) = (sys.n_inputs(), sys.n_outputs());
+        let residue = |k: usize| -> Vec<C64> {
+            (0..p * m)
+                .map(|idx| cm[(idx % p, k)] * bm[(k, idx / p)])
+                .collect()
+        };
+        let mut terms = Vec::with_capacity(n);
+        let mut coef = Vec::with_capacity(n * p * m);
+        let mut k = 0;
+        while k < n {
+            let lam = lambda[k];
+            if lam.im > 0.0 && k + 1 < n && lambda[k + 1] == lam.conj() {
+                // R/(s − λ) + R̄/(s − λ̄) = (2Re R·s − 2Re(R λ̄))/((s − λ)(s − λ̄)).
+                coef.extend(
+                    residue(k)
+                        .into_iter()
+                        .map(|r| C64::new(2.0 * r.re, -2.0 * (r * lam.conj()).re)),
+                );
+                terms.push(ModalTerm { lam, pair: true });
+                k += 2;
+            } else {
+                coef.extend(residue(k));
+                terms.push(ModalTerm { lam, pair: false });
+                k += 1;
+            }
+        }
         Some(Modal {
             lambda,
-            bm: (0..n * m).map(|k| bm[(k / m, k % m)]).collect(),
-            cm: (0..n * p).map(|k| cm[(k % p, k / p)]).collect(),
+            terms,
+            coef,
         })
     }
 }

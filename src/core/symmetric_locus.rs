@@ -24,7 +24,7 @@
 //! [`super::model_following::MfProblem::rho_locus`]).
 
 use super::error::{CoreError, CoreResult};
-use super::linalg::C64;
+use super::linalg::{eig, C64};
 use super::poly::{aberth_from, match_to, Poly};
 use super::statespace::StateSpace;
 
@@ -64,6 +64,18 @@ fn even_in_w(p: &Poly) -> CoreResult<Vec<f64>> {
     Ok(w)
 }
 
+/// `n_ij = φ·T_ij`: `d_ij·det(sI − A + b_j c_i/d_ij)` when `d_ij ≠ 0` (one eigenvalue problem),
+/// else the SISO zeros and gain ([`StateSpace::siso_zpk`], which keeps all n poles).
+fn numerator(t: &StateSpace, i: usize, j: usize) -> CoreResult<Poly> {
+    let d = t.d[(i, j)];
+    let scale = t.b.column(j).amax() * t.c.row(i).amax();
+    if d != 0.0 && d.abs() > 1e-8 * scale {
+        let a = &t.a - t.b.column(j) * t.c.row(i) / d;
+        return Ok(Poly::from_roots(d, &eig(&a)?));
+    }
+    Ok(t.siso_zpk(i, j)?.numerator())
+}
+
 fn add_into(acc: &mut Vec<f64>, v: &[f64], k: f64) {
     if acc.len() < v.len() {
         acc.resize(v.len(), 0.0);
@@ -90,12 +102,17 @@ impl SymmetricLocus {
         let mut cross = Vec::new();
         for (i, qi) in q.iter().enumerate() {
             for j in 0..2 {
-                let tf = t.siso_zpk(i, j)?;
-                // siso_zpk keeps all n poles, so its numerator is n_ij = φ·T_ij.
-                add_into(&mut cross, &even_in_w(&tf.numerator())?, *qi);
+                add_into(&mut cross, &even_in_w(&numerator(t, i, j)?)?, *qi);
             }
         }
-        let psi = t.zero_polynomial()?.numerator();
+        // ψ = φ·det T = det D·det(sI − A + B D⁻¹ M) when D is invertible.
+        let psi = match t.d.clone().try_inverse() {
+            Some(dinv) if t.d.determinant().abs() > 1e-12 * t.d.norm().powi(2) => {
+                let zeros = eig(&(&t.a - &t.b * dinv * &t.c))?;
+                Poly::from_roots(t.d.determinant(), &zeros)
+            }
+            _ => t.zero_polynomial()?.numerator(),
+        };
         let mut psi2 = even_in_w(&psi)?;
         for c in psi2.iter_mut() {
             *c *= q[0] * q[1];
@@ -162,7 +179,6 @@ impl SymmetricLocus {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::linalg::eig;
     use crate::core::riccati::care;
     use nalgebra::DMatrix;
 
@@ -171,8 +187,14 @@ mod tests {
         let qm = DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&q));
         let (m, d) = (&t.c, &t.d);
         let r = d.transpose() * &qm * d + DMatrix::identity(2, 2) * rho;
-        let sol = care(&t.a, &t.b, &(m.transpose() * &qm * m), &r, Some(&(m.transpose() * &qm * d)))
-            .expect("CARE");
+        let sol = care(
+            &t.a,
+            &t.b,
+            &(m.transpose() * &qm * m),
+            &r,
+            Some(&(m.transpose() * &qm * d)),
+        )
+        .expect("CARE");
         eig(&(&t.a - &t.b * &sol.gain)).expect("eig")
     }
 
@@ -189,14 +211,19 @@ mod tests {
         let q = [2.0, 0.5];
         let sl = SymmetricLocus::new(&t, q).expect("locus");
         assert_eq!(sl.n_poles(), 3);
-        let rho: Vec<f64> = (0..40).map(|k| 10f64.powf(3.0 - 6.0 * k as f64 / 39.0)).collect();
+        let rho: Vec<f64> = (0..40)
+            .map(|k| 10f64.powf(3.0 - 6.0 * k as f64 / 39.0))
+            .collect();
         let cols = sl.sweep(&rho).expect("sweep");
         for (r, col) in rho.iter().zip(&cols) {
             let want = lqr_poles(&t, q, *r);
             let got = match_to(&want, col.clone());
             for (g, w) in got.iter().zip(&want) {
                 // Tolerance: 1e-9 relative (both sides are backward stable to ~1e-13).
-                assert!((g - w).norm() <= 1e-9 * w.norm().max(1.0), "ρ = {r}: {g} vs {w}");
+                assert!(
+                    (g - w).norm() <= 1e-9 * w.norm().max(1.0),
+                    "ρ = {r}: {g} vs {w}"
+                );
             }
         }
     }
