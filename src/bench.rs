@@ -21,8 +21,10 @@
 //!    100 warm-started LQR solves (ρ 1e4 → 1e-3, [`MfProblem::rho_locus`]);
 //! 6. `mf_ltr` — the LTR Kalman filter at the current q and the compensator
 //!    ([`ltr_loop_compensator`], the state space of [`ltr_compensator`](crate::core::model_following::ltr_compensator));
-//! 7. `mf_freq` — the observer-based closed loop (plant + compensator, 8 states, as the
-//!    script's `feedback(G, comp)`) and its responses α, q, q′ from δ on the 1000 frequencies;
+//! 7. `mf_freq` — the closed loop from δ and its responses α, q, q′ on the 1000 frequencies,
+//!    formed as the report does (state feedback, 4 states): the script's observer-based
+//!    `feedback(G, comp)` (8 states) has the same transfer from δ, because the estimation error
+//!    is uncontrollable from δ (the test `update_shapes_and_responses` checks both);
 //! 8. `mf_sigma` — σ_min and τ_max of the LTR loop `K(s)G(s)` by [`analyze`].
 
 use std::time::Instant;
@@ -247,24 +249,14 @@ impl Workload {
         })?;
         lap(8, &mut t);
 
-        // Observer-based closed loop from δ: plant x, compensator x̂ (u = −Kx x̂ − Kδ δ).
+        // The closed loop from δ, as the report pipeline forms it: the state-feedback loop
+        // (A − B·K_x, −B·K_δ, C). The script's observer-based loop `feedback(G, comp)` has the
+        // same transfer from δ: the estimation error e = x − x̂ obeys ė = (A − LC)e whatever δ
+        // does, so its 4 modes are uncontrollable from δ and cancel exactly (tested below
+        // against the 8-state loop).
         memo(&mut cache.mf_freq, ltr_key, || {
-            let nc = comp.n_states();
-            let mut a_cl = DMatrix::zeros(nx + nc, nx + nc);
-            a_cl.view_mut((0, 0), (nx, nx)).copy_from(&sys.a);
-            a_cl.view_mut((0, nx), (nx, nc))
-                .copy_from(&(-(&sys.b * &comp.c)));
-            a_cl.view_mut((nx, 0), (nc, nx))
-                .copy_from(&(&comp.b * &g.c));
-            a_cl.view_mut((nx, nx), (nc, nc)).copy_from(&comp.a);
-            let bkd = -(&sys.b * &kd);
-            let mut b_cl = DMatrix::zeros(nx + nc, 1);
-            b_cl.view_mut((0, 0), (nx, 1)).copy_from(&bkd);
-            b_cl.view_mut((nx, 0), (nc, 1)).copy_from(&bkd);
-            let mut c_cl = DMatrix::zeros(sys.n_outputs(), nx + nc);
-            c_cl.view_mut((0, 0), (sys.n_outputs(), nx))
-                .copy_from(&sys.c);
-            let mf_cl = StateSpace::new(a_cl, b_cl, c_cl, None)?;
+            let mf_cl =
+                StateSpace::new(&sys.a - &sys.b * &kx, -(&sys.b * &kd), sys.c.clone(), None)?;
             responses_from_input(&mf_cl, 0, omega)
         })?;
         lap(9, &mut t);
@@ -496,15 +488,40 @@ mod tests {
                 .all(|z| z.re.is_finite() && z.im.is_finite()));
         }
         assert_eq!(out.rho_locus.values.len(), 100);
-        // The observer-based closed loop from δ equals the state-feedback one (the observer
-        // error is not excited by δ), i.e. the report's closed loop.
+        // The model-following responses are the report's closed loop's, and equal those of
+        // the script's observer-based loop (plant x, compensator x̂, u = −K_x x̂ − K_δ δ; the
+        // observer error is not excited by δ) to 1e-9 relative.
         let studio = run(&w.model, &w.inputs).expect("pipeline");
         let sf = responses_from_input(&studio.model_following.closed_loop, 0, &w.omega_rad_s)
             .expect("responses");
-        for (a, b) in out.mf_freq.iter().zip(&sf) {
+        assert_eq!(out.mf_freq, sf);
+        let plant = &studio.plant;
+        let (sys, g) = (&plant.sys, &plant.g);
+        let nx = sys.n_states();
+        let kx = studio.model_following.k.columns(0, nx).into_owned();
+        let kd = studio.model_following.k.columns(nx, 1).into_owned();
+        let (comp, _) = ltr_loop_compensator(plant, &kx, w.inputs.mf.ltr_q).expect("ltr");
+        let nc = comp.n_states();
+        let mut a_cl = DMatrix::zeros(nx + nc, nx + nc);
+        a_cl.view_mut((0, 0), (nx, nx)).copy_from(&sys.a);
+        a_cl.view_mut((0, nx), (nx, nc))
+            .copy_from(&(-(&sys.b * &comp.c)));
+        a_cl.view_mut((nx, 0), (nc, nx))
+            .copy_from(&(&comp.b * &g.c));
+        a_cl.view_mut((nx, nx), (nc, nc)).copy_from(&comp.a);
+        let bkd = -(&sys.b * &kd);
+        let mut b_cl = DMatrix::zeros(nx + nc, 1);
+        b_cl.view_mut((0, 0), (nx, 1)).copy_from(&bkd);
+        b_cl.view_mut((nx, 0), (nc, 1)).copy_from(&bkd);
+        let mut c_cl = DMatrix::zeros(sys.n_outputs(), nx + nc);
+        c_cl.view_mut((0, 0), (sys.n_outputs(), nx))
+            .copy_from(&sys.c);
+        let observer_loop = StateSpace::new(a_cl, b_cl, c_cl, None).expect("loop");
+        let ob = responses_from_input(&observer_loop, 0, &w.omega_rad_s).expect("responses");
+        for (a, b) in out.mf_freq.iter().zip(&ob) {
             assert_eq!(a.response.len(), N_FREQ);
             for (x, y) in a.response.iter().zip(&b.response) {
-                assert!((x - y).norm() <= 1e-7 * (1.0 + y.norm()), "{x} vs {y}");
+                assert!((x - y).norm() <= 1e-9 * y.norm().max(1e-300), "{x} vs {y}");
             }
         }
         let cl = responses_from_input(&studio.classical.closed_loop, 0, &w.omega_rad_s)

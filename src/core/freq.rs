@@ -49,7 +49,8 @@ thread_local! {
 
 /// A logarithmic grid refined near every lightly damped root in `features` (poles and zeros).
 pub fn adaptive_grid(omega_min: f64, omega_max: f64, n_base: usize, features: &[C64]) -> Vec<f64> {
-    let mut w = log_grid(omega_min, omega_max, n_base);
+    let base = log_grid(omega_min, omega_max, n_base);
+    let mut extra = Vec::new();
     for &r in features {
         let (zeta, wn) = damping(r);
         if r.im < 0.0 {
@@ -62,11 +63,33 @@ pub fn adaptive_grid(omega_min: f64, omega_max: f64, n_base: usize, features: &[
         for k in -12..=12 {
             let v = wn * (1.0 + k as f64 * width);
             if v > omega_min && v < omega_max {
-                w.push(v);
+                extra.push(v);
             }
         }
     }
-    w.sort_by(f64::total_cmp);
+    // The base grid is sorted: sort the few cluster points and merge (the same sorted list as
+    // sorting everything, without re-sorting the base).
+    extra.sort_by(f64::total_cmp);
+    if !base.windows(2).all(|p| p[0] <= p[1]) {
+        // A reversed or degenerate range: sort everything.
+        let mut w: Vec<f64> = base.into_iter().chain(extra).collect();
+        w.sort_by(f64::total_cmp);
+        w.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs());
+        return w;
+    }
+    let mut w = Vec::with_capacity(base.len() + extra.len());
+    let (mut i, mut j) = (0, 0);
+    while i < base.len() || j < extra.len() {
+        let take_base = j == extra.len()
+            || (i < base.len() && base[i].total_cmp(&extra[j]) != std::cmp::Ordering::Greater);
+        if take_base {
+            w.push(base[i]);
+            i += 1;
+        } else {
+            w.push(extra[j]);
+            j += 1;
+        }
+    }
     w.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs());
     w
 }

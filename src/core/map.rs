@@ -19,7 +19,8 @@
 //!
 //! **τ bound.** On a fixed logarithmic grid (default 512 points, 0.01–100 rad/s) the bound
 //! `2·asin(σ/2)/ω` (σ < 2) is sampled; its best grid local minima (those within 5 % of the
-//! grid minimum, at most three) are refined by golden-section search in log ω (Kiefer 1953)
+//! grid minimum, at most three) are refined by Brent's method in log ω
+//! ([`super::robustness::brent_log`]; the GPU shaders use golden section, Kiefer 1953)
 //! between the neighbouring grid points, as [`super::robustness`] does, so τ_max matches the
 //! `report` pipeline. σ_min is refined the same way. For the refinement the classical path
 //! evaluates `G` from its modal (partial-fraction) form `G(s) = D + Σ R_k/(s − λ_k)` with

@@ -224,14 +224,29 @@ pub fn roots_at_gains(den: &Poly, num: &Poly, gains: &[f64]) -> CoreResult<Vec<V
             buf.pop();
         }
         let full_degree = buf.len() == n + 1;
-        // Predictor: linear extrapolation of each branch from the two previous gains (exact
-        // for equally spaced gains up to second order), so the corrector needs 1–2 steps.
+        // Predictor: quadratic (Lagrange) extrapolation of each branch from the three previous
+        // gains (linear from two), so one Aberth sweep usually meets the tolerance.
         let r = if idx >= 2 && full_degree && n > 0 {
             let (prev, before) = (&out[idx - 1], &out[idx - 2]);
             let (k0, k1) = (gains[idx - 2], gains[idx - 1]);
-            let t = if k1 != k0 { (k - k1) / (k1 - k0) } else { 0.0 };
             guess.clear();
-            guess.extend(prev.iter().zip(before).map(|(a, b)| a + (a - b) * t));
+            let kq = if idx >= 3 { gains[idx - 3] } else { f64::NAN };
+            let distinct = idx >= 3 && kq != k0 && kq != k1 && k0 != k1;
+            if distinct && out[idx - 3].len() == n {
+                let oldest = &out[idx - 3];
+                let l_q = (k - k0) * (k - k1) / ((kq - k0) * (kq - k1));
+                let l_0 = (k - kq) * (k - k1) / ((k0 - kq) * (k0 - k1));
+                let l_1 = (k - kq) * (k - k0) / ((k1 - kq) * (k1 - k0));
+                guess.extend(
+                    prev.iter()
+                        .zip(before)
+                        .zip(oldest)
+                        .map(|((a, b), c)| a * l_1 + b * l_0 + c * l_q),
+                );
+            } else {
+                let t = if k1 != k0 { (k - k1) / (k1 - k0) } else { 0.0 };
+                guess.extend(prev.iter().zip(before).map(|(a, b)| a + (a - b) * t));
+            }
             if guess.iter().all(finite) {
                 match aberth_from(&buf, &guess) {
                     Some(z) => z,

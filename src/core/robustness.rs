@@ -3,12 +3,12 @@
 //! For the loop `L(s) = K(s)G(s)` broken at the plant input, the guaranteed-stability test
 //! against a multiplicative input error `E` is `σ̄[E(jω)] < σ_min[I + L(jω)⁻¹]`. We evaluate
 //! `σ_min[I + L⁻¹] = 1/σ_max[L(I + L)⁻¹]`, which stays defined when `L` is singular (a zero
-//! gain). For the generic phase loss `E = (e^{−jωτ} − 1)I`, `σ̄[E] = 2 sin(ωτ/2)` for ωτ ≤ π
+//! gain); for 2×2 loops in the closed form of [`sigma_from_loop`]. For the generic phase loss `E = (e^{−jωτ} − 1)I`, `σ̄[E] = 2 sin(ωτ/2)` for ωτ ≤ π
 //! and 2 beyond, so the largest allowable delay is
 //! `τ_max = min_{ω: σ(ω) < 2} 2·asin(σ(ω)/2)/ω` (unbounded when σ ≥ 2 everywhere).
-//! Both minima (of σ and of that bound) are found on an adaptive grid, then refined by a
-//! golden-section search in log ω around every grid local minimum (Kiefer 1953), to a relative
-//! bracket of 1e-10.
+//! Both minima (of σ and of that bound) are found on an adaptive grid, then refined by Brent's
+//! method in log ω around every grid local minimum ([`brent_log`]; golden section with
+//! parabolic steps, Brent 1973), to ±5e-11 in ln ω.
 
 use super::error::CoreResult;
 use super::freq::adaptive_grid;
@@ -160,7 +160,8 @@ pub fn tau_bound(sigma: f64, omega_rad_s: f64) -> f64 {
 
 /// Golden-section minimisation (Kiefer 1953) of `f` over ln ω in `[lo, hi]` (`0 < lo < hi`),
 /// to a bracket of 1e-10 in ln ω (at most 200 steps); returns `(ω*, f(ω*))` at the middle of
-/// the final bracket. Shared with the design maps ([`super::map`]).
+/// the final bracket. The method of the GPU map shaders (`shaders/map_*.wgsl`, where a fixed
+/// step count suits the hardware); the CPU paths use [`brent_log`], tested against this.
 pub fn golden_log(f: &impl Fn(f64) -> f64, lo: f64, hi: f64) -> (f64, f64) {
     let g = 0.5 * (5f64.sqrt() - 1.0);
     let (mut a, mut b) = (lo.ln(), hi.ln());
@@ -189,10 +190,88 @@ pub fn golden_log(f: &impl Fn(f64) -> f64, lo: f64, hi: f64) -> (f64, f64) {
     (x, f(x))
 }
 
+/// Brent's minimisation (Brent 1973, ch. 5: golden section with parabolic interpolation; as
+/// `scipy.optimize.brent`) of `f` over ln ω in `[lo, hi]`, started at the sample `mid` where
+/// `f(mid) = f_mid` (`lo ≤ mid ≤ hi`), stopping when the minimiser is known to ±5e-11 in ln ω
+/// (at most 100 steps); returns the best `(ω*, f(ω*))` it evaluated. On the smooth minima of
+/// σ_min this takes ~10 evaluations where [`golden_log`] takes ~45.
+pub fn brent_log(f: &impl Fn(f64) -> f64, lo: f64, mid: f64, f_mid: f64, hi: f64) -> (f64, f64) {
+    const CGOLD: f64 = 0.381_966_011_250_105_1;
+    const TOL: f64 = 2.5e-11;
+    let (mut a, mut b) = (lo.ln(), hi.ln());
+    let mut x = mid.ln();
+    let (mut w, mut v) = (x, x);
+    let (mut fx, mut fw, mut fv) = (f_mid, f_mid, f_mid);
+    let (mut d, mut e) = (0.0f64, 0.0f64);
+    for _ in 0..100 {
+        let xm = 0.5 * (a + b);
+        let tol2 = 2.0 * TOL;
+        if (x - xm).abs() <= tol2 - 0.5 * (b - a) {
+            break;
+        }
+        let mut golden = true;
+        if e.abs() > TOL {
+            // Parabola through (x, fx), (w, fw), (v, fv).
+            let r = (x - w) * (fx - fv);
+            let mut q = (x - v) * (fx - fw);
+            let mut p = (x - v) * q - (x - w) * r;
+            q = 2.0 * (q - r);
+            if q > 0.0 {
+                p = -p;
+            }
+            q = q.abs();
+            let e_prev = e;
+            e = d;
+            if p.abs() < (0.5 * q * e_prev).abs() && p > q * (a - x) && p < q * (b - x) {
+                d = p / q;
+                let u = x + d;
+                if u - a < tol2 || b - u < tol2 {
+                    d = TOL.copysign(xm - x);
+                }
+                golden = false;
+            }
+        }
+        if golden {
+            e = if x >= xm { a - x } else { b - x };
+            d = CGOLD * e;
+        }
+        let u = if d.abs() >= TOL {
+            x + d
+        } else {
+            x + TOL.copysign(d)
+        };
+        let fu = f(u.exp());
+        if fu <= fx {
+            if u >= x {
+                a = x;
+            } else {
+                b = x;
+            }
+            (v, fv) = (w, fw);
+            (w, fw) = (x, fx);
+            (x, fx) = (u, fu);
+        } else {
+            if u < x {
+                a = u;
+            } else {
+                b = u;
+            }
+            if fu <= fw || w == x {
+                (v, fv) = (w, fw);
+                (w, fw) = (u, fu);
+            } else if fu <= fv || v == x || v == w {
+                (v, fv) = (u, fu);
+            }
+        }
+    }
+    (x.exp(), fx)
+}
+
 /// Refined global minimum `(ω, value)` of `f` sampled as `vals` on the ascending grid
-/// `omega`: every finite grid local minimum is refined by [`golden_log`] between its
-/// neighbours (the refined value is kept only when it is no worse than the grid value);
-/// `(NaN, +∞)` when no sample is finite. Shared with the design maps ([`super::map`]).
+/// `omega`: every finite grid local minimum is refined by [`brent_log`] between its
+/// neighbours, starting from the grid sample (so the refined value is never worse than the
+/// grid value); `(NaN, +∞)` when no sample is finite. Shared with the design maps
+/// ([`super::map`]).
 pub fn refined_min(omega: &[f64], vals: &[f64], f: impl Fn(f64) -> f64) -> (f64, f64) {
     let n = omega.len();
     let mut best = (f64::NAN, f64::INFINITY);
@@ -211,12 +290,7 @@ pub fn refined_min(omega: &[f64], vals: &[f64], f: impl Fn(f64) -> f64) -> (f64,
             let lo = omega[k.saturating_sub(1)];
             let hi = omega[(k + 1).min(n - 1)];
             let cand = if hi > lo {
-                let (x, fx) = golden_log(&f, lo, hi);
-                if fx <= v {
-                    (x, fx)
-                } else {
-                    (omega[k], v)
-                }
+                brent_log(&f, lo, omega[k], v, hi)
             } else {
                 (omega[k], v)
             };
@@ -313,6 +387,29 @@ mod tests {
         let r = analyze(&l, (0.01, 100.0), 50, &[], true).unwrap();
         assert!(r.tau_max_s.is_none());
         assert!(r.sigma_min.iter().all(|s| s.is_infinite()));
+    }
+
+    #[test]
+    fn brent_agrees_with_golden_section() {
+        // Reference: golden_log on the same bracket; smooth, notch-like and kinked minima.
+        // Tolerance: minimisers to 1e-7 relative (a smooth minimum fixes its minimiser only to
+        // ~√ε from function values), minima no worse than golden's to 1e-12 relative.
+        let fs: [&dyn Fn(f64) -> f64; 3] = [
+            &|w: f64| (w.ln() - 0.3).powi(2) + 1.5,
+            &|w: f64| ((w * w - 36.0).powi(2) + (0.9 * w).powi(2)).sqrt() / 36.0 + 0.2,
+            &|w: f64| (w - 2.0).abs() + 0.7,
+        ];
+        let brackets = [(1.2, 1.35, 1.5), (5.9, 6.0, 6.1), (1.9, 2.01, 2.1)];
+        for (f, (lo, mid, hi)) in fs.iter().zip(brackets) {
+            let (wg, fg) = golden_log(f, lo, hi);
+            let (wb, fb) = brent_log(f, lo, mid, f(mid), hi);
+            assert!((wb - wg).abs() <= 1e-7 * wg, "{wb} vs {wg}");
+            assert!(fb <= fg * (1.0 + 1e-12), "{fb} vs {fg}");
+        }
+        // The quadratic's exact minimiser e^0.3.
+        let quad = |w: f64| (w.ln() - 0.3).powi(2) + 1.5;
+        let (wb, _) = brent_log(&quad, 1.2, 1.35, quad(1.35), 1.5);
+        assert!((wb - 0.3f64.exp()).abs() <= 1e-7 * wb);
     }
 
     #[test]
