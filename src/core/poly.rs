@@ -273,11 +273,12 @@ pub fn aberth_from(coeffs: &[f64], guess: &[C64]) -> Option<Vec<C64>> {
     // Perturb exact duplicates so the Aberth correction is defined.
     // (Squared moduli throughout: `norm()` is a `hypot` call, the iteration's main cost.)
     let separate = |z: &mut [C64]| {
-        for i in 0..n {
+        for i in 1..n {
+            let scale = 1.0 + z[i].norm_sqr().sqrt();
             for j in 0..i {
-                let scale = 1.0 + z[i].norm_sqr().sqrt();
                 if (z[i] - z[j]).norm_sqr() < 1e-24 * scale * scale {
                     z[i] += C64::new(1e-7, 1e-7) * scale;
+                    break;
                 }
             }
         }
