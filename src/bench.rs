@@ -17,8 +17,12 @@
 //! 4. `classical_sigma` — σ_min[I + (KG)⁻¹] and τ_max by [`analyze`] (the script's 1000 log
 //!    points as the base grid, refined near lightly damped roots, minima refined by golden
 //!    section: the report's method, so τ_max and min σ agree with [`crate::core::pipeline::run`]);
-//! 5. `mf_lqr`, `mf_rho_locus` — the model-following LQR at the current ρ and the ρ locus of
-//!    100 warm-started LQR solves (ρ 1e4 → 1e-3, [`MfProblem::rho_locus`]);
+//! 5. `mf_lqr`, `mf_rho_locus` — the model-following LQR at the current ρ and the closed-loop
+//!    poles at the script's 100 values of ρ (1e4 → 1e-3, [`MfProblem::rho_locus`]): where the
+//!    script solves 100 Riccati equations, the studio gets the same poles from the symmetric
+//!    root locus (one degree-5 root-finding per ρ, [`crate::core::symmetric_locus`]), checked
+//!    against the LQR at the current and the smallest ρ (a Riccati sweep otherwise; tested
+//!    against 100 LQR solves to 1e-8);
 //! 6. `mf_ltr` — the LTR Kalman filter at the current q and the compensator
 //!    ([`ltr_loop_compensator`], the state space of [`ltr_compensator`](crate::core::model_following::ltr_compensator));
 //! 7. `mf_freq` — the closed loop from δ and its responses α, q, q′ on the 1000 frequencies,

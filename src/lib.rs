@@ -9,7 +9,7 @@
 //!
 //! | layer | modules | role |
 //! | --- | --- | --- |
-//! | core | [`core`] | pure `f64` numerics, no egui/wgpu: [`core::poly`], [`core::statespace`], [`core::zeros`], [`core::freq`], [`core::rlocus`], [`core::riccati`], [`core::robustness`], [`core::analytic`], [`core::step`], [`core::model`], [`core::plant`], [`core::classical`], [`core::model_following`], [`core::pipeline`] (the single source of numbers), [`core::map`] (design-space sweeps, CPU twin of the GPU path) |
+//! | core | [`core`] | pure `f64` numerics, no egui/wgpu: [`core::poly`], [`core::statespace`], [`core::zeros`], [`core::freq`], [`core::rlocus`], [`core::riccati`], [`core::symmetric_locus`] (ρ loci), [`core::robustness`], [`core::analytic`], [`core::step`], [`core::model`], [`core::plant`], [`core::classical`], [`core::model_following`], [`core::pipeline`] (the single source of numbers), [`core::map`] (design-space sweeps, CPU twin of the GPU path) |
 //! | gpu | `gpu` (native) | wgpu device acquisition and the WGSL compute pipelines (`shaders/*.wgsl`), each with a CPU path giving the same answer |
 //! | app | [`app`] | the egui views (`*_ui` functions over computed results), background recomputation, platform services (files natively, upload/download in the browser) |
 //! | edges | [`report`], `snapshot`, `cli`, `bench` (native), `web` (wasm32) | text/JSON report, headless PNG rendering through egui-wgpu, the command line, the python-control comparison workload, the browser entry point |

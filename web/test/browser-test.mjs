@@ -466,7 +466,9 @@ async function loadModelFile(page, canvasBox, region) {
       chooser = await choosing;
     } catch (e) {
       lastError = String(e).split('\n')[0];
-      console.log(`  try ${attempt}: no file chooser yet (${lastError})`);
+      const shot = path.join(OUT_DIR, `load-model-try-${attempt}.png`);
+      fs.writeFileSync(shot, await page.screenshot());
+      console.log(`  try ${attempt}: no file chooser yet (${lastError}); clicked [${button.x0},${button.y0} .. ${button.x1},${button.y1}]; screenshot ${shot}`);
       await page.keyboard.press('Escape');
       await sleep(500);
     }
