@@ -4,9 +4,11 @@
 // det G(jω_k) computed on the CPU in f64. σ_min[I + L⁻¹] = |1 + tr L + det L| /
 // σ_max[L + det(L)·I] (L·adj(I+L) = L + det(L)·I), det L = k11·k22·det G. σ_max of a 2×2
 // complex matrix: sqrt((p+t)/2 + hypot((p−t)/2, |r|)) after scaling by the largest modulus.
-// Complex division: Smith's algorithm; asin by its series (the built-in is too coarse). The best grid local minima (within 5 % of the grid
-// minimum, at most 3) of the τ bound 2·asin(σ/2)/ω and of σ are refined by golden-section
-// search in ln ω, evaluating G from its modal form D + Σ R_k/(s − λ_k) and det G = g·Π(s−z)/Π(s−λ).
+// Complex division: Smith's algorithm; asin by its series (the built-in is too coarse); these
+// helpers, the τ bound and the candidate list come from map_common.wgsl, which src/gpu/map.rs
+// prepends. The best grid local minima (within 5 % of the grid minimum, at most 3) of the τ
+// bound 2·asin(σ/2)/ω and of σ are refined by golden-section search in ln ω, evaluating G
+// from its modal form D + Σ R_k/(s − λ_k) and det G = g·Π(s−z)/Π(s−λ).
 // Closed-loop poles: roots of d + k11·n11 + kcf·k11·n12 + k22·n22 + k11·k22·ψ_G by the
 // Durand–Kerner (Weierstrass) iteration.
 // Mirrors src/core/map.rs (the f64 CPU twin) and src/gpu/map.rs (the Pod structs).
@@ -72,58 +74,7 @@ struct PointOut {
 @group(0) @binding(5) var<storage, read> axes: array<f32>;       // nx x-values, then ny y-values
 @group(0) @binding(6) var<storage, read_write> out: array<PointOut>;
 
-const BIG: f32 = 3.0e38;
 const MAX_DEG: u32 = 8u;
-const N_CAND: u32 = 3u;
-const REFINE_WITHIN: f32 = 1.05;
-const GOLDEN_ITERS: u32 = 32u;
-
-fn cmul(a: vec2<f32>, b: vec2<f32>) -> vec2<f32> {
-    return vec2<f32>(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x);
-}
-
-fn conj(a: vec2<f32>) -> vec2<f32> {
-    return vec2<f32>(a.x, -a.y);
-}
-
-// Smith (1962): a / b without forming |b|².
-fn cdiv(a: vec2<f32>, b: vec2<f32>) -> vec2<f32> {
-    if (abs(b.x) >= abs(b.y)) {
-        let r = b.y / b.x;
-        let d = b.x + b.y * r;
-        return vec2<f32>((a.x + a.y * r) / d, (a.y - a.x * r) / d);
-    }
-    let r = b.x / b.y;
-    let d = b.x * r + b.y;
-    return vec2<f32>((a.x * r + a.y) / d, (a.y * r - a.x) / d);
-}
-
-// |a| with scaling (no overflow of the squares).
-fn cabs(a: vec2<f32>) -> f32 {
-    let m = max(abs(a.x), abs(a.y));
-    if (m == 0.0) {
-        return 0.0;
-    }
-    let u = a / m;
-    return m * sqrt(dot(u, u));
-}
-
-fn sigma_max2(a0: vec2<f32>, b0: vec2<f32>, c0: vec2<f32>, d0: vec2<f32>) -> f32 {
-    let s = max(max(max(abs(a0.x), abs(a0.y)), max(abs(b0.x), abs(b0.y))),
-                max(max(abs(c0.x), abs(c0.y)), max(abs(d0.x), abs(d0.y))));
-    if (s == 0.0) {
-        return 0.0;
-    }
-    let a = a0 / s;
-    let b = b0 / s;
-    let c = c0 / s;
-    let d = d0 / s;
-    let p = dot(a, a) + dot(b, b);
-    let t = dot(c, c) + dot(d, d);
-    let r = cmul(a, conj(c)) + cmul(b, conj(d));
-    let lam = 0.5 * (p + t) + cabs(vec2<f32>(0.5 * (p - t), cabs(r)));
-    return s * sqrt(lam);
-}
 
 struct Gains {
     k11: f32,
@@ -145,36 +96,6 @@ fn sigma_of(k: Gains, g00: vec2<f32>, g01: vec2<f32>, g10: vec2<f32>, g11: vec2<
         return BIG;
     }
     return cabs(det_ipl) / smax;
-}
-
-// asin on [0, 1] to ~1 ulp: the built-in asin may be far less accurate (Vulkan allows
-// errors of order 1e-4 for the trigonometric built-ins, and lavapipe shows them). Maclaurin
-// series on [0, 1/2] (15 terms, truncation < 1e-10), and asin x = π/2 − 2·asin(√((1−x)/2))
-// above.
-fn asin_series(x: f32) -> f32 {
-    let c = array<f32, 15>(1.0, 1.6666666667e-01, 7.5e-02, 4.4642857143e-02, 3.0381944444e-02,
-        2.2372159091e-02, 1.7352764423e-02, 1.396484375e-02, 1.1551800896e-02, 9.7616095292e-03,
-        8.3903358096e-03, 7.3125258736e-03, 6.4472103119e-03, 5.7400376708e-03, 5.1533096823e-03);
-    let x2 = x * x;
-    var acc = c[14];
-    for (var i = 13; i >= 0; i = i - 1) {
-        acc = acc * x2 + c[i];
-    }
-    return x * acc;
-}
-
-fn asin_accurate(x: f32) -> f32 {
-    if (x <= 0.5) {
-        return asin_series(x);
-    }
-    return 1.5707963268 - 2.0 * asin_series(sqrt(0.5 * (1.0 - x)));
-}
-
-fn tau_of(sigma: f32, omega: f32) -> f32 {
-    if (sigma < 2.0) {
-        return 2.0 * asin_accurate(0.5 * sigma) / omega;
-    }
-    return BIG;
 }
 
 // σ at any frequency from the modal form.
@@ -240,42 +161,6 @@ fn golden(k: Gains, which: u32, lo: f32, hi: f32) -> vec2<f32> {
     }
     let x = 0.5 * (a + b);
     return vec2<f32>(x, objective(k, which, x));
-}
-
-struct Cands {
-    v: array<f32, 3>,
-    k: array<u32, 3>,
-};
-
-fn cands_new() -> Cands {
-    var c: Cands;
-    for (var i = 0u; i < N_CAND; i = i + 1u) {
-        c.v[i] = BIG;
-        c.k[i] = 0u;
-    }
-    return c;
-}
-
-// Inserts a grid local minimum (value v at index k), keeping the best N_CAND sorted.
-fn cands_push(c: ptr<function, Cands>, v: f32, k: u32) {
-    if (!(v < 0.5 * BIG)) {
-        return;
-    }
-    var pos = N_CAND;
-    for (var i = 0u; i < N_CAND; i = i + 1u) {
-        if (pos == N_CAND && v < (*c).v[i]) {
-            pos = i;
-        }
-    }
-    if (pos == N_CAND) {
-        return;
-    }
-    for (var j = N_CAND - 1u; j > pos; j = j - 1u) {
-        (*c).v[j] = (*c).v[j - 1u];
-        (*c).k[j] = (*c).k[j - 1u];
-    }
-    (*c).v[pos] = v;
-    (*c).k[pos] = k;
 }
 
 // Refines the candidates; returns (ω*, f*) with f* = BIG when there is none.

@@ -8,7 +8,7 @@ use aeroservo::core::map::{sweep_cpu, DesignMap, MapAxis, MapDesign, MapSpec};
 use aeroservo::core::model::Model;
 use aeroservo::core::plant::PlantAnalysis;
 use aeroservo::gpu::device::GpuContext;
-use aeroservo::gpu::map::{GpuMapper, MAP_CLASSICAL_WGSL, MAP_MF_WGSL};
+use aeroservo::gpu::map::{GpuMapper, MAP_CLASSICAL_WGSL, MAP_COMMON_WGSL, SHADERS};
 
 fn spec(x: &str, y: &str) -> MapSpec {
     MapSpec::new(
@@ -20,11 +20,7 @@ fn spec(x: &str, y: &str) -> MapSpec {
 
 #[test]
 fn shaders_parse_and_validate_with_naga() {
-    // every shader of the crate (one .wgsl per pipeline)
-    const SHADERS: &[(&str, &str)] = &[
-        ("map_classical.wgsl", MAP_CLASSICAL_WGSL),
-        ("map_mf.wgsl", MAP_MF_WGSL),
-    ];
+    // every shader module of the crate ...
     for &(name, src) in SHADERS {
         let module = naga::front::wgsl::parse_str(src)
             .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
@@ -35,6 +31,23 @@ fn shaders_parse_and_validate_with_naga() {
         .validate(&module)
         .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
     }
+    // ... and every file under shaders/ is part of one of them
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let mut files = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "wgsl") {
+            let text = std::fs::read_to_string(&path).unwrap();
+            assert!(
+                SHADERS.iter().any(|(_, src)| src.contains(text.as_str())),
+                "{} is in no validated shader module (gpu::map::SHADERS)",
+                path.display()
+            );
+            files += 1;
+        }
+    }
+    assert!(files >= SHADERS.len(), "{files} shader files");
+    assert!(MAP_CLASSICAL_WGSL.contains(MAP_COMMON_WGSL));
 }
 
 #[test]

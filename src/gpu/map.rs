@@ -44,11 +44,26 @@ use crate::core::map::{
 use crate::core::model::Model;
 use crate::core::plant::PlantAnalysis;
 
-/// WGSL source of the classical map pipeline.
-pub const MAP_CLASSICAL_WGSL: &str = include_str!("../../shaders/map_classical.wgsl");
+/// WGSL prelude shared by the map shaders (`shaders/map_common.wgsl`: complex arithmetic,
+/// the 2×2 singular value, asin, the τ bound, the candidate list); prepended to the pipelines
+/// that use it.
+pub const MAP_COMMON_WGSL: &str = include_str!("../../shaders/map_common.wgsl");
+
+/// WGSL source of the classical map pipeline (`map_common.wgsl` + `map_classical.wgsl`).
+pub const MAP_CLASSICAL_WGSL: &str = concat!(
+    include_str!("../../shaders/map_common.wgsl"),
+    include_str!("../../shaders/map_classical.wgsl")
+);
 
 /// WGSL source of the model-following map pipeline.
 pub const MAP_MF_WGSL: &str = include_str!("../../shaders/map_mf.wgsl");
+
+/// Every shader module the crate compiles, as `(name, complete source)`: each file under
+/// `shaders/` is part of at least one of them (the naga validation test checks both).
+pub const SHADERS: &[(&str, &str)] = &[
+    ("map_classical.wgsl", MAP_CLASSICAL_WGSL),
+    ("map_mf.wgsl", MAP_MF_WGSL),
+];
 
 /// Highest closed-loop polynomial degree the shader handles (states of the plant).
 pub const MAX_DEGREE: usize = 8;
