@@ -1,16 +1,43 @@
-// Model-following (LTR) design map (f32): one invocation per grid point (ρ, q_ltr).
+// Model-following (LTR) design map (f32), in three passes (entry points) over one bind group;
+// src/gpu/map.rs prepends map_common.wgsl (complex arithmetic, asin, τ bound, Cands).
 //
-// Per point the loop at the plant input is L(jω) = K(jω)·G(jω) with the LTR compensator
-// K(s) = K_x (sI − A_k)⁻¹ L_q, A_k = (A − B·K_x) − L_q·C_y. K_x (per ρ) and the Kalman gain L_q
-// (per q) are solved on the CPU in f64 and uploaded as f32 together with A − B·K_x and L_q·C_y
-// (one rounding each); G(jω_k) is a CPU table, and between grid points G comes from its modal
-// form D + Σ R_k/(s − λ_k). Per frequency the n×n complex system (jωI − A_k)·X = L_q is solved
-// by Gaussian elimination with row equilibration by powers of two and partial pivoting,
-// Smith's complex division (Smith 1962) in the back substitution; then
-// σ_min[I + L⁻¹] = |det(I + L)| / σ_max[L + det(L)·I] (scaled closed-form 2×2 singular value).
-// The best grid local minima (within 5 % of the grid minimum, at most 3) of the τ bound
-// 2·asin(σ/2)/ω and of σ are refined by golden-section search in ln ω (Kiefer 1953).
-// Closed-loop stability and the modes (state-feedback ∪ observer poles) stay on the CPU.
+// Per grid point (ρ, q_ltr) the loop at the plant input is L(jω) = K(jω)·G(jω) with the LTR
+// compensator K(s) = K_x (sI − A_k)⁻¹ L_q, A_k = (A − B·K_x) − L_q·C_y. K_x (per ρ) and the
+// Kalman gain L_q (per q) are solved on the CPU in f64 and uploaded as f32 together with
+// A − B·K_x (one rounding each) and C_y; G(jω_k) is a CPU table, and between grid points G
+// comes from its modal form D + Σ R_k/(s − λ_k). The compensator is evaluated through the
+// matrix inversion lemma, K = K_x·Φ·(I + C_y·Φ)⁻¹ with Φ = M⁻¹·L_q, M = jωI − (A − B·K_x):
+// forming jωI − A_k directly cancels terms of order |L_q| ~ q (relative errors ~q·2⁻²⁴,
+// 1.5e-3 in τ_max at q = 10⁴), while M stays of order one and the large L_q only scales Φ.
+// The n×n complex system M·Φ = L_q is solved by Gaussian elimination with row equilibration
+// by powers of two and partial pivoting, Smith's complex division (Smith 1962) in the back
+// substitution, the 2×2 inverse in closed form; then σ_min[I + L⁻¹] = |det(I + L)| /
+// σ_max[L + det(L)·I] (scaled closed-form 2×2 singular value).
+//
+// Why three passes: lavapipe (Mesa's gallivm) stops every loop of an invocation once the
+// invocation has taken LP_MAX_TGSI_LOOP_ITERATIONS = 65 535 loop back-edges in total (one
+// limiter shared by all loops; a SIMD batch counts the iterations of its longest lane). One
+// σ evaluation (`comp_at` + the modal form of G) takes, for n states,
+//   2n² + 3n                                  building [jωI − A_k | L_q],
+//   n + n(n+1)/2 + n(n+5)/2 + n(n−1)/2
+//     + (n−1)n(2n−1)/6 + n(n−1)                 elimination (pivot search, swap, update),
+//   3n + n(n−1)                               back substitution, 6 + 4n for K_x·Φ, C_y·Φ,
+//   n_poles                                   G from its modal form,
+// back-edges: 598 for n = n_poles = MAX_MF_STATES = 8. Loading a point's data takes n + n².
+// Hence
+//   `sweep`      one invocation per (point, chunk of CHUNK = 16 frequencies): σ at each grid
+//                frequency of the chunk into `sigma` — ≤ 72 + 16·(1 + 590) ≈ 9 550
+//                back-edges;
+//   `candidates` one invocation per point: the τ bound 2·asin(σ/2)/ω from `sigma` and the best
+//                3 grid local minima (within 5 % of the grid minimum) of the τ bound and of σ
+//                into `cands` — one back-edge per frequency (n_freq ≤ MAX_MF_FREQ = 16 384 on
+//                this path; asin and the candidate insertion are loop-free);
+//   `refine`     one invocation per (point, objective, candidate): golden-section search in
+//                ln ω (Kiefer 1953) between the candidate's grid neighbours, GOLDEN_ITERS + 3 =
+//                35 evaluations — ≤ 72 + 32 + 35·598 ≈ 21 040 back-edges;
+// all well under the budget. The host takes the best of the three refined candidates per
+// objective. Closed-loop
+// stability and the modes (state-feedback ∪ observer poles) stay on the CPU.
 // Mirrors src/core/map.rs (MfMapData, the f64 CPU twin) and src/gpu/map.rs (the Pod structs).
 
 struct Params {
@@ -20,12 +47,17 @@ struct Params {
     n_poles: u32,
     n: u32,        // plant states (≤ MAXN)
     rho_is_x: u32, // 1: ρ on x, q on y
-    stride: u32,   // invocations per dispatch row (workgroups along x × 64)
+    first: u32,    // first grid point of this batch (row-major, x fastest)
+    count: u32,    // grid points in this batch
+    n_chunks: u32, // frequency chunks per point: ceil(n_freq / CHUNK)
     pad0: u32,
+    pad1: u32,
+    pad2: u32,
     d00: f32,
     d01: f32,
     d10: f32,
     d11: f32,
+    cy: array<vec4<f32>, 4>, // C_y (2 × MAXN, row-major, zero-padded)
 };
 
 struct FreqSample {
@@ -45,114 +77,82 @@ struct Pole {
     r11: vec2<f32>,
 };
 
+// One grid local minimum: value (BIG: empty slot) and frequency index.
+struct Candidate {
+    v: f32,
+    k: u32,
+};
+
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> freq: array<FreqSample>;
 @group(0) @binding(2) var<storage, read> poles: array<Pole>;
 // per ρ: A − B·K_x (n×n, row-major), then K_x (2×n, row-major)
 @group(0) @binding(3) var<storage, read> rho_data: array<f32>;
-// per q: L_q·C_y (n×n, row-major), then L_q (n×2, row-major)
+// per q: L_q (n×2, row-major)
 @group(0) @binding(4) var<storage, read> q_data: array<f32>;
-// (τ bound min, its ω, σ min, its ω); values ≥ 1e38 mean "none"
-@group(0) @binding(5) var<storage, read_write> out: array<vec4<f32>>;
+// σ on the grid, this batch: [batch-local point · n_freq + k] (written by `sweep`)
+@group(0) @binding(5) var<storage, read_write> sigma: array<f32>;
+// per batch-local point: 3 τ-bound candidates, then 3 σ candidates (written by `candidates`)
+@group(0) @binding(6) var<storage, read_write> cands: array<Candidate>;
+// per batch-local point: 3 refined τ-bound minima, then 3 refined σ minima, each (ω, value), value BIG
+// when the slot is empty (written by `refine`, read back by the host)
+@group(0) @binding(7) var<storage, read_write> refined: array<vec2<f32>>;
 
-const BIG: f32 = 3.0e38;
 const MAXN: u32 = 8u;
-const N_CAND: u32 = 3u;
-const REFINE_WITHIN: f32 = 1.05;
-const GOLDEN_ITERS: u32 = 32u;
+const CHUNK: u32 = 16u;
+const WG: u32 = 64u;
 
 // This invocation's compensator data.
-var<private> ak: array<f32, 64>;  // A_k, row-major (stride MAXN)
+var<private> abk: array<f32, 64>; // A − B·K_x, row-major (stride MAXN)
 var<private> kx: array<f32, 16>;  // K_x, 2 × MAXN
 var<private> lq: array<f32, 16>;  // L_q, MAXN × 2
 
-fn cmul(a: vec2<f32>, b: vec2<f32>) -> vec2<f32> {
-    return vec2<f32>(a.x * b.x - a.y * b.y, a.x * b.y + a.y * b.x);
+// Flat invocation index of a 2-D dispatch of 64-wide workgroups.
+fn flat_index(gid: vec3<u32>, nwg: vec3<u32>) -> u32 {
+    return gid.x + gid.y * nwg.x * WG;
 }
 
-fn conj(a: vec2<f32>) -> vec2<f32> {
-    return vec2<f32>(a.x, -a.y);
-}
-
-// Smith (1962): a / b without forming |b|².
-fn cdiv(a: vec2<f32>, b: vec2<f32>) -> vec2<f32> {
-    if (abs(b.x) >= abs(b.y)) {
-        let r = b.y / b.x;
-        let d = b.x + b.y * r;
-        return vec2<f32>((a.x + a.y * r) / d, (a.y - a.x * r) / d);
+// Loads the compensator of grid point `p` (global index) into ak, kx, lq.
+fn load_point(p: u32) {
+    let ix = p % params.nx;
+    let iy = p / params.nx;
+    var ir = iy;
+    var iq = ix;
+    if (params.rho_is_x == 1u) {
+        ir = ix;
+        iq = iy;
     }
-    let r = b.x / b.y;
-    let d = b.x * r + b.y;
-    return vec2<f32>((a.x * r + a.y) / d, (a.y * r - a.x) / d);
-}
-
-// |a| with scaling (no overflow of the squares).
-fn cabs(a: vec2<f32>) -> f32 {
-    let m = max(abs(a.x), abs(a.y));
-    if (m == 0.0) {
-        return 0.0;
+    let n = params.n;
+    let rb = ir * (n * n + 2u * n);
+    let qb = iq * 2u * n;
+    for (var i = 0u; i < n; i = i + 1u) {
+        for (var j = 0u; j < n; j = j + 1u) {
+            abk[i * MAXN + j] = rho_data[rb + i * n + j];
+        }
+        kx[i] = rho_data[rb + n * n + i];
+        kx[MAXN + i] = rho_data[rb + n * n + n + i];
+        lq[i * 2u] = q_data[qb + 2u * i];
+        lq[i * 2u + 1u] = q_data[qb + 2u * i + 1u];
     }
-    let u = a / m;
-    return m * sqrt(dot(u, u));
 }
 
-fn sigma_max2(a0: vec2<f32>, b0: vec2<f32>, c0: vec2<f32>, d0: vec2<f32>) -> f32 {
-    let s = max(max(max(abs(a0.x), abs(a0.y)), max(abs(b0.x), abs(b0.y))),
-                max(max(abs(c0.x), abs(c0.y)), max(abs(d0.x), abs(d0.y))));
-    if (s == 0.0) {
-        return 0.0;
-    }
-    let a = a0 / s;
-    let b = b0 / s;
-    let c = c0 / s;
-    let d = d0 / s;
-    let p = dot(a, a) + dot(b, b);
-    let t = dot(c, c) + dot(d, d);
-    let r = cmul(a, conj(c)) + cmul(b, conj(d));
-    let lam = 0.5 * (p + t) + cabs(vec2<f32>(0.5 * (p - t), cabs(r)));
-    return s * sqrt(lam);
+// C_y[o][j].
+fn cy_at(o: u32, j: u32) -> f32 {
+    let f = o * MAXN + j;
+    return params.cy[f / 4u][f % 4u];
 }
 
-// asin on [0, 1] to ~1 ulp: the built-in asin may be far less accurate (Vulkan allows
-// errors of order 1e-4 for the trigonometric built-ins, and lavapipe shows them). Maclaurin
-// series on [0, 1/2] (15 terms, truncation < 1e-10), and asin x = π/2 − 2·asin(√((1−x)/2))
-// above.
-fn asin_series(x: f32) -> f32 {
-    let c = array<f32, 15>(1.0, 1.6666666667e-01, 7.5e-02, 4.4642857143e-02, 3.0381944444e-02,
-        2.2372159091e-02, 1.7352764423e-02, 1.396484375e-02, 1.1551800896e-02, 9.7616095292e-03,
-        8.3903358096e-03, 7.3125258736e-03, 6.4472103119e-03, 5.7400376708e-03, 5.1533096823e-03);
-    let x2 = x * x;
-    var acc = c[14];
-    for (var i = 13; i >= 0; i = i - 1) {
-        acc = acc * x2 + c[i];
-    }
-    return x * acc;
-}
-
-fn asin_accurate(x: f32) -> f32 {
-    if (x <= 0.5) {
-        return asin_series(x);
-    }
-    return 1.5707963268 - 2.0 * asin_series(sqrt(0.5 * (1.0 - x)));
-}
-
-fn tau_of(sigma: f32, omega: f32) -> f32 {
-    if (sigma < 2.0) {
-        return 2.0 * asin_accurate(0.5 * sigma) / omega;
-    }
-    return BIG;
-}
-
-// K(jω) = K_x (jωI − A_k)⁻¹ L_q (2×2, row-major).
+// K(jω) = K_x (jωI − A_k)⁻¹ L_q = K_x·Φ·(I + C_y·Φ)⁻¹, Φ = (jωI − (A − B·K_x))⁻¹ L_q
+// (2×2, row-major).
 fn comp_at(w: f32) -> array<vec2<f32>, 4> {
     let n = params.n;
     let st = MAXN + 2u;
-    // Work space: [jωI − A_k | L_q], row-major, stride MAXN + 2.
+    // Work space: [jωI − (A − B·K_x) | L_q], row-major, stride MAXN + 2.
     var wk: array<vec2<f32>, 80>;
     for (var i = 0u; i < n; i = i + 1u) {
         var mx = 0.0;
         for (var j = 0u; j < n; j = j + 1u) {
-            var e = vec2<f32>(-ak[i * MAXN + j], 0.0);
+            var e = vec2<f32>(-abk[i * MAXN + j], 0.0);
             if (i == j) {
                 e.y = w;
             }
@@ -198,7 +198,7 @@ fn comp_at(w: f32) -> array<vec2<f32>, 4> {
             }
         }
     }
-    // Back substitution (both right-hand sides), X overwrites the right-hand side columns.
+    // Back substitution (both right-hand sides), Φ overwrites the right-hand side columns.
     for (var ii = 0u; ii < n; ii = ii + 1u) {
         let i = n - 1u - ii;
         for (var r = 0u; r < 2u; r = r + 1u) {
@@ -209,16 +209,29 @@ fn comp_at(w: f32) -> array<vec2<f32>, 4> {
             wk[i * st + n + r] = cdiv(acc, wk[i * st + i]);
         }
     }
-    var k: array<vec2<f32>, 4>;
+    // T = K_x·Φ and I + P, P = C_y·Φ.
+    var t: array<vec2<f32>, 4>;
+    var ip: array<vec2<f32>, 4>;
     for (var o = 0u; o < 2u; o = o + 1u) {
         for (var r = 0u; r < 2u; r = r + 1u) {
-            var acc = vec2<f32>(0.0, 0.0);
+            var acc_t = vec2<f32>(0.0, 0.0);
+            var acc_p = vec2<f32>(select(0.0, 1.0, o == r), 0.0);
             for (var j = 0u; j < n; j = j + 1u) {
-                acc = acc + kx[o * MAXN + j] * wk[j * st + n + r];
+                let phi = wk[j * st + n + r];
+                acc_t = acc_t + kx[o * MAXN + j] * phi;
+                acc_p = acc_p + cy_at(o, j) * phi;
             }
-            k[o * 2u + r] = acc;
+            t[o * 2u + r] = acc_t;
+            ip[o * 2u + r] = acc_p;
         }
     }
+    // K = T·(I + P)⁻¹ = T·adj(I + P) / det(I + P).
+    let det = cmul(ip[0], ip[3]) - cmul(ip[1], ip[2]);
+    var k: array<vec2<f32>, 4>;
+    k[0] = cdiv(cmul(t[0], ip[3]) - cmul(t[1], ip[2]), det);
+    k[1] = cdiv(cmul(t[1], ip[0]) - cmul(t[0], ip[1]), det);
+    k[2] = cdiv(cmul(t[2], ip[3]) - cmul(t[3], ip[2]), det);
+    k[3] = cdiv(cmul(t[3], ip[0]) - cmul(t[2], ip[1]), det);
     return k;
 }
 
@@ -293,97 +306,31 @@ fn golden(which: u32, lo: f32, hi: f32) -> vec2<f32> {
     return vec2<f32>(x, objective(which, x));
 }
 
-struct Cands {
-    v: array<f32, 3>,
-    k: array<u32, 3>,
-};
-
-fn cands_new() -> Cands {
-    var c: Cands;
-    for (var i = 0u; i < N_CAND; i = i + 1u) {
-        c.v[i] = BIG;
-        c.k[i] = 0u;
-    }
-    return c;
-}
-
-// Inserts a grid local minimum (value v at index k), keeping the best N_CAND sorted.
-fn cands_push(c: ptr<function, Cands>, v: f32, k: u32) {
-    if (!(v < 0.5 * BIG)) {
-        return;
-    }
-    var pos = N_CAND;
-    for (var i = 0u; i < N_CAND; i = i + 1u) {
-        if (pos == N_CAND && v < (*c).v[i]) {
-            pos = i;
-        }
-    }
-    if (pos == N_CAND) {
-        return;
-    }
-    for (var j = N_CAND - 1u; j > pos; j = j - 1u) {
-        (*c).v[j] = (*c).v[j - 1u];
-        (*c).k[j] = (*c).k[j - 1u];
-    }
-    (*c).v[pos] = v;
-    (*c).k[pos] = k;
-}
-
-// Refines the candidates; returns (ω*, f*) with f* = BIG when there is none.
-fn refine(which: u32, c: Cands) -> vec2<f32> {
-    var best = vec2<f32>(0.0, BIG);
-    let n = params.n_freq;
-    let lim = c.v[0] * REFINE_WITHIN;
-    for (var i = 0u; i < N_CAND; i = i + 1u) {
-        let v = c.v[i];
-        if (!(v < 0.5 * BIG) || v > lim) {
-            continue;
-        }
-        let kk = c.k[i];
-        let lo = freq[select(kk - 1u, 0u, kk == 0u)].omega.y;
-        let hi = freq[min(kk + 1u, n - 1u)].omega.y;
-        let r = golden(which, lo, hi);
-        var cand = vec2<f32>(exp(r.x), r.y);
-        if (!(r.y <= v)) {
-            cand = vec2<f32>(freq[kk].omega.x, v);
-        }
-        if (cand.y < best.y) {
-            best = cand;
-        }
-    }
-    return best;
-}
-
+// Pass 1: σ at the grid frequencies of one (point, chunk).
 @compute @workgroup_size(64)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let idx = gid.x + gid.y * params.stride;
-    let total = params.nx * params.ny;
-    if (idx >= total) {
+fn sweep(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let idx = flat_index(gid, nwg);
+    if (idx >= params.count * params.n_chunks) {
         return;
     }
-    let ix = idx % params.nx;
-    let iy = idx / params.nx;
-    var ir = iy;
-    var iq = ix;
-    if (params.rho_is_x == 1u) {
-        ir = ix;
-        iq = iy;
+    let lp = idx / params.n_chunks;
+    let k0 = (idx % params.n_chunks) * CHUNK;
+    let k1 = min(k0 + CHUNK, params.n_freq);
+    load_point(params.first + lp);
+    for (var k = k0; k < k1; k = k + 1u) {
+        let f = freq[k];
+        sigma[lp * params.n_freq + k] =
+            sigma_of(comp_at(f.omega.x), f.g00, f.g01, f.g10, f.g11);
     }
-    let n = params.n;
-    let per = n * n + 2u * n;
-    let rb = ir * per;
-    let qb = iq * per;
-    for (var i = 0u; i < n; i = i + 1u) {
-        for (var j = 0u; j < n; j = j + 1u) {
-            ak[i * MAXN + j] = rho_data[rb + i * n + j] - q_data[qb + i * n + j];
-        }
-        kx[i] = rho_data[rb + n * n + i];
-        kx[MAXN + i] = rho_data[rb + n * n + n + i];
-        lq[i * 2u] = q_data[qb + n * n + 2u * i];
-        lq[i * 2u + 1u] = q_data[qb + n * n + 2u * i + 1u];
-    }
+}
 
-    // Grid sweep with on-the-fly local-minimum detection.
+// Pass 2: the grid local minima of the τ bound and of σ of one point.
+@compute @workgroup_size(64)
+fn candidates(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let lp = flat_index(gid, nwg);
+    if (lp >= params.count) {
+        return;
+    }
     var ct = cands_new();
     var cs = cands_new();
     var t_prev2 = BIG;
@@ -391,10 +338,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var s_prev2 = BIG;
     var s_prev = BIG;
     let nf = params.n_freq;
+    let base = lp * nf;
     for (var i = 0u; i < nf; i = i + 1u) {
-        let f = freq[i];
-        let s = sigma_of(comp_at(f.omega.x), f.g00, f.g01, f.g10, f.g11);
-        let t = tau_of(s, f.omega.x);
+        let s = sigma[base + i];
+        let t = tau_of(s, freq[i].omega.x);
         if (i >= 1u) {
             if (t_prev <= t_prev2 && t_prev <= t) {
                 cands_push(&ct, t_prev, i - 1u);
@@ -415,7 +362,38 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (s_prev <= s_prev2) {
         cands_push(&cs, s_prev, nf - 1u);
     }
-    let rt = refine(0u, ct);
-    let rs = refine(1u, cs);
-    out[idx] = vec4<f32>(rt.y, rt.x, rs.y, rs.x);
+    let o = lp * 6u;
+    cands[o] = Candidate(ct.v.x, ct.k.x);
+    cands[o + 1u] = Candidate(ct.v.y, ct.k.y);
+    cands[o + 2u] = Candidate(ct.v.z, ct.k.z);
+    cands[o + 3u] = Candidate(cs.v.x, cs.k.x);
+    cands[o + 4u] = Candidate(cs.v.y, cs.k.y);
+    cands[o + 5u] = Candidate(cs.v.z, cs.k.z);
+}
+
+// Pass 3: golden-section refinement of one candidate of one objective of one point (only
+// candidates within REFINE_WITHIN of the best grid minimum); (ω*, f*), or the grid value
+// when refinement does not improve on it, or (0, BIG) for an empty or skipped slot.
+@compute @workgroup_size(64)
+fn refine(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let idx = flat_index(gid, nwg);
+    if (idx >= params.count * 6u) {
+        return;
+    }
+    let which = (idx % 6u) / 3u;
+    let c = cands[idx];
+    let lim = cands[idx - idx % 3u].v * REFINE_WITHIN; // the objective's best grid minimum
+    var res = vec2<f32>(0.0, BIG);
+    if (c.v < 0.5 * BIG && c.v <= lim) {
+        load_point(params.first + idx / 6u);
+        let kk = c.k;
+        let lo = freq[select(kk - 1u, 0u, kk == 0u)].omega.y;
+        let hi = freq[min(kk + 1u, params.n_freq - 1u)].omega.y;
+        let r = golden(which, lo, hi);
+        res = vec2<f32>(exp(r.x), r.y);
+        if (!(r.y <= c.v)) {
+            res = vec2<f32>(freq[kk].omega.x, c.v);
+        }
+    }
+    refined[idx] = res;
 }

@@ -8,7 +8,7 @@ use aeroservo::core::map::{sweep_cpu, DesignMap, MapAxis, MapDesign, MapSpec};
 use aeroservo::core::model::Model;
 use aeroservo::core::plant::PlantAnalysis;
 use aeroservo::gpu::device::GpuContext;
-use aeroservo::gpu::map::{GpuMapper, MAP_CLASSICAL_WGSL, MAP_COMMON_WGSL, SHADERS};
+use aeroservo::gpu::map::{GpuMapper, MAP_COMMON_WGSL, MAP_MF_WGSL, SHADERS};
 
 fn spec(x: &str, y: &str) -> MapSpec {
     MapSpec::new(
@@ -47,7 +47,7 @@ fn shaders_parse_and_validate_with_naga() {
         }
     }
     assert!(files >= SHADERS.len(), "{files} shader files");
-    assert!(MAP_CLASSICAL_WGSL.contains(MAP_COMMON_WGSL));
+    assert!(MAP_MF_WGSL.contains(MAP_COMMON_WGSL));
 }
 
 #[test]
@@ -96,6 +96,8 @@ fn cpu_map_matches_the_report_pipeline_at_sampled_points() {
 /// Worst relative differences `(τ_max, σ_min)` and the number of bounded points; stability
 /// flags and the τ bounded/unbounded status must be identical, ζ within 2e-3.
 fn compare(cpu: &DesignMap, gpu: &DesignMap) -> (f64, f64, usize) {
+    assert_eq!(cpu.points.len(), cpu.spec.n_points());
+    assert_eq!(gpu.points.len(), cpu.points.len(), "GPU map size");
     let mut worst: f64 = 0.0;
     let mut worst_sigma: f64 = 0.0;
     let mut bounded = 0;
@@ -158,7 +160,6 @@ fn cpu_and_gpu_paths_agree_on_lavapipe() {
 }
 
 #[test]
-#[ignore = "lavapipe's per-invocation loop limit (65 535 back-edges) cuts the MF shader's sweep short (open bug, see gpu::map)"]
 fn cpu_and_gpu_model_following_maps_agree_on_lavapipe() {
     let gpu = match GpuContext::new_blocking() {
         Ok(g) => g,
@@ -170,20 +171,25 @@ fn cpu_and_gpu_model_following_maps_agree_on_lavapipe() {
     let model = Model::elastic_transport();
     let plant = PlantAnalysis::new(&model).unwrap();
     let mapper = GpuMapper::new(&gpu).unwrap();
-    for (x, y) in [
-        ("rho:1:1000:8", "ltr_q:10:10000:8"),
-        ("ltr_q:10:1000:6", "rho:0.01:100:5"),
+    // The last grid spans the CLI's default ranges and beyond (large q is where a direct
+    // f32 solve with jωI − A_k loses accuracy) on a frequency count that is no multiple of
+    // the shader's chunk.
+    for (x, y, n_freq) in [
+        ("rho:1:1000:8", "ltr_q:10:10000:8", 512),
+        ("ltr_q:10:1000:6", "rho:0.01:100:5", 512),
+        ("rho:0.001:10000:9", "ltr_q:1:100000:7", 300),
     ] {
-        let s = MapSpec::new(
+        let mut s = MapSpec::new(
             MapDesign::ModelFollowing,
             MapAxis::parse(x).unwrap(),
             MapAxis::parse(y).unwrap(),
         );
+        s.n_freq = n_freq;
         let t = std::time::Instant::now();
         let cpu = sweep_cpu(&model, &s, None).unwrap();
         let t_cpu = t.elapsed().as_secs_f64();
         let t = std::time::Instant::now();
-        let g = mapper.sweep_mf_unchecked(&gpu, &plant, &model, &s).unwrap();
+        let g = mapper.sweep(&gpu, &plant, &model, &s).unwrap();
         let t_gpu = t.elapsed().as_secs_f64();
         let (worst, worst_sigma, bounded) = compare(&cpu, &g);
         println!(
@@ -192,7 +198,8 @@ fn cpu_and_gpu_model_following_maps_agree_on_lavapipe() {
             gpu.describe()
         );
         assert!(bounded > 10);
-        assert!(worst <= 1e-3, "f32 MF path drifted: {worst:.2e}");
+        assert!(worst < 1e-4, "f32 MF path drifted: {worst:.2e}");
+        assert!(worst_sigma <= 1e-3, "σ drifted: {worst_sigma:.2e}");
     }
 }
 
@@ -330,18 +337,6 @@ fn cli_bad_input_exits_2() {
             "--out",
             "/tmp/x.png",
         ],
-        vec![
-            "map",
-            "--design",
-            "model-following",
-            "--x",
-            "rho:1:10:3",
-            "--y",
-            "ltr_q:1:10:3",
-            "--gpu",
-            "--out",
-            "/tmp/x.png",
-        ],
     ] {
         let out = bin().args(&args).output().unwrap();
         assert_eq!(
@@ -353,4 +348,69 @@ fn cli_bad_input_exits_2() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains("error"), "{err}");
     }
+}
+
+#[test]
+fn cli_model_following_gpu_csv_matches_cpu() {
+    let dir = std::env::temp_dir().join(format!("aeroservo-mfgpu-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |path: &str, name: &str| {
+        let csv = dir.join(name);
+        let out = bin()
+            .args([
+                "map",
+                "--design",
+                "model-following",
+                "--x",
+                "rho:1:1000:4",
+                "--y",
+                "ltr_q:10:1000:3",
+                "--no-png",
+                path,
+            ])
+            .arg("--csv")
+            .arg(&csv)
+            .output()
+            .unwrap();
+        let text = std::fs::read_to_string(&csv).unwrap_or_default();
+        (out, text)
+    };
+    let (out, cpu) = run("--cpu", "cpu.csv");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (out, gpu) = run("--gpu", "gpu.csv");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if !out.status.success() && stderr.contains("no GPU adapter") {
+        println!("SKIPPED: no GPU adapter");
+        let _ = std::fs::remove_dir_all(&dir);
+        return;
+    }
+    assert!(out.status.success(), "{stderr}");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("path: GPU"));
+    let (cpu, gpu): (Vec<&str>, Vec<&str>) = (cpu.lines().collect(), gpu.lines().collect());
+    assert_eq!(cpu.len(), 1 + 12);
+    assert_eq!(cpu.len(), gpu.len());
+    assert_eq!(cpu[0], gpu[0]);
+    let mut bounded = 0;
+    for (a, b) in cpu[1..].iter().zip(&gpu[1..]) {
+        let (a, b): (Vec<&str>, Vec<&str>) = (a.split(',').collect(), b.split(',').collect());
+        assert_eq!(a[..2], b[..2], "grid point");
+        assert_eq!(a[5], b[5], "stability at {a:?} / {b:?}");
+        match (a[2], b[2]) {
+            ("", "") => {}
+            (x, y) if x.is_empty() || y.is_empty() => {
+                panic!("τ_max bounded on one path only: cpu {a:?}, gpu {b:?}")
+            }
+            (x, y) => {
+                let (x, y): (f64, f64) = (x.parse().unwrap(), y.parse().unwrap());
+                assert!((x - y).abs() <= 1e-3 * x, "τ_max: cpu {a:?}, gpu {b:?}");
+                bounded += 1;
+            }
+        }
+    }
+    assert!(bounded > 0, "no bounded point compared");
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,5 +1,6 @@
 //! `aeroservo map`: a design-space map of τ_max and damping over two gains, on the GPU
-//! (classical design, when an adapter exists) or the CPU, written as a PNG heat map
+//! (by default for the classical design when an adapter exists; with `--gpu` for the
+//! model-following one) or the CPU, written as a PNG heat map
 //! (rendered offscreen through egui) and optionally a CSV.
 
 use std::path::PathBuf;
@@ -58,7 +59,8 @@ pub struct MapArgs {
     /// Force the CPU path (f64, all cores).
     #[arg(long, conflicts_with = "gpu")]
     pub cpu: bool,
-    /// Force the GPU path (f32 compute shader; classical only).
+    /// Force the GPU path (f32 compute shaders; the default for the classical design when
+    /// an adapter exists, opt-in for the model-following one).
     #[arg(long)]
     pub gpu: bool,
 }
@@ -92,10 +94,9 @@ pub fn run(a: &MapArgs) -> anyhow::Result<()> {
         spec.x.count, spec.y.count, spec.n_freq
     );
 
-    if a.gpu && design == MapDesign::ModelFollowing {
-        bail!("the GPU path maps the classical design only (the model-following shader is not yet validated); run the model-following map with --cpu (or without --gpu)");
-    }
-    let want_gpu = !a.cpu && design == MapDesign::Classical;
+    // The model-following GPU path is slower than the CPU one on a software adapter, so it
+    // runs only when asked for.
+    let want_gpu = a.gpu || (!a.cpu && design == MapDesign::Classical);
     let mut gpu_ctx = None;
     if want_gpu {
         let t = Instant::now();
@@ -112,7 +113,7 @@ pub fn run(a: &MapArgs) -> anyhow::Result<()> {
             Err(e) => println!("no GPU adapter ({e}); running the CPU path"),
         }
     } else if design == MapDesign::ModelFollowing && !a.cpu {
-        println!("model-following maps run on the CPU path");
+        println!("model-following maps run on the CPU path unless --gpu is given");
     }
 
     let map: DesignMap = if let Some(g) = &gpu_ctx {

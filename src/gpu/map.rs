@@ -1,5 +1,5 @@
 //! The design-map sweep on the GPU (WGSL compute, `f32`): the twin of
-//! [`crate::core::map`]'s CPU path for the classical design.
+//! [`crate::core::map`]'s CPU path, for the classical and the model-following designs.
 //!
 //! The CPU precomputes, in `f64`, everything that depends on the plant only
 //! ([`ClassicalMapData`]): the table of `G(jω_k)` and `det G(jω_k)` on the log grid, the modal
@@ -13,21 +13,38 @@
 //! Durand–Kerner iteration (ζ, ωn of both modes, stability).
 //!
 //! The model-following map (ρ × q_ltr) uses [`MfMapData`]: the LQR gain `K_x` per ρ and the
-//! Kalman gain `L_q` per q are solved on the CPU in `f64` (with `A − B·K_x`, `L_q·C_y`, the table
-//! of `G(jω_k)` and the modal form of `G`) and uploaded as `f32`; `shaders/map_mf.wgsl` then
-//! solves, per point and frequency, the n×n complex system `(jωI − A_k)·X = L_q` (Gaussian
-//! elimination with power-of-two row equilibration and partial pivoting) for the LTR
-//! compensator `K = K_x·X`, forms `L = K·G` and proceeds as the classical shader (σ, τ bound,
-//! golden-section refinement). Stability (state-feedback ∪ observer poles) and the modes stay
-//! on the CPU. **Status:** this path does not yet agree with the CPU on lavapipe. The shader
-//! arithmetic is right (single `comp_at`/`sigma_of` calls match the CPU's `K(jω)` and σ to
-//! ~1e-5), but Mesa 22.3's gallivm (lavapipe) caps the loop back-edges of one invocation at
-//! 65 535 in total (`LP_MAX_TGSI_LOOP_ITERATIONS`, one limiter shared by all loops): the
-//! per-point frequency loop stops after 300 of 512 frequencies and every later loop runs
-//! once, so the solves in the refinement return the unsolved right-hand side. The fix needs
-//! far fewer back-edges per invocation (e.g. one invocation per point and frequency chunk,
-//! or loops the driver unrolls); until then [`GpuMapper::sweep`] refuses model-following
-//! specs and the CLI keeps the CPU path for them.
+//! Kalman gain `L_q` per q are solved on the CPU in `f64` (with `A − B·K_x`, the table of
+//! `G(jω_k)` and the modal form of `G`) and uploaded as `f32` with `C_y`. Per point and
+//! frequency the shader evaluates the LTR compensator `K = K_x (jωI − A_k)⁻¹ L_q`,
+//! `A_k = A − B·K_x − L_q·C_y`, through the matrix inversion lemma as
+//! `K = K_x·Φ·(I + C_y·Φ)⁻¹` with `M·Φ = L_q`, `M = jωI − (A − B·K_x)` (an n×n complex
+//! Gaussian elimination with power-of-two row equilibration and partial pivoting). A direct
+//! solve with `jωI − A_k` cancels terms of order `|L_q| ~ q` and lost ~1.5e-3 in τ_max at
+//! q = 10⁴ in `f32`. The shader then forms `L = K·G` and σ as the classical shader does.
+//! Stability (state-feedback ∪ observer poles) and the modes stay on the CPU. Lavapipe (Mesa's
+//! gallivm) stops every loop of an invocation after 65 535 loop back-edges in total
+//! (`LP_MAX_TGSI_LOOP_ITERATIONS`, one limiter shared by all loops), and one σ evaluation takes
+//! up to ~600 back-edges (n = 8). So the work is split into three passes (entry points of
+//! `shaders/map_mf.wgsl`, one bind group, one submission per batch of points):
+//!
+//! 1. `sweep`: one invocation per (point, chunk of 16 frequencies) writes σ at each grid
+//!    frequency to a storage buffer (≤ ~9 600 back-edges);
+//! 2. `candidates`: one invocation per point forms the τ bound from σ and keeps the best three
+//!    grid local minima of the τ bound and of σ (one back-edge per frequency, hence
+//!    [`MAX_MF_FREQ`]);
+//! 3. `refine`: one invocation per (point, objective, candidate) runs the golden-section
+//!    refinement (35 evaluations, ≤ ~21 000 back-edges);
+//!
+//! and the host takes the best refined candidate per objective. The shader header derives
+//! these counts. Maps whose σ table would exceed 64 MiB run in batches of points. On lavapipe
+//! the path agrees with the CPU path: τ_max within 1e-3 relative (measured ≤ 6e-7 over the
+//! test grids, 7e-7 over the CLI's default 64×64 grid), identical stability flags. On
+//! lavapipe it is slower than the CPU path (64×64 points: ~1.5–2.3 s against ~0.5–0.7 s on two
+//! cores), so the CLI runs it only with `--gpu`.
+//!
+//! Both pipelines share the loop-free helpers of `shaders/map_common.wgsl` (complex
+//! arithmetic, the 2×2 singular value, asin, the τ bound, the candidate list), prepended to
+//! each source ([`SHADERS`]).
 #![cfg(not(target_arch = "wasm32"))]
 
 use std::sync::mpsc;
@@ -55,8 +72,12 @@ pub const MAP_CLASSICAL_WGSL: &str = concat!(
     include_str!("../../shaders/map_classical.wgsl")
 );
 
-/// WGSL source of the model-following map pipeline.
-pub const MAP_MF_WGSL: &str = include_str!("../../shaders/map_mf.wgsl");
+/// WGSL source of the model-following map pipelines (`map_common.wgsl` + `map_mf.wgsl`,
+/// entry points `sweep`, `candidates`, `refine`).
+pub const MAP_MF_WGSL: &str = concat!(
+    include_str!("../../shaders/map_common.wgsl"),
+    include_str!("../../shaders/map_mf.wgsl")
+);
 
 /// Every shader module the crate compiles, as `(name, complete source)`: each file under
 /// `shaders/` is part of at least one of them (the naga validation test checks both).
@@ -70,6 +91,19 @@ pub const MAX_DEGREE: usize = 8;
 
 /// Most plant states the model-following shader handles.
 pub const MAX_MF_STATES: usize = 8;
+
+/// Most frequencies the model-following GPU path handles (its `candidates` pass loops once
+/// per frequency within lavapipe's per-invocation loop budget, see the module docs).
+pub const MAX_MF_FREQ: usize = 16_384;
+
+/// Frequencies per `sweep` invocation (`CHUNK` in `map_mf.wgsl`).
+const MF_CHUNK: usize = 16;
+
+/// Candidate slots per grid point of the model-following passes (3 per objective).
+const MF_SLOTS: usize = 6;
+
+/// Largest σ table (bytes) of one model-following batch; bigger maps run in batches.
+const MF_SIGMA_BYTES: u64 = 64 << 20;
 
 const WORKGROUP: u32 = 64;
 const GPU_TIMEOUT: Duration = Duration::from_secs(600);
@@ -124,7 +158,7 @@ pub struct Params {
     pub pad: [u32; 3],
 }
 
-/// Mirror of `map_mf.wgsl`'s `Params` (uniform, 48 bytes).
+/// Mirror of `map_mf.wgsl`'s `Params` (uniform, 128 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct MfParams {
@@ -140,12 +174,38 @@ pub struct MfParams {
     pub n: u32,
     /// 1 when ρ is the x axis.
     pub rho_is_x: u32,
-    /// Invocations per dispatch row.
-    pub stride: u32,
-    /// Padding.
-    pub pad: u32,
+    /// First grid point of this batch (row-major, x fastest).
+    pub first: u32,
+    /// Grid points in this batch.
+    pub count: u32,
+    /// Frequency chunks per point (`ceil(n_freq / CHUNK)`).
+    pub n_chunks: u32,
+    /// Padding to 16 bytes.
+    pub pad: [u32; 3],
     /// Feedthrough D of G (row-major).
     pub d: [f32; 4],
+    /// C_y (2 × [`MAX_MF_STATES`], row-major, zero-padded).
+    pub cy: [[f32; 4]; 4],
+}
+
+/// Mirror of `map_mf.wgsl`'s `Candidate` (8 bytes): a grid local minimum.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct MfCandidate {
+    /// Value (≥ 1e38: empty slot).
+    pub v: f32,
+    /// Frequency index.
+    pub k: u32,
+}
+
+/// Mirror of one entry of `map_mf.wgsl`'s `refined` (8 bytes): a refined minimum.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct MfRefined {
+    /// Its frequency (rad/s).
+    pub omega: f32,
+    /// The minimum (≥ 1e38: none).
+    pub value: f32,
 }
 
 /// Mirror of `FreqSample` (48 bytes).
@@ -218,10 +278,20 @@ struct Pipeline {
     layout: wgpu::BindGroupLayout,
 }
 
+/// The three model-following pipelines (entry points of `MAP_MF_WGSL`) on one bind group
+/// layout: 0 params (uniform), 1..=4 freq, poles, rho_data, q_data (read-only storage),
+/// 5..=7 sigma, cands, refined (read-write storage).
+struct MfPipelines {
+    layout: wgpu::BindGroupLayout,
+    sweep: wgpu::ComputePipeline,
+    candidates: wgpu::ComputePipeline,
+    refine: wgpu::ComputePipeline,
+}
+
 /// The compiled map pipelines (classical and model following) on one device.
 pub struct GpuMapper {
     classical: Pipeline,
-    mf: Pipeline,
+    mf: MfPipelines,
 }
 
 impl std::fmt::Debug for GpuMapper {
@@ -243,140 +313,312 @@ fn storage(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
     }
 }
 
+/// Bind group layout: 0 uniform, `1..=n_in` read-only storage, then `n_rw` read-write
+/// storage buffers.
+fn bind_layout(device: &wgpu::Device, label: &str, n_in: u32, n_rw: u32) -> wgpu::BindGroupLayout {
+    let mut entries = vec![wgpu::BindGroupLayoutEntry {
+        binding: 0,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }];
+    for b in 1..=n_in {
+        entries.push(storage(b, true));
+    }
+    for b in 0..n_rw {
+        entries.push(storage(n_in + 1 + b, false));
+    }
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries: &entries,
+    })
+}
+
+fn compute_pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    module: &wgpu::ShaderModule,
+    entry: &str,
+) -> wgpu::ComputePipeline {
+    let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &[Some(layout)],
+        immediate_size: 0,
+    });
+    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(label),
+        layout: Some(&pl),
+        module,
+        entry_point: Some(entry),
+        compilation_options: Default::default(),
+        cache: None,
+    })
+}
+
+fn shader_module(device: &wgpu::Device, label: &str, source: &str) -> wgpu::ShaderModule {
+    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    })
+}
+
+fn init_buffer(device: &wgpu::Device, contents: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("map input"),
+        contents,
+        usage,
+    })
+}
+
+fn plain_buffer(
+    device: &wgpu::Device,
+    label: &str,
+    size: wgpu::BufferAddress,
+    usage: wgpu::BufferUsages,
+) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size,
+        usage,
+        mapped_at_creation: false,
+    })
+}
+
+fn bind_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    buffers: &[&wgpu::Buffer],
+) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry> = buffers
+        .iter()
+        .enumerate()
+        .map(|(i, b)| wgpu::BindGroupEntry {
+            binding: i as u32,
+            resource: b.as_entire_binding(),
+        })
+        .collect();
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("map bind group"),
+        layout,
+        entries: &entries,
+    })
+}
+
+/// One compute pass dispatching `pipeline` over `invocations` invocations.
+fn dispatch(
+    gpu: &GpuContext,
+    enc: &mut wgpu::CommandEncoder,
+    pipeline: &wgpu::ComputePipeline,
+    bind: &wgpu::BindGroup,
+    invocations: usize,
+) {
+    let (gx, gy) = dispatch_dims(gpu, invocations);
+    let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: Some("map pass"),
+        timestamp_writes: None,
+    });
+    pass.set_pipeline(pipeline);
+    pass.set_bind_group(0, bind, &[]);
+    pass.dispatch_workgroups(gx, gy, 1);
+}
+
+/// Waits for `submission` and reads the first `size` bytes of the mappable `b_read`.
+fn read_back<T: Pod>(
+    gpu: &GpuContext,
+    b_read: &wgpu::Buffer,
+    size: wgpu::BufferAddress,
+    submission: wgpu::SubmissionIndex,
+) -> Result<Vec<T>, GpuMapError> {
+    let slice = b_read.slice(..size);
+    let (tx, rx) = mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    gpu.device
+        .poll(wgpu::PollType::Wait {
+            submission_index: Some(submission),
+            timeout: Some(GPU_TIMEOUT),
+        })
+        .map_err(|e| GpuError::Readback(format!("waiting for the map: {e}")))?;
+    rx.recv()
+        .map_err(|_| GpuError::Readback("buffer map callback never ran".into()))?
+        .map_err(|e| GpuError::Readback(format!("mapping the buffer: {e}")))?;
+    let raw: Vec<T> = {
+        let mapped = slice
+            .get_mapped_range()
+            .map_err(|e| GpuError::Readback(format!("reading the mapped buffer: {e}")))?;
+        bytemuck::pod_collect_to_vec(&mapped)
+    };
+    b_read.unmap();
+    Ok(raw)
+}
+
+fn pop_validation(scope: wgpu::ErrorScopeGuard) -> Result<(), GpuMapError> {
+    match pollster::block_on(scope.pop()) {
+        Some(err) => Err(GpuError::Validation(err.to_string()).into()),
+        None => Ok(()),
+    }
+}
+
 impl Pipeline {
     fn new(gpu: &GpuContext, label: &str, source: &str, n_in: u32) -> Result<Self, GpuMapError> {
         let device = &gpu.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(label),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
-        let mut entries = vec![wgpu::BindGroupLayoutEntry {
-            binding: 0,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        }];
-        for b in 1..=n_in {
-            entries.push(storage(b, true));
-        }
-        entries.push(storage(n_in + 1, false));
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some(label),
-            entries: &entries,
-        });
-        let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some(label),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(label),
-            layout: Some(&pl),
-            module: &module,
-            entry_point: Some("main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
-        if let Some(err) = pollster::block_on(scope.pop()) {
-            return Err(GpuError::Validation(err.to_string()).into());
-        }
+        let module = shader_module(device, label, source);
+        let layout = bind_layout(device, label, n_in, 1);
+        let pipeline = compute_pipeline(device, label, &layout, &module, "main");
+        pop_validation(scope)?;
         Ok(Pipeline { pipeline, layout })
     }
 
-    /// Uploads `params` and the `inputs`, dispatches `(gx, gy)` workgroups and reads back
+    /// Uploads `params` and the `inputs`, dispatches over `total` invocations and reads back
     /// `total` outputs of type `T`.
     fn run<T: Pod>(
         &self,
         gpu: &GpuContext,
         params: &[u8],
         inputs: &[&[u8]],
-        (gx, gy): (u32, u32),
         total: usize,
     ) -> Result<Vec<T>, GpuMapError> {
         let device = &gpu.device;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let init = |contents: &[u8], usage: wgpu::BufferUsages| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("map input"),
-                contents,
-                usage,
-            })
-        };
-        let mut buffers = vec![init(params, wgpu::BufferUsages::UNIFORM)];
+        let mut buffers = vec![init_buffer(device, params, wgpu::BufferUsages::UNIFORM)];
         for bytes in inputs {
-            buffers.push(init(bytes, wgpu::BufferUsages::STORAGE));
+            buffers.push(init_buffer(device, bytes, wgpu::BufferUsages::STORAGE));
         }
         let out_size = (total * std::mem::size_of::<T>()) as wgpu::BufferAddress;
-        let b_out = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("map out"),
-            size: out_size,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        let b_read = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("map readback"),
-            size: out_size,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let entries: Vec<wgpu::BindGroupEntry> = buffers
-            .iter()
-            .chain([&b_out])
-            .enumerate()
-            .map(|(i, b)| wgpu::BindGroupEntry {
-                binding: i as u32,
-                resource: b.as_entire_binding(),
-            })
-            .collect();
-        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("map bind group"),
-            layout: &self.layout,
-            entries: &entries,
-        });
+        let b_out = plain_buffer(
+            device,
+            "map out",
+            out_size,
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        );
+        let b_read = plain_buffer(
+            device,
+            "map readback",
+            out_size,
+            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        );
+        let all: Vec<&wgpu::Buffer> = buffers.iter().chain([&b_out]).collect();
+        let bind = bind_group(device, &self.layout, &all);
         let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
             label: Some("map encoder"),
         });
-        {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("map pass"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, &bind, &[]);
-            pass.dispatch_workgroups(gx, gy, 1);
-        }
+        dispatch(gpu, &mut enc, &self.pipeline, &bind, total);
         enc.copy_buffer_to_buffer(&b_out, 0, &b_read, 0, out_size);
         let submission = gpu.queue.submit([enc.finish()]);
-        if let Some(err) = pollster::block_on(scope.pop()) {
-            return Err(GpuError::Validation(err.to_string()).into());
+        pop_validation(scope)?;
+        read_back(gpu, &b_read, out_size, submission)
+    }
+}
+
+impl MfPipelines {
+    fn new(gpu: &GpuContext) -> Result<Self, GpuMapError> {
+        let device = &gpu.device;
+        let label = "map_mf.wgsl";
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = shader_module(device, label, MAP_MF_WGSL);
+        let layout = bind_layout(device, label, 4, 3);
+        let [sweep, candidates, refine] = ["sweep", "candidates", "refine"]
+            .map(|entry| compute_pipeline(device, label, &layout, &module, entry));
+        pop_validation(scope)?;
+        Ok(MfPipelines {
+            layout,
+            sweep,
+            candidates,
+            refine,
+        })
+    }
+
+    /// Runs the three passes over the `total` grid points of `params` (in batches whose σ
+    /// table fits one storage buffer and `max_sigma_bytes`) and reads back the [`MF_SLOTS`]
+    /// refined candidates of every point.
+    fn run(
+        &self,
+        gpu: &GpuContext,
+        params: MfParams,
+        inputs: [&[u8]; 4],
+        total: usize,
+        max_sigma_bytes: u64,
+    ) -> Result<Vec<MfRefined>, GpuMapError> {
+        let device = &gpu.device;
+        let n_freq = params.n_freq as usize;
+        let n_chunks = n_freq.div_ceil(MF_CHUNK);
+        let limits = device.limits();
+        let cap = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size)
+            .min(max_sigma_bytes);
+        let slot_bytes = (MF_SLOTS * std::mem::size_of::<MfRefined>()) as u64;
+        let per_point = ((n_freq * 4) as u64).max(slot_bytes);
+        let batch = usize::try_from(cap / per_point)
+            .unwrap_or(usize::MAX)
+            .clamp(1, total.max(1));
+
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let b_params = plain_buffer(
+            device,
+            "map_mf params",
+            std::mem::size_of::<MfParams>() as wgpu::BufferAddress,
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        );
+        let ins = inputs.map(|b| init_buffer(device, b, wgpu::BufferUsages::STORAGE));
+        let rw = wgpu::BufferUsages::STORAGE;
+        let b_sigma = plain_buffer(device, "map_mf sigma", (batch * n_freq * 4) as u64, rw);
+        let slots = (batch * MF_SLOTS) as u64;
+        let cand_size = slots * std::mem::size_of::<MfCandidate>() as u64;
+        let b_cands = plain_buffer(device, "map_mf cands", cand_size, rw);
+        let refined_size = slots * std::mem::size_of::<MfRefined>() as u64;
+        let b_refined = plain_buffer(
+            device,
+            "map_mf refined",
+            refined_size,
+            rw | wgpu::BufferUsages::COPY_SRC,
+        );
+        let b_read = plain_buffer(
+            device,
+            "map_mf readback",
+            refined_size,
+            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        );
+        let bind = bind_group(
+            device,
+            &self.layout,
+            &[
+                &b_params, &ins[0], &ins[1], &ins[2], &ins[3], &b_sigma, &b_cands, &b_refined,
+            ],
+        );
+        pop_validation(scope)?;
+
+        let mut out = Vec::with_capacity(total * MF_SLOTS);
+        for first in (0..total).step_by(batch) {
+            let count = batch.min(total - first);
+            let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+            let p = MfParams {
+                first: first as u32,
+                count: count as u32,
+                n_chunks: n_chunks as u32,
+                ..params
+            };
+            gpu.queue.write_buffer(&b_params, 0, bytemuck::bytes_of(&p));
+            let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("map_mf encoder"),
+            });
+            dispatch(gpu, &mut enc, &self.sweep, &bind, count * n_chunks);
+            dispatch(gpu, &mut enc, &self.candidates, &bind, count);
+            dispatch(gpu, &mut enc, &self.refine, &bind, count * MF_SLOTS);
+            let size = (count * MF_SLOTS * std::mem::size_of::<MfRefined>()) as u64;
+            enc.copy_buffer_to_buffer(&b_refined, 0, &b_read, 0, size);
+            let submission = gpu.queue.submit([enc.finish()]);
+            pop_validation(scope)?;
+            out.extend(read_back::<MfRefined>(gpu, &b_read, size, submission)?);
         }
-        let slice = b_read.slice(..);
-        let (tx, rx) = mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        device
-            .poll(wgpu::PollType::Wait {
-                submission_index: Some(submission),
-                timeout: Some(GPU_TIMEOUT),
-            })
-            .map_err(|e| GpuError::Readback(format!("waiting for the map: {e}")))?;
-        rx.recv()
-            .map_err(|_| GpuError::Readback("buffer map callback never ran".into()))?
-            .map_err(|e| GpuError::Readback(format!("mapping the buffer: {e}")))?;
-        let raw: Vec<T> = {
-            let mapped = slice
-                .get_mapped_range()
-                .map_err(|e| GpuError::Readback(format!("reading the mapped buffer: {e}")))?;
-            bytemuck::pod_collect_to_vec(&mapped)
-        };
-        b_read.unmap();
-        Ok(raw)
+        Ok(out)
     }
 }
 
@@ -388,7 +630,7 @@ fn dispatch_dims(gpu: &GpuContext, total: usize) -> (u32, u32) {
         .limits()
         .max_compute_workgroups_per_dimension
         .max(1);
-    let gx = groups.min(max_x);
+    let gx = groups.min(max_x).max(1);
     (gx, groups.div_ceil(gx))
 }
 
@@ -410,6 +652,11 @@ fn freq_samples(
         .collect()
 }
 
+/// The entries of `m` in row-major order, as `f32`.
+fn row_major(m: &nalgebra::DMatrix<f64>) -> impl Iterator<Item = f32> + '_ {
+    (0..m.nrows()).flat_map(move |i| (0..m.ncols()).map(move |j| m[(i, j)] as f32))
+}
+
 fn modal_poles(modal: &crate::core::map::ModalForm) -> Vec<Pole> {
     modal
         .poles
@@ -429,85 +676,84 @@ fn no_modal() -> GpuMapError {
 }
 
 impl GpuMapper {
-    /// Compiles both pipelines.
+    /// Compiles the classical pipeline and the three model-following ones.
     ///
     /// # Errors
     /// [`GpuError::Validation`] when the device rejects a shader or a pipeline.
     pub fn new(gpu: &GpuContext) -> Result<Self, GpuMapError> {
         Ok(GpuMapper {
             classical: Pipeline::new(gpu, "map_classical.wgsl", MAP_CLASSICAL_WGSL, 5)?,
-            mf: Pipeline::new(gpu, "map_mf.wgsl", MAP_MF_WGSL, 4)?,
+            mf: MfPipelines::new(gpu)?,
         })
     }
 
     /// Runs a map on the GPU, the twin of
-    /// [`crate::core::map::sweep_cpu_with_plant`].
-    ///
-    /// `_model` will supply the followed outputs of the model-following design once its
-    /// shader is validated; model-following specs are refused for now.
+    /// [`crate::core::map::sweep_cpu_with_plant`] (`model` supplies the followed outputs of
+    /// the model-following design).
     ///
     /// # Errors
-    /// [`GpuMapError::Unsupported`] for model-following specs, plants of more than
-    /// [`MAX_DEGREE`] states or without a modal form (repeated poles);
+    /// [`GpuMapError::Unsupported`] for plants of more than [`MAX_DEGREE`] (classical) or
+    /// [`MAX_MF_STATES`] (model following) states or without a modal form (repeated poles),
+    /// and for model-following maps of more than [`MAX_MF_FREQ`] frequencies;
     /// [`GpuMapError::Map`] for a bad spec or a failed CPU precomputation;
     /// [`GpuMapError::Gpu`] when the GPU fails.
     pub fn sweep(
         &self,
         gpu: &GpuContext,
         plant: &PlantAnalysis,
-        _model: &Model,
+        model: &Model,
         spec: &MapSpec,
     ) -> Result<DesignMap, GpuMapError> {
         spec.validate()?;
         match spec.design {
             MapDesign::Classical => self.sweep_classical(gpu, plant, spec),
-            MapDesign::ModelFollowing => Err(GpuMapError::Unsupported(
-                "the model-following map runs on the CPU: its GPU twin (map_mf.wgsl) does not \
-                 yet agree with the CPU path"
-                    .into(),
-            )),
+            MapDesign::ModelFollowing => self.sweep_mf(gpu, plant, model, spec, MF_SIGMA_BYTES),
         }
     }
 
-    /// The model-following GPU path (`map_mf.wgsl`), **not yet validated**: on lavapipe its
-    /// results disagree with the CPU path (the driver's per-invocation loop limit cuts the
-    /// frequency sweep short, see the module docs); kept for the agreement test and
-    /// debugging only.
-    ///
-    /// # Errors
-    /// As [`GpuMapper::sweep`].
-    pub fn sweep_mf_unchecked(
+    /// The model-following map, in batches of points whose σ table takes at most
+    /// `max_sigma_bytes` (at least one point per batch).
+    fn sweep_mf(
         &self,
         gpu: &GpuContext,
         plant: &PlantAnalysis,
         model: &Model,
         spec: &MapSpec,
+        max_sigma_bytes: u64,
     ) -> Result<DesignMap, GpuMapError> {
-        let data = MfMapData::new(plant, model, spec)?;
-        let modal = data.modal.as_ref().ok_or_else(no_modal)?;
+        if spec.n_freq > MAX_MF_FREQ {
+            return Err(GpuMapError::Unsupported(format!(
+                "the model-following GPU path handles at most {MAX_MF_FREQ} frequencies, \
+                 the map asks for {}",
+                spec.n_freq
+            )));
+        }
         let n = plant.sys.n_states();
         if n == 0 || n > MAX_MF_STATES {
             return Err(GpuMapError::Unsupported(format!(
                 "the shader handles 1 to {MAX_MF_STATES} states, the plant has {n}"
             )));
         }
+        let data = MfMapData::new(plant, model, spec)?;
+        let modal = data.modal.as_ref().ok_or_else(no_modal)?;
         let (nx, ny) = (spec.x.count, spec.y.count);
         let total = nx * ny;
         let freq = freq_samples(&data.omega, &data.g, None);
         let poles = modal_poles(modal);
-        let f32s = |a: &nalgebra::DMatrix<f64>, b: &nalgebra::DMatrix<f64>| {
-            // row-major a, then row-major b
-            let mut v = Vec::with_capacity(a.len() + b.len());
-            for m in [a, b] {
-                for i in 0..m.nrows() {
-                    v.extend(m.row(i).iter().map(|&x| x as f32));
-                }
+        let rho_data: Vec<f32> = data
+            .rho
+            .iter()
+            .flat_map(|r| row_major(&r.a_bk).chain(row_major(&r.kx)))
+            .collect();
+        let q_data: Vec<f32> = data.q.iter().flat_map(|q| row_major(&q.l)).collect();
+        let c = &plant.g.c;
+        let mut cy = [[0.0f32; 4]; 4];
+        for o in 0..c.nrows().min(2) {
+            for j in 0..c.ncols().min(MAX_MF_STATES) {
+                let f = o * MAX_MF_STATES + j;
+                cy[f / 4][f % 4] = c[(o, j)] as f32;
             }
-            v
-        };
-        let rho_data: Vec<f32> = data.rho.iter().flat_map(|r| f32s(&r.a_bk, &r.kx)).collect();
-        let q_data: Vec<f32> = data.q.iter().flat_map(|q| f32s(&q.lc, &q.l)).collect();
-        let dims = dispatch_dims(gpu, total);
+        }
         let params = MfParams {
             nx: nx as u32,
             ny: ny as u32,
@@ -515,38 +761,45 @@ impl GpuMapper {
             n_poles: poles.len() as u32,
             n: n as u32,
             rho_is_x: u32::from(data.rho_is_x),
-            stride: dims.0 * WORKGROUP,
-            pad: 0,
+            first: 0,
+            count: 0,
+            n_chunks: 0,
+            pad: [0; 3],
             d: modal.d.map(|v| v as f32),
+            cy,
         };
-        let raw: Vec<[f32; 4]> = self.mf.run(
+        let refined = self.mf.run(
             gpu,
-            bytemuck::bytes_of(&params),
-            &[
+            params,
+            [
                 bytemuck::cast_slice(&freq),
                 bytemuck::cast_slice(&poles),
                 bytemuck::cast_slice(&rho_data),
                 bytemuck::cast_slice(&q_data),
             ],
-            dims,
             total,
+            max_sigma_bytes,
         )?;
-        let big = |v: f32| v.is_nan() || v >= 1e38;
-        let points = raw
-            .iter()
+        // The best refined candidate `(ω, value)` of one objective ((NaN, ∞) when none),
+        // keeping the first of equal values as the CPU's `refined_min` does.
+        let best = |slots: &[MfRefined]| {
+            slots.iter().fold((f64::NAN, f64::INFINITY), |acc, c| {
+                let v = f64::from(c.value);
+                if !c.value.is_nan() && c.value < 1e38 && v < acc.1 {
+                    (f64::from(c.omega), v)
+                } else {
+                    acc
+                }
+            })
+        };
+        let points = refined
+            .chunks_exact(MF_SLOTS)
             .enumerate()
-            .map(|(idx, o)| {
+            .map(|(idx, r)| {
                 let (ir, iq) = data.indices(idx % nx, idx / nx);
-                let val = |v: f32, w: f32| {
-                    if big(v) {
-                        (f64::NAN, f64::INFINITY)
-                    } else {
-                        (f64::from(w), f64::from(v))
-                    }
-                };
                 finish_point(
-                    val(o[0], o[1]),
-                    val(o[2], o[3]),
+                    best(&r[..3]),
+                    best(&r[3..]),
                     &data.rho[ir].poles,
                     data.stable(ir, iq),
                 )
@@ -621,7 +874,6 @@ impl GpuMapper {
                 bytemuck::cast_slice(&basis),
                 bytemuck::cast_slice(&axes),
             ],
-            dims,
             total,
         )?;
         let points = raw.iter().map(point_from_gpu).collect();
@@ -663,4 +915,40 @@ pub fn sweep_gpu(model: &Model, spec: &MapSpec) -> Result<(DesignMap, String), G
     let mapper = GpuMapper::new(&gpu)?;
     let map = mapper.sweep(&gpu, &plant, model, spec)?;
     Ok((map, gpu.describe()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::map::MapAxis;
+
+    #[test]
+    fn mf_batches_give_the_same_map_as_one_pass() {
+        let gpu = match GpuContext::new_blocking() {
+            Ok(g) => g,
+            Err(e) => {
+                println!("SKIPPED: no GPU adapter ({e})");
+                return;
+            }
+        };
+        let model = Model::elastic_transport();
+        let plant = PlantAnalysis::new(&model).unwrap();
+        let mapper = GpuMapper::new(&gpu).unwrap();
+        let mut spec = MapSpec::new(
+            MapDesign::ModelFollowing,
+            MapAxis::parse("rho:1:100:5").unwrap(),
+            MapAxis::parse("ltr_q:10:1000:4").unwrap(),
+        );
+        spec.n_freq = 100;
+        let one = mapper
+            .sweep_mf(&gpu, &plant, &model, &spec, MF_SIGMA_BYTES)
+            .unwrap();
+        // 3 points per batch: 7 batches, the last one partial.
+        let batched = mapper
+            .sweep_mf(&gpu, &plant, &model, &spec, 3 * 100 * 4)
+            .unwrap();
+        assert_eq!(one.points.len(), 20);
+        assert!(one.points.iter().any(|p| p.tau_max_s.is_some()));
+        assert_eq!(one.to_csv(), batched.to_csv());
+    }
 }
