@@ -290,17 +290,10 @@ impl MfProblem {
         current: &CareSolution,
         rho: f64,
     ) -> CoreResult<ParametricLocus> {
-        let values = rho_values(range, points)?;
-        let cols = self
-            .symmetric_columns(&values, current, rho)
-            .map_or_else(|| self.riccati_columns(&values), Ok)?;
-        Ok(ParametricLocus::from_columns(
-            "rho",
-            values,
-            cols,
-            rho,
-            current.closed_loop_poles.clone(),
-        ))
+        self.locus_by(range, points, current, rho, |values| {
+            self.symmetric_columns(values, current, rho)
+                .map_or_else(|| self.riccati_columns(values), Ok)
+        })
     }
 
     /// [`MfProblem::rho_locus`] by a warm-started LQR solve at every point (the reference).
@@ -311,15 +304,9 @@ impl MfProblem {
         current: &CareSolution,
         rho: f64,
     ) -> CoreResult<ParametricLocus> {
-        let values = rho_values(range, points)?;
-        let cols = self.riccati_columns(&values)?;
-        Ok(ParametricLocus::from_columns(
-            "rho",
-            values,
-            cols,
-            rho,
-            current.closed_loop_poles.clone(),
-        ))
+        self.locus_by(range, points, current, rho, |values| {
+            self.riccati_columns(values)
+        })
     }
 
     /// [`MfProblem::rho_locus`] by the symmetric root locus alone (no check against the LQR).
@@ -330,9 +317,22 @@ impl MfProblem {
         current: &CareSolution,
         rho: f64,
     ) -> CoreResult<ParametricLocus> {
+        self.locus_by(range, points, current, rho, |values| {
+            SymmetricLocus::new(&self.cost_output, self.q_weights)?.sweep(values)
+        })
+    }
+
+    /// The locus over the ρ values of `range` and `points`, with the poles of `columns`.
+    fn locus_by(
+        &self,
+        range: (f64, f64),
+        points: usize,
+        current: &CareSolution,
+        rho: f64,
+        columns: impl FnOnce(&[f64]) -> CoreResult<Vec<Vec<C64>>>,
+    ) -> CoreResult<ParametricLocus> {
         let values = rho_values(range, points)?;
-        let sl = SymmetricLocus::new(&self.cost_output, self.q_weights)?;
-        let cols = sl.sweep(&values)?;
+        let cols = columns(&values)?;
         Ok(ParametricLocus::from_columns(
             "rho",
             values,
