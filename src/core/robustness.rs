@@ -3,8 +3,9 @@
 //! For the loop `L(s) = K(s)G(s)` broken at the plant input, the guaranteed-stability test
 //! against a multiplicative input error `E` is `σ̄[E(jω)] < σ_min[I + L(jω)⁻¹]`. We evaluate
 //! `σ_min[I + L⁻¹] = 1/σ_max[L(I + L)⁻¹]`, which stays defined when `L` is singular (a zero
-//! gain); for 2×2 loops in the closed form of [`sigma_from_loop`]. For the generic phase loss `E = (e^{−jωτ} − 1)I`, `σ̄[E] = 2 sin(ωτ/2)` for ωτ ≤ π
-//! and 2 beyond, so the largest allowable delay is
+//! gain); for 2×2 loops in the closed form of [`sigma_from_loop`]. For the generic phase loss
+//! `E = (e^{−jωτ} − 1)I`, `σ̄[E] = 2 sin(ωτ/2)` for ωτ ≤ π and 2 beyond, so the largest
+//! allowable delay is
 //! `τ_max = min_{ω: σ(ω) < 2} 2·asin(σ(ω)/2)/ω` (unbounded when σ ≥ 2 everywhere).
 //! Both minima (of σ and of that bound) are found on an adaptive grid, then refined by Brent's
 //! method in log ω around every grid local minimum ([`brent_log`]; golden section with
@@ -107,19 +108,14 @@ pub fn sigma_from_loop(l: &CMatrix, m: usize) -> f64 {
         let det_n2 = det.norm_sqr() * num2;
         let disc = (f2 * f2 - 4.0 * det_n2).max(0.0).sqrt();
         let smax = (0.5 * (f2 + disc)).sqrt();
-        let (num_abs, ok) = if num2.is_normal() && num2 < 1e300 && f2.is_finite() && f2 < 1e150 {
-            (num2.sqrt(), true)
-        } else {
-            (num.norm(), false)
-        };
-        if ok {
+        if num2.is_normal() && num2 < 1e300 && f2.is_finite() && f2 < 1e150 {
             return if smax == 0.0 {
                 f64::INFINITY
             } else {
-                num_abs / smax
+                num2.sqrt() / smax
             };
         }
-        // Extreme magnitudes: the two-step form, which scales.
+        // Extreme magnitudes (squares out of range): the two-step form, which scales.
         let r = (a + one) * (d + one) - b * c;
         let r = r.inv();
         let inv = [(d + one) * r, -b * r, -c * r, (a + one) * r];
