@@ -36,4 +36,7 @@ print(f"aeroservo full update (everything recomputed, as the script): median {tr
 print(f"aeroservo slider update (only what the moved slider changes): median {ts*1e3:.4f} ms")
 print(f"ratio full update, median/median: {tp/tr:.0f}x   min/min: {mp/mr:.0f}x   (target >= 300x)")
 print(f"ratio slider update, python median / slider median: {tp/ts:.0f}x")
+if "update_with_riccati_rho_locus_s_median" in r:
+    tw = r["update_with_riccati_rho_locus_s_median"]
+    print(f"reference: with the rho locus by 100 Riccati solves (the script's method) a full update takes {tw*1e3:.4f} ms: {tp/tw:.0f}x")
 PY

@@ -440,6 +440,24 @@ pub fn run_slider_updates(w: &Workload, updates: usize) -> CoreResult<BenchTimes
     })
 }
 
+/// Seconds of each of `runs` computations of the ρ locus by the script's method, a warm-started
+/// LQR solve at each of its 100 values ([`MfProblem::rho_locus_riccati`]); a reference beside
+/// the `mf_rho_locus` stage, which gets the same poles from the symmetric root locus.
+pub fn run_rho_locus_riccati(w: &Workload, runs: usize) -> CoreResult<Vec<f64>> {
+    let plant = PlantAnalysis::new(&w.model)?;
+    let mf = &w.inputs.mf;
+    let problem = MfProblem::new(&plant, &w.model.followed_plant().c, mf)?;
+    let lqr = problem.solve(mf.rho)?;
+    let mut out = Vec::with_capacity(runs);
+    for _ in 0..=runs {
+        let t0 = Instant::now();
+        problem.rho_locus_riccati(mf.rho_range, mf.rho_points, &lqr, mf.rho)?;
+        out.push(t0.elapsed().as_secs_f64());
+    }
+    out.remove(0); // warm-up
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,12 +4,16 @@
 //!
 //! Two measurements: the **full update** (everything recomputed, as the python script does:
 //! `update_s_*`) and the **slider update** (one slider moved per update, only what it changes
-//! recomputed, as the studio does: `slider_update_s_*`).
+//! recomputed, as the studio does: `slider_update_s_*`). Beside them, as a reference, the ρ
+//! locus by the script's method (100 Riccati solves, `rho_locus_riccati_s_median`) and the full
+//! update it would make (`update_with_riccati_rho_locus_s_median`).
 
 use anyhow::Context;
 use clap::Args;
 
-use crate::bench::{median, run_slider_updates, run_updates, BenchTimes, Workload, STAGES};
+use crate::bench::{
+    median, run_rho_locus_riccati, run_slider_updates, run_updates, BenchTimes, Workload, STAGES,
+};
 
 /// Updates timed when `--updates` is not given.
 pub const DEFAULT_UPDATES: usize = 200;
@@ -34,6 +38,15 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
     let w = Workload::paper();
     let t = run_updates(&w, n).context("benchmark update failed")?;
     let sl = run_slider_updates(&w, n).context("benchmark slider update failed")?;
+    let riccati = median(
+        &run_rho_locus_riccati(&w, n.min(100)).context("benchmark reference ρ locus failed")?,
+    );
+    let rho_stage = STAGES
+        .iter()
+        .position(|s| *s == "mf_rho_locus")
+        .map_or(0.0, |k| median(&t.stages[k]));
+    // A full update with the ρ locus by 100 Riccati solves instead (the script's method).
+    let with_riccati = median(&t.total) - rho_stage + riccati;
     let min = |t: &BenchTimes| t.total.iter().copied().fold(f64::INFINITY, f64::min);
     let stages = |t: &BenchTimes| {
         let mut m = serde_json::Map::new();
@@ -52,6 +65,8 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
             "slider_update_s_median": median(&sl.total),
             "slider_update_s_min": min(&sl),
             "slider_stage_s_median": stages(&sl),
+            "rho_locus_riccati_s_median": riccati,
+            "update_with_riccati_rho_locus_s_median": with_riccati,
         });
         println!("{line}");
     } else {
@@ -78,6 +93,13 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
             min(&sl) * 1e6
         );
         println!("(slider: one of k22, kcf, k11, p, ρ, q_ltr moved per update; only what it changes recomputed)");
+        println!(
+            "reference: the ρ locus by 100 warm-started Riccati solves (the script's method) {:.1} µs \
+             instead of {:.1} µs; a full update with it {:.1} µs",
+            riccati * 1e6,
+            rho_stage * 1e6,
+            with_riccati * 1e6
+        );
     }
     Ok(())
 }
