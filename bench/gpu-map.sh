@@ -23,24 +23,25 @@ if [[ -n "${OUT:-}" ]]; then
   log="$OUT/gpu-map.txt"
 fi
 tmp="$(mktemp -d)"
+# bench_case NAME ARGS…: `aeroservo ARGS --gpu` three times, then `--cpu` three times.
+bench_case() {
+  local name=$1 path run
+  shift
+  for path in gpu cpu; do
+    for run in 1 2 3; do
+      echo "## $name ($*) --$path run $run"
+      "$bin" "$@" "--$path" --csv "$tmp/$name-$path.csv" 2>&1
+    done
+  done
+}
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$tmp}"
 {
   echo "# aeroservo design-map benchmark, $(date -u +%FT%TZ), $(uname -m), $(nproc) CPU threads"
   command -v nvidia-smi >/dev/null && nvidia-smi --query-gpu=name,driver_version --format=csv,noheader
   classical=(map --design classical --x k22:0:0.2:256 --y k11:-0.2:0:256 --freqs 512 --no-png)
   mf=(map --design model-following --x rho:0.001:10000:64 --y ltr_q:1:10000:64 --freqs 512 --no-png)
-  for path in gpu cpu; do
-    for run in 1 2 3; do
-      echo "## classical 256x256x512 --$path run $run"
-      "$bin" "${classical[@]}" "--$path" --csv "$tmp/classical-$path.csv" 2>&1
-    done
-  done
-  for path in gpu cpu; do
-    for run in 1 2 3; do
-      echo "## model-following 64x64x512 --$path run $run"
-      "$bin" "${mf[@]}" "--$path" --csv "$tmp/mf-$path.csv" 2>&1
-    done
-  done
+  bench_case classical "${classical[@]}"
+  bench_case mf "${mf[@]}"
   # The two paths' CSVs side by side: the largest relative τ_max difference and any point
   # whose stability differs.
   for d in classical mf; do
