@@ -215,39 +215,16 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     k.dk = gains[2] * gains[0];
 
     // Grid sweep with on-the-fly local-minimum detection.
-    var ct = cands_new();
-    var cs = cands_new();
-    var t_prev2 = BIG;
-    var t_prev = BIG;
-    var s_prev2 = BIG;
-    var s_prev = BIG;
+    var mins = minima_new();
     let n = params.n_freq;
     for (var i = 0u; i < n; i = i + 1u) {
         let f = freq[i];
         let s = sigma_of(k, f.g00, f.g01, f.g10, f.g11, f.det_g);
-        let t = tau_of(s, f.omega.x);
-        if (i >= 1u) {
-            if (t_prev <= t_prev2 && t_prev <= t) {
-                cands_push(&ct, t_prev, i - 1u);
-            }
-            if (s_prev <= s_prev2 && s_prev <= s) {
-                cands_push(&cs, s_prev, i - 1u);
-            }
-        }
-        t_prev2 = t_prev;
-        t_prev = t;
-        s_prev2 = s_prev;
-        s_prev = s;
+        minima_step(&mins, i, s, tau_of(s, f.omega.x));
     }
-    // The last grid point (its right neighbour is +∞).
-    if (t_prev <= t_prev2) {
-        cands_push(&ct, t_prev, n - 1u);
-    }
-    if (s_prev <= s_prev2) {
-        cands_push(&cs, s_prev, n - 1u);
-    }
-    let rt = refine(k, 0u, ct);
-    let rs = refine(k, 1u, cs);
+    minima_finish(&mins, n);
+    let rt = refine(k, 0u, mins.ct);
+    let rs = refine(k, 1u, mins.cs);
 
     // Closed-loop characteristic polynomial and its roots (Durand–Kerner).
     let deg = min(params.degree, MAX_DEG);

@@ -125,3 +125,52 @@ fn cands_push(c: ptr<function, Cands>, v: f32, k: u32) {
         (*c).k.z = k;
     }
 }
+
+// Grid local-minimum detection of the τ bound and of σ along a frequency sweep: feed each grid
+// point in order with minima_step, then call minima_finish (the last point's right neighbour
+// is +∞). No loop of its own.
+struct Minima {
+    ct: Cands,
+    cs: Cands,
+    t_prev2: f32,
+    t_prev: f32,
+    s_prev2: f32,
+    s_prev: f32,
+};
+
+fn minima_new() -> Minima {
+    return Minima(cands_new(), cands_new(), BIG, BIG, BIG, BIG);
+}
+
+fn minima_step(m: ptr<function, Minima>, i: u32, s: f32, t: f32) {
+    // Local copies of the lists: naga 30's SPIR-V writer rejects `&(*m).ct`.
+    var ct = (*m).ct;
+    var cs = (*m).cs;
+    if (i >= 1u) {
+        if ((*m).t_prev <= (*m).t_prev2 && (*m).t_prev <= t) {
+            cands_push(&ct, (*m).t_prev, i - 1u);
+        }
+        if ((*m).s_prev <= (*m).s_prev2 && (*m).s_prev <= s) {
+            cands_push(&cs, (*m).s_prev, i - 1u);
+        }
+    }
+    (*m).ct = ct;
+    (*m).cs = cs;
+    (*m).t_prev2 = (*m).t_prev;
+    (*m).t_prev = t;
+    (*m).s_prev2 = (*m).s_prev;
+    (*m).s_prev = s;
+}
+
+fn minima_finish(m: ptr<function, Minima>, n: u32) {
+    var ct = (*m).ct;
+    var cs = (*m).cs;
+    if ((*m).t_prev <= (*m).t_prev2) {
+        cands_push(&ct, (*m).t_prev, n - 1u);
+    }
+    if ((*m).s_prev <= (*m).s_prev2) {
+        cands_push(&cs, (*m).s_prev, n - 1u);
+    }
+    (*m).ct = ct;
+    (*m).cs = cs;
+}

@@ -331,37 +331,16 @@ fn candidates(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgr
     if (lp >= params.count) {
         return;
     }
-    var ct = cands_new();
-    var cs = cands_new();
-    var t_prev2 = BIG;
-    var t_prev = BIG;
-    var s_prev2 = BIG;
-    var s_prev = BIG;
+    var mins = minima_new();
     let nf = params.n_freq;
     let base = lp * nf;
     for (var i = 0u; i < nf; i = i + 1u) {
         let s = sigma[base + i];
-        let t = tau_of(s, freq[i].omega.x);
-        if (i >= 1u) {
-            if (t_prev <= t_prev2 && t_prev <= t) {
-                cands_push(&ct, t_prev, i - 1u);
-            }
-            if (s_prev <= s_prev2 && s_prev <= s) {
-                cands_push(&cs, s_prev, i - 1u);
-            }
-        }
-        t_prev2 = t_prev;
-        t_prev = t;
-        s_prev2 = s_prev;
-        s_prev = s;
+        minima_step(&mins, i, s, tau_of(s, freq[i].omega.x));
     }
-    // The last grid point (its right neighbour is +∞).
-    if (t_prev <= t_prev2) {
-        cands_push(&ct, t_prev, nf - 1u);
-    }
-    if (s_prev <= s_prev2) {
-        cands_push(&cs, s_prev, nf - 1u);
-    }
+    minima_finish(&mins, nf);
+    let ct = mins.ct;
+    let cs = mins.cs;
     let o = lp * 6u;
     cands[o] = Candidate(ct.v.x, ct.k.x);
     cands[o + 1u] = Candidate(ct.v.y, ct.k.y);
