@@ -18,6 +18,20 @@ fn spec(x: &str, y: &str) -> MapSpec {
     )
 }
 
+/// The GPU context and the map pipelines, or `None` (the test says SKIPPED) without an adapter.
+fn gpu_mapper() -> Option<(GpuContext, GpuMapper)> {
+    match GpuContext::new_blocking() {
+        Ok(gpu) => {
+            let mapper = GpuMapper::new(&gpu).unwrap();
+            Some((gpu, mapper))
+        }
+        Err(e) => {
+            println!("SKIPPED: no GPU adapter ({e})");
+            None
+        }
+    }
+}
+
 #[test]
 fn shaders_parse_and_validate_with_naga() {
     // every shader module of the crate ...
@@ -128,16 +142,11 @@ fn compare(cpu: &DesignMap, gpu: &DesignMap) -> (f64, f64, usize) {
 
 #[test]
 fn cpu_and_gpu_paths_agree_on_lavapipe() {
-    let gpu = match GpuContext::new_blocking() {
-        Ok(g) => g,
-        Err(e) => {
-            println!("SKIPPED: no GPU adapter ({e})");
-            return;
-        }
+    let Some((gpu, mapper)) = gpu_mapper() else {
+        return;
     };
     let model = Model::elastic_transport();
     let plant = PlantAnalysis::new(&model).unwrap();
-    let mapper = GpuMapper::new(&gpu).unwrap();
     // Grids chosen off exactly marginal points (no gain exactly zero).
     for (x, y) in [
         ("k22:0.003:0.2:12", "k11:-0.2:-0.004:12"),
@@ -161,16 +170,11 @@ fn cpu_and_gpu_paths_agree_on_lavapipe() {
 
 #[test]
 fn cpu_and_gpu_model_following_maps_agree_on_lavapipe() {
-    let gpu = match GpuContext::new_blocking() {
-        Ok(g) => g,
-        Err(e) => {
-            println!("SKIPPED: no GPU adapter ({e})");
-            return;
-        }
+    let Some((gpu, mapper)) = gpu_mapper() else {
+        return;
     };
     let model = Model::elastic_transport();
     let plant = PlantAnalysis::new(&model).unwrap();
-    let mapper = GpuMapper::new(&gpu).unwrap();
     // The last grid spans the CLI's default ranges and beyond (large q is where a direct
     // f32 solve with jωI − A_k loses accuracy) on a frequency count that is no multiple of
     // the shader's chunk.
