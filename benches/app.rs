@@ -19,9 +19,9 @@
 use std::time::{Duration, Instant};
 
 use aeroservo::app::{AppOptions, StudioApp};
-use aeroservo::core::linalg::C64;
-use aeroservo::core::model::Model;
-use aeroservo::core::pipeline::{run, DesignInputs};
+use aeroservo::core::design::model::Model;
+use aeroservo::core::design::pipeline::{run, DesignInputs};
+use aeroservo::core::lti::linalg::C64;
 use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;

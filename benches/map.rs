@@ -1,9 +1,9 @@
 //! Criterion benchmark of the design-map sweep: the classical map on a 64×64 grid × 512
 //! frequencies, CPU path (f64, rayon) and GPU path (f32 WGSL compute) when an adapter exists.
 
-use aeroservo::core::map::{sweep_cpu_with_plant, MapAxis, MapDesign, MapSpec};
-use aeroservo::core::model::Model;
-use aeroservo::core::plant::PlantAnalysis;
+use aeroservo::core::design::map::{sweep_cpu_with_plant, MapAxis, MapDesign, MapSpec};
+use aeroservo::core::design::model::Model;
+use aeroservo::core::design::plant::PlantAnalysis;
 use aeroservo::gpu::device::GpuContext;
 use aeroservo::gpu::map::GpuMapper;
 use criterion::{criterion_group, criterion_main, Criterion};

@@ -16,15 +16,15 @@
 //!    from δ on the script's 1000 log frequencies 0.01…100 rad/s;
 //! 4. `classical_sigma` — σ_min[I + (KG)⁻¹] and τ_max by [`analyze`] (the script's 1000 log
 //!    points as the base grid, refined near lightly damped roots, minima refined by golden
-//!    section: the report's method, so τ_max and min σ agree with [`crate::core::pipeline::run`]);
+//!    section: the report's method, so τ_max and min σ agree with [`crate::core::design::pipeline::run`]);
 //! 5. `mf_lqr`, `mf_rho_locus` — the model-following LQR at the current ρ and the closed-loop
 //!    poles at the script's 100 values of ρ (1e4 → 1e-3, [`MfProblem::rho_locus`]): where the
 //!    script solves 100 Riccati equations, the studio gets the same poles from the symmetric
-//!    root locus (one degree-5 root-finding per ρ, [`crate::core::symmetric_locus`]), checked
+//!    root locus (one degree-5 root-finding per ρ, [`crate::core::design::symmetric_locus`]), checked
 //!    against the LQR at the current and the smallest ρ (a Riccati sweep otherwise; tested
 //!    against 100 LQR solves to 1e-8);
 //! 6. `mf_ltr` — the LTR Kalman filter at the current q and the compensator
-//!    ([`ltr_loop_compensator`], the state space of [`ltr_compensator`](crate::core::model_following::ltr_compensator));
+//!    ([`ltr_loop_compensator`], the state space of [`ltr_compensator`](crate::core::design::model_following::ltr_compensator));
 //! 7. `mf_freq` — the closed loop from δ and its responses α, q, q′ on the 1000 frequencies,
 //!    formed as the report does (state feedback, 4 states): the script's observer-based
 //!    `feedback(G, comp)` (8 states) has the same transfer from δ, because the estimation error
@@ -35,17 +35,17 @@ use std::time::Instant;
 
 use nalgebra::DMatrix;
 
-use crate::core::classical::{hurwitz, ClassicalGains, SweepOptions};
+use crate::core::design::classical::{hurwitz, ClassicalGains, SweepOptions};
+use crate::core::design::model::Model;
+use crate::core::design::model_following::{ltr_state_space, MfParams, MfProblem};
+use crate::core::design::pipeline::DesignInputs;
+use crate::core::design::plant::PlantAnalysis;
 use crate::core::error::{CoreError, CoreResult};
-use crate::core::freq::{log_grid, responses_from_input, FrequencyResponse};
-use crate::core::linalg::{eig, C64};
-use crate::core::model::Model;
-use crate::core::model_following::{ltr_state_space, MfParams, MfProblem};
-use crate::core::pipeline::DesignInputs;
-use crate::core::plant::PlantAnalysis;
-use crate::core::rlocus::{roots_at_gains, ParametricLocus};
-use crate::core::robustness::{analyze, Robustness};
-use crate::core::statespace::StateSpace;
+use crate::core::lti::freq::{log_grid, responses_from_input, FrequencyResponse};
+use crate::core::lti::linalg::{eig, C64};
+use crate::core::lti::rlocus::{roots_at_gains, ParametricLocus};
+use crate::core::lti::robustness::{analyze, Robustness};
+use crate::core::lti::statespace::StateSpace;
 
 /// Number of gains per root locus in the script (`np.linspace(0, 1, 400)`).
 pub const LOCUS_GAINS: usize = 400;
@@ -301,7 +301,10 @@ fn memo<K: PartialEq, V>(
     }
 }
 
-type MfKey = ([f64; 2], crate::core::model_following::FollowedModel);
+type MfKey = (
+    [f64; 2],
+    crate::core::design::model_following::FollowedModel,
+);
 /// A cache slot: the key the value was computed for, and the value.
 type Slot<K, V> = Option<(K, V)>;
 type Roots = Vec<Vec<C64>>;
@@ -317,7 +320,7 @@ pub struct Cache {
     classical_freq: Slot<ClassicalGains, Vec<FrequencyResponse>>,
     classical: Slot<(f64, f64, f64), Robustness>,
     problem: Slot<MfKey, MfProblem>,
-    lqr: Slot<(MfKey, f64), crate::core::riccati::CareSolution>,
+    lqr: Slot<(MfKey, f64), crate::core::lti::riccati::CareSolution>,
     rho_locus: Slot<(MfKey, (f64, f64), usize), ParametricLocus>,
     ltr: Slot<LtrKey, (StateSpace, Vec<C64>)>,
     mf_freq: Slot<LtrKey, Vec<FrequencyResponse>>,
@@ -369,7 +372,7 @@ pub fn slider_inputs(base: &DesignInputs, i: usize) -> DesignInputs {
 
 /// The LTR compensator `K(s) = K_x(sI − A + BK_x + LC_y)⁻¹L` and the observer poles
 /// ([`ltr_state_space`], the state space of
-/// [`ltr_compensator`](crate::core::model_following::ltr_compensator)), without the per-entry
+/// [`ltr_compensator`](crate::core::design::model_following::ltr_compensator)), without the per-entry
 /// ZPK forms the report displays (the script's `lqe` + `ss` do not form them either).
 pub fn ltr_loop_compensator(
     plant: &PlantAnalysis,
@@ -461,8 +464,8 @@ pub fn run_rho_locus_riccati(w: &Workload, runs: usize) -> CoreResult<Vec<f64>> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::model_following::ltr_compensator;
-    use crate::core::pipeline::run;
+    use crate::core::design::model_following::ltr_compensator;
+    use crate::core::design::pipeline::run;
 
     fn rel(a: f64, b: f64) -> f64 {
         (a - b).abs() / b.abs().max(1e-300)
@@ -551,7 +554,7 @@ mod tests {
         assert_eq!(out.classical_freq, cl);
         // Locus end points: the k22 locus at k = 0 starts at the open-loop poles.
         let mut start = out.loci[0][0].clone();
-        crate::core::linalg::sort_roots(&mut start);
+        crate::core::lti::linalg::sort_roots(&mut start);
         for (a, b) in start.iter().zip(&studio.plant.poles) {
             assert!((a - b).norm() < 1e-8);
         }

@@ -9,13 +9,13 @@
 //!
 //! | layer | modules | role |
 //! | --- | --- | --- |
-//! | core | [`core`] | pure `f64` numerics, no egui/wgpu: [`core::poly`], [`core::statespace`], [`core::zeros`], [`core::freq`], [`core::rlocus`], [`core::riccati`], [`core::symmetric_locus`] (ρ loci), [`core::robustness`], [`core::analytic`], [`core::step`], [`core::model`], [`core::plant`], [`core::classical`], [`core::model_following`], [`core::pipeline`] (the single source of numbers), [`core::map`] (design-space sweeps, CPU twin of the GPU path) |
+//! | core | [`core`] | pure `f64` numerics, no egui/wgpu. [`core::lti`]: general LTI tools ([`core::lti::linalg`], [`core::lti::poly`], [`core::lti::statespace`], [`core::lti::zeros`], [`core::lti::freq`], [`core::lti::rlocus`], [`core::lti::riccati`], [`core::lti::robustness`], [`core::lti::step`]). [`core::design`]: this paper's models and syntheses ([`core::design::model`], [`core::design::plant`], [`core::design::classical`], [`core::design::model_following`], [`core::design::symmetric_locus`] (ρ loci), [`core::design::analytic`], [`core::design::pipeline`] (the single source of numbers), [`core::design::map`] (design-space sweeps, CPU twin of the GPU path)) |
 //! | gpu | `gpu` (native) | wgpu device acquisition and the WGSL compute pipelines (`shaders/*.wgsl`), each with a CPU path giving the same answer |
 //! | app | [`app`] | the egui views (`*_ui` functions over computed results), background recomputation, platform services (files natively, upload/download in the browser) |
 //! | edges | [`report`], `snapshot`, `cli`, `bench` (native), `web` (wasm32) | text/JSON report, headless PNG rendering through egui-wgpu, the command line, the python-control comparison workload, the browser entry point |
 //!
 //! Errors are typed (`thiserror`) in the library ([`core::error::CoreError`],
-//! [`core::model::ModelError`], [`core::riccati::RiccatiError`], …); `anyhow` only at the CLI edge.
+//! [`core::design::model::ModelError`], [`core::lti::riccati::RiccatiError`], …); `anyhow` only at the CLI edge.
 #![forbid(unsafe_code)]
 
 pub mod app;

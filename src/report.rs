@@ -3,16 +3,16 @@
 
 use serde_json::{json, Value};
 
-use crate::core::analytic::{LiteralDipole, SigmaApprox};
-use crate::core::classical::{design_classical, ClassicalDesign};
+use crate::core::design::analytic::{LiteralDipole, SigmaApprox};
+use crate::core::design::classical::{design_classical, ClassicalDesign};
+use crate::core::design::model::Model;
+use crate::core::design::model_following::{design_model_following, MfDesign};
+use crate::core::design::pipeline::DesignInputs;
+use crate::core::design::plant::{ChannelTf, Mode, PlantAnalysis};
 use crate::core::error::CoreResult;
-use crate::core::linalg::C64;
-use crate::core::model::Model;
-use crate::core::model_following::{design_model_following, MfDesign};
-use crate::core::pipeline::DesignInputs;
-use crate::core::plant::{ChannelTf, Mode, PlantAnalysis};
-use crate::core::poly::{factors_string, fmt_num};
-use crate::core::robustness::Robustness;
+use crate::core::lti::linalg::C64;
+use crate::core::lti::poly::{factors_string, fmt_num};
+use crate::core::lti::robustness::Robustness;
 
 /// Which designs to report.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -67,7 +67,7 @@ impl Report {
                 &inputs.sweep,
             )?),
         };
-        let literal = crate::core::pipeline::literal_for(model, &plant);
+        let literal = crate::core::design::pipeline::literal_for(model, &plant);
         Ok(Report {
             model: model.clone(),
             plant,
@@ -131,7 +131,7 @@ impl Report {
             });
         }
         if let Some((l, src)) = &self.literal {
-            let t = |t: &crate::core::analytic::LiteralTerm| json!({"first": t.first, "second": t.second, "total": t.total, "exact": t.exact});
+            let t = |t: &crate::core::design::analytic::LiteralTerm| json!({"first": t.first, "second": t.second, "total": t.total, "exact": t.exact});
             root["literal"] = json!({
                 "source": src,
                 "eq37_omega_sq_f1": t(&l.omega_sq_f1),
@@ -274,7 +274,7 @@ impl Report {
         }
         if let Some((l, src)) = &self.literal {
             o += &format!("== Literal aeroelastic dipole (Eqs. 37–38), from {src} ==\n");
-            let row = |name: &str, t: &crate::core::analytic::LiteralTerm, pk: &str| {
+            let row = |name: &str, t: &crate::core::design::analytic::LiteralTerm, pk: &str| {
                 format!(
                     "{name:<28} {:.4} + {:.4} = {:.4}   exact {:.4}{}\n",
                     t.first,

@@ -2,7 +2,7 @@
 //! (wgpu: WebGPU where the browser has it, WebGL2 otherwise).
 //!
 //! `web/index.html` loads the wasm-bindgen glue and calls [`start`] with the canvas id. All
-//! models are compiled into the wasm (`core::model::SHIPPED_MODELS`), so the page needs no
+//! models are compiled into the wasm (`core::design::model::SHIPPED_MODELS`), so the page needs no
 //! network after it has loaded its own files.
 //!
 //! The page also gets a small probe object, `window.__aeroservo`, updated every frame:

@@ -5,9 +5,9 @@
 use std::time::Duration;
 
 use aeroservo::app::{AppOptions, StudioApp};
-use aeroservo::core::linalg::C64;
-use aeroservo::core::model::Model;
-use aeroservo::core::pipeline::{run, DesignInputs};
+use aeroservo::core::design::model::Model;
+use aeroservo::core::design::pipeline::{run, DesignInputs};
+use aeroservo::core::lti::linalg::C64;
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 

@@ -6,8 +6,8 @@
 use aeroservo::app::views::ViewKind;
 use aeroservo::app::worker::{compute, Computed};
 use aeroservo::app::{AppOptions, StudioApp};
-use aeroservo::core::model::Model;
-use aeroservo::core::pipeline::DesignInputs;
+use aeroservo::core::design::model::Model;
+use aeroservo::core::design::pipeline::DesignInputs;
 use aeroservo::snapshot::views::{snapshot_ui, SnapshotOptions};
 use egui_kittest::Harness;
 

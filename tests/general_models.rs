@@ -1,8 +1,8 @@
 //! `--model` with other models of the same schema: an open-loop unstable 4-state aircraft and a
 //! 6-state one (the paper's model with a second elastic mode), through the whole pipeline.
 
-use aeroservo::core::model::{Model, ELASTIC_TRANSPORT_TOML};
-use aeroservo::core::pipeline::DesignInputs;
+use aeroservo::core::design::model::{Model, ELASTIC_TRANSPORT_TOML};
+use aeroservo::core::design::pipeline::DesignInputs;
 use aeroservo::report::{DesignChoice, Report};
 
 #[test]

@@ -3,10 +3,12 @@
 
 use std::process::Command;
 
-use aeroservo::core::classical::{design_classical, ClassicalGains, LocusRanges, SweepOptions};
-use aeroservo::core::map::{sweep_cpu, DesignMap, MapAxis, MapDesign, MapSpec};
-use aeroservo::core::model::Model;
-use aeroservo::core::plant::PlantAnalysis;
+use aeroservo::core::design::classical::{
+    design_classical, ClassicalGains, LocusRanges, SweepOptions,
+};
+use aeroservo::core::design::map::{sweep_cpu, DesignMap, MapAxis, MapDesign, MapSpec};
+use aeroservo::core::design::model::Model;
+use aeroservo::core::design::plant::PlantAnalysis;
 use aeroservo::gpu::device::GpuContext;
 use aeroservo::gpu::map::{GpuMapper, MAP_COMMON_WGSL, MAP_MF_WGSL, SHADERS};
 

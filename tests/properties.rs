@@ -4,11 +4,11 @@
 //! det(I + KG)·det(sI − A) (φ_cl); root-locus points solve den + k·num = 0; polynomial roots
 //! reproduce the polynomial.
 
-use aeroservo::core::linalg::{eig, to_complex, C64};
-use aeroservo::core::poly::Poly;
-use aeroservo::core::rlocus::root_locus;
-use aeroservo::core::statespace::{det, FreqEvaluator, StateSpace};
-use aeroservo::core::zeros::{rosenbrock_rank_drop, transmission_zeros};
+use aeroservo::core::lti::linalg::{eig, to_complex, C64};
+use aeroservo::core::lti::poly::Poly;
+use aeroservo::core::lti::rlocus::root_locus;
+use aeroservo::core::lti::statespace::{det, FreqEvaluator, StateSpace};
+use aeroservo::core::lti::zeros::{rosenbrock_rank_drop, transmission_zeros};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 
@@ -108,11 +108,11 @@ proptest! {
         let den = Poly::from_roots(1.0, &droots);
         let num = Poly::from_roots(1.0, &nroots);
         let gains: Vec<f64> = (0..200).map(|k| kmax * k as f64 / 199.0).collect();
-        let got = aeroservo::core::rlocus::roots_at_gains(&den, &num, &gains).unwrap();
+        let got = aeroservo::core::lti::rlocus::roots_at_gains(&den, &num, &gains).unwrap();
         for (k, roots) in gains.iter().zip(&got) {
             let p = den.add_scaled(&num, *k);
             let want = p.roots().unwrap();
-            let matched = aeroservo::core::poly::match_to(&want, roots.clone());
+            let matched = aeroservo::core::lti::poly::match_to(&want, roots.clone());
             let scale = want.iter().fold(1.0f64, |a, r| a.max(r.norm()));
             for (a, b) in matched.iter().zip(&want) {
                 // Near a double root (breakaway) both methods are accurate only to ~√ε.
@@ -146,9 +146,9 @@ proptest! {
 /// Kalman's return difference (src/core/symmetric_locus.rs); tolerance 1e-8 relative.
 #[test]
 fn symmetric_rho_locus_matches_riccati_solves() {
-    use aeroservo::core::model::Model;
-    use aeroservo::core::model_following::{MfParams, MfProblem};
-    use aeroservo::core::plant::PlantAnalysis;
+    use aeroservo::core::design::model::Model;
+    use aeroservo::core::design::model_following::{MfParams, MfProblem};
+    use aeroservo::core::design::plant::PlantAnalysis;
     use std::path::Path;
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models");
     let models = [
@@ -178,13 +178,13 @@ fn symmetric_rho_locus_matches_riccati_solves() {
                 .expect("reference");
             assert_eq!(fast.values, slow.values);
             assert_eq!(fast.branches.len(), slow.branches.len());
-            let column = |l: &aeroservo::core::rlocus::ParametricLocus, j: usize| -> Vec<C64> {
-                l.branches.iter().map(|b| b[j]).collect()
-            };
+            let column = |l: &aeroservo::core::lti::rlocus::ParametricLocus,
+                          j: usize|
+             -> Vec<C64> { l.branches.iter().map(|b| b[j]).collect() };
             let mut worst = 0.0f64;
             for j in 0..fast.values.len() {
                 let want = column(&slow, j);
-                let got = aeroservo::core::poly::match_to(&want, column(&fast, j));
+                let got = aeroservo::core::lti::poly::match_to(&want, column(&fast, j));
                 for (f, s) in got.iter().zip(&want) {
                     worst = worst.max((f - s).norm() / s.norm().max(1.0));
                 }

@@ -3,9 +3,9 @@
 //! Source of the expected values: the "computed from Table 1" column of REPRODUCTION.md
 //! (an independent numpy/scipy implementation); tolerances are that table's.
 
-use aeroservo::core::linalg::C64;
-use aeroservo::core::model::Model;
-use aeroservo::core::pipeline::{run, DesignInputs, Studio};
+use aeroservo::core::design::model::Model;
+use aeroservo::core::design::pipeline::{run, DesignInputs, Studio};
+use aeroservo::core::lti::linalg::C64;
 use std::sync::OnceLock;
 
 fn studio() -> &'static Studio {
@@ -120,7 +120,7 @@ fn table2_transfer_functions() {
 trait Zeros {
     fn zpk_zeros(&self) -> Vec<C64>;
 }
-impl Zeros for aeroservo::core::poly::Zpk {
+impl Zeros for aeroservo::core::lti::poly::Zpk {
     fn zpk_zeros(&self) -> Vec<C64> {
         self.zeros.clone()
     }

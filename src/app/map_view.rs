@@ -1,4 +1,4 @@
-//! Design-space map view: a heat map of τ_max over two gains (see [`crate::core::map`]), with
+//! Design-space map view: a heat map of τ_max over two gains (see [`crate::core::design::map`]), with
 //! the current design marked; a click sets the two swept gains.
 //!
 //! The map is recomputed on the CPU path in a background thread (natively; synchronously and
@@ -10,10 +10,12 @@ use std::sync::Arc;
 
 use egui::{Color32, Pos2, Rect, Sense, Stroke, TextureHandle, TextureOptions, Vec2};
 
-use crate::core::map::{DesignMap, MapAxis, MapDesign, MapError, MapGain, MapProgress, MapSpec};
-use crate::core::model::Model;
-use crate::core::pipeline::DesignInputs;
-use crate::core::statespace::StateSpace;
+use crate::core::design::map::{
+    DesignMap, MapAxis, MapDesign, MapError, MapGain, MapProgress, MapSpec,
+};
+use crate::core::design::model::Model;
+use crate::core::design::pipeline::DesignInputs;
+use crate::core::lti::statespace::StateSpace;
 
 /// Colour of points where τ_max is unbounded (σ_min ≥ 2 at every frequency).
 pub const UNBOUNDED: Color32 = Color32::from_rgb(235, 235, 235);
@@ -462,7 +464,7 @@ impl MapView {
             let p = progress.clone();
             let ctx = ctx.clone();
             std::thread::spawn(move || {
-                let r = crate::core::map::sweep_cpu(&model, &spec, Some(&p));
+                let r = crate::core::design::map::sweep_cpu(&model, &spec, Some(&p));
                 let _ = tx.send(r);
                 ctx.request_repaint();
             });
@@ -470,7 +472,7 @@ impl MapView {
         }
         #[cfg(target_arch = "wasm32")]
         {
-            let r = crate::core::map::sweep_cpu(model, &spec, Some(&progress));
+            let r = crate::core::design::map::sweep_cpu(model, &spec, Some(&progress));
             self.accept(ctx, r);
         }
     }

@@ -18,8 +18,8 @@ use state::{apply_theme, shipped_model, AppState, DesignFile, Tab, ViewStyle};
 use views::design::{design_ui, DesignAction};
 use views::ViewKind;
 
-use crate::core::model::Model;
-use crate::core::pipeline::DesignInputs;
+use crate::core::design::model::Model;
+use crate::core::design::pipeline::DesignInputs;
 
 /// Options for building the app outside eframe's defaults (CLI, tests).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -6,11 +6,11 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use super::worker::{Computed, Done, Job, Worker};
-use crate::core::classical::ClassicalGains;
-use crate::core::linalg::C64;
-use crate::core::model::{Model, SHIPPED_MODELS};
-use crate::core::model_following::FollowedModel;
-use crate::core::pipeline::DesignInputs;
+use crate::core::design::classical::ClassicalGains;
+use crate::core::design::model::{Model, SHIPPED_MODELS};
+use crate::core::design::model_following::FollowedModel;
+use crate::core::design::pipeline::DesignInputs;
+use crate::core::lti::linalg::C64;
 
 /// The central views (tabs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]

@@ -5,8 +5,8 @@
 use std::sync::mpsc::{Receiver, Sender};
 use std::sync::Arc;
 
-use crate::core::model::Model;
-use crate::core::pipeline::{run, DesignInputs, Studio};
+use crate::core::design::model::Model;
+use crate::core::design::pipeline::{run, DesignInputs, Studio};
 use crate::report::Report;
 
 /// Everything the views draw, computed once per change (no computation while drawing).

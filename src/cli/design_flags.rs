@@ -5,9 +5,9 @@ use std::path::PathBuf;
 use anyhow::bail;
 use clap::Args;
 
-use crate::core::classical::ClassicalGains;
-use crate::core::model::Model;
-use crate::core::pipeline::DesignInputs;
+use crate::core::design::classical::ClassicalGains;
+use crate::core::design::model::Model;
+use crate::core::design::pipeline::DesignInputs;
 
 /// Model and design parameters (defaults: the paper's).
 #[derive(Args, Clone, Debug, Default)]

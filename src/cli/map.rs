@@ -11,8 +11,8 @@ use clap::{Args, ValueEnum};
 
 use super::design_flags::DesignFlags;
 use crate::app::map_view::{heat_map, map_texture};
-use crate::core::map::{sweep_cpu_with_plant, DesignMap, MapAxis, MapDesign, MapSpec};
-use crate::core::plant::PlantAnalysis;
+use crate::core::design::map::{sweep_cpu_with_plant, DesignMap, MapAxis, MapDesign, MapSpec};
+use crate::core::design::plant::PlantAnalysis;
 use crate::gpu::device::GpuContext;
 use crate::gpu::map::GpuMapper;
 use crate::snapshot::render::OffscreenRenderer;

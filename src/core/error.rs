@@ -3,7 +3,7 @@
 //! Every failure names what failed and why: the numerical method (`method`), the parameter
 //! (`name`) or the model field. User input never causes a panic; it produces one of these.
 
-use super::riccati::RiccatiError;
+use super::lti::riccati::RiccatiError;
 
 /// Errors of the compute core.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -1,24 +1,16 @@
 //! Compute core: pure `f64` numerics, no egui/wgpu.
 //!
-//! Layers, bottom up: [`linalg`], [`poly`] → [`statespace`], [`zeros`] → [`freq`],
-//! [`rlocus`], [`riccati`], [`robustness`], [`analytic`], [`step`] → [`model`], [`plant`] →
-//! the syntheses [`classical`] and [`model_following`] → [`pipeline`] (both designs at once,
-//! the single source of numbers for the report, the app and the snapshots).
-pub mod analytic;
-pub mod classical;
+//! Two folders, one direction:
+//! * [`lti`] — general tools for linear time-invariant systems, usable for any model:
+//!   [`lti::linalg`], [`lti::poly`] → [`lti::statespace`], [`lti::zeros`] → [`lti::freq`],
+//!   [`lti::rlocus`], [`lti::riccati`], [`lti::robustness`], [`lti::step`];
+//! * [`design`] — this paper's aircraft models and syntheses, built on [`lti`]:
+//!   [`design::model`], [`design::plant`] → [`design::classical`],
+//!   [`design::model_following`] (with [`design::symmetric_locus`]), [`design::analytic`] →
+//!   [`design::pipeline`] (both designs at once, the single source of numbers for the report,
+//!   the app and the snapshots) and [`design::map`] (design-space sweeps).
+//!
+//! [`error`] holds the typed errors both share.
+pub mod design;
 pub mod error;
-pub mod freq;
-pub mod linalg;
-pub mod map;
-pub mod model;
-pub mod model_following;
-pub mod pipeline;
-pub mod plant;
-pub mod poly;
-pub mod riccati;
-pub mod rlocus;
-pub mod robustness;
-pub mod statespace;
-pub mod step;
-pub mod symmetric_locus;
-pub mod zeros;
+pub mod lti;

@@ -1,5 +1,5 @@
 //! The design-map sweep on the GPU (WGSL compute, `f32`): the twin of
-//! [`crate::core::map`]'s CPU path, for the classical and the model-following designs.
+//! [`crate::core::design::map`]'s CPU path, for the classical and the model-following designs.
 //!
 //! The CPU precomputes, in `f64`, everything that depends on the plant only
 //! ([`ClassicalMapData`]): the table of `G(jω_k)` and `det G(jω_k)` on the log grid, the modal
@@ -54,12 +54,12 @@ use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
 use super::device::{GpuContext, GpuError};
-use crate::core::map::{
+use crate::core::design::map::{
     finish_point, ClassicalMapData, DesignMap, MapDesign, MapError, MapGain, MapPoint, MapSpec,
     MfMapData,
 };
-use crate::core::model::Model;
-use crate::core::plant::PlantAnalysis;
+use crate::core::design::model::Model;
+use crate::core::design::plant::PlantAnalysis;
 
 /// WGSL prelude shared by the map shaders (`shaders/map_common.wgsl`: complex arithmetic,
 /// the 2×2 singular value, asin, the τ bound, the candidate list); prepended to the pipelines
@@ -657,7 +657,7 @@ fn row_major(m: &nalgebra::DMatrix<f64>) -> impl Iterator<Item = f32> + '_ {
     (0..m.nrows()).flat_map(move |i| (0..m.ncols()).map(move |j| m[(i, j)] as f32))
 }
 
-fn modal_poles(modal: &crate::core::map::ModalForm) -> Vec<Pole> {
+fn modal_poles(modal: &crate::core::design::map::ModalForm) -> Vec<Pole> {
     modal
         .poles
         .iter()
@@ -688,7 +688,7 @@ impl GpuMapper {
     }
 
     /// Runs a map on the GPU, the twin of
-    /// [`crate::core::map::sweep_cpu_with_plant`] (`model` supplies the followed outputs of
+    /// [`crate::core::design::map::sweep_cpu_with_plant`] (`model` supplies the followed outputs of
     /// the model-following design).
     ///
     /// # Errors
@@ -920,7 +920,7 @@ pub fn sweep_gpu(model: &Model, spec: &MapSpec) -> Result<(DesignMap, String), G
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::map::MapAxis;
+    use crate::core::design::map::MapAxis;
 
     #[test]
     fn mf_batches_give_the_same_map_as_one_pass() {

@@ -5,8 +5,8 @@ use egui_plot::{Legend, Line};
 
 use super::{cell_size, csv_num, finite_points, log_omega_plot};
 use crate::app::state::ViewStyle;
-use crate::core::freq::FrequencyResponse;
-use crate::core::pipeline::Studio;
+use crate::core::design::pipeline::Studio;
+use crate::core::lti::freq::FrequencyResponse;
 
 fn series<'a>(
     s: &'a Studio,

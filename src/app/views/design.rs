@@ -3,7 +3,7 @@
 //! choice (shipped models, or a model file).
 
 use crate::app::state::AppState;
-use crate::core::model::SHIPPED_MODELS;
+use crate::core::design::model::SHIPPED_MODELS;
 
 /// What the panel asks the app to do (file dialogs and the like live in the app).
 #[derive(Clone, Debug, PartialEq, Eq)]

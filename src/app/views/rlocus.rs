@@ -6,9 +6,9 @@ use egui_plot::{Legend, Line, LineStyle, MarkerShape, Plot, PlotPoint, Points, T
 
 use super::{cell_size, csv_num};
 use crate::app::state::ViewStyle;
-use crate::core::linalg::C64;
-use crate::core::pipeline::Studio;
-use crate::core::poly::fmt_num;
+use crate::core::design::pipeline::Studio;
+use crate::core::lti::linalg::C64;
+use crate::core::lti::poly::fmt_num;
 
 /// One locus, whatever its parameter.
 pub struct LocusData<'a> {
@@ -38,7 +38,7 @@ impl<'a> LocusData<'a> {
         id: &'static str,
         title: &str,
         parameter: &'static str,
-        l: &'a crate::core::rlocus::RootLocus,
+        l: &'a crate::core::lti::rlocus::RootLocus,
     ) -> Self {
         LocusData {
             id,

@@ -6,9 +6,9 @@ use egui_plot::{Legend, Line, LineStyle, Points, VLine};
 
 use super::{cell_size, csv_num, finite_points, log_omega_plot};
 use crate::app::state::ViewStyle;
-use crate::core::analytic::SigmaApprox;
-use crate::core::pipeline::Studio;
-use crate::core::robustness::{phase_loss_envelope, Robustness};
+use crate::core::design::analytic::SigmaApprox;
+use crate::core::design::pipeline::Studio;
+use crate::core::lti::robustness::{phase_loss_envelope, Robustness};
 
 struct Panel<'a> {
     id: &'static str,

@@ -5,8 +5,8 @@ use egui_plot::{Legend, Line, Plot};
 
 use super::{cell_size, csv_num, finite_points};
 use crate::app::state::ViewStyle;
-use crate::core::pipeline::Studio;
-use crate::core::step::StepResponse;
+use crate::core::design::pipeline::Studio;
+use crate::core::lti::step::StepResponse;
 
 /// Draws one plot per output.
 pub fn steps_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {

@@ -5,10 +5,10 @@
 use super::csv_num;
 use crate::app::state::ViewStyle;
 use crate::app::worker::Computed;
-use crate::core::linalg::C64;
-use crate::core::pipeline::Studio;
-use crate::core::plant::Mode;
-use crate::core::robustness::phase_loss_envelope;
+use crate::core::design::pipeline::Studio;
+use crate::core::design::plant::Mode;
+use crate::core::lti::linalg::C64;
+use crate::core::lti::robustness::phase_loss_envelope;
 
 /// Draws the summary grid and the full monospace report.
 pub fn tables_ui(ui: &mut egui::Ui, c: &Computed, tau_s: f64, _style: &ViewStyle) {
@@ -32,7 +32,7 @@ pub fn tables_ui(ui: &mut egui::Ui, c: &Computed, tau_s: f64, _style: &ViewStyle
             let rows: [(
                 &str,
                 &[Mode],
-                Option<&crate::core::robustness::Robustness>,
+                Option<&crate::core::lti::robustness::Robustness>,
                 String,
             ); 3] = [
                 ("open loop", &s.plant.modes, None, String::new()),

@@ -23,10 +23,10 @@
 //! point instead of a Riccati solve. Callers check the result against an LQR solve (see
 //! [`super::model_following::MfProblem::rho_locus`]).
 
-use super::error::{CoreError, CoreResult};
-use super::linalg::{eig, C64};
-use super::poly::{aberth_from, match_to, Poly};
-use super::statespace::StateSpace;
+use crate::core::error::{CoreError, CoreResult};
+use crate::core::lti::linalg::{eig, C64};
+use crate::core::lti::poly::{aberth_from, match_to, Poly};
+use crate::core::lti::statespace::StateSpace;
 
 /// The three even polynomials of the identity, in `w = s²` (ascending powers).
 #[derive(Clone, Debug, PartialEq)]
@@ -179,7 +179,7 @@ impl SymmetricLocus {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::riccati::care;
+    use crate::core::lti::riccati::care;
     use nalgebra::DMatrix;
 
     /// Closed-loop poles of the LQR of (A, B) with cost ‖Mx + Du‖²_Q + ρ‖u‖², via the CARE.

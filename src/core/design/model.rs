@@ -21,14 +21,15 @@ use std::path::Path;
 use nalgebra::DMatrix;
 use serde::Deserialize;
 
-use super::statespace::StateSpace;
+use crate::core::lti::statespace::StateSpace;
 
 /// The paper's model (Table 1), embedded so that the app and the browser build always have it.
-pub const ELASTIC_TRANSPORT_TOML: &str = include_str!("../../assets/models/elastic_transport.toml");
+pub const ELASTIC_TRANSPORT_TOML: &str =
+    include_str!("../../../assets/models/elastic_transport.toml");
 
 /// The paper's physical model (Eqs. 39–40), embedded.
 pub const ELASTIC_TRANSPORT_DERIVATIVES_TOML: &str =
-    include_str!("../../assets/models/elastic_transport_derivatives.toml");
+    include_str!("../../../assets/models/elastic_transport_derivatives.toml");
 
 /// The shipped models: (file name, contents).
 pub const SHIPPED_MODELS: &[(&str, &str)] = &[

@@ -9,9 +9,9 @@
 //! breakaway points are the roots of `den′·num − den·num′` with a real gain in range;
 //! asymptotes have the centroid (Σp − Σz)/(n_p − n_z).
 
-use super::error::{numerical, CoreResult};
 use super::linalg::C64;
 use super::poly::{aberth_from, match_to, Poly};
+use crate::core::error::{numerical, CoreResult};
 
 /// Largest relative root displacement accepted in one gain step.
 pub const MAX_MOVE: f64 = 0.01;
@@ -103,7 +103,7 @@ pub fn root_locus(
     let span = k1 - k0;
     let mut gains = vec![k0];
     let mut first = roots_padded(&den.add_scaled(num, k0), n, None)?;
-    crate::core::linalg::sort_roots(&mut first);
+    crate::core::lti::linalg::sort_roots(&mut first);
     let mut cols: Vec<Vec<C64>> = vec![first];
     let mut dk = span / 100.0;
     let dk_max = span / 40.0;
@@ -400,7 +400,7 @@ mod tests {
         for (k, r) in gains.iter().zip(&out) {
             let p = den.add_scaled(&num, *k);
             let mut got = r.clone();
-            crate::core::linalg::sort_roots(&mut got);
+            crate::core::lti::linalg::sort_roots(&mut got);
             for (a, b) in got.iter().zip(p.roots().unwrap().iter()) {
                 assert!(
                     (a - b).norm() < 1e-9 * (1.0 + b.norm()),

@@ -15,15 +15,15 @@ use nalgebra::DMatrix;
 
 use super::analytic::{sigma_approximation, SigmaApprox};
 use super::classical::{closed_loop_channels, hurwitz, SweepOptions};
-use super::error::{CoreError, CoreResult};
-use super::linalg::{eig, sigma_min_real, C64};
 use super::plant::{modes, ChannelTf, Mode, PlantAnalysis};
-use super::poly::{match_to, Zpk};
-use super::riccati::{care, care_warm, kalman, CareSolution};
-use super::rlocus::ParametricLocus;
-use super::robustness::{analyze, Robustness};
-use super::statespace::StateSpace;
 use super::symmetric_locus::SymmetricLocus;
+use crate::core::error::{CoreError, CoreResult};
+use crate::core::lti::linalg::{eig, sigma_min_real, C64};
+use crate::core::lti::poly::{match_to, Zpk};
+use crate::core::lti::riccati::{care, care_warm, kalman, CareSolution};
+use crate::core::lti::rlocus::ParametricLocus;
+use crate::core::lti::robustness::{analyze, Robustness};
+use crate::core::lti::statespace::StateSpace;
 
 /// The followed model of Eq. 14: α_m/δ = k_α/(s² + 2ζωn s + ωn²),
 /// q_m/δ = k_q(s + z_q)/(s² + 2ζωn s + ωn²).

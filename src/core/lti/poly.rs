@@ -14,8 +14,8 @@ use std::fmt;
 
 use nalgebra::DMatrix;
 
-use super::error::{numerical, CoreResult};
 use super::linalg::{clean_conjugates, eig, sort_roots, C64};
+use crate::core::error::{numerical, CoreResult};
 
 /// A real polynomial with coefficients in ascending powers: `c[0] + c[1]·s + c[2]·s² + …`.
 #[derive(Clone, Debug, PartialEq, Default)]

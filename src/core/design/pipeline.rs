@@ -5,13 +5,13 @@ use super::analytic::{literal_dipole, LiteralDipole};
 use super::classical::{
     design_classical, ClassicalDesign, ClassicalGains, LocusRanges, SweepOptions,
 };
-use super::error::CoreResult;
-use super::freq::{adaptive_grid, responses_from_input, FrequencyResponse};
-use super::linalg::C64;
 use super::model::{Derivatives, Model, ELASTIC_TRANSPORT_DERIVATIVES_TOML};
 use super::model_following::{design_model_following, MfDesign, MfParams};
 use super::plant::PlantAnalysis;
-use super::step::{step_response, StepResponse};
+use crate::core::error::CoreResult;
+use crate::core::lti::freq::{adaptive_grid, responses_from_input, FrequencyResponse};
+use crate::core::lti::linalg::C64;
+use crate::core::lti::step::{step_response, StepResponse};
 
 /// Everything a user can set.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]

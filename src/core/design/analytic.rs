@@ -13,11 +13,11 @@
 //! **Eqs. 37–38**: the open-loop aeroelastic pole terms `(ω²)_f1`, `(2ζω)_f1` and the q′/δC
 //! zero terms, written literally from the stability derivatives of Eq. 39.
 
-use super::error::{numerical, CoreResult};
-use super::linalg::{fro, C64};
 use super::model::Derivatives;
-use super::poly::{Poly, Zpk};
-use super::statespace::StateSpace;
+use crate::core::error::{numerical, CoreResult};
+use crate::core::lti::linalg::{fro, C64};
+use crate::core::lti::poly::{Poly, Zpk};
+use crate::core::lti::statespace::StateSpace;
 
 /// Numerator polynomials of a 2×2 transfer matrix over a common denominator.
 #[derive(Clone, Debug, PartialEq)]

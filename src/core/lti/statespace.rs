@@ -9,10 +9,10 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::error::{numerical, CoreError, CoreResult};
 use super::linalg::{eig, CMatrix, C64};
 use super::poly::{Poly, Zpk};
 use super::zeros::transmission_zeros;
+use crate::core::error::{numerical, CoreError, CoreResult};
 
 /// A continuous-time LTI system in state-space form.
 #[derive(Clone, Debug, PartialEq)]
@@ -657,8 +657,8 @@ pub fn col(v: &[f64]) -> DVector<f64> {
 mod modal_tests {
     use super::*;
     use crate::bench::Workload;
-    use crate::core::freq::log_grid;
-    use crate::core::pipeline::run;
+    use crate::core::design::pipeline::run;
+    use crate::core::lti::freq::log_grid;
 
     /// max over the grid of max|ΔG| / max|G| between the modal and the Hessenberg paths.
     fn worst(sys: &StateSpace, omega: &[f64]) -> (bool, f64) {

@@ -6,10 +6,10 @@
 //! and the ±180° phase swing are each resolved by ~8 points). Phase is unwrapped along the grid
 //! (jumps over 180° are taken modulo 360°, as in `numpy.unwrap`), stored in radians.
 
-use super::error::CoreResult;
 use super::linalg::{CMatrix, C64};
 use super::poly::damping;
 use super::statespace::{FreqEvaluator, StateSpace};
+use crate::core::error::CoreResult;
 
 /// Default frequency range of the studio's plots (rad/s).
 pub const OMEGA_RANGE_RAD_S: (f64, f64) = (0.01, 100.0);

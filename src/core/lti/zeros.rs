@@ -23,8 +23,8 @@
 
 use nalgebra::DMatrix;
 
-use super::error::{numerical, CoreError, CoreResult};
 use super::linalg::{eig, fro, C64};
+use crate::core::error::{numerical, CoreError, CoreResult};
 
 /// Relative tolerance of the rank decisions (singular values below `RANK_TOL·‖system‖`
 /// are treated as zero).

@@ -10,7 +10,7 @@
 //! entries of `L`). σ_max of a 2×2 complex matrix is the largest eigenvalue of `MMᴴ`,
 //! `(p + t)/2 + hypot((p − t)/2, |r|)` with `p, t` the squared row norms and `r` the row
 //! inner product: no difference of nearly equal squares. Closed-loop poles: eigenvalues of
-//! `A − BKC_fb` (balanced real Schur, [`super::linalg::eig`]).
+//! `A − BKC_fb` (balanced real Schur, [`crate::core::lti::linalg::eig`]).
 //!
 //! **Model following** (ρ × q_ltr): the LQR depends only on ρ and the Kalman filter only on
 //! q, so each is solved once per grid column/row and reused; the closed-loop poles of the
@@ -20,8 +20,8 @@
 //! **τ bound.** On a fixed logarithmic grid (default 512 points, 0.01–100 rad/s) the bound
 //! `2·asin(σ/2)/ω` (σ < 2) is sampled; its best grid local minima (those within 5 % of the
 //! grid minimum, at most three) are refined by Brent's method in log ω
-//! ([`super::robustness::brent_log`]; the GPU shaders use golden section, Kiefer 1953)
-//! between the neighbouring grid points, as [`super::robustness`] does, so τ_max matches the
+//! ([`crate::core::lti::robustness::brent_log`]; the GPU shaders use golden section, Kiefer 1953)
+//! between the neighbouring grid points, as [`crate::core::lti::robustness`] does, so τ_max matches the
 //! `report` pipeline. σ_min is refined the same way. For the refinement the classical path
 //! evaluates `G` from its modal (partial-fraction) form `G(s) = D + Σ R_k/(s − λ_k)` with
 //! residues `R_k = N(λ_k)/d′(λ_k)`, and `det G = ψ_G/d` in product form; the same data feed
@@ -34,16 +34,16 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use nalgebra::DMatrix;
 
 use super::classical::{hurwitz, ClassicalGains};
-use super::error::CoreError;
-use super::freq::log_grid;
-use super::linalg::{eig, CMatrix, C64};
 use super::model::Model;
 use super::model_following::MfProblem;
 use super::plant::{modes, PlantAnalysis};
-use super::riccati::kalman;
-use super::robustness::refined_min;
-pub use super::robustness::tau_bound;
-use super::statespace::{FreqEvaluator, StateSpace};
+use crate::core::error::CoreError;
+use crate::core::lti::freq::log_grid;
+use crate::core::lti::linalg::{eig, CMatrix, C64};
+use crate::core::lti::riccati::kalman;
+use crate::core::lti::robustness::refined_min;
+pub use crate::core::lti::robustness::tau_bound;
+use crate::core::lti::statespace::{FreqEvaluator, StateSpace};
 
 /// Default number of frequencies of a map sweep (the benchmark size).
 pub const DEFAULT_N_FREQ: usize = 512;

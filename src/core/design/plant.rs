@@ -2,11 +2,11 @@
 //! the feedback plant's numerators `n_ij` and transmission-zero polynomial ψ_G (Eq. 5), and the
 //! transmission zeros of the followed outputs.
 
-use super::error::CoreResult;
-use super::linalg::C64;
 use super::model::Model;
-use super::poly::{damping, Poly, Zpk};
-use super::statespace::StateSpace;
+use crate::core::error::CoreResult;
+use crate::core::lti::linalg::C64;
+use crate::core::lti::poly::{damping, Poly, Zpk};
+use crate::core::lti::statespace::StateSpace;
 
 /// A lightly or well damped oscillatory mode (a complex pole pair).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -10,12 +10,12 @@
 use nalgebra::DMatrix;
 
 use super::analytic::{sigma_approximation, SigmaApprox};
-use super::error::{CoreError, CoreResult};
-use super::linalg::{eig, C64};
 use super::plant::{modes, ChannelTf, Mode, PlantAnalysis};
-use super::rlocus::{root_locus, RootLocus};
-use super::robustness::{analyze, Robustness};
-use super::statespace::StateSpace;
+use crate::core::error::{CoreError, CoreResult};
+use crate::core::lti::linalg::{eig, C64};
+use crate::core::lti::rlocus::{root_locus, RootLocus};
+use crate::core::lti::robustness::{analyze, Robustness};
+use crate::core::lti::statespace::StateSpace;
 
 /// Classical gains (rad/rad/s for k22, k11; rad/rad for kcf, p).
 #[derive(Clone, Copy, Debug, PartialEq)]

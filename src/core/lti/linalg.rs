@@ -11,7 +11,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::error::{numerical, CoreResult};
+use crate::core::error::{numerical, CoreResult};
 
 /// Complex number type of the core.
 pub type C64 = nalgebra::Complex<f64>;

@@ -11,8 +11,8 @@
 //! method in log ω around every grid local minimum ([`brent_log`]; golden section with
 //! parabolic steps, Brent 1973), to ±5e-11 in ln ω.
 
-use super::error::CoreResult;
 use super::freq::adaptive_grid;
+use crate::core::error::CoreResult;
 use std::cell::RefCell;
 
 use super::linalg::{sigma_max, svd2, CMatrix, C64};
@@ -267,7 +267,7 @@ pub fn brent_log(f: &impl Fn(f64) -> f64, lo: f64, mid: f64, f_mid: f64, hi: f64
 /// `omega`: every finite grid local minimum is refined by [`brent_log`] between its
 /// neighbours, starting from the grid sample (so the refined value is never worse than the
 /// grid value); `(NaN, +∞)` when no sample is finite. Shared with the design maps
-/// ([`super::map`]).
+/// ([`crate::core::design::map`]).
 pub fn refined_min(omega: &[f64], vals: &[f64], f: impl Fn(f64) -> f64) -> (f64, f64) {
     let n = omega.len();
     let mut best = (f64::NAN, f64::INFINITY);

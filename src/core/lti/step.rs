@@ -6,8 +6,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::error::{numerical, CoreResult};
 use super::statespace::StateSpace;
+use crate::core::error::{numerical, CoreResult};
 
 /// Responses of every output to a unit step on one input.
 #[derive(Clone, Debug, PartialEq)]

@@ -1,0 +1,11 @@
+//! The paper's aircraft models and control-law syntheses, built on [`super::lti`]: models and
+//! their files, the open-loop analysis, the classical and model-following designs, the
+//! analytical approximations, the pipeline that runs them, and the design-space maps.
+pub mod analytic;
+pub mod classical;
+pub mod map;
+pub mod model;
+pub mod model_following;
+pub mod pipeline;
+pub mod plant;
+pub mod symmetric_locus;
