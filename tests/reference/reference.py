@@ -351,40 +351,100 @@ def make_grid(freqs_of_interest):
     return w, (lo, hi)
 
 
-def plant_sweep(mod, w, mf_list, chunk=None):
-    """X = (jwI-A)^-1 B is needed by every loop: one batched dense solve per chunk.
-    Returns Gfb (k,2,2) and for each MF design (Kx X, Kc) stacks."""
+def _solve_stack(M0, ws, RHS, chunk):
+    """X[j] = (j ws[j] I - M0)^-1 RHS for every frequency, batched dense LU"""
+    n = M0.shape[0]
+    I = np.eye(n)
+    X = np.empty((len(ws), n, RHS.shape[1]), complex)
+    for i0 in range(0, len(ws), chunk):
+        wc = ws[i0:i0 + chunk]
+        Mz = 1j * wc[:, None, None] * I[None] - M0[None]
+        try:
+            X[i0:i0 + chunk] = np.linalg.solve(Mz, np.broadcast_to(RHS, (len(wc),) + RHS.shape))
+        except np.linalg.LinAlgError:
+            for j in range(len(wc)):
+                try:
+                    X[i0 + j] = np.linalg.solve(Mz[j], RHS)
+                except np.linalg.LinAlgError:
+                    X[i0 + j] = np.nan  # exactly at an open-loop pole on the axis
+    return X
+
+
+class _Modal:
+    """(jwI - M)^-1 R = V diag(1/(jw - lam)) V^-1 R, used only for the grid of large models;
+    checked against dense solves at sampled frequencies (the refinement is always dense)"""
+
+    def __init__(self, M, R, Cl):
+        lam, V = np.linalg.eig(M)
+        self.cond = np.linalg.cond(V)
+        self.lam = lam
+        self.VR = np.linalg.solve(V, R.astype(complex))
+        self.CV = Cl @ V
+
+    def __call__(self, ws):
+        d = 1.0 / (1j * ws[:, None] - self.lam[None, :])
+        return np.einsum("ik,wk,kj->wij", self.CV, d, self.VR, optimize=True)
+
+
+MODAL_ABOVE_N = 120
+
+
+def plant_sweep(mod, w, mf_list):
+    """The plant solve X = (jwI-A)^-1 B is shared by every loop.  Returns Gfb = Cfb X + Dfb,
+    and per model-following design Kx X and the compensator Kx (jwI-Ak)^-1 Lk (stacks k x 2 x 2).
+    Dense batched LU for n <= MODAL_ABOVE_N; above, a modal evaluation on the grid checked
+    against dense solves at every 97th grid frequency (relative error recorded)."""
     A, B, n = mod["A"], mod["B"], mod["n"]
     Cy, Dy = mod["Cfb"], mod["Dfb"]
     k = len(w)
-    if chunk is None:
-        chunk = max(8, min(4096, int(2e7 // (n * n))))
+    chunk = max(4, int(1.5e6 // (n * n)))
     Gfb = np.empty((k, 2, 2), complex)
-    sfL = [np.empty((k, 2, 2), complex) for _ in mf_list]
-    Kc = [np.empty((k, 2, 2), complex) if d is not None and "Ak" in d else None for d in mf_list]
-    I = np.eye(n)
-    for i0 in range(0, k, chunk):
-        ws = w[i0:i0 + chunk]
-        Mz = 1j * ws[:, None, None] * I[None] - A[None]
-        with np.errstate(all="ignore"):
-            try:
-                X = np.linalg.solve(Mz, np.broadcast_to(B, (len(ws), n, 2)))
-            except np.linalg.LinAlgError:
-                X = np.empty((len(ws), n, 2), complex)
-                for j in range(len(ws)):
-                    try:
-                        X[j] = np.linalg.solve(Mz[j], B)
-                    except np.linalg.LinAlgError:
-                        X[j] = np.nan  # exactly at an open-loop pole on the axis
-        Gfb[i0:i0 + chunk] = Cy[None] @ X + Dy[None]
+    sfL = [None] * len(mf_list)
+    Kc = [None] * len(mf_list)
+    check = {"method": "dense" if n <= MODAL_ABOVE_N else "modal", "max_rel_err_vs_dense": 0.0}
+    Cstack = np.vstack([Cy] + [d["Kx"] for d in mf_list if d is not None])
+    with np.errstate(all="ignore"):
+        if n <= MODAL_ABOVE_N:
+            X = None
+            for i0 in range(0, k, 4096):
+                Xi = _solve_stack(A, w[i0:i0 + 4096], B, chunk)
+                Y = Cstack[None] @ Xi
+                if X is None:
+                    X = np.empty((k, Cstack.shape[0], 2), complex)
+                X[i0:i0 + 4096] = Y
+        else:
+            md = _Modal(A, B, Cstack)
+            X = md(w)
+            check["cond_V_plant"] = float(md.cond)
+            idx = np.arange(0, k, 97)
+            Xd = Cstack[None] @ _solve_stack(A, w[idx], B, chunk)
+            check["max_rel_err_vs_dense"] = float(np.max(np.abs(X[idx] - Xd)) / max(1e-300, np.max(np.abs(Xd))))
+            ok = np.all(np.isfinite(Xd), axis=(1, 2))
+            err = np.abs(X[idx][ok] - Xd[ok]).max(axis=(1, 2)) / np.abs(Xd[ok]).max(axis=(1, 2))
+            check["max_rel_err_vs_dense"] = float(err.max())
+        Gfb[:] = X[:, 0:2] + Dy[None]
+        row = 2
         for j, d in enumerate(mf_list):
             if d is None:
                 continue
-            sfL[j][i0:i0 + chunk] = d["Kx"][None] @ X
-            if Kc[j] is not None:
-                Mk = 1j * ws[:, None, None] * I[None] - d["Ak"][None]
-                Kc[j][i0:i0 + chunk] = d["Kx"][None] @ np.linalg.solve(Mk, np.broadcast_to(d["L"], (len(ws), n, 2)))
-    return Gfb, sfL, Kc
+            sfL[j] = X[:, row:row + 2]
+            row += 2
+            if "Ak" in d:
+                if n <= MODAL_ABOVE_N:
+                    Kc[j] = np.empty((k, 2, 2), complex)
+                    for i0 in range(0, k, 4096):
+                        Kc[j][i0:i0 + 4096] = d["Kx"][None] @ _solve_stack(d["Ak"], w[i0:i0 + 4096], d["L"], chunk)
+                else:
+                    mk = _Modal(d["Ak"], d["L"], d["Kx"])
+                    Kc[j] = mk(w)
+                    idx = np.arange(0, k, 97)
+                    Kd = d["Kx"][None] @ _solve_stack(d["Ak"], w[idx], d["L"], chunk)
+                    err = np.abs(Kc[j][idx] - Kd).max(axis=(1, 2)) / np.abs(Kd).max(axis=(1, 2))
+                    check["max_rel_err_vs_dense"] = max(check["max_rel_err_vs_dense"], float(err.max()))
+                    check["cond_V_compensator"] = float(mk.cond)
+    if check["method"] == "modal":
+        assert check["max_rel_err_vs_dense"] < 1e-7, check
+    return Gfb, sfL, Kc, check
 
 
 def local_minima(y):
@@ -607,7 +667,8 @@ def analyse(mod, cases, mp_check=None):
         designs.append(d)
     w, rng = make_grid(freqs)
     mf_list = [d.get("mf") if "error" not in d else None for d in designs]
-    Gfb, sfL, Kc = plant_sweep(mod, w, mf_list)
+    Gfb, sfL, Kc, chk = plant_sweep(mod, w, mf_list)
+    out["sweep"] = chk
     out["omega_range_rad_s"] = [rng[0], rng[1]]
     out["grid_points"] = int(len(w))
     res_cases = []
