@@ -227,8 +227,300 @@ def gen_family():
 
 
 # ----------------------------------------------------------------------------- odd cases
+def base(extra, names):
+    n = 4 + extra
+    A = np.zeros((n, n))
+    B = np.zeros((n, 2))
+    C = np.zeros((3, n))
+    A[:4, :4] = A0
+    B[:4] = B0
+    C[:, :4] = C0
+    return A, B, C, ["x1", "x2", "x3", "x4"] + names
+
+
+def add_mode(A, B, C, e, w, z, fE, fC):
+    d = e + 1
+    A[e, d] = 1.0
+    A[d, e] = -w * w
+    A[d, d] = -2.0 * z * w
+    B[d] = [fE, fC]
+
+
+def quick_tau(A, B, C, D=None, lo=1e-2, hi=1e5, ppd=2000, gains=None):
+    """grid-only tau and sigma_min of the classical loop (used to tune and to document)"""
+    mod = as_mod(A, B, C, D)
+    K = R.classical_K(gains or R.PAPER_GAINS)
+    w = np.logspace(math.log10(lo), math.log10(hi), int(round(ppd * math.log10(hi / lo))) + 1)
+    Gfb, _, _, _ = R.plant_sweep(mod, w, [])
+    s = R.sigma_of_L(K[None] @ Gfb)
+    t = R.tau_of_sigma(s, w)
+    return float(t.min()), float(w[np.argmin(t)]), float(s.min()), float(w[np.argmin(s)])
+
+
+ODD = {}
+
+
+def odd(fn):
+    ODD[fn.__name__] = fn
+    return fn
+
+
+@odd
+def hf_mode_850():
+    # One structural mode at 850 rad/s (zeta 0.02), strongly coupled: generalized forces of
+    # both surfaces ~ 1e4 rad/s^2/rad, seen by the CG gyro (rate and deflection) and the cockpit
+    # gyro.  The couplings were found by a least-squares search (targets: tau_max = 1 ms,
+    # tau over 0.01-100 rad/s = 15 ms, sigma dip near 800 rad/s, a finite exact margin) and
+    # rounded to 4 digits.
+    A, B, C, st = base(2, ["eta_hf", "eta_hf_dot"])
+    w = 850.0
+    add_mode(A, B, C, 4, w, 0.02, -38980.0, -18070.0)
+    C[1, 5] = 0.2478                # q gyro: modal slope rate (rad/s per unit eta_dot)
+    C[1, 4] = -0.1569 * w           # q gyro: deflection term (mount/local rotation)
+    C[2, 5] = -0.4401               # q' gyro
+    C[2, 4] = 0.06736 * w
+    return st, A, B, C, None, (
+        "Paper's Table 1 + one strongly coupled structural mode at 850 rad/s (zeta 0.02, generalized forces "
+        "-3.898e4/-1.807e4 from elevator/canard, seen by both gyros). The classical loop at the paper gains is "
+        "stable, but sigma_min[I+L^-1] < 1 from ~470 to ~1000 rad/s: the true tau_max is ~1 ms (binding ~830 rad/s) "
+        "while a 0.01-100 rad/s sweep would claim ~15 ms (its minimum sits at the 100 rad/s edge). Tests the "
+        "frequency range of the robustness search. Couplings from a least-squares search, see gen_models.py.")
+
+
+@odd
+def hf_mode_150():
+    # A tail-bending mode at 150 rad/s whose deflection changes the tail incidence
+    # (x_rigid' += B_E kappa eta) and which the gyros barely see: quasi-statically it removes
+    # elevator effectiveness (kappa f_E / w^2 ~ -11 %), at resonance sigma stays >= 2.
+    A, B, C, st = base(2, ["eta_tail", "eta_tail_dot"])
+    add_mode(A, B, C, 4, 150.0, 0.02, 1000.0, 300.0)
+    A[:4, 4] = B0[:, 0] * KAPPA_150
+    C[1, 5] = 2e-5
+    C[2, 5] = 1e-4
+    return st, A, B, C, None, (
+        "Paper's Table 1 + a tail-bending mode at 150 rad/s (zeta 0.02) coupled back into the rigid body through "
+        f"the tail incidence (x_rigid' += B_elevator * {KAPPA_150} * eta; elevator/canard forces 1000/300), barely seen "
+        "by the gyros. Quasi-statically it is an aeroelastic loss of elevator effectiveness: tau_max moves by ~+10 % "
+        "from the 4-state paper model's 0.27143 s while sigma stays >= 2 near 150 rad/s (binding stays near 6 rad/s). "
+        "Tests that a mode outside 0.01-100 rad/s is kept in the model, not that it binds.")
+
+
+KAPPA_150 = -2.6
+
+
+@odd
+def light_cl_mode():
+    # A wing-torsion mode near 10 rad/s whose slope at the cockpit gyro has the opposite sign
+    # to the canard's generalized force (not collocated): the q' loop removes damping.  w_i and
+    # zeta_i are solved so that the classical closed loop has this mode at w = 10.04516 rad/s
+    # (geometric midpoint of two points of a 512-point log grid over 0.01-100) with zeta 0.006.
+    A, B, C, st = base(2, ["eta_t", "eta_t_dot"])
+    wi, zi = LIGHT_W, LIGHT_Z
+    add_mode(A, B, C, 4, wi, zi, 0.0, 100.0)
+    C[2, 5] = -0.02
+    return st, A, B, C, None, (
+        f"Paper's Table 1 + a lightly damped mode (w = {wi} rad/s, zeta = {zi}) driven by the canard and seen by "
+        "the cockpit gyro with the opposite sign (non-collocated). At the paper's classical gains the closed loop "
+        "has this mode at 10.045 rad/s with zeta = 0.0060 (between two points of a 512-point 0.01-100 rad/s log "
+        "grid): its narrow sigma dip (~1.18) sets tau_max ~0.126 s at ~10.04 rad/s, while that grid reads ~0.22 s. "
+        "Tests refinement of narrow dips.")
+
+
+@odd
+def d_nonzero():
+    st, A, B, C = ["x1", "x2", "x3", "x4"], A0.copy(), B0.copy(), C0.copy()
+    D = np.zeros((3, 2))
+    D[2, 1] = -25.0
+    return st, A, B, C, D, (
+        "Paper's Table 1 with a direct feedthrough canard -> cockpit gyro D[q_cockpit, canard] = -25 (rad/s)/rad "
+        "(a residualized high-frequency mode). With D the classical law u = -K(Cx + Du) gives (I + K D) with "
+        "eigenvalue 1 + 0.05*(-25) = -0.25: the loop is unstable (right-half-plane pole ~ +0.53); ignoring D "
+        "(A - B K C) it would be the paper's stable loop. Followed rows have D = 0, so the model-following design "
+        "is defined (its LTR compensator includes D). Tests that D enters the closed loop.")
+
+
+@odd
+def d_nonzero_stable():
+    st, A, B, C = ["x1", "x2", "x3", "x4"], A0.copy(), B0.copy(), C0.copy()
+    D = np.zeros((3, 2))
+    D[2] = [0.8, -1.5]
+    return st, A, B, C, D, (
+        "Paper's Table 1 with a small direct feedthrough into the cockpit gyro, D[q_cockpit] = [0.8, -1.5] "
+        "(rad/s)/rad; followed rows D = 0. The classical closed loop (with D: u = -(I + K D_fb)^-1 K C_fb x) is "
+        "stable and |eig(K D_fb)| = 0.075 < 1, so sigma -> 1/0.075 > 2 at high frequency and the delay margin is "
+        "finite-time well posed. Tests the D terms in closed loop, L(jw) = K (C(jwI-A)^-1 B + D) and the LTR compensator.")
+
+
+@odd
+def cb_rank1():
+    # Realized in measurement coordinates: x~ = [q, q', alpha, x1] (T = rows of C and e1), so
+    # C_fb = [I 0] exactly; then the canard column's first two rows are set EQUAL to the
+    # elevator column's (C_fb B = [[b, b], [c, c]]: rank exactly 1 in floating point too).
+    T = np.vstack([C0[1], C0[2], C0[0], [1.0, 0.0, 0.0, 0.0]])
+    Ti = np.linalg.inv(T)
+    A = T @ A0 @ Ti
+    B = T @ B0
+    C = C0 @ Ti
+    C = np.where(np.abs(C) < 1e-12, 0.0, C)  # exact unit rows
+    C = np.round(C, 12)
+    B[0, 1] = B[0, 0]
+    B[1, 1] = B[1, 0]
+    return ["q_s", "q_cockpit_s", "alpha_s", "x1"], A, B, C, None, (
+        "Paper's Table 1 in measurement coordinates x = [q, q', alpha, x1] (C = unit rows exactly), with the "
+        "canard's instantaneous effect on q and q' set equal to the elevator's (B[0:2, canard] = B[0:2, elevator] "
+        "= [-4.9717, 14.584]; the paper has [0.807, 15.448]), so C_fb*B = [[-4.97, -4.97], [14.58, 14.58]] has rank "
+        "exactly 1. The [q, q'] system then has one finite transmission zero (n - 3). H*B ([alpha, q]) stays "
+        "invertible; the classical loop at the paper gains is stable. Tests zeros with a rank-deficient C*B.")
+
+
+@odd
+def unstable_mode():
+    st, A, B, C = ["x1", "x2", "x3", "x4"], A0.copy(), B0.copy(), C0.copy()
+    A[3, 3] = 0.1
+    return st, A, B, C, None, (
+        "Paper's Table 1 with A[3][3] = +0.1 instead of -0.986 (negative aeroelastic damping, a flutter-like "
+        "open-loop instability: poles ~ +0.067 +- j5.9). The paper's classical gains stabilize it (the colocated "
+        "q'/canard loop adds the damping); the LQR/LTR design too. Tests unstable open loops.")
+
+
+@odd
+def undetectable():
+    A, B, C, st = base(1, ["x_hidden"])
+    A[4, 4] = 0.5
+    B[4] = [10.0, -5.0]
+    C[0, 4] = 0.01
+    return st, A, B, C, None, (
+        "Paper's Table 1 + an unstable real mode x5' = 0.5 x5 + [10, -5] u that does not feed the aircraft states "
+        "and is seen by alpha only (C[alpha, x5] = 0.01), not by q or q_cockpit. (A, B) is stabilizable and the "
+        "model-following LQR stabilizes it (alpha is followed), but (A, C_fb) is not detectable: the LTR Kalman "
+        "filter on [q, q_cockpit] must fail, and every classical [q, q'] feedback leaves the pole at +0.5.")
+
+
+@odd
+def imag_axis():
+    A, B, C, st = base(3, ["eta_u", "eta_u_dot", "x_int"])
+    A[4, 5] = 1.0
+    A[5, 4] = -4.0           # undamped mode: poles exactly +-2j
+    B[5] = [0.0, 100.0]
+    C[0, 5] = 1e-3
+    C[1, 5] = 0.02
+    C[2, 5] = 0.1            # colocated with the canard: k22 damps it
+    B[6] = [0.0, 20.0]       # pure integrator: pole exactly 0
+    C[0, 6] = 1e-3
+    C[1, 6] = 1e-3
+    C[2, 6] = 0.1
+    return st, A, B, C, None, (
+        "Paper's Table 1 + an undamped structural mode (A block [[0, 1], [-4, 0]]: poles exactly +-2j) driven by "
+        "the canard and seen by both gyros, + a pure integrator x7' = 20*canard (pole exactly 0) seen by the "
+        "cockpit gyro. The open loop has poles ON the imaginary axis (G(jw) is infinite at w = 0 and 2); the "
+        "classical loop at the paper gains is stable. Tests frequency sweeps through open-loop poles and the "
+        "closed-loop forms of sigma.")
+
+
+@odd
+def stiff():
+    A, B, C, st = base(1, ["x_fast"])
+    A[4, 4] = -1e6
+    A[4, :4] = 1e6 * C0[0]       # a 1-microsecond lag of alpha (fast aerodynamic state)
+    A[:4, 4] = 0.1 * B0[:, 0]    # acting on the aircraft like 0.1 rad elevator per rad
+    B[4] = [100.0, -100.0]
+    C[2, 4] = 0.01
+    return st, A, B, C, None, (
+        "Paper's Table 1 + a stiff, well coupled state: x5' = -1e6 (x5 - alpha) + [100, -100] u (a 1 us "
+        "aerodynamic lag of alpha), feeding the aircraft as 0.1 rad equivalent elevator per unit x5, seen by the "
+        "cockpit gyro (0.01). Eigenvalues span 0.47 ... 1e6 rad/s; the classical loop at the paper gains and the "
+        "model-following design are stable. Tests conditioning (balancing, Riccati, frequency sweeps to 1e9 rad/s).")
+
+
+def tune_light():
+    """w_i, zeta_i of light_cl_mode: closed-loop mode at the 512-grid midpoint with zeta 0.006"""
+    import scipy.optimize as so
+    g = np.logspace(-2, 2, 512)
+    i = int(np.searchsorted(g, 10.0))
+    wmid = math.sqrt(g[i - 1] * g[i])
+
+    def resid(p):
+        global LIGHT_W, LIGHT_Z
+        LIGHT_W, LIGHT_Z = p
+        st, A, B, C, D, _ = light_cl_mode()
+        cl = classical_cl(A, B, C)
+        pp = cl[np.argmin(np.abs(np.abs(cl) - wmid))]
+        return [abs(pp) / wmid - 1, (-pp.real / abs(pp)) / 0.006 - 1]
+
+    sol = so.least_squares(resid, [wmid, 0.011], xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    return float(f"{sol.x[0]:.10g}"), float(f"{sol.x[1]:.10g}")
+
+
+LIGHT_W, LIGHT_Z = 10.0, 0.011
+
+
+def gen_odd():
+    global LIGHT_W, LIGHT_Z
+    LIGHT_W, LIGHT_Z = tune_light()
+    rows = []
+    for name, fn in ODD.items():
+        st, A, B, C, D, desc = fn()
+        path = os.path.join(ROOT, "tests", "models", name + ".toml")
+        write_model(path, name.replace("_", " "), desc, st, A, B, C, D)
+        ol = np.linalg.eigvals(A)
+        cl = classical_cl(A, B, C, D)
+        msg = f"{name:18s} n={A.shape[0]} ol max Re {ol.real.max():+.4g}  classical max Re {cl.real.max():+.4g}"
+        if name not in ("d_nonzero", "undetectable"):
+            t = quick_tau(A, B, C, D, lo=1e-3, hi=1e7)
+            t100 = quick_tau(A, B, C, D, lo=1e-2, hi=1e2)
+            msg += f"  tau {t[0]:.5g}@{t[1]:.5g}  (0.01-100: {t100[0]:.5g}@{t100[1]:.5g})  smin {t[2]:.4g}@{t[3]:.5g}"
+        print(msg)
+        check_odd(name, A, B, C, D, ol, cl)
+        rows.append(name)
+    return rows
+
+
+def check_odd(name, A, B, C, D, ol, cl):
+    """assert the property each odd case is there for"""
+    stable = R.is_stable(cl)
+    if name == "d_nonzero":
+        assert not stable and R.is_stable(classical_cl(A, B, C)), name
+    elif name == "undetectable":
+        assert not stable and ol.real.max() > 0
+        n = A.shape[0]
+        lam = ol[np.argmax(ol.real)]
+        assert np.linalg.matrix_rank(np.vstack([lam * np.eye(n) - A, C[1:3]])) < n
+        assert np.linalg.matrix_rank(np.hstack([lam * np.eye(n) - A, B])) == n
+    else:
+        assert stable, name
+        check_designs(A, B, C, D, need_mf=True, label=name)
+    if name == "hf_mode_850":
+        t = quick_tau(A, B, C, lo=1e-3, hi=1e7)
+        t100 = quick_tau(A, B, C, lo=1e-2, hi=1e2)
+        assert 0.0008 < t[0] < 0.0012 and 650 < t[1] < 900 and t[2] < 0.8, t
+        assert 0.012 < t100[0] < 0.018, t100
+    if name == "hf_mode_150":
+        t = quick_tau(A, B, C, lo=1e-3, hi=1e7)
+        t0 = quick_tau(A0, B0, C0, lo=1e-3, hi=1e7)
+        assert 1.08 < t[0] / t0[0] < 1.12, (t, t0)
+    if name == "light_cl_mode":
+        m = cl[np.argmin(np.abs(np.abs(cl) - 10.045))]
+        assert abs(-m.real / abs(m) - 0.006) < 1e-6 and abs(abs(m) - 10.045) < 1e-3, m
+        g = np.logspace(-2, 2, 512)
+        K = R.classical_K(R.PAPER_GAINS)
+        Gfb, _, _, _ = R.plant_sweep(as_mod(A, B, C), g, [])
+        t512 = R.tau_of_sigma(R.sigma_of_L(K[None] @ Gfb), g).min()
+        t = quick_tau(A, B, C, lo=9, hi=11, ppd=200000)
+        assert t512 > 1.01 * t[0], (t512, t)
+    if name == "cb_rank1":
+        CB = C[1:3] @ B
+        assert CB[0, 0] * CB[1, 1] - CB[0, 1] * CB[1, 0] == 0.0 and np.any(CB), CB
+    if name == "unstable_mode":
+        assert ol.real.max() > 0
+    if name == "imag_axis":
+        assert np.any((ol.real == 0) & (np.abs(np.abs(ol.imag) - 2) < 1e-12)) and np.any(ol == 0), ol
+    if name == "stiff":
+        assert np.abs(ol).max() > 1e5
+
+
 def main():
     gen_family()
+    gen_odd()
 
 
 if __name__ == "__main__":

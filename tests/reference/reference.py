@@ -504,10 +504,15 @@ def robustness(loop, w, Lgrid, rng):
             wb, fb = refine_min(sig_pt, wv, i)
             if fb < best[0]:
                 best = (fb, wb)
-        # edges of the grid
+        # edges of the grid, and w = 0 itself (closed-loop form: finite even with open-loop
+        # integrators, since the nominal closed loop is stable)
         for i in (0, len(wv) - 1):
             if sig[i] < best[0]:
                 best = (float(sig[i]), float(wv[i]))
+        s0 = float(sigma_of_T(loop.T_closed_form(0.0)[None])[0])
+        res["sigma_at_zero"] = fnum(s0)
+        if s0 < best[0] * (1 - 1e-12):
+            best = (s0, 0.0)
         res["sigma_min"] = fnum(best[0])
         res["sigma_min_freq_rad_s"] = fnum(best[1])
     # explicit small-w and large-w values
@@ -816,8 +821,11 @@ def main(argv):
             for c_old in old.get("cases", []):
                 if "delay_sim" in c_old:
                     for c in ref["cases"]:
-                        if c["name"] == c_old["name"]:
+                        # kept only while the margins they test are unchanged; else rerun delay_sim.py
+                        if (c["name"] == c_old["name"] and c.get("delay_margin_s") == c_old.get("delay_margin_s")
+                                and c.get("tau_max_s") == c_old.get("tau_max_s")):
                             c["delay_sim"] = c_old["delay_sim"]
+                            c["delay_sim_detail"] = c_old["delay_sim_detail"]
         dump(ref, outp)
         print(f"{mod['stem']:28s} n={mod['n']:4d} {ref['runtime_s']:7.1f}s  " + "  ".join(
             f"{c['name']}:{'ERR' if 'error' in c and c.get('stable') is None else ('S' if c.get('stable') else 'U')}"
