@@ -157,12 +157,12 @@ def witness(model_path, case_name, extra_factors=()):
         t0 = time.time()
         r = simulate(F, G, H, J, tau, wdm)
         r["label"] = label
-        r["runtime_s"] = round(time.time() - t0, 2)
+        rt = round(time.time() - t0, 2)
         verdicts[repr(float(tau))] = r["verdict"]
         detail.append(r)
         print(f"  {mod['stem']}/{case_name}: tau = {tau:.6g} s ({label}): {r['verdict']}"
               f"  (sim rate {r['growth_rate_sim_1_s']:+.4g} 1/s, eig rate {r['rate_eig_1_s']:+.4g} 1/s,"
-              f" {r['steps']} steps, {r['runtime_s']} s)", flush=True)
+              f" {r['steps']} steps, {rt} s)", flush=True)
     expect = {"sigma_bound_tau_max": "stable", "0.97*delay_margin": "stable", "1.03*delay_margin": "unstable"}
     for r in detail:
         if r["label"] in expect:

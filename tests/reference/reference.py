@@ -151,6 +151,40 @@ def transmission_zeros(A, B, C, D):
     return z
 
 
+def zeros_by_polynomial(A, B, C, D, dps=60):
+    """Witness for small models: psi(s) = det [[sI-A, -B], [C, D]] (= det(sI-A) det G(s)) is a
+    polynomial of degree <= n; its coefficients from n+1 samples on the unit circle (exact inverse
+    DFT) in 60-digit mpmath, its roots by mpmath.polyroots."""
+    import mpmath as mp
+    mp.mp.dps = dps
+    n, m = B.shape
+    N = n + 1
+    Am, Bm, Cm, Dm = (mp.matrix(X.tolist()) for X in (A, B, C, D))
+    vals = []
+    for k in range(N):
+        sk = mp.exp(2j * mp.pi * k / N)
+        Rm = mp.matrix(n + m, n + m)
+        for i in range(n):
+            for j in range(n):
+                Rm[i, j] = (sk if i == j else 0) - Am[i, j]
+            for j in range(m):
+                Rm[i, n + j] = -Bm[i, j]
+        for i in range(m):
+            for j in range(n):
+                Rm[n + i, j] = Cm[i, j]
+            for j in range(m):
+                Rm[n + i, n + j] = Dm[i, j]
+        vals.append(mp.det(Rm))
+    coef = [sum(vals[k] * mp.exp(-2j * mp.pi * k * p / N) for k in range(N)) / N for p in range(N)]
+    big = max(abs(c) for c in coef)
+    while coef and abs(coef[-1]) < mp.mpf(10) ** (-(dps - 15)) * big:
+        coef.pop()
+    if len(coef) <= 1:
+        return np.array([], dtype=complex)
+    r = mp.polyroots([c.real for c in reversed(coef)], maxsteps=400, extraprec=4 * dps)
+    return np.array([complex(x) for x in r])
+
+
 def _same_set(a, b, rtol):
     a = list(sort_by_abs(a))
     b = list(sort_by_abs(b))
@@ -644,6 +678,14 @@ def analyse(mod, cases, mp_check=None):
         "zeros_feedback": clist(zf),
         "zeros_followed": clist(zo),
     }
+    if n <= 8:
+        err = 0.0
+        for z, (C_, D_) in ((zf, (mod["Cfb"], mod["Dfb"])), (zo, (mod["Cf"], mod["Df"]))):
+            zp = zeros_by_polynomial(A, B, C_, D_)
+            assert _same_set(z, zp, 1e-6), (mod["stem"], sort_by_abs(z), sort_by_abs(zp))
+            for a in z:
+                err = max(err, min(abs(a - b) / max(1.0, abs(a)) for b in zp))
+        out["zeros_polynomial_check_rel"] = err
     # designs first (for the frequency range)
     designs = []
     freqs = list(mode_freqs(ol)) + list(mode_freqs(zf)) + list(mode_freqs(zo))
@@ -732,7 +774,7 @@ def analyse(mod, cases, mp_check=None):
                 r["mpmath40_check_rel"] = max(errs)
         res_cases.append(r)
     out["cases"] = res_cases
-    out["runtime_s"] = round(time.time() - t0, 2)
+    out["_runtime_s"] = round(time.time() - t0, 2)  # printed, not stored (files stay deterministic)
     return out
 
 
@@ -826,8 +868,9 @@ def main(argv):
                                 and c.get("tau_max_s") == c_old.get("tau_max_s")):
                             c["delay_sim"] = c_old["delay_sim"]
                             c["delay_sim_detail"] = c_old["delay_sim_detail"]
+        rt = ref.pop("_runtime_s")
         dump(ref, outp)
-        print(f"{mod['stem']:28s} n={mod['n']:4d} {ref['runtime_s']:7.1f}s  " + "  ".join(
+        print(f"{mod['stem']:28s} n={mod['n']:4d} {rt:7.1f}s  " + "  ".join(
             f"{c['name']}:{'ERR' if 'error' in c and c.get('stable') is None else ('S' if c.get('stable') else 'U')}"
             for c in ref["cases"]), flush=True)
     print(f"total {time.time() - t0:.1f} s")
