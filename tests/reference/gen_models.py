@@ -302,7 +302,8 @@ def hf_mode_150():
         f"the tail incidence (x_rigid' += B_elevator * {KAPPA_150} * eta; elevator/canard forces 1000/300), barely seen "
         "by the gyros. Quasi-statically it is an aeroelastic loss of elevator effectiveness: tau_max moves by ~+10 % "
         "from the 4-state paper model's 0.27143 s while sigma stays >= 2 near 150 rad/s (binding stays near 6 rad/s). "
-        "Tests that a mode outside 0.01-100 rad/s is kept in the model, not that it binds.")
+        "For the classical loop the mode is felt, not binding; the model-following design (which feeds back the "
+        "modal states) is limited by it: tau_max ~0.0133 s at ~148 rad/s, which a 0.01-100 rad/s sweep misses.")
 
 
 KAPPA_150 = -2.6
@@ -347,8 +348,8 @@ def d_nonzero_stable():
     return st, A, B, C, D, (
         "Paper's Table 1 with a small direct feedthrough into the cockpit gyro, D[q_cockpit] = [0.8, -1.5] "
         "(rad/s)/rad; followed rows D = 0. The classical closed loop (with D: u = -(I + K D_fb)^-1 K C_fb x) is "
-        "stable and |eig(K D_fb)| = 0.075 < 1, so sigma -> 1/0.075 > 2 at high frequency and the delay margin is "
-        "finite-time well posed. Tests the D terms in closed loop, L(jw) = K (C(jwI-A)^-1 B + D) and the LTR compensator.")
+        "stable and |eig(K D_fb)| = 0.075 < 1, so sigma -> 10.88 > 2 at high frequency and the delay problem is well "
+        "posed (a feedthrough loop gain >= 1 would be destabilized by any delay). Tests the D terms in closed loop, L(jw) = K (C(jwI-A)^-1 B + D) and the LTR compensator.")
 
 
 @odd
@@ -378,9 +379,10 @@ def unstable_mode():
     st, A, B, C = ["x1", "x2", "x3", "x4"], A0.copy(), B0.copy(), C0.copy()
     A[3, 3] = 0.1
     return st, A, B, C, None, (
-        "Paper's Table 1 with A[3][3] = +0.1 instead of -0.986 (negative aeroelastic damping, a flutter-like "
-        "open-loop instability: poles ~ +0.067 +- j5.9). The paper's classical gains stabilize it (the colocated "
-        "q'/canard loop adds the damping); the LQR/LTR design too. Tests unstable open loops.")
+        "Paper's Table 1 with A[3][3] = +0.1 instead of -0.986 (negative damping on the elastic state x4). Through "
+        "the rigid/elastic coupling of the realization this destabilizes the low-frequency pair: open-loop poles "
+        "+0.0673 +- j1.2636 and -0.4412 +- j6.0261. The paper's classical gains stabilize it (max Re -0.164), and "
+        "so does the LQR/LTR design. Tests unstable open loops.")
 
 
 @odd

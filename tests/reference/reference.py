@@ -496,8 +496,11 @@ def local_minima(y):
 
 
 def refine_min(fun, w, i):
-    lo = w[max(i - 1, 0)]
-    hi = w[min(i + 1, len(w) - 1)]
+    # bracket: 1.5 steps of the regular log grid either side (NOT the neighbouring points, which
+    # may be the extra points at w_pole*(1 +- 1e-7) and would pin the search)
+    r = 10.0 ** (1.5 / PTS_PER_DECADE)
+    lo = max(w[i] / r, w[0])
+    hi = min(w[i] * r, w[-1])
     if hi <= lo:
         return w[i], fun(w[i])
     r = so.minimize_scalar(lambda lw: fun(math.exp(lw)), bounds=(math.log(lo), math.log(hi)),
@@ -839,7 +842,49 @@ def paper_sanity(ref):
     close(c["delay_margin_freq_rad_s"], 6.7831, 1e-3)
 
 
+def summary(out=sys.stdout):
+    """markdown table of the headline numbers of every tests/reference/*.json"""
+    def f(x, d=6):
+        return "—" if x is None else (f"{x:.{d}g}" if isinstance(x, float) else str(x))
+    rows = ["| model | n | open loop | case | closed loop | σ_min @ ω | τ_max (σ bound) @ ω | exact delay margin @ ω |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    files = sorted(x for x in os.listdir(OUT_DIR) if x.endswith(".json"))
+    def order(x):
+        fam = x.startswith("elastic_transport")
+        n = int(x[len("elastic_transport_"):-5]) if fam and x != "elastic_transport.json" else 0
+        return (not fam, n, x)
+    files.sort(key=order)
+    for fn in files:
+        with open(os.path.join(OUT_DIR, fn)) as fh:
+            d = json.load(fh)
+        first = True
+        for c in d["cases"]:
+            loops = [("", c)]
+            if c["design"] == "model_following":
+                loops = [(" (state fb)", c.get("robustness_state_feedback") or {})] + [(" (LTR)", c.get("robustness") or {})]
+            for tag, r in loops:
+                st = c.get("stable") if tag != " (state fb)" else True
+                stxt = "error" if (st is None and "error" in c) else ("stable" if st else "unstable")
+                if "error" in c and tag != " (state fb)":
+                    stxt = "error: " + c["error"].split(":")[0]
+                if st and r.get("sigma_min", None) is not None or (st and r.get("sigma_min_note")):
+                    sm = f"{f(r.get('sigma_min'))} @ {f(r.get('sigma_min_freq_rad_s'), 5)}"
+                    tm = f"{f(r.get('tau_max_s'))} @ {f(r.get('tau_max_freq_rad_s'), 5)}"
+                    dm = "unbounded" if r.get("delay_margin_s") is None else f"{f(r.get('delay_margin_s'))} @ {f(r.get('delay_margin_freq_rad_s'), 5)}"
+                    if r.get("sigma_min") is None:
+                        sm, tm, dm = "∞ (L = 0)", "unbounded", "unbounded"
+                else:
+                    sm = tm = dm = ""
+                rows.append(f"| {d['model'] if first else ''} | {d['n'] if first else ''} | "
+                            f"{('stable' if d['open_loop_stable'] else 'unstable') if first else ''} | {c['name']}{tag} | {stxt} | {sm} | {tm} | {dm} |")
+                first = False
+    out.write("\n".join(rows) + "\n")
+
+
 def main(argv):
+    if argv and argv[0] == "--summary":
+        summary()
+        return
     t0 = time.time()
     if argv:
         paths = argv
