@@ -1,8 +1,7 @@
 //! Small dense linear-algebra helpers on top of nalgebra.
 //!
-//! * eigenvalues of a real matrix: Parlett–Reinsch balancing (nalgebra's
-//!   `balance_parlett_reinsch`) followed by the Francis double-shift real Schur iteration
-//!   (nalgebra `Schur`, Golub & Van Loan, *Matrix Computations*, §7.5);
+//! * eigenvalues of a real matrix: [`eig`], a thin wrapper of [`super::eigen`] (balancing,
+//!   then faer's multishift real Schur QR);
 //! * complex linear solves by partial-pivoting LU;
 //! * 2×2 complex singular values in closed form (eigenvalues of the 2×2 Hermitian `MᴴM`).
 //!
@@ -22,40 +21,12 @@ pub type CMatrix = DMatrix<C64>;
 /// Imaginary parts below `IMAG_TOL·|λ|` are treated as real when pairing roots.
 pub const IMAG_TOL: f64 = 1e-9;
 
-/// Eigenvalues of a real square matrix (balanced real Schur).
+/// Eigenvalues of a real square matrix (see [`super::eigen`]: balanced multishift QR).
 ///
 /// Returns conjugate pairs made exactly conjugate, real eigenvalues with zero imaginary
 /// part, sorted by [`sort_roots`].
 pub fn eig(a: &DMatrix<f64>) -> CoreResult<Vec<C64>> {
-    let n = a.nrows();
-    if n != a.ncols() {
-        return Err(numerical(
-            "eigenvalues",
-            format!("matrix is {}×{}, not square", a.nrows(), a.ncols()),
-        ));
-    }
-    if n == 0 {
-        return Ok(Vec::new());
-    }
-    if a.iter().any(|v| !v.is_finite()) {
-        return Err(numerical("eigenvalues", "matrix has non-finite entries"));
-    }
-    if n == 1 {
-        return Ok(vec![C64::new(a[(0, 0)], 0.0)]);
-    }
-    let mut m = a.clone();
-    nalgebra::linalg::balancing::balance_parlett_reinsch(&mut m);
-    let schur = nalgebra::Schur::try_new(m, f64::EPSILON, 10_000 * n).ok_or_else(|| {
-        numerical(
-            "real Schur (Francis QR) eigenvalues",
-            format!("no convergence for a {n}×{n} matrix"),
-        )
-    })?;
-    let ev = schur.complex_eigenvalues();
-    let mut out: Vec<C64> = ev.iter().copied().collect();
-    clean_conjugates(&mut out);
-    sort_roots(&mut out);
-    Ok(out)
+    super::eigen::eigenvalues(a)
 }
 
 /// Makes a set of roots of a real problem exactly conjugate-closed: imaginary parts below

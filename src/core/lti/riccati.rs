@@ -111,6 +111,8 @@ use std::borrow::Cow;
 
 use nalgebra::{Cholesky, DMatrix, SymmetricEigen, SVD};
 
+use super::lyapunov::Lyapunov;
+
 /// Complex number type used for poles.
 pub type Complex64 = nalgebra::Complex<f64>;
 
@@ -268,7 +270,6 @@ const NK_COLD_MAX_N: usize = 32;
 const PSD_TOL: f64 = 1e-10;
 /// Hamiltonian eigenvalue declared on the imaginary axis if `|Re λ| ≤ AXIS_TOL ‖H‖_F`.
 const AXIS_TOL: f64 = 1e-7;
-const EIG_MAX_ITER_PER_VALUE: usize = 60;
 
 // ---------------------------------------------------------------------------
 // Public API
@@ -387,16 +388,7 @@ pub fn lyapunov(f: &DMatrix<f64>, s: &DMatrix<f64>) -> Result<DMatrix<f64>, Ricc
     check_finite("F", f)?;
     check_finite("S", s)?;
     let s = symmetric_or_err("S", s)?;
-    let mut ws = LyapWork::new(n);
-    let mut x = DMatrix::zeros(n, n);
-    lyap_factor(f, &mut ws)?;
-    lyap_apply(&s, &mut x, &mut ws);
-    if !all_finite(&x) {
-        return Err(RiccatiError::NonFinite {
-            what: "Lyapunov solution",
-        });
-    }
-    Ok(x)
+    super::lyapunov::solve(f, &s)
 }
 
 // ---------------------------------------------------------------------------
@@ -684,34 +676,31 @@ fn care_cold(p: &Prepared) -> Result<CareSolution, RiccatiError> {
     }
 }
 
-/// Matrix sign function by the scaled Newton iteration.
+/// Matrix sign function by the scaled Newton iteration (each step one inverse by faer's
+/// partial-pivoting LU).
 fn matrix_sign(h: &DMatrix<f64>) -> Result<DMatrix<f64>, RiccatiError> {
+    use faer::linalg::solvers::DenseSolveCore;
     let dim = h.nrows();
     let mut z = h.clone();
-    let mut lu = vec![0.0; dim * dim];
-    let mut piv = vec![0usize; dim];
-    let mut zinv = DMatrix::zeros(dim, dim);
-    let mut col = vec![0.0; dim];
     let mut scaling = true;
     let mut prev_step = f64::INFINITY;
     let mut step = f64::NAN;
     for it in 0..SIGN_MAX_ITER {
-        // The LU routine works on row-major data, so fed the column-major
-        // storage of Z it factors Zᵀ; y = Z⁻ᵀ e_j is then row j of Z⁻¹.
-        lu.copy_from_slice(z.as_slice());
-        let logdet = lu_factor(&mut lu, dim, &mut piv).map_err(|_| RiccatiError::NotConverged {
-            method: "matrix sign function (singular iterate)",
-            iterations: it,
-            residual: step,
-        })?;
-        for j in 0..dim {
-            col.iter_mut().for_each(|c| *c = 0.0);
-            col[j] = 1.0;
-            lu_solve(&lu, dim, &piv, &mut col);
-            for (i, &c) in col.iter().enumerate() {
-                zinv[(j, i)] = c;
+        let lu = faer::MatRef::from_column_major_slice(z.as_slice(), dim, dim).partial_piv_lu();
+        let udiag = lu.U().diagonal().column_vector();
+        let mut logdet = 0.0;
+        for k in 0..dim {
+            let p = udiag[k].abs();
+            if p == 0.0 || !p.is_finite() {
+                return Err(RiccatiError::NotConverged {
+                    method: "matrix sign function (singular iterate)",
+                    iterations: it,
+                    residual: step,
+                });
             }
+            logdet += p.ln();
         }
+        let zinv = lu.inverse();
         let mu = if scaling {
             (-logdet / dim as f64).exp()
         } else {
@@ -724,10 +713,14 @@ fn matrix_sign(h: &DMatrix<f64>) -> Result<DMatrix<f64>, RiccatiError> {
         }
         let znorm = z.norm();
         let mut diff = 0.0;
-        for (zi, &yi) in z.iter_mut().zip(zinv.iter()) {
-            let new = 0.5 * (mu * *zi + yi / mu);
-            diff += (new - *zi) * (new - *zi);
-            *zi = new;
+        for j in 0..dim {
+            let col = zinv.col(j);
+            for i in 0..dim {
+                let zi = &mut z[(i, j)];
+                let new = 0.5 * (mu * *zi + col[i] / mu);
+                diff += (new - *zi) * (new - *zi);
+                *zi = new;
+            }
         }
         step = diff.sqrt() / znorm;
         if !step.is_finite() {
@@ -814,8 +807,8 @@ struct NkWork {
     delta: DMatrix<f64>,
     /// Best iterate so far (when it is not the current one).
     best: DMatrix<f64>,
-    lyap: LyapWork,
-    eig: EigWork,
+    /// The factorised Lyapunov operator of the last refactorisation (chord steps reuse it).
+    lyap: Option<Lyapunov>,
 }
 
 thread_local! {
@@ -849,8 +842,7 @@ impl NkWork {
             res: DMatrix::zeros(n, n),
             delta: DMatrix::zeros(n, n),
             best: DMatrix::zeros(n, n),
-            lyap: LyapWork::new(n),
-            eig: EigWork::new(n),
+            lyap: None,
         }
     }
 }
@@ -970,10 +962,14 @@ fn newton_kleinman(
     let mut iterations = 0;
     let mut refactor = true;
     while rel > stop && iterations < max_iter && rel.is_finite() {
-        if refactor && lyap_factor(&w.f, &mut w.lyap).is_err() {
-            break;
+        if refactor || w.lyap.is_none() {
+            match Lyapunov::new(&w.f) {
+                Ok(op) => w.lyap = Some(op),
+                Err(_) => break,
+            }
         }
-        lyap_apply(&w.res, &mut w.delta, &mut w.lyap);
+        let Some(op) = w.lyap.as_ref() else { break };
+        w.delta = op.solve(&w.res);
         if iterations == best_iter {
             // x is the best iterate so far: keep it before stepping.
             w.best.copy_from(&x);
@@ -1019,7 +1015,7 @@ fn finalize(
     if !all_finite(&x) || !rel.is_finite() {
         return Err(RiccatiError::NonFinite { what: "solution X" });
     }
-    let poles = eigenvalues_with(&w.f, &mut w.eig)?;
+    let poles = eigenvalues(&w.f)?;
     // Sorted by real part: the last pole is the rightmost.
     if let Some(&rightmost) = poles.last() {
         if rightmost.re.is_nan() || rightmost.re >= 0.0 {
@@ -1062,7 +1058,7 @@ fn check_psd(
     for i in 0..n {
         scratch[(i, i)] += PSD_TOL * xn;
     }
-    if cholesky_in_place(scratch.as_mut_slice(), n) {
+    if Cholesky::new(scratch.clone()).is_some() {
         return Ok(());
     }
     let min_eigenvalue = min_sym_eigenvalue(x);
@@ -1075,528 +1071,26 @@ fn check_psd(
     })
 }
 
-/// In-place Cholesky factorisation of the lower triangle of the symmetric
-/// column-major `n×n` matrix `a` (no allocation); `false` if it is not
-/// (numerically) positive definite.
-fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
-    for j in 0..n {
-        let (left, right) = a.split_at_mut(j * n);
-        let colj = &mut right[..n];
-        // colj[j..] -= Σ_{k<j} L[j,k] · L[j.., k]
-        for k in 0..j {
-            let colk = &left[k * n..(k + 1) * n];
-            let l = colk[j];
-            if l != 0.0 {
-                for (v, &c) in colj[j..].iter_mut().zip(&colk[j..]) {
-                    *v -= l * c;
-                }
-            }
-        }
-        let d = colj[j];
-        if d.is_nan() || d <= 0.0 || !d.is_finite() {
-            return false;
-        }
-        let d = d.sqrt();
-        colj[j] = d;
-        let inv = 1.0 / d;
-        colj[j + 1..].iter_mut().for_each(|v| *v *= inv);
-    }
-    true
-}
-
 // ---------------------------------------------------------------------------
-// Lyapunov solver (symmetric Kronecker form)
+// Small helpers
 // ---------------------------------------------------------------------------
 
-struct LyapWork {
-    /// Row-major system matrix, `nu×nu` with `nu = n(n+1)/2`.
-    m: Vec<f64>,
-    rhs: Vec<f64>,
-    piv: Vec<usize>,
-}
-
-impl LyapWork {
-    fn new(n: usize) -> Self {
-        let nu = n * (n + 1) / 2;
-        LyapWork {
-            m: vec![0.0; nu * nu],
-            rhs: vec![0.0; nu],
-            piv: vec![0; nu],
-        }
-    }
-}
-
-/// Index of the unknown `X[i][j]`, `i ≤ j`, in the packed upper triangle.
-#[inline(always)]
-fn packed(i: usize, j: usize) -> usize {
-    let (i, j) = if i <= j { (i, j) } else { (j, i) };
-    j * (j + 1) / 2 + i
-}
-
-/// Builds and LU-factors the operator `X ↦ FᵀX + XF` on symmetric `X`.
-fn lyap_factor(f: &DMatrix<f64>, ws: &mut LyapWork) -> Result<(), RiccatiError> {
-    let n = f.nrows();
-    let nu = n * (n + 1) / 2;
-    let mat = &mut ws.m;
-    mat.iter_mut().for_each(|v| *v = 0.0);
-    // Equation (i, j), i ≤ j:  Σ_k F[k,i] X[k,j] + Σ_k X[i,k] F[k,j] = −S[i,j].
-    for j in 0..n {
-        for i in 0..=j {
-            let row = packed(i, j);
-            let r = &mut mat[row * nu..(row + 1) * nu];
-            for k in 0..n {
-                r[packed(k, j)] += f[(k, i)];
-                r[packed(i, k)] += f[(k, j)];
-            }
-        }
-    }
-    let maxabs = mat.iter().fold(0.0_f64, |acc, v| acc.max(v.abs()));
-    if !maxabs.is_finite() {
-        return Err(RiccatiError::NonFinite {
-            what: "Lyapunov operator",
-        });
-    }
-    if maxabs == 0.0 {
-        return Err(RiccatiError::LyapunovSingular { pivot: 0.0 });
-    }
-    let min_pivot = lu_factor_min_pivot(mat, nu, &mut ws.piv)
-        .map_err(|_| RiccatiError::LyapunovSingular { pivot: 0.0 })?;
-    let rel_pivot = min_pivot / maxabs;
-    if rel_pivot <= nu as f64 * f64::EPSILON {
-        return Err(RiccatiError::LyapunovSingular { pivot: rel_pivot });
-    }
-    Ok(())
-}
-
-/// Solves `FᵀX + XF + S = 0` with the factorisation from [`lyap_factor`];
-/// reads the upper triangle of `s`, writes the full `x`.
-fn lyap_apply(s: &DMatrix<f64>, x: &mut DMatrix<f64>, ws: &mut LyapWork) {
-    let n = s.nrows();
-    let nu = n * (n + 1) / 2;
-    for j in 0..n {
-        for i in 0..=j {
-            ws.rhs[packed(i, j)] = -s[(i, j)];
-        }
-    }
-    lu_solve(&ws.m, nu, &ws.piv, &mut ws.rhs);
-    for j in 0..n {
-        for i in 0..=j {
-            let v = ws.rhs[packed(i, j)];
-            x[(i, j)] = v;
-            x[(j, i)] = v;
-        }
-    }
-}
-
-// ---------------------------------------------------------------------------
-// Dense LU with partial pivoting (row-major)
-// ---------------------------------------------------------------------------
-
-/// Factors `a` in place (`PA = LU`, unit `L` below the diagonal, `1/u_kk` on
-/// the diagonal, `U` above it); `piv[k]` is the row swapped with row `k` at
-/// step `k`. Returns `log|det a|`; `Err` if a
-/// pivot is exactly zero or not finite.
-fn lu_factor(a: &mut [f64], dim: usize, piv: &mut [usize]) -> Result<f64, ()> {
-    let mut logdet = 0.0;
-    lu_factor_impl(a, dim, piv, |p| logdet += p.abs().ln())?;
-    Ok(logdet)
-}
-
-/// As [`lu_factor`], returning the smallest `|pivot|`.
-fn lu_factor_min_pivot(a: &mut [f64], dim: usize, piv: &mut [usize]) -> Result<f64, ()> {
-    let mut min = f64::INFINITY;
-    lu_factor_impl(a, dim, piv, |p| min = min.min(p.abs()))?;
-    Ok(min)
-}
-
-fn lu_factor_impl(
-    a: &mut [f64],
-    dim: usize,
-    piv: &mut [usize],
-    mut on_pivot: impl FnMut(f64),
-) -> Result<(), ()> {
-    for k in 0..dim {
-        let mut p = k;
-        let mut best = a[k * dim + k].abs();
-        for i in k + 1..dim {
-            let v = a[i * dim + k].abs();
-            if v > best {
-                best = v;
-                p = i;
-            }
-        }
-        piv[k] = p;
-        if best == 0.0 || !best.is_finite() {
-            return Err(());
-        }
-        if p != k {
-            for j in 0..dim {
-                a.swap(k * dim + j, p * dim + j);
-            }
-        }
-        let (top, bottom) = a.split_at_mut((k + 1) * dim);
-        let rowk = &top[k * dim..];
-        let pivot = rowk[k];
-        on_pivot(pivot);
-        let inv = 1.0 / pivot;
-        for rowi in bottom.chunks_exact_mut(dim) {
-            let l = rowi[k] * inv;
-            rowi[k] = l;
-            if l != 0.0 {
-                for (x, &y) in rowi[k + 1..].iter_mut().zip(&rowk[k + 1..]) {
-                    *x -= l * y;
-                }
-            }
-        }
-        // Keep the reciprocal pivot: the solves multiply instead of divide.
-        a[k * dim + k] = inv;
-    }
-    Ok(())
-}
-
-/// Solves `A y = b` in place with the factors of [`lu_factor`]. Column-
-/// oriented substitution (independent updates instead of a dependent
-/// dot-product chain).
-fn lu_solve(a: &[f64], dim: usize, piv: &[usize], b: &mut [f64]) {
-    for (k, &p) in piv.iter().enumerate().take(dim) {
-        b.swap(k, p);
-    }
-    for k in 0..dim.saturating_sub(1) {
-        let bk = b[k];
-        if bk != 0.0 {
-            let col = a[(k + 1) * dim + k..].iter().step_by(dim);
-            for (bi, &l) in b[k + 1..dim].iter_mut().zip(col) {
-                *bi -= l * bk;
-            }
-        }
-    }
-    for k in (0..dim).rev() {
-        let bk = b[k] * a[k * dim + k];
-        b[k] = bk;
-        if bk != 0.0 {
-            let col = a[k..].iter().step_by(dim);
-            for (bi, &u) in b[..k].iter_mut().zip(col) {
-                *bi -= u * bk;
-            }
-        }
-    }
-}
-
-// ---------------------------------------------------------------------------
-// Eigenvalues: balance + Hessenberg + Francis double-shift QR
-// ---------------------------------------------------------------------------
-
-/// Buffers of [`eigenvalues_with`].
-struct EigWork {
-    a: Vec<f64>,
-    wr: Vec<f64>,
-    wi: Vec<f64>,
-}
-
-impl EigWork {
-    fn new(n: usize) -> Self {
-        EigWork {
-            a: vec![0.0; n * n],
-            wr: vec![0.0; n],
-            wi: vec![0.0; n],
-        }
-    }
-}
-
-/// Eigenvalues of a real square matrix, sorted by real part, then imaginary part.
+/// Eigenvalues by the crate's routine ([`super::eigen`]), sorted by real part, then imaginary
+/// part.
 fn eigenvalues(mat: &DMatrix<f64>) -> Result<Vec<Complex64>, RiccatiError> {
-    eigenvalues_with(mat, &mut EigWork::new(mat.nrows()))
-}
-
-fn eigenvalues_with(mat: &DMatrix<f64>, ws: &mut EigWork) -> Result<Vec<Complex64>, RiccatiError> {
-    let n = mat.nrows();
-    if ws.a.len() != n * n {
-        *ws = EigWork::new(n);
-    }
-    let EigWork { a, wr, wi } = ws;
-    // Row-major copy.
-    for i in 0..n {
-        for j in 0..n {
-            a[i * n + j] = mat[(i, j)];
-        }
-    }
-    if a.iter().any(|v| !v.is_finite()) {
+    if !all_finite(mat) {
         return Err(RiccatiError::NonFinite {
             what: "matrix for eigenvalues",
         });
     }
-    balance(a, n);
-    hessenberg(a, n);
-    hqr(a, n, wr, wi).map_err(|iterations| RiccatiError::NotConverged {
-        method: "Hessenberg QR (eigenvalues)",
-        iterations,
+    let mut out = super::eigen::eigenvalues(mat).map_err(|_| RiccatiError::NotConverged {
+        method: "eigenvalues (multishift QR)",
+        iterations: 0,
         residual: f64::NAN,
     })?;
-    let mut out: Vec<Complex64> = wr
-        .iter()
-        .zip(wi.iter())
-        .map(|(&re, &im)| Complex64::new(re, im))
-        .collect();
     out.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
     Ok(out)
 }
-
-/// Diagonal similarity balancing by powers of 2 (Parlett & Reinsch; EISPACK `balanc`).
-fn balance(a: &mut [f64], n: usize) {
-    const RADIX: f64 = 2.0;
-    const SQRDX: f64 = RADIX * RADIX;
-    for _sweep in 0..64 {
-        let mut done = true;
-        for i in 0..n {
-            let mut c = 0.0;
-            let mut r = 0.0;
-            for j in 0..n {
-                if j != i {
-                    c += a[j * n + i].abs();
-                    r += a[i * n + j].abs();
-                }
-            }
-            if c != 0.0 && r != 0.0 {
-                let mut g = r / RADIX;
-                let mut f = 1.0;
-                let s = c + r;
-                while c < g {
-                    f *= RADIX;
-                    c *= SQRDX;
-                }
-                g = r * RADIX;
-                while c > g {
-                    f /= RADIX;
-                    c /= SQRDX;
-                }
-                if (c + r) / f < 0.95 * s {
-                    done = false;
-                    let ginv = 1.0 / f;
-                    for j in 0..n {
-                        a[i * n + j] *= ginv;
-                    }
-                    for j in 0..n {
-                        a[j * n + i] *= f;
-                    }
-                }
-            }
-        }
-        if done {
-            break;
-        }
-    }
-}
-
-/// Reduction to upper Hessenberg form by stabilized elimination (EISPACK `elmhes`).
-fn hessenberg(a: &mut [f64], n: usize) {
-    for m in 1..n.saturating_sub(1) {
-        let mut x = 0.0_f64;
-        let mut i = m;
-        for j in m..n {
-            if a[j * n + m - 1].abs() > x.abs() {
-                x = a[j * n + m - 1];
-                i = j;
-            }
-        }
-        if i != m {
-            for j in m - 1..n {
-                a.swap(i * n + j, m * n + j);
-            }
-            for j in 0..n {
-                a.swap(j * n + i, j * n + m);
-            }
-        }
-        if x != 0.0 {
-            for i in m + 1..n {
-                let mut y = a[i * n + m - 1];
-                if y != 0.0 {
-                    y /= x;
-                    a[i * n + m - 1] = y;
-                    for j in m..n {
-                        a[i * n + j] -= y * a[m * n + j];
-                    }
-                    for j in 0..n {
-                        a[j * n + m] += y * a[j * n + i];
-                    }
-                }
-            }
-        }
-    }
-    for i in 2..n {
-        for j in 0..i - 1 {
-            a[i * n + j] = 0.0;
-        }
-    }
-}
-
-/// Eigenvalues of an upper Hessenberg matrix by the Francis double-shift QR
-/// iteration (EISPACK `hqr`). `Err(total iterations)` if it does not converge.
-fn hqr(a: &mut [f64], n: usize, wr: &mut [f64], wi: &mut [f64]) -> Result<(), usize> {
-    let ix = |i: usize, j: usize| i * n + j;
-    let mut anorm = 0.0;
-    for i in 0..n {
-        for j in i.saturating_sub(1)..n {
-            anorm += a[ix(i, j)].abs();
-        }
-    }
-    let mut total = 0usize;
-    let mut t = 0.0;
-    let mut nn = n;
-    while nn > 0 {
-        let e = nn - 1; // index of the last active row
-        let mut its = 0usize;
-        loop {
-            // Look for a single small subdiagonal element.
-            let mut l = e;
-            while l >= 1 {
-                let mut s = a[ix(l - 1, l - 1)].abs() + a[ix(l, l)].abs();
-                if s == 0.0 {
-                    s = anorm;
-                }
-                if a[ix(l, l - 1)].abs() <= f64::EPSILON * s {
-                    a[ix(l, l - 1)] = 0.0;
-                    break;
-                }
-                l -= 1;
-            }
-            let mut x = a[ix(e, e)];
-            if l == e {
-                wr[e] = x + t;
-                wi[e] = 0.0;
-                nn -= 1;
-                break;
-            }
-            let mut y = a[ix(e - 1, e - 1)];
-            let mut w = a[ix(e, e - 1)] * a[ix(e - 1, e)];
-            if l == e - 1 {
-                let p = 0.5 * (y - x);
-                let q = p * p + w;
-                let z = q.abs().sqrt();
-                x += t;
-                if q >= 0.0 {
-                    let z = p + z.copysign(p);
-                    wr[e - 1] = x + z;
-                    wr[e] = if z != 0.0 { x - w / z } else { x + z };
-                    wi[e - 1] = 0.0;
-                    wi[e] = 0.0;
-                } else {
-                    wr[e - 1] = x + p;
-                    wr[e] = x + p;
-                    wi[e - 1] = -z;
-                    wi[e] = z;
-                }
-                nn -= 2;
-                break;
-            }
-            if its >= EIG_MAX_ITER_PER_VALUE {
-                return Err(total);
-            }
-            if its == 10 || its == 20 || its == 40 {
-                // Exceptional shift.
-                t += x;
-                for i in 0..=e {
-                    a[ix(i, i)] -= x;
-                }
-                let s = a[ix(e, e - 1)].abs() + a[ix(e - 1, e - 2)].abs();
-                x = 0.75 * s;
-                y = x;
-                w = -0.4375 * s * s;
-            }
-            its += 1;
-            total += 1;
-            // Form the shift and look for two consecutive small subdiagonal elements.
-            let mut m = e - 2;
-            let (mut p, mut q, mut r);
-            loop {
-                let z = a[ix(m, m)];
-                let r0 = x - z;
-                let s0 = y - z;
-                p = (r0 * s0 - w) / a[ix(m + 1, m)] + a[ix(m, m + 1)];
-                q = a[ix(m + 1, m + 1)] - z - r0 - s0;
-                r = a[ix(m + 2, m + 1)];
-                let s = p.abs() + q.abs() + r.abs();
-                if s != 0.0 {
-                    let inv = 1.0 / s;
-                    p *= inv;
-                    q *= inv;
-                    r *= inv;
-                }
-                if m == l {
-                    break;
-                }
-                let u = a[ix(m, m - 1)].abs() * (q.abs() + r.abs());
-                let v = p.abs() * (a[ix(m - 1, m - 1)].abs() + z.abs() + a[ix(m + 1, m + 1)].abs());
-                if u <= f64::EPSILON * v {
-                    break;
-                }
-                m -= 1;
-            }
-            for i in m + 2..=e {
-                a[ix(i, i - 2)] = 0.0;
-                if i != m + 2 {
-                    a[ix(i, i - 3)] = 0.0;
-                }
-            }
-            // Double QR step on rows l..=e and columns m..=e.
-            for k in m..e {
-                if k != m {
-                    p = a[ix(k, k - 1)];
-                    q = a[ix(k + 1, k - 1)];
-                    r = if k != e - 1 { a[ix(k + 2, k - 1)] } else { 0.0 };
-                    x = p.abs() + q.abs() + r.abs();
-                    if x != 0.0 {
-                        let inv = 1.0 / x;
-                        p *= inv;
-                        q *= inv;
-                        r *= inv;
-                    }
-                }
-                let s = (p * p + q * q + r * r).sqrt().copysign(p);
-                if s != 0.0 {
-                    if k == m {
-                        if l != m {
-                            a[ix(k, k - 1)] = -a[ix(k, k - 1)];
-                        }
-                    } else {
-                        a[ix(k, k - 1)] = -s * x;
-                    }
-                    p += s;
-                    let inv_s = 1.0 / s;
-                    x = p * inv_s;
-                    y = q * inv_s;
-                    let z = r * inv_s;
-                    let inv_p = 1.0 / p;
-                    q *= inv_p;
-                    r *= inv_p;
-                    for j in k..=e {
-                        let mut pp = a[ix(k, j)] + q * a[ix(k + 1, j)];
-                        if k != e - 1 {
-                            pp += r * a[ix(k + 2, j)];
-                            a[ix(k + 2, j)] -= pp * z;
-                        }
-                        a[ix(k + 1, j)] -= pp * y;
-                        a[ix(k, j)] -= pp * x;
-                    }
-                    let mmin = if e < k + 3 { e } else { k + 3 };
-                    for i in l..=mmin {
-                        let mut pp = x * a[ix(i, k)] + y * a[ix(i, k + 1)];
-                        if k != e - 1 {
-                            pp += z * a[ix(i, k + 2)];
-                            a[ix(i, k + 2)] -= pp * r;
-                        }
-                        a[ix(i, k + 1)] -= pp * q;
-                        a[ix(i, k)] -= pp;
-                    }
-                }
-            }
-        }
-    }
-    Ok(())
-}
-
-// ---------------------------------------------------------------------------
-// Small helpers
-// ---------------------------------------------------------------------------
 
 fn check_shape(
     name: &'static str,
