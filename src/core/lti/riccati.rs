@@ -38,31 +38,23 @@
 //!   IEEE TAC 13) in correction form: with `F_k = Ā − G X_k` and the residual
 //!   `ℛ(X_k)`, solve the Lyapunov equation `F_kᵀΔ + ΔF_k + ℛ(X_k) = 0` and set
 //!   `X_{k+1} = X_k + Δ`. From a stabilizing start it converges monotonically
-//!   and quadratically. The LU factorisation of the Lyapunov operator is
-//!   reused for the next step (a chord step) as long as each step still
+//!   and quadratically. The Lyapunov factorisation (the real Schur form of `F_k`)
+//!   is reused for the next step (a chord step) as long as each step still
 //!   reduces the residual 100-fold, which near the solution saves most
 //!   factorisations. The warm iteration stops at a relative residual of
 //!   1e-12, or once the correction is below `1e-13‖X‖_F` (with the residual
 //!   below 1e-11); the refinement of the cold solve polishes to
 //!   `max(8nε, 1e-15)`. Both stop at the rounding floor (no 4× progress once
 //!   below 1e-11), return the best iterate seen, and take at most 12 steps
-//!   (warm) or 8 (refinement). Along the UI's `ρ` locus a warm solve is
-//!   typically a single Newton step (relative residual 1e-4 → 1e-13) plus,
-//!   near the cheap-control end, one chord step. The cold solve runs it after the sign function, whose
-//!   solution usually already has a residual of 1e-15…1e-17 (otherwise 1–2
-//!   steps from ~1e-11). Work space is cached per thread, so a warm solve
-//!   allocates little more than its outputs.
-//! * **Lyapunov equations ([`lyapunov`])**: `FᵀX + XF + S = 0` is solved as a
-//!   dense linear system in the `n(n+1)/2` unknowns of the upper triangle of
-//!   the symmetric `X` (Kronecker form restricted to symmetric matrices) with
-//!   LU and partial pivoting. Cost `O(n⁶/24)`: fast for `n ≤ ~20` (microseconds
-//!   for `n = 5`), still usable to `n ≈ 40`; for larger `n` a Bartels–Stewart
-//!   solver would be needed. The cold solve skips the refinement for `n > 32`
-//!   when the sign-function solution is already accurate.
-//! * **Eigenvalues** (closed-loop poles, Hamiltonian diagnosis): balancing
-//!   (Parlett & Reinsch 1969, EISPACK `balanc`), reduction to Hessenberg form
-//!   by stabilized elimination (EISPACK `elmhes`) and the Francis double-shift
-//!   QR iteration (EISPACK `hqr`), eigenvalues only, with an iteration limit.
+//!   (warm) or 8 (refinement). The cold solve runs it after the sign function,
+//!   whose solution usually already has a residual of 1e-15…1e-17 (otherwise
+//!   1–2 steps from ~1e-11); for `n > 32` it refines only when that residual is
+//!   above 1e-10.
+//! * **Lyapunov equations ([`lyapunov`])**: `FᵀX + XF + S = 0` by Bartels–Stewart
+//!   ([`super::lyapunov`]: real Schur form of `F`, quasi-triangular solve), O(n³).
+//! * **Eigenvalues** (closed-loop poles, Hamiltonian diagnosis): the crate's
+//!   routine [`super::eigen`]. The sign-function inverses use faer's
+//!   partial-pivoting LU, the PSD check nalgebra's Cholesky.
 //!
 //! # Checks made on every returned solution
 //!
@@ -81,28 +73,6 @@
 //! When a check fails, the Hamiltonian eigenvalues are computed to tell the
 //! user *why*: an eigenvalue with `|Re λ| ≤ 1e-7‖H‖_F` means `(A, B)` is not
 //! stabilizable or `(Q, A)` has an unobservable mode on the imaginary axis.
-//!
-//! # Performance (measured)
-//!
-//! Throwaway `std::time::Instant` loop (best of 20–50 batches of 100 solves),
-//! release build, on a 2-vCPU Xeon VM at 2.6 GHz that was shared with other
-//! builds (load 2–3, so expect less on an idle desktop), random 5-state,
-//! 2-input LQR problem:
-//!
-//! | call | µs per solve |
-//! |---|---|
-//! | [`care`] (sign function + checks) | ≈ 21 |
-//! | [`care_warm`] from the exact solution (1 residual + checks) | ≈ 2.5 |
-//! | [`care_warm`] from the previous UI update's solution (`A` moved by 1e-3) | ≈ 5.5 |
-//! | [`care_warm`] chained along 100 `ρ` over 2 decades | ≈ 6.5 |
-//! | [`care_warm`] chained along the UI's `ρ` locus (`R₀ + ρI`, 1e4 → 1e-3, 100 points, cross term) | ≈ 9 |
-//!
-//! Cost items for `n = 5`, `m = 2`: poles of `A − BK` ≈ 1.6 µs, one residual
-//! evaluation ≈ 0.25 µs, one Lyapunov factorisation (15 unknowns) ≈ 0.8 µs,
-//! one chord solve ≈ 0.2 µs. A caller sweeping a parameter can save about a
-//! quarter of the iterations by passing the linear extrapolation
-//! `2X_k − X_{k−1}` instead of `X_k` as the guess (the guess need not be exact
-//! or even stabilizing; a bad one only costs a fallback to [`care`]).
 //!
 //! Everything returns typed [`RiccatiError`]s; no input makes these functions
 //! panic.
@@ -172,6 +142,30 @@ pub enum RiccatiError {
          (reciprocal condition {rcond:e}); (A, B) is not stabilizable (uncontrollable unstable mode)"
     )]
     NotStabilizable {
+        /// Reciprocal condition number of the least-squares coefficient.
+        rcond: f64,
+    },
+    /// Kalman filter: the filter Hamiltonian has an eigenvalue on or near the imaginary axis
+    /// (the dual of [`RiccatiError::HamiltonianImaginaryAxis`]).
+    #[error(
+        "no stabilizing filter: Hamiltonian eigenvalue {eigenvalue} is on/near the imaginary axis \
+         (|Re λ|/‖H‖ = {relative_distance:e}); (A, C) is not detectable (a mode on the axis the \
+         measurements cannot see) or (A, W) has an undisturbed mode on the imaginary axis"
+    )]
+    FilterHamiltonianImaginaryAxis {
+        /// The eigenvalue closest to the imaginary axis (of the scaled Hamiltonian).
+        eigenvalue: Complex64,
+        /// `|Re λ| / ‖H‖_F`.
+        relative_distance: f64,
+    },
+    /// Kalman filter: an unstable mode the measurements cannot see (the dual of
+    /// [`RiccatiError::NotStabilizable`]).
+    #[error(
+        "no stabilizing filter: the stable invariant subspace of the filter Hamiltonian is not a \
+         graph (reciprocal condition {rcond:e}); (A, C) is not detectable (an unstable mode the \
+         measurements cannot see)"
+    )]
+    NotDetectable {
         /// Reciprocal condition number of the least-squares coefficient.
         rcond: f64,
     },
@@ -343,8 +337,9 @@ pub fn lqr_warm(
 ///
 /// Solves the filter Riccati equation `AP + PAᵀ − PCᵀV⁻¹CP + W = 0` (dual of
 /// [`care`] with `Aᵀ`, `Cᵀ`); the observer `x̂̇ = Ax̂ + L(y − Cx̂)` has poles
-/// `eig(A − LC)`. Error messages refer to the dual problem (`(A, B)` read
-/// `(Aᵀ, Cᵀ)`, i.e. `(A, C)` not detectable).
+/// `eig(A − LC)`. An unstable (or imaginary-axis) mode that the measurements cannot see is
+/// reported as [`RiccatiError::NotDetectable`] (or
+/// [`RiccatiError::FilterHamiltonianImaginaryAxis`]): "(A, C) not detectable".
 pub fn kalman(
     a: &DMatrix<f64>,
     c: &DMatrix<f64>,
@@ -353,7 +348,7 @@ pub fn kalman(
 ) -> Result<KalmanSolution, RiccatiError> {
     let (at, ct) = kalman_dual(a, c, w, v)?;
     let p = Prepared::new(&at, &ct, w, v, None, &KALMAN_NAMES)?;
-    care_cold(&p).map(into_kalman)
+    care_cold(&p).map(into_kalman).map_err(dual_error)
 }
 
 /// Warm-started Kalman filter from a guess `p0` of `P` (see [`care_warm`]).
@@ -366,15 +361,15 @@ pub fn kalman_warm(
 ) -> Result<KalmanSolution, RiccatiError> {
     let (at, ct) = kalman_dual(a, c, w, v)?;
     let p = Prepared::new(&at, &ct, w, v, None, &KALMAN_NAMES)?;
-    care_warm_prepared(&p, p0, "P0").map(into_kalman)
+    care_warm_prepared(&p, p0, "P0")
+        .map(into_kalman)
+        .map_err(dual_error)
 }
 
 /// Solves the Lyapunov equation `FᵀX + XF + S = 0` for symmetric `S`.
 ///
-/// Method: dense LU with partial pivoting of the `n(n+1)/2 × n(n+1)/2`
-/// system in the upper-triangle unknowns of the symmetric `X` (Kronecker
-/// form restricted to symmetric matrices), `O(n⁶/24)` flops — intended for
-/// `n ≤ ~20`. The solution is unique iff no two eigenvalues of `F` satisfy
+/// Method: Bartels–Stewart ([`super::lyapunov`]), O(n³). The solution is
+/// unique iff no two eigenvalues of `F` satisfy
 /// `λᵢ + λⱼ = 0` (e.g. `F` Hurwitz); otherwise
 /// [`RiccatiError::LyapunovSingular`]. `S` must be symmetric to a relative
 /// 1e-10 (it is symmetrized).
@@ -566,6 +561,22 @@ fn kalman_dual(
     check_finite("A", a)?;
     check_finite("C", c)?;
     Ok((a.transpose(), c.transpose()))
+}
+
+/// The filter's reading of a diagnosis made on the dual regulator problem `(Aᵀ, Cᵀ)`:
+/// "(Aᵀ, Cᵀ) not stabilizable" is "(A, C) not detectable".
+fn dual_error(e: RiccatiError) -> RiccatiError {
+    match e {
+        RiccatiError::NotStabilizable { rcond } => RiccatiError::NotDetectable { rcond },
+        RiccatiError::HamiltonianImaginaryAxis {
+            eigenvalue,
+            relative_distance,
+        } => RiccatiError::FilterHamiltonianImaginaryAxis {
+            eigenvalue,
+            relative_distance,
+        },
+        other => other,
+    }
 }
 
 fn into_kalman(s: CareSolution) -> KalmanSolution {
@@ -1503,6 +1514,45 @@ mod tests {
             let err = care_warm(&a, &b, &q, &r, None, &DMatrix::identity(2, 2)).unwrap_err();
             assert!(matches!(err, RiccatiError::NotStabilizable { .. }), "{err}");
         }
+    }
+
+    #[test]
+    fn undetectable_is_reported_as_such_by_the_filter() {
+        // Unstable mode at +1 that C cannot see (the dual of the test above).
+        let a = mat(&[&[1.0, 0.0], &[0.0, -1.0]]);
+        let c = mat(&[&[0.0, 1.0]]);
+        let v = mat(&[&[1.0]]);
+        let err = kalman(&a, &c, &DMatrix::identity(2, 2), &v).unwrap_err();
+        assert!(matches!(err, RiccatiError::NotDetectable { .. }), "{err}");
+        assert!(
+            err.to_string().contains("(A, C) is not detectable"),
+            "{err}"
+        );
+        assert!(!err.to_string().contains("stabilizable"), "{err}");
+        let err = kalman_warm(
+            &a,
+            &c,
+            &DMatrix::identity(2, 2),
+            &v,
+            &DMatrix::identity(2, 2),
+        )
+        .unwrap_err();
+        assert!(matches!(err, RiccatiError::NotDetectable { .. }), "{err}");
+        // A mode on the axis (integrator) that C cannot see.
+        let a = mat(&[&[0.0, 0.0], &[0.0, -1.0]]);
+        let err = kalman(&a, &c, &DMatrix::identity(2, 2), &v).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                RiccatiError::FilterHamiltonianImaginaryAxis { .. }
+                    | RiccatiError::NotDetectable { .. }
+            ),
+            "{err}"
+        );
+        assert!(
+            err.to_string().contains("(A, C) is not detectable"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -2,7 +2,9 @@
 //!
 //! * transfer-matrix evaluation `G(s) = C(sI − A)⁻¹B + D` via a Hessenberg reduction of `A`
 //!   computed once (Laub, *IEEE TAC* 26, 1981): each frequency then costs one O(n²) shifted
-//!   Hessenberg solve per input;
+//!   Hessenberg solve per input; for sweeps, the modal form `C·V·(sI − Λ)⁻¹·V⁻¹·B + D` from the
+//!   eigen-decomposition ([`super::eigen`], O(n³) once) at O(n·p·m) per frequency, accepted
+//!   only where it reproduces the Hessenberg evaluation to [`MODAL_TOL`];
 //! * per-channel transfer functions in ZPK form: zeros from [`super::zeros`], poles = eig(A),
 //!   gain from one evaluation at a point away from all roots;
 //! * the transmission-zero polynomial ψ(s) = det(sI − A)·det G(s) of a square system.
@@ -244,8 +246,9 @@ fn gain_from_eval(
 /// computed once (`A = Q H Qᵀ`, `B̃ = QᵀB`, `C̃ = CQ`).
 ///
 /// [`FreqEvaluator::new_sweep`] also precomputes, when `A` is diagonalisable with a well
-/// conditioned eigenvector matrix, the modal form `A = VΛV⁻¹`, `G(s) = CV(sI − Λ)⁻¹V⁻¹B + D`,
-/// so that each frequency costs O(n·p·m) instead of an O(n²) solve per input. The modal form is
+/// conditioned eigenvector matrix, the modal form `A = VΛV⁻¹`, `G(s) = CV(sI − Λ)⁻¹V⁻¹B + D`
+/// (eigenvectors from [`super::eigen::Eigen`], O(n³) once), so that each frequency costs
+/// O(n·p·m) instead of an O(n²) solve per input. The modal form is
 /// accepted only when it reproduces the Hessenberg evaluation to [`MODAL_TOL`] (norm-wise
 /// relative) at every mode's natural frequency and at the ends of the decade range around them;
 /// otherwise (repeated or defective eigenvalues, an ill-conditioned basis) the evaluator uses
@@ -291,7 +294,8 @@ struct ModalTerm {
 /// to ten significant digits, far beyond the 4–6 digits any reported number carries.
 pub const MODAL_TOL: f64 = 1e-10;
 
-/// Largest accepted condition number ‖V‖_F·‖V⁻¹‖_F of the eigenvector basis.
+/// Largest accepted condition number ‖V‖_F·‖V⁻¹‖_F / n of the eigenvector basis (unit
+/// columns; 1 for an orthogonal basis).
 const MODAL_MAX_COND: f64 = 1e3;
 
 impl FreqEvaluator {
@@ -528,47 +532,35 @@ impl FreqEvaluator {
 }
 
 impl Modal {
-    /// The eigen-decomposition `A = VΛV⁻¹` by inverse iteration on the eigenvalues, or `None`
-    /// when an eigenvalue is repeated, a residual is large or V is ill conditioned.
+    /// The modal form from the eigen-decomposition `A = VΛV⁻¹` ([`super::eigen::Eigen`]:
+    /// eigenvectors from the real Schur form, O(n³) once), or `None` when an eigenvalue is
+    /// repeated or V is ill conditioned.
     fn new(sys: &StateSpace) -> Option<Modal> {
         let n = sys.n_states();
         if n == 0 {
             return None;
         }
-        let lambda = eig(&sys.a).ok()?;
+        let (lambda, v) = super::eigen::Eigen::new(&sys.a).ok()?.unpack();
         let anorm = sys.a.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
         // Distinct eigenvalues only (a repeated one is defective or needs a chosen basis).
+        // Sorted by modulus: equal values are within a run of equal modulus.
         for i in 0..n {
-            for j in 0..i {
+            for j in (0..i).rev() {
+                if lambda[i].norm() - lambda[j].norm() > 1e-8 * anorm {
+                    break;
+                }
                 if (lambda[i] - lambda[j]).norm() <= 1e-8 * anorm {
                     return None;
                 }
             }
         }
-        let a = super::linalg::to_complex(&sys.a);
-        let mut v = CMatrix::zeros(n, n);
-        for k in 0..n {
-            let lam = lambda[k];
-            if k > 0 && lam.im < 0.0 && lambda[k - 1] == lam.conj() {
-                for i in 0..n {
-                    v[(i, k)] = v[(i, k - 1)].conj();
-                }
-                continue;
-            }
-            let x = inverse_iteration(&a, lam, anorm)?;
-            // Residual check: ‖Ax − λx‖ ≤ tol·‖A‖ (‖x‖ = 1).
-            let r = &a * &x - &x * lam;
-            if r.norm().is_nan() || r.norm() > 1e-12 * anorm * n as f64 {
-                return None;
-            }
-            v.set_column(k, &x);
-        }
         let vinv = v.clone().lu().try_inverse()?;
-        let cond = v.norm() * vinv.norm();
+        // ‖V‖_F·‖V⁻¹‖_F ≥ n (unit columns): divide by n for a size-independent measure.
+        let cond = v.norm() * vinv.norm() / n as f64;
         if !(cond.is_finite() && cond <= MODAL_MAX_COND) {
             return None;
         }
-        let bm = &vinv * super::linalg::to_complex(&sys.b); // n×m
+        let bm = &vinv * super::linalg::to_complex(&sys.b); // V⁻¹B, n×m
         let cm = super::linalg::to_complex(&sys.c) * &v; // p×n
         let (m, p) = (sys.n_inputs(), sys.n_outputs());
         let residue = |k: usize| -> Vec<C64> {
@@ -602,42 +594,6 @@ impl Modal {
             coef,
         })
     }
-}
-
-/// A unit eigenvector of `a` for the (computed) eigenvalue `lam`: two steps of inverse
-/// iteration from a fixed start, the shift nudged off `lam` if `a − lam·I` is exactly singular.
-fn inverse_iteration(a: &CMatrix, lam: C64, anorm: f64) -> Option<nalgebra::DVector<C64>> {
-    let n = a.nrows();
-    let start = nalgebra::DVector::<C64>::from_fn(n, |i, _| {
-        C64::new(1.0 + 0.37 * i as f64, 0.21 * (i as f64 + 1.0).sqrt())
-    });
-    for nudge in [0.0, 1e-14, 1e-11] {
-        let mu = lam + C64::new(nudge * anorm, nudge * anorm);
-        let shifted = a - CMatrix::identity(n, n) * mu;
-        let lu = shifted.lu();
-        let mut x = start.clone();
-        let mut ok = true;
-        for _ in 0..3 {
-            match lu.solve(&x) {
-                Some(y) if y.iter().all(|v| v.re.is_finite() && v.im.is_finite()) => {
-                    let nrm = y.norm();
-                    if !(nrm > 0.0 && nrm.is_finite()) {
-                        ok = false;
-                        break;
-                    }
-                    x = y / C64::new(nrm, 0.0);
-                }
-                _ => {
-                    ok = false;
-                    break;
-                }
-            }
-        }
-        if ok {
-            return Some(x);
-        }
-    }
-    None
 }
 
 /// Converts a slice of row vectors into a matrix (rows × cols), checking each row length.

@@ -1,34 +1,45 @@
-//! Transmission (invariant) zeros of square systems by orthogonal structure reduction.
+//! Transmission (invariant) zeros of square systems from the Rosenbrock pencil: staircase
+//! reduction to a regular pencil holding only the finite zeros, then QZ.
 //!
 //! The zeros of `(A, B, C, D)` are the finite `s` where the Rosenbrock system matrix
-//! `[sI − A, −B; C, D]` loses rank. We use the reduction of Emami-Naeini & Van Dooren
-//! ("Computation of zeros of linear multivariable systems", *Automatica* 18, 1982) in its
-//! output-derivative form (Silverman's structure algorithm with orthogonal, SVD-based rank
-//! decisions):
+//! `[sI − A, −B; C, D]` loses rank. The method is that of Emami-Naeini & Van Dooren
+//! ("Computation of zeros of linear multivariable systems", *Automatica* 18, 1982; SLICOT
+//! `AB08ND`/`AB08NX`, MATLAB `tzero`), with SVD-based rank decisions:
 //!
 //! 1. compress the rows of `D` (`UᵀD = [D₁; 0]`, rank σ). If σ = p stop;
-//! 2. the outputs `C₂x` (rows of `UᵀC` beyond σ) have no feedthrough, so on the zero dynamics
-//!    they vanish: compress `C₂` by an orthogonal state change `W` (`C₂W = [0, C_ρ]`, rank ρ),
-//!    which forces the last ρ transformed states `x₂ = 0`; then `ẋ₂ = A₂₁x₁ + B₂u` must vanish
-//!    too, which becomes the new output: `(A, B, C, D) ← (A₁₁, B₁, [C₁₁; A₂₁], [D₁; B₂])`;
-//! 3. repeat. Each pass removes ρ ≥ 1 states, so it ends; at the end `D` is square and
-//!    invertible and the zeros are `eig(A − B D⁻¹ C)`.
+//! 2. the outputs `C₂x` (rows of `UᵀC` beyond σ) have no feedthrough. Compress `C₂` by an
+//!    orthogonal state change `W` (`C₂W = [0, C_ρ]`, `C_ρ` of full column rank ρ). In the pencil
+//!    the ρ rows `[0, C_ρ, 0]` eliminate the columns of `x₂` (row operations that are
+//!    invertible at every `s`), leaving the smaller pencil of
+//!    `(A, B, C, D) ← (A₁₁, B₁, [C₁₁; A₂₁], [D₁; B₂])` with the same finite zeros;
+//! 3. repeat. Each pass removes ρ ≥ 1 states (the infinite zero structure: relative degrees,
+//!    a singular or rank-deficient `CB`), so it ends with `D` square and invertible for a
+//!    system of full normal rank;
+//! 4. `AB08ND`'s last step: compress the columns of `[C D]` by an orthogonal `V`
+//!    (`[C D]·V = [0, D_f]`); the first n columns give the regular pencil
+//!    `(A·V₁ + B·V₂) − s·V₁` of order n whose generalized eigenvalues (QZ, faer's `gevd_real`:
+//!    Moler & Stewart, *SIAM J. Numer. Anal.* 10, 1973) are exactly the finite zeros. `D` is
+//!    never inverted. The QZ values are accepted when they are n finite numbers summing to
+//!    `trace(V₁⁻¹·E)`; otherwise (faer's QZ has been seen to return non-finite values on
+//!    pencils of order ≈ 100) the zeros are the eigenvalues of `V₁⁻¹·E` ([`super::eigen`]).
 //!
-//! It does not need `CB` to be invertible (a relative degree above one, or a singular
-//! high-frequency gain, is handled by more passes), and it never forms a determinant.
-//! Inputs and outputs are scaled to unit norm and states are balanced first (zeros are
-//! invariant under these), so rank decisions are made at a uniform relative tolerance
-//! [`RANK_TOL`]. A system whose `det G(s)` vanishes identically (not of full normal rank) is an
-//! error, since every `s` would then be a zero.
+//! It does not need `CB` to be invertible, accepts `D ≠ 0`, and a non-minimal system keeps its
+//! decoupling zeros (uncontrollable or unobservable modes are invariant zeros). It never forms
+//! a determinant. Inputs and outputs are scaled to unit norm and the states balanced by a
+//! diagonal similarity first (zeros are invariant under both), so rank decisions are made at a
+//! uniform relative tolerance [`RANK_TOL`]. A system
+//! whose `det G(s)` vanishes identically (not of full normal rank) is an error, since every `s`
+//! would then be a zero.
 
 use nalgebra::DMatrix;
 
-use super::linalg::{eig, fro, C64};
+use super::linalg::{clean_conjugates, eig, fro, sort_roots, C64};
 use crate::core::error::{numerical, CoreError, CoreResult};
 
-/// Relative tolerance of the rank decisions (singular values below `RANK_TOL·‖system‖`
-/// are treated as zero).
-pub const RANK_TOL: f64 = 1e-10;
+/// Relative tolerance of the rank decisions: singular values below
+/// `RANK_TOL·(n + m + p)·‖system‖_F` (after the scaling and balancing) are treated as zero
+/// (SLICOT `AB08ND`'s default is `(n + p)(n + m)·ε`).
+pub const RANK_TOL: f64 = 1e3 * f64::EPSILON;
 
 /// Orthogonal `Q` (r×r) whose first `k` columns span the numerical range of `m` (r×c), and `k`.
 fn range_basis(m: &DMatrix<f64>, tol: f64) -> (DMatrix<f64>, usize) {
@@ -93,9 +104,23 @@ pub fn transmission_zeros(
             d.row_mut(i).scale_mut(1.0 / s);
         }
     }
+    // Balance the states (a diagonal similarity of powers of two: A ← T⁻¹AT, B ← T⁻¹B,
+    // C ← CT), after an exact power-of-two scaling of A that keeps the balancing finite.
     let mut a = a.clone();
+    let amax = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if amax > 0.0 && a.nrows() > 1 {
+        let s = 2f64.powi(-(amax.log2().floor() as i32));
+        let mut ab = &a * s;
+        let t = nalgebra::linalg::balancing::balance_parlett_reinsch(&mut ab);
+        a = ab / s;
+        for i in 0..a.nrows() {
+            b.row_mut(i).unscale_mut(t[i]);
+            c.column_mut(i).scale_mut(t[i]);
+        }
+    }
     let scale = (fro(&a).powi(2) + fro(&b).powi(2) + fro(&c).powi(2) + fro(&d).powi(2)).sqrt();
-    let tol = RANK_TOL * scale.max(f64::MIN_POSITIVE);
+    let dims = (a.nrows() + b.ncols() + c.nrows()) as f64;
+    let tol = RANK_TOL * dims * scale.max(f64::MIN_POSITIVE);
     loop {
         let n = a.nrows();
         let p = c.nrows();
@@ -158,13 +183,104 @@ pub fn transmission_zeros(
             "the system is not of full normal rank",
         ));
     }
-    let dinv_c = d.clone().lu().solve(&c).ok_or_else(|| {
+    regular_pencil_eigenvalues(&a, &b, &c, &d)
+}
+
+/// The finite zeros of `[A − λI, B; C, D]` with `D` square and invertible: compress the
+/// columns of `[C D]` by an orthogonal `V` (`[C D]·V = [0, D_f]`, from the QR factorisation
+/// of `[C D]ᵀ`), which leaves the regular pencil `(A·V₁ + B·V₂) − λ·V₁` of order n (`V₁`, `V₂`
+/// the blocks of the first n columns of `V`), and take its generalized eigenvalues by QZ
+/// (faer's `gevd_real`). No inverse of `D` is formed.
+fn regular_pencil_eigenvalues(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    d: &DMatrix<f64>,
+) -> CoreResult<Vec<C64>> {
+    let (n, m) = (a.nrows(), b.ncols());
+    let mut cd = DMatrix::zeros(m, n + m);
+    cd.view_mut((0, 0), (m, n)).copy_from(c);
+    cd.view_mut((0, n), (m, m)).copy_from(d);
+    // Full orthogonal Q of [C D]ᵀ = Q·[R; 0]: its last n columns span the null space of [C D].
+    let qr = cd.transpose().qr();
+    let mut qt = DMatrix::<f64>::identity(n + m, n + m);
+    qr.q_tr_mul(&mut qt);
+    let v_null = qt.rows(m, n).transpose(); // (n+m)×n
+    let v1 = v_null.rows(0, n).into_owned();
+    let v2 = v_null.rows(n, m).into_owned();
+    let e = a * &v1 + b * &v2;
+    // Independent reading of the same pencil: V₁⁻¹·E (V₁ is invertible when D is).
+    let m_std = v1.clone().lu().solve(&e).ok_or_else(|| {
         numerical(
-            "transmission zeros (structure reduction)",
-            "reduced feedthrough is singular",
+            "transmission zeros (reduced pencil)",
+            "the reduced feedthrough is singular",
         )
     })?;
-    eig(&(a - b * dinv_c))
+    if let Some(z) = qz_eigenvalues(e, v1).filter(|z| {
+        // Accept the QZ values when they are n finite values whose sum is trace(V₁⁻¹E).
+        let sum: C64 = z.iter().sum();
+        let tol = 1e-8 * n as f64 * m_std.norm().max(1.0);
+        z.len() == n && (sum.re - m_std.trace()).abs() <= tol && sum.im.abs() <= tol
+    }) {
+        let mut zeros = z;
+        clean_conjugates(&mut zeros);
+        sort_roots(&mut zeros);
+        return Ok(zeros);
+    }
+    eig(&m_std)
+}
+
+/// Finite generalized eigenvalues of `e − λf` by faer's QZ (`gevd_real`), `None` when it fails.
+fn qz_eigenvalues(mut e: DMatrix<f64>, mut f: DMatrix<f64>) -> Option<Vec<C64>> {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::evd::ComputeEigenvectors;
+    use faer::linalg::gevd::{gevd_real, gevd_scratch};
+    let n = e.nrows();
+    let par = faer::Par::Seq;
+    let mut re = faer::diag::Diag::<f64>::zeros(n);
+    let mut im = faer::diag::Diag::<f64>::zeros(n);
+    let mut beta = faer::diag::Diag::<f64>::zeros(n);
+    let mut mem = MemBuffer::new(gevd_scratch::<f64>(
+        n,
+        ComputeEigenvectors::No,
+        ComputeEigenvectors::No,
+        par,
+        Default::default(),
+    ));
+    let em = faer::MatMut::from_column_major_slice_mut(e.as_mut_slice(), n, n);
+    let fm = faer::MatMut::from_column_major_slice_mut(f.as_mut_slice(), n, n);
+    gevd_real(
+        em,
+        fm,
+        re.as_mut(),
+        im.as_mut(),
+        beta.as_mut(),
+        None,
+        None,
+        par,
+        MemStack::new(&mut mem),
+        Default::default(),
+    )
+    .ok()?;
+    let (re, im, beta) = (re.column_vector(), im.column_vector(), beta.column_vector());
+    // faer stores a complex pair as entry k (α_r + jα_i, β); as in faer's own
+    // `GeneralizedEigen`, the second value of the pair is the conjugate of the first (entry
+    // k + 1 is not used).
+    let mut zeros = Vec::with_capacity(n);
+    let mut k = 0;
+    while k < n {
+        let z = C64::new(re[k], im[k]) / beta[k];
+        let pair = im[k] != 0.0 && k + 1 < n;
+        if !(z.re.is_finite() && z.im.is_finite()) {
+            return None;
+        }
+        zeros.push(z);
+        if pair {
+            zeros.push(z.conj());
+        }
+        k += if pair { 2 } else { 1 };
+    }
+    Some(zeros)
 }
 
 /// Smallest singular value of the Rosenbrock matrix `[zI − A, −B; C, D]` at `z`, relative to
