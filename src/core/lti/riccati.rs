@@ -53,8 +53,9 @@
 //! * **Lyapunov equations ([`lyapunov`])**: `FᵀX + XF + S = 0` by Bartels–Stewart
 //!   ([`super::lyapunov`]: real Schur form of `F`, quasi-triangular solve), O(n³).
 //! * **Eigenvalues** (closed-loop poles, Hamiltonian diagnosis): the crate's
-//!   routine [`super::eigen`]. The sign-function inverses use faer's
-//!   partial-pivoting LU, the PSD check nalgebra's Cholesky.
+//!   routine [`super::eigen`]. The sign-function inverses use partial-pivoting LU
+//!   (nalgebra's up to order 64, faer's blocked one beyond), the PSD check
+//!   nalgebra's Cholesky.
 //!
 //! # Checks made on every returned solution
 //!
@@ -690,28 +691,18 @@ fn care_cold(p: &Prepared) -> Result<CareSolution, RiccatiError> {
 /// Matrix sign function by the scaled Newton iteration (each step one inverse by faer's
 /// partial-pivoting LU).
 fn matrix_sign(h: &DMatrix<f64>) -> Result<DMatrix<f64>, RiccatiError> {
-    use faer::linalg::solvers::DenseSolveCore;
     let dim = h.nrows();
     let mut z = h.clone();
     let mut scaling = true;
     let mut prev_step = f64::INFINITY;
     let mut step = f64::NAN;
     for it in 0..SIGN_MAX_ITER {
-        let lu = faer::MatRef::from_column_major_slice(z.as_slice(), dim, dim).partial_piv_lu();
-        let udiag = lu.U().diagonal().column_vector();
-        let mut logdet = 0.0;
-        for k in 0..dim {
-            let p = udiag[k].abs();
-            if p == 0.0 || !p.is_finite() {
-                return Err(RiccatiError::NotConverged {
-                    method: "matrix sign function (singular iterate)",
-                    iterations: it,
-                    residual: step,
-                });
-            }
-            logdet += p.ln();
-        }
-        let zinv = lu.inverse();
+        let singular = RiccatiError::NotConverged {
+            method: "matrix sign function (singular iterate)",
+            iterations: it,
+            residual: step,
+        };
+        let (logdet, zinv) = inverse_logdet(&z).ok_or(singular)?;
         let mu = if scaling {
             (-logdet / dim as f64).exp()
         } else {
@@ -725,10 +716,9 @@ fn matrix_sign(h: &DMatrix<f64>) -> Result<DMatrix<f64>, RiccatiError> {
         let znorm = z.norm();
         let mut diff = 0.0;
         for j in 0..dim {
-            let col = zinv.col(j);
             for i in 0..dim {
                 let zi = &mut z[(i, j)];
-                let new = 0.5 * (mu * *zi + col[i] / mu);
+                let new = 0.5 * (mu * *zi + zinv[(i, j)] / mu);
                 diff += (new - *zi) * (new - *zi);
                 *zi = new;
             }
@@ -752,6 +742,42 @@ fn matrix_sign(h: &DMatrix<f64>) -> Result<DMatrix<f64>, RiccatiError> {
         iterations: SIGN_MAX_ITER,
         residual: step,
     })
+}
+
+/// Largest order inverted by nalgebra's LU in the sign iteration (faster there); faer's
+/// blocked LU beyond.
+const SMALL_LU: usize = 64;
+
+/// `(log|det z|, z⁻¹)` by partial-pivoting LU; `None` when a pivot is zero or not finite.
+fn inverse_logdet(z: &DMatrix<f64>) -> Option<(f64, DMatrix<f64>)> {
+    let dim = z.nrows();
+    let ok = |p: f64| p != 0.0 && p.is_finite();
+    if dim <= SMALL_LU {
+        let lu = z.clone().lu();
+        let u = lu.u();
+        let mut logdet = 0.0;
+        for k in 0..dim {
+            let p = u[(k, k)].abs();
+            if !ok(p) {
+                return None;
+            }
+            logdet += p.ln();
+        }
+        return lu.try_inverse().map(|inv| (logdet, inv));
+    }
+    use faer::linalg::solvers::DenseSolveCore;
+    let lu = faer::MatRef::from_column_major_slice(z.as_slice(), dim, dim).partial_piv_lu();
+    let udiag = lu.U().diagonal().column_vector();
+    let mut logdet = 0.0;
+    for k in 0..dim {
+        let p = udiag[k].abs();
+        if !ok(p) {
+            return None;
+        }
+        logdet += p.ln();
+    }
+    let inv = lu.inverse();
+    Some((logdet, DMatrix::from_fn(dim, dim, |i, j| inv[(i, j)])))
 }
 
 /// If the (scaled) Hamiltonian has an eigenvalue on or near the imaginary

@@ -540,7 +540,10 @@ impl Modal {
         if n == 0 {
             return None;
         }
-        let (lambda, v) = super::eigen::Eigen::new(&sys.a).ok()?.unpack();
+        let (lambda, mut v) = super::eigen::Eigen::new(&sys.a).ok()?.unpack();
+        if n <= MODAL_POLISH_MAX_N {
+            polish_eigenvectors(&sys.a, &lambda, &mut v);
+        }
         let anorm = sys.a.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
         // Distinct eigenvalues only (a repeated one is defective or needs a chosen basis).
         // Sorted by modulus: equal values are within a run of equal modulus.
@@ -593,6 +596,40 @@ impl Modal {
             terms,
             coef,
         })
+    }
+}
+
+/// Largest order whose eigenvectors get one step of inverse iteration (an O(n³) LU per vector)
+/// before the modal form is built: on the stiff 8- and 12-state LTR loops (observer poles at
+/// −4131 and −21439) the Schur-form vectors alone miss [`MODAL_TOL`].
+const MODAL_POLISH_MAX_N: usize = 16;
+
+/// One step of inverse iteration `(A − λI)·y = v` per eigenvector (conjugate pairs from the
+/// first of the pair), each renormalised; a vector whose step fails is kept as it was.
+fn polish_eigenvectors(a: &DMatrix<f64>, lambda: &[C64], v: &mut CMatrix) {
+    let n = a.nrows();
+    let ac = super::linalg::to_complex(a);
+    let anorm = a.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
+    let mut k = 0;
+    while k < n {
+        let lam = lambda[k];
+        let pair = lam.im > 0.0 && k + 1 < n && lambda[k + 1] == lam.conj();
+        let mu = lam + C64::new(1e-13 * anorm, 1e-13 * anorm);
+        let shifted = &ac - CMatrix::identity(n, n) * mu;
+        if let Some(y) = shifted.lu().solve(&v.column(k).into_owned()) {
+            let nrm = y.norm();
+            if nrm.is_finite()
+                && nrm > 0.0
+                && y.iter().all(|z| z.re.is_finite() && z.im.is_finite())
+            {
+                let y = y / C64::new(nrm, 0.0);
+                v.set_column(k, &y);
+                if pair {
+                    v.set_column(k + 1, &y.map(|z| z.conj()));
+                }
+            }
+        }
+        k += if pair { 2 } else { 1 };
     }
 }
 
