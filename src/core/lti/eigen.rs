@@ -288,7 +288,8 @@ fn raw(a: &DMatrix<f64>, vectors: bool) -> CoreResult<(Vec<C64>, Option<CMatrix>
     }
     let res = r.norm();
     let fro = a.norm();
-    if !(res <= EIGVEC_TOL * n as f64 * fro.max(f64::MIN_POSITIVE)) {
+    let accepted = res <= EIGVEC_TOL * n as f64 * fro.max(f64::MIN_POSITIVE);
+    if !accepted {
         return Err(numerical(
             "eigenvectors (real Schur back substitution)",
             format!("residual ‖AV − VΛ‖ = {res:.3e} for ‖A‖ = {fro:.3e} ({n}×{n} matrix)"),

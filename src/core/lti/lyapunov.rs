@@ -226,13 +226,15 @@ fn eliminate(m: &mut [[f64; 4]; 4], b: &mut [f64; 4], dim: usize) -> ([f64; 4], 
         if piv == 0.0 {
             continue;
         }
-        for r in k + 1..dim {
-            let l = m[r][k] / piv;
+        let (top, bottom) = m.split_at_mut(k + 1);
+        let rowk = &top[k];
+        for (r, row) in bottom.iter_mut().enumerate().take(dim - k - 1) {
+            let l = row[k] / piv;
             if l != 0.0 {
-                for c in k..dim {
-                    m[r][c] -= l * m[k][c];
+                for (x, &y) in row[k..dim].iter_mut().zip(&rowk[k..dim]) {
+                    *x -= l * y;
                 }
-                b[r] -= l * b[k];
+                b[k + 1 + r] -= l * b[k];
             }
         }
     }

@@ -107,6 +107,7 @@ mod tests {
     use super::*;
 
     #[test]
+    #[allow(clippy::approx_constant)] // −0.318 is plant data, not 1/π
     fn reconstructs_and_is_quasi_triangular() {
         let a = DMatrix::from_row_slice(
             4,
