@@ -489,9 +489,12 @@ mod tests {
                 got.tau_max_s.expect("τ_max"),
                 want.tau_max_s.expect("τ_max"),
             );
-            assert!(rel(t, tw) < 1e-9, "τ_max {t} vs {tw}");
+            // Certified lower bounds, each within CERT_REL_GAP of an attained value: two grids
+            // agree to twice that.
+            let tol = 2.0 * crate::core::lti::robustness::CERT_REL_GAP;
+            assert!(rel(t, tw) < tol, "τ_max {t} vs {tw}");
             assert!(
-                rel(got.sigma_min_min, want.sigma_min_min) < 1e-9,
+                rel(got.sigma_min_min, want.sigma_min_min) < tol,
                 "σ_min {} vs {}",
                 got.sigma_min_min,
                 want.sigma_min_min

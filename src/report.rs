@@ -8,7 +8,7 @@ use crate::core::design::classical::{design_classical, ClassicalDesign};
 use crate::core::design::model::Model;
 use crate::core::design::model_following::{design_model_following, MfDesign};
 use crate::core::design::pipeline::DesignInputs;
-use crate::core::design::plant::{ChannelTf, Mode, PlantAnalysis};
+use crate::core::design::plant::{mode_labels, ChannelTf, Mode, PlantAnalysis};
 use crate::core::error::CoreResult;
 use crate::core::lti::linalg::C64;
 use crate::core::lti::poly::{factors_string, fmt_num};
@@ -126,6 +126,7 @@ impl Report {
                     })).collect::<Vec<_>>()).collect::<Vec<_>>(),
                     "cancel_tolerance": m.params.cancel_tol,
                     "psi_k": {"gain": m.compensator.psi_k.gain, "zeros": cplx_list(&m.compensator.psi_k.zeros)},
+                    "not_available": m.compensator.unavailable,
                 },
                 "analytic": analytic_json(&m.analytic),
             });
@@ -157,7 +158,8 @@ impl Report {
         o += &format!("model: {}\n\n", m.origin);
         o += "== Open loop (Table 2) ==\n";
         o += &format!("d(s) = {}{}\n", factors_string(&p.poles, 5), paper("poles"));
-        o += &modes_text(&p.modes, &[paper("zeta_sp"), paper("zeta_f1")]);
+        let own: Vec<Option<usize>> = (0..p.modes.len()).map(Some).collect();
+        o += &modes_text(&p.modes, &own, &[paper("zeta_sp"), paper("zeta_f1")]);
         for tf in &p.transfer_functions {
             let key = format!("{}/{}", tf.output, tf.input);
             o += &format!(
@@ -200,6 +202,7 @@ impl Report {
             );
             o += &modes_text(
                 &c.modes,
+                &mode_labels(&p.modes, &c.modes),
                 &[paper("classical.zeta_sp"), paper("classical.zeta_f1")],
             );
             o += &tfs_text(&c.closed_loop_tfs, "classical", &paper);
@@ -226,6 +229,7 @@ impl Report {
             );
             o += &modes_text(
                 &mf.modes,
+                &mode_labels(&p.modes, &mf.modes),
                 &[
                     paper("model_following.zeta_sp"),
                     paper("model_following.zeta_f1"),
@@ -249,8 +253,15 @@ impl Report {
                 "compensator K(s) (cancellations at relative tolerance {:e}):\n",
                 mf.params.cancel_tol
             );
+            if let Some(why) = &mf.compensator.unavailable {
+                o += &format!("  (some ZPK forms below not available: {why})\n");
+            }
             for (i, row) in mf.compensator.entries.iter().enumerate() {
                 for (j, z) in row.iter().enumerate() {
+                    if z.gain.is_nan() {
+                        o += &format!("  K{}{}(s): not available\n", i + 1, j + 1);
+                        continue;
+                    }
                     o += &format!(
                         "  K{}{}(s) = {} / {}   ({} pairs cancelled)\n",
                         i + 1,
@@ -261,12 +272,16 @@ impl Report {
                     );
                 }
             }
-            o += &format!(
-                "ψ_K = {} {}{}\n",
-                fmt_num(mf.compensator.psi_k.gain, 4),
-                factors_string(&mf.compensator.psi_k.zeros, 4),
-                paper("model_following.psi_k")
-            );
+            o += &if mf.compensator.psi_k.gain.is_nan() {
+                "ψ_K: not available\n".to_string()
+            } else {
+                format!(
+                    "ψ_K = {} {}{}\n",
+                    fmt_num(mf.compensator.psi_k.gain, 4),
+                    factors_string(&mf.compensator.psi_k.zeros, 4),
+                    paper("model_following.psi_k")
+                )
+            };
             o += "robustness with the LTR compensator K(s)G(s):\n";
             o += &robust_text(&mf.robustness, "");
             o += &analytic_text(&mf.analytic, "Eq. 42", &paper("model_following.eq42"));
@@ -320,6 +335,9 @@ fn modes_json(m: &[Mode]) -> Value {
 }
 
 fn tf_json(t: &ChannelTf) -> Value {
+    if let Some(why) = &t.unavailable {
+        return json!({"output": t.output, "input": t.input, "not_available": why});
+    }
     json!({
         "output": t.output, "input": t.input, "gain": t.zpk.gain,
         "zeros": cplx_list(&t.zpk.zeros), "poles": cplx_list(&t.zpk.poles),
@@ -333,6 +351,9 @@ fn robust_json(r: &Robustness) -> Value {
         "tau_max_s": r.tau_max_s,
         "tau_max_freq_rad_s": r.tau_max_freq_rad_s,
         "nominal_stable": r.nominal_stable,
+        "sigma_at_zero": r.sigma_at_zero,
+        "certified": r.certified,
+        "search_range_rad_s": [r.omega_rad_s.first(), r.omega_rad_s.last()],
     })
 }
 
@@ -340,6 +361,9 @@ fn robust_json(r: &Robustness) -> Value {
 pub const REDUCED_FORM: (f64, f64) = (1e-3, 1000.0);
 
 fn analytic_json(a: &SigmaApprox) -> Value {
+    if let Some(why) = &a.unavailable {
+        return json!({ "available": false, "not_available": why });
+    }
     let r = a.reduced(REDUCED_FORM.0, REDUCED_FORM.1);
     json!({
         "gain": a.form.gain,
@@ -365,17 +389,25 @@ pub fn cfmt(z: C64) -> String {
     }
 }
 
-fn modes_text(m: &[Mode], paper: &[String]) -> String {
+/// One line per mode, named by `labels` (the open-loop mode each continues, see
+/// [`mode_labels`]): 0 short period, 1 aeroelastic f1, k ≥ 2 "mode k+1", none "other".
+fn modes_text(m: &[Mode], labels: &[Option<usize>], paper: &[String]) -> String {
     let names = ["short period", "aeroelastic f1"];
     m.iter()
-        .enumerate()
-        .map(|(i, md)| {
+        .zip(labels)
+        .map(|(md, l)| {
+            let name = match l {
+                Some(k) => names
+                    .get(*k)
+                    .map_or(format!("mode {}", k + 1), |s| s.to_string()),
+                None => "other".to_string(),
+            };
             format!(
                 "  mode {:<16} ωn = {:.4} rad/s  ζ = {:.4}{}\n",
-                names.get(i).copied().unwrap_or("other"),
+                name,
                 md.wn,
                 md.zeta,
-                paper.get(i).cloned().unwrap_or_default()
+                l.and_then(|k| paper.get(k)).cloned().unwrap_or_default()
             )
         })
         .collect()
@@ -384,6 +416,9 @@ fn modes_text(m: &[Mode], paper: &[String]) -> String {
 fn tfs_text(t: &[ChannelTf], prefix: &str, paper: &dyn Fn(&str) -> String) -> String {
     t.iter()
         .map(|tf| {
+            if let Some(why) = &tf.unavailable {
+                return format!("{:>20}: not available: {why}\n", format!("{}/δ", tf.output));
+            }
             format!(
                 "{:>20} = {} / d(s){}\n",
                 format!("{}/δ", tf.output),
@@ -395,16 +430,24 @@ fn tfs_text(t: &[ChannelTf], prefix: &str, paper: &dyn Fn(&str) -> String) -> St
 }
 
 fn robust_text(r: &Robustness, paper_tau: &str) -> String {
-    let mut o = format!(
-        "  σ_min[I+(KG)⁻¹] = {:.5} at {:.4} rad/s\n",
-        r.sigma_min_min, r.sigma_min_freq_rad_s
-    );
+    let mut o = if r.sigma_min_min.is_infinite() {
+        "  σ_min[I+(KG)⁻¹] unbounded (the loop gain is zero at every frequency)\n".to_string()
+    } else {
+        format!(
+            "  σ_min[I+(KG)⁻¹] = {:.5} at {}\n",
+            r.sigma_min_min,
+            freq_text(r.sigma_min_freq_rad_s)
+        )
+    };
     if !r.nominal_stable {
         o += "  nominal closed loop UNSTABLE: the phase-loss test does not apply\n";
     } else {
         match (r.tau_max_s, r.tau_max_freq_rad_s) {
             (Some(t), Some(w)) => {
-                o += &format!("  τ_max = {t:.5} s (binding at {w:.4} rad/s){paper_tau}\n")
+                o += &format!(
+                    "  τ_max = {t:.5} s (binding at {}){paper_tau}\n",
+                    freq_text(w)
+                )
             }
             _ => o += "  τ_max unbounded (σ_min ≥ 2 at every frequency)\n",
         }
@@ -412,7 +455,21 @@ fn robust_text(r: &Robustness, paper_tau: &str) -> String {
     o
 }
 
+/// A binding frequency: "ω = 0 (DC)", "ω → ∞" or "x rad/s".
+fn freq_text(w: f64) -> String {
+    if w == 0.0 {
+        "ω = 0 (DC)".into()
+    } else if w.is_infinite() {
+        "ω → ∞ (the feedthrough D)".into()
+    } else {
+        format!("{w:.4} rad/s")
+    }
+}
+
 fn analytic_text(a: &SigmaApprox, label: &str, paper: &str) -> String {
+    if let Some(why) = &a.unavailable {
+        return format!("  {label}: not available: {why}\n");
+    }
     let r = a.reduced(REDUCED_FORM.0, REDUCED_FORM.1);
     format!(
         "  {label}: σ_min ≈ |{}| / {}|{}|   (max rel. error {:.2} % over {}–{} rad/s){paper}\n",

@@ -420,3 +420,58 @@ fn cli_model_following_gpu_csv_matches_cpu() {
     assert!(bounded > 0, "no bounded point compared");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue 11, finding 2: `tests/models/light_cl_mode.toml` has a closed-loop mode with
+/// ζ ≈ 0.006 at ≈ 10 rad/s, whose dip falls between the points of any fixed 512-point grid.
+/// The map must match `report` there (reference τ_max 0.126182 s, `tests/reference/
+/// light_cl_mode.json`); CPU to 1e-6 relative, GPU (f32) to 1e-4.
+#[test]
+fn maps_catch_the_narrow_dip_of_light_cl_mode() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let model = Model::load(&root.join("tests/models/light_cl_mode.toml")).unwrap();
+    let plant = PlantAnalysis::new(&model).unwrap();
+    let report = design_classical(
+        &plant,
+        &model.outputs,
+        &ClassicalGains::PAPER,
+        &LocusRanges::default(),
+        &SweepOptions::default(),
+    )
+    .unwrap();
+    let want = report.robustness.tau_max_s.unwrap();
+    assert!((want - 0.126182).abs() <= 1e-5, "report τ {want}");
+    let s = spec("k22:0.04:0.06:3", "k11:-0.06:-0.04:3");
+    let cpu = sweep_cpu(&model, &s, None).unwrap();
+    let p = cpu.at(1, 1).unwrap();
+    let got = p.tau_max_s.unwrap();
+    assert!(
+        got >= want * (1.0 - 1e-9) && got <= want * (1.0 + 1e-6),
+        "CPU map τ {got} vs report {want}"
+    );
+    let Some((gpu, mapper)) = gpu_mapper() else {
+        return;
+    };
+    let g = mapper.sweep(&gpu, &plant, &model, &s).unwrap();
+    let gt = g.at(1, 1).unwrap().tau_max_s.unwrap();
+    assert!((gt - want).abs() <= 1e-4 * want, "GPU map τ {gt} vs {want}");
+}
+
+/// Issue 11, finding 1 for the model-following map: `hf_mode_150` binds at the 148 rad/s
+/// mode (reference LTR τ_max 13.313 ms), outside the old fixed 0.01–100 rad/s grid.
+#[test]
+fn model_following_map_sees_the_150_rad_s_mode() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let model = Model::load(&root.join("tests/models/hf_mode_150.toml")).unwrap();
+    let mut s = MapSpec::new(
+        MapDesign::ModelFollowing,
+        MapAxis::parse("rho:70:70:1").unwrap(),
+        MapAxis::parse("ltr_q:1000:1000:1").unwrap(),
+    );
+    s.n_freq = 512;
+    let cpu = sweep_cpu(&model, &s, None).unwrap();
+    let got = cpu.points[0].tau_max_s.unwrap();
+    assert!(
+        (got - 0.013313043).abs() <= 1e-4 * 0.013313,
+        "MF map τ {got}"
+    );
+}

@@ -735,6 +735,13 @@ impl GpuMapper {
             )));
         }
         let data = MfMapData::new(plant, model, spec)?;
+        if data.omega.len() > MAX_MF_FREQ {
+            return Err(GpuMapError::Unsupported(format!(
+                "the model-following GPU path handles at most {MAX_MF_FREQ} frequencies, \
+                 this model's frequency set has {}",
+                data.omega.len()
+            )));
+        }
         let modal = data.modal.as_ref().ok_or_else(no_modal)?;
         let (nx, ny) = (spec.x.count, spec.y.count);
         let total = nx * ny;
@@ -797,14 +804,16 @@ impl GpuMapper {
             .enumerate()
             .map(|(idx, r)| {
                 let (ir, iq) = data.indices(idx % nx, idx / nx);
-                finish_point(
+                let p = finish_point(
                     best(&r[..3]),
                     best(&r[3..]),
                     &data.rho[ir].poles,
                     data.stable(ir, iq),
-                )
+                );
+                // Light closed-loop modes between the shared frequencies: f64 on the CPU.
+                data.touch_up(ir, iq, p)
             })
-            .collect();
+            .collect::<Result<Vec<_>, _>>()?;
         Ok(DesignMap {
             spec: *spec,
             x_values: spec.x.values(),
@@ -820,6 +829,13 @@ impl GpuMapper {
         spec: &MapSpec,
     ) -> Result<DesignMap, GpuMapError> {
         let data = ClassicalMapData::new(plant, spec)?;
+        if data.has_feedthrough() {
+            return Err(GpuMapError::Unsupported(
+                "the classical shader's characteristic polynomial omits a feedthrough D ≠ 0; \
+                 the CPU path (--cpu) handles it"
+                    .into(),
+            ));
+        }
         let modal = data.modal.as_ref().ok_or_else(no_modal)?;
         let degree = data.char_basis[0].len() - 1;
         if degree > MAX_DEGREE || degree == 0 {
@@ -876,7 +892,18 @@ impl GpuMapper {
             ],
             total,
         )?;
-        let points = raw.iter().map(point_from_gpu).collect();
+        // Light closed-loop modes between the shared frequencies: f64 on the CPU.
+        let touch = |idx: usize| {
+            let gains = spec.classical_gains_at(xs[idx % nx], ys[idx / nx]);
+            data.touch_up(&gains, point_from_gpu(&raw[idx]))
+        };
+        let points = {
+            use rayon::prelude::*;
+            (0..raw.len())
+                .into_par_iter()
+                .map(touch)
+                .collect::<Result<Vec<_>, _>>()?
+        };
         Ok(DesignMap {
             spec: *spec,
             x_values: xs,

@@ -54,10 +54,14 @@ pub fn robustness_ui(ui: &mut egui::Ui, s: &Studio, tau_s: f64, style: &ViewStyl
                     (Some(t), Some(f)) => format!("τ_max = {t:.4} s (binding at {f:.3} rad/s)"),
                     _ => "τ_max: no delay bound (σ_min ≥ 2 or unstable)".to_string(),
                 };
-                ui.label(format!(
-                    "min σ = {:.4} at {:.3} rad/s; {tau}",
-                    p.rob.sigma_min_min, p.rob.sigma_min_freq_rad_s
-                ));
+                ui.label(if p.rob.sigma_min_min.is_finite() {
+                    format!(
+                        "min σ = {:.4} at {:.3} rad/s; {tau}",
+                        p.rob.sigma_min_min, p.rob.sigma_min_freq_rad_s
+                    )
+                } else {
+                    format!("min σ unbounded (zero loop gain); {tau}")
+                });
                 sigma_plot(ui, p, tau_s, w, h, style);
             });
         }

@@ -57,17 +57,23 @@ pub fn tables_ui(ui: &mut egui::Ui, c: &Computed, tau_s: f64, _style: &ViewStyle
                     Some(r) => {
                         let t = r.tau_max_s.map_or("—".into(), |t| format!("{t:.4}"));
                         ui.label(format!("{t} [{pv}]"));
-                        let ok = r.tau_max_s.is_some_and(|t| t >= tau_s);
+                        let ok = r.nominal_stable && r.tau_max_s.is_none_or(|t| t >= tau_s);
                         let worst = r
                             .omega_rad_s
                             .iter()
                             .zip(&r.sigma_min)
                             .map(|(w, sg)| sg - phase_loss_envelope(*w, tau_s))
                             .fold(f64::INFINITY, f64::min);
-                        ui.label(format!(
-                            "{} (min σ − envelope = {worst:.3})",
-                            if ok { "robust" } else { "NOT guaranteed" }
-                        ));
+                        ui.label(if !r.nominal_stable {
+                            "NOT guaranteed (closed loop unstable)".to_string()
+                        } else if r.tau_max_s.is_none() {
+                            "robust: unbounded (σ_min ≥ 2 at every frequency)".to_string()
+                        } else {
+                            format!(
+                                "{} (min σ − envelope = {worst:.3})",
+                                if ok { "robust" } else { "NOT guaranteed" }
+                            )
+                        });
                     }
                     None => {
                         ui.label("—");

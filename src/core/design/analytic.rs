@@ -63,7 +63,8 @@ impl PolyMatrix2 {
     }
 }
 
-fn is_zero_channel(sub: &StateSpace) -> bool {
+/// Whether a SISO system is identically zero (every Markov parameter and D vanish).
+pub fn is_zero_channel(sub: &StateSpace) -> bool {
     // All Markov parameters c·Aᵏ·b (k < n) and d vanish (relative to ‖c‖‖A‖ᵏ‖b‖).
     if sub.d[(0, 0)] != 0.0 {
         return false;
@@ -97,6 +98,9 @@ pub struct SigmaApprox {
     pub approx: Vec<f64>,
     /// Largest |approx − exact| / exact over the grid.
     pub max_rel_error: f64,
+    /// Why the approximation could not be formed (an auxiliary result: the design stands
+    /// without it); `None` when it is available.
+    pub unavailable: Option<String>,
 }
 
 impl SigmaApprox {
@@ -141,7 +145,37 @@ impl SigmaApprox {
 
 /// Builds the Eq. 30 approximation for the compensator `k` (y → u, u = −K y) and plant `g`
 /// (both 2×2), with the exact σ_min samples `exact` on `omega_rad_s` for the error.
+///
+/// The approximation is auxiliary: when it cannot be formed (a loop that is not 2×2, a
+/// polynomial root finder that fails) the result carries the reason in
+/// [`SigmaApprox::unavailable`] (with `approx` all NaN) instead of failing the design.
 pub fn sigma_approximation(
+    k: &StateSpace,
+    g: &StateSpace,
+    closed_loop_poles: &[C64],
+    omega_rad_s: &[f64],
+    exact: &[f64],
+) -> CoreResult<SigmaApprox> {
+    Ok(
+        try_sigma_approximation(k, g, closed_loop_poles, omega_rad_s, exact).unwrap_or_else(|e| {
+            SigmaApprox {
+                n: Default::default(),
+                phi_cl: Poly::from_roots(1.0, closed_loop_poles),
+                form: Zpk {
+                    gain: f64::NAN,
+                    zeros: Vec::new(),
+                    poles: Vec::new(),
+                },
+                omega_rad_s: omega_rad_s.to_vec(),
+                approx: vec![f64::NAN; omega_rad_s.len()],
+                max_rel_error: f64::NAN,
+                unavailable: Some(e.to_string()),
+            }
+        }),
+    )
+}
+
+fn try_sigma_approximation(
     k: &StateSpace,
     g: &StateSpace,
     closed_loop_poles: &[C64],
@@ -184,6 +218,7 @@ pub fn sigma_approximation(
             omega_rad_s: omega_rad_s.to_vec(),
             approx: vec![f64::INFINITY; omega_rad_s.len()],
             max_rel_error: 0.0,
+            unavailable: None,
         });
     }
     let roots = p.roots()?;
@@ -209,6 +244,7 @@ pub fn sigma_approximation(
         omega_rad_s: omega_rad_s.to_vec(),
         approx: Vec::new(),
         max_rel_error: 0.0,
+        unavailable: None,
     };
     out.approx = omega_rad_s.iter().map(|&w| out.eval(w)).collect();
     out.max_rel_error = out

@@ -9,10 +9,11 @@
 
 use nalgebra::DMatrix;
 
-use super::analytic::{sigma_approximation, SigmaApprox};
+use super::analytic::{is_zero_channel, sigma_approximation, SigmaApprox};
 use super::plant::{modes, ChannelTf, Mode, PlantAnalysis};
 use crate::core::error::{CoreError, CoreResult};
 use crate::core::lti::linalg::{eig, C64};
+use crate::core::lti::poly::Zpk;
 use crate::core::lti::rlocus::{root_locus, RootLocus};
 use crate::core::lti::robustness::{analyze, Robustness};
 use crate::core::lti::statespace::StateSpace;
@@ -155,28 +156,100 @@ pub struct ClassicalDesign {
     pub analytic: SigmaApprox,
 }
 
+/// The classical closed loop from δ and the loop at the plant input, with feedthrough:
+/// `u = −K·y_fb + P·δ`, `y_fb = C_fb·x + D_fb·u` give `u = E⁻¹(−K·C_fb·x + P·δ)` with
+/// `E = I + K·D_fb`, so `A_cl = A − B·E⁻¹·K·C_fb`, `B_cl = B·E⁻¹·P`, `C_cl = C − D·E⁻¹·K·C_fb`,
+/// `D_cl = D·E⁻¹·P`; the loop is `L = K·G = (A, B, K·C_fb, K·D_fb)`. An error when `E` is
+/// singular (the loop is not well posed).
+pub fn classical_loops(
+    sys: &StateSpace,
+    g: &StateSpace,
+    k: &DMatrix<f64>,
+    prefilter: &DMatrix<f64>,
+) -> CoreResult<(StateSpace, StateSpace)> {
+    let m = sys.n_inputs();
+    if sys.d.iter().all(|v| *v == 0.0) {
+        // D = 0 (so D_fb = 0): E = I; the same products as every other path forms.
+        let closed_loop = StateSpace::new(
+            &sys.a - &sys.b * k * &g.c,
+            &sys.b * prefilter,
+            sys.c.clone(),
+            None,
+        )?;
+        let loop_ss = StateSpace::new(sys.a.clone(), sys.b.clone(), k * &g.c, None)?;
+        return Ok((closed_loop, loop_ss));
+    }
+    let e = DMatrix::<f64>::identity(m, m) + k * &g.d;
+    let einv = e
+        .clone()
+        .try_inverse()
+        .ok_or_else(|| CoreError::InvalidParameter {
+            name: "model D".into(),
+            value: format!("K·D_fb = {}", k * &g.d),
+            reason: "I + K·D_fb is singular: the feedback loop is not well posed with these gains \
+                 and this feedthrough D"
+                .into(),
+        })?;
+    let kc = &einv * k * &g.c;
+    let a_cl = &sys.a - &sys.b * &kc;
+    let b_cl = &sys.b * &einv * prefilter;
+    let c_cl = &sys.c - &sys.d * &kc;
+    let d_cl = &sys.d * &einv * prefilter;
+    let closed_loop = StateSpace::new(a_cl, b_cl, c_cl, Some(d_cl))?;
+    let loop_ss = StateSpace::new(sys.a.clone(), sys.b.clone(), k * &g.c, Some(k * &g.d))?;
+    Ok((closed_loop, loop_ss))
+}
+
 /// True when every pole has a negative real part.
 pub fn hurwitz(poles: &[C64]) -> bool {
     poles.iter().all(|p| p.re < 0.0)
 }
 
-/// Closed-loop channels from the single reference input of `cl`.
+/// Closed-loop channels from the single reference input of `cl`. A channel that is
+/// identically zero (e.g. the prefilter p = 0) gets gain 0 and no zeros; one whose zeros cannot
+/// be computed carries the reason in [`ChannelTf::unavailable`] (the ZPK form is display
+/// only, so it never fails the design).
 pub fn closed_loop_channels(
     cl: &StateSpace,
     outputs: &[String],
     input: &str,
 ) -> CoreResult<Vec<ChannelTf>> {
-    outputs
+    let poles = eig(&cl.a)?;
+    Ok(outputs
         .iter()
         .enumerate()
         .map(|(i, o)| {
-            Ok(ChannelTf {
+            let sub = cl.select(&[i], &[0]);
+            let (zpk, unavailable) = if is_zero_channel(&sub) {
+                (
+                    Zpk {
+                        gain: 0.0,
+                        zeros: Vec::new(),
+                        poles: poles.clone(),
+                    },
+                    None,
+                )
+            } else {
+                match cl.siso_zpk_with_poles(i, 0, poles.clone()) {
+                    Ok(z) => (z, None),
+                    Err(e) => (
+                        Zpk {
+                            gain: f64::NAN,
+                            zeros: Vec::new(),
+                            poles: poles.clone(),
+                        },
+                        Some(e.to_string()),
+                    ),
+                }
+            };
+            ChannelTf {
                 output: o.clone(),
                 input: input.to_string(),
-                zpk: cl.siso_zpk(i, 0)?,
-            })
+                zpk,
+                unavailable,
+            }
         })
-        .collect()
+        .collect())
 }
 
 /// Synthesises the classical design.
@@ -220,11 +293,9 @@ pub fn design_classical(
     let prefilter = gains.prefilter();
     let sys = &plant.sys;
     let g = &plant.g;
-    let a_cl = &sys.a - &sys.b * &k * &g.c;
-    let closed_loop = StateSpace::new(a_cl, &sys.b * &prefilter, sys.c.clone(), None)?;
+    let (closed_loop, loop_ss) = classical_loops(sys, g, &k, &prefilter)?;
     let closed_loop_poles = eig(&closed_loop.a)?;
     let closed_loop_tfs = closed_loop_channels(&closed_loop, outputs, "delta")?;
-    let loop_ss = StateSpace::new(sys.a.clone(), sys.b.clone(), &k * &g.c, None)?;
     let features = plant.sweep_features(&closed_loop_poles);
     let robustness = analyze(
         &loop_ss,
@@ -239,13 +310,8 @@ pub fn design_classical(
         DMatrix::zeros(2, 0),
         Some(k.clone()),
     )?;
-    let analytic = sigma_approximation(
-        &k_ss,
-        g,
-        &closed_loop_poles,
-        &robustness.omega_rad_s,
-        &robustness.sigma_min,
-    )?;
+    let (w_plot, s_plot) = robustness.within(sweep.omega_range_rad_s);
+    let analytic = sigma_approximation(&k_ss, g, &closed_loop_poles, &w_plot, &s_plot)?;
     Ok(ClassicalDesign {
         gains: *gains,
         k,

@@ -17,12 +17,16 @@
 //! observer-based loop are the state-feedback poles ∪ the observer poles (separation
 //! principle). The loop is `L(jω) = K(jω)G(jω)` with the LTR compensator `K(s)`.
 //!
-//! **τ bound.** On a fixed logarithmic grid (default 512 points, 0.01–100 rad/s) the bound
-//! `2·asin(σ/2)/ω` (σ < 2) is sampled; its best grid local minima (those within 5 % of the
+//! **τ bound.** On one frequency set per map, derived from the model as the `report` sweep
+//! derives its own ([`MapSpec::omega_for`]: the spec's range — default 0.01–100 rad/s at 512
+//! points, i.e. 128 per decade — widened to a decade beyond every pole and zero, plus clusters
+//! at lightly damped ones), the bound `2·asin(σ/2)/ω` (σ < 2) is sampled; its best grid local minima (those within 5 % of the
 //! grid minimum, at most three) are refined by Brent's method in log ω
 //! ([`crate::core::lti::robustness::brent_log`]; the GPU shaders use golden section, Kiefer 1953)
-//! between the neighbouring grid points, as [`crate::core::lti::robustness`] does, so τ_max matches the
-//! `report` pipeline. σ_min is refined the same way. For the refinement the classical path
+//! between the neighbouring grid points, as [`crate::core::lti::robustness`] does, and each
+//! point's own lightly damped closed-loop poles that the shared set does not resolve are
+//! sampled and refined ([`light_mode_minima`], f64 on the CPU for both paths), so τ_max matches
+//! the `report` pipeline. σ_min is refined the same way. For the refinement the classical path
 //! evaluates `G` from its modal (partial-fraction) form `G(s) = D + Σ R_k/(s − λ_k)` with
 //! residues `R_k = N(λ_k)/d′(λ_k)`, and `det G = ψ_G/d` in product form; the same data feed
 //! the GPU path ([`crate::gpu::map`]).
@@ -38,11 +42,13 @@ use super::model::Model;
 use super::model_following::MfProblem;
 use super::plant::{modes, PlantAnalysis};
 use crate::core::error::CoreError;
-use crate::core::lti::freq::log_grid;
+use crate::core::lti::freq::{adaptive_grid, log_grid};
 use crate::core::lti::linalg::{eig, CMatrix, C64};
+use crate::core::lti::poly::damping;
 use crate::core::lti::riccati::kalman;
 use crate::core::lti::robustness::refined_min;
 pub use crate::core::lti::robustness::tau_bound;
+use crate::core::lti::robustness::{brent_log, search_range};
 use crate::core::lti::statespace::{FreqEvaluator, StateSpace};
 
 /// Default number of frequencies of a map sweep (the benchmark size).
@@ -361,7 +367,22 @@ impl MapSpec {
         g
     }
 
-    /// The frequency grid.
+    /// The frequency set of a map whose loops have the poles and zeros `roots`: the spec's
+    /// range widened by [`search_range`] (a decade beyond the slowest and fastest root), at
+    /// the spec's density (`n_freq` points over its own range, per decade, at least
+    /// [`crate::core::lti::robustness::MIN_POINTS_PER_DECADE`]), with 25 points across every
+    /// lightly damped root ([`adaptive_grid`]); the same derivation as the `report` sweep.
+    pub fn omega_for(&self, roots: &[C64]) -> Vec<f64> {
+        let (w0, w1) = self.omega_range_rad_s;
+        let per_decade = (self.n_freq as f64 / (w1 / w0).log10().max(1e-3))
+            .max(crate::core::lti::robustness::MIN_POINTS_PER_DECADE);
+        let (lo, hi) = search_range(self.omega_range_rad_s, roots);
+        let n = ((hi / lo).log10() * per_decade).ceil().max(2.0) as usize + 1;
+        adaptive_grid(lo, hi, n, roots)
+    }
+
+    /// The fixed logarithmic grid of `n_freq` points over `omega_range_rad_s` (the maps use
+    /// [`MapSpec::omega_for`]).
     pub fn omega(&self) -> Vec<f64> {
         log_grid(
             self.omega_range_rad_s.0,
@@ -576,7 +597,70 @@ fn summarise(
         .collect();
     let (w_t, t) = refine(omega, &taus, |w| tau_bound(sig_at(w), w));
     let (w_s, s) = refine(omega, sigma, &sig_at);
-    finish_point((w_t, t), (w_s, s), poles, stable)
+    let (tau, sig) = light_mode_minima(omega, poles, (w_t, t), (w_s, s), &sig_at);
+    finish_point(tau, sig, poles, stable)
+}
+
+/// The refined minima `tau` = (ω, τ bound) and `sigma` = (ω, σ) improved at the point's own
+/// lightly damped closed-loop poles (ζ < 0.5) that the shared frequency set does not resolve
+/// (its spacing there wider than ζωn/2): 25 samples over ωn·(1 ± 3ζ), then Brent's method
+/// around the best of them. A closed-loop dip is ≈ 2ζωn wide and moves with the gains, so no
+/// fixed set catches every one (issue 11, finding 2); shared by the CPU and GPU paths.
+pub fn light_mode_minima(
+    omega: &[f64],
+    poles: &[C64],
+    tau: (f64, f64),
+    sigma: (f64, f64),
+    sig_at: &impl Fn(f64) -> f64,
+) -> ((f64, f64), (f64, f64)) {
+    let (mut tau, mut sigma) = (tau, sigma);
+    let (Some(&w_lo), Some(&w_hi)) = (omega.first(), omega.last()) else {
+        return (tau, sigma);
+    };
+    for p in poles.iter().filter(|p| p.im > 0.0) {
+        let (zeta, wn) = damping(*p);
+        if !(zeta > 0.0 && zeta < 0.5 && wn > w_lo && wn < w_hi) {
+            continue;
+        }
+        let k = omega.partition_point(|&w| w < wn);
+        let spacing = omega[k.min(omega.len() - 1)] - omega[k.saturating_sub(1)];
+        if spacing <= 0.5 * zeta * wn {
+            continue;
+        }
+        let pts: Vec<f64> = (-12..=12)
+            .map(|i| wn * (1.0 + f64::from(i) * zeta / 4.0))
+            .filter(|w| *w > 0.0)
+            .collect();
+        let vals: Vec<f64> = pts.iter().map(|&w| sig_at(w)).collect();
+        let taus: Vec<f64> = pts
+            .iter()
+            .zip(&vals)
+            .map(|(&w, &v)| tau_bound(v, w))
+            .collect();
+        for (obj, best) in [(0, &mut sigma), (1, &mut tau)] {
+            let v = if obj == 0 { &vals } else { &taus };
+            let Some((i, &vi)) = v.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1)) else {
+                continue;
+            };
+            if !vi.is_finite() {
+                continue;
+            }
+            let (lo, hi) = (pts[i.saturating_sub(1)], pts[(i + 1).min(pts.len() - 1)]);
+            let cand = if hi > lo {
+                if obj == 0 {
+                    brent_log(sig_at, lo, pts[i], vi, hi)
+                } else {
+                    brent_log(&|w| tau_bound(sig_at(w), w), lo, pts[i], vi, hi)
+                }
+            } else {
+                (pts[i], vi)
+            };
+            if cand.1 < best.1 {
+                *best = cand;
+            }
+        }
+    }
+    (tau, sigma)
 }
 
 /// A map point from the refined `(ω, τ bound)` and `(ω, σ)` minima (value +∞ when there is
@@ -671,6 +755,8 @@ pub struct ClassicalMapData {
     a: DMatrix<f64>,
     b: DMatrix<f64>,
     c: DMatrix<f64>,
+    /// D_fb (the closed loop is A − B(I + K·D_fb)⁻¹K·C_fb).
+    d: DMatrix<f64>,
     hess: FreqEvaluator,
 }
 
@@ -693,7 +779,10 @@ impl ClassicalMapData {
                 "the classical map needs 2 inputs and 2 feedback measurements",
             ));
         }
-        let omega = spec.omega();
+        let fixed_k = spec.fixed_classical.k_matrix();
+        let mut roots: Vec<C64> = plant.sweep_features(&[]);
+        roots.extend(eig(&(&gsys.a - &gsys.b * &fixed_k * &gsys.c)).unwrap_or_default());
+        let omega = spec.omega_for(&roots);
         let hess = FreqEvaluator::new(gsys);
         let mut g = Vec::with_capacity(omega.len());
         let mut det_g = Vec::with_capacity(omega.len());
@@ -726,6 +815,7 @@ impl ClassicalMapData {
             a: gsys.a.clone(),
             b: gsys.b.clone(),
             c: gsys.c.clone(),
+            d: gsys.d.clone(),
             hess,
         })
     }
@@ -744,39 +834,98 @@ impl ClassicalMapData {
         }
     }
 
+    /// Whether the feedback plant has a feedthrough D_fb ≠ 0 (the GPU shader's characteristic
+    /// polynomial omits it).
+    pub fn has_feedthrough(&self) -> bool {
+        self.d.iter().any(|v| *v != 0.0)
+    }
+
+    /// Closed-loop poles at `gains`: eigenvalues of `A − B(I + K·D_fb)⁻¹K·C_fb`.
+    pub fn closed_loop_poles(&self, gains: &ClassicalGains) -> Result<Vec<C64>, MapError> {
+        let k = gains.k_matrix();
+        let kc = if self.has_feedthrough() {
+            let e = DMatrix::<f64>::identity(2, 2) + &k * &self.d;
+            let einv = e.try_inverse().ok_or_else(|| {
+                invalid(
+                    "gains",
+                    "I + K·D_fb is singular at these gains: the loop is not well posed",
+                )
+            })?;
+            einv * &k * &self.c
+        } else {
+            &k * &self.c
+        };
+        Ok(eig(&(&self.a - &self.b * kc))?)
+    }
+
+    /// σ_min[I + L⁻¹] at one frequency for `gains` (+∞ where it cannot be evaluated).
+    pub fn sigma_at(&self, gains: &ClassicalGains, w: f64) -> f64 {
+        let (g, dg) = self.eval(w);
+        let s = classical_sigma(gains, &g, dg);
+        if s.is_nan() {
+            f64::INFINITY
+        } else {
+            s
+        }
+    }
+
+    /// `mp` (e.g. from the GPU) improved at the point's unresolved light closed-loop modes
+    /// ([`light_mode_minima`], in `f64`).
+    pub fn touch_up(&self, gains: &ClassicalGains, mp: MapPoint) -> Result<MapPoint, MapError> {
+        let poles = self.closed_loop_poles(gains)?;
+        Ok(touch_up_point(&self.omega, &poles, mp, |w| {
+            self.sigma_at(gains, w)
+        }))
+    }
+
     /// The map point at `gains`.
     pub fn point(&self, gains: &ClassicalGains) -> Result<MapPoint, MapError> {
-        let k = gains.k_matrix();
-        let poles = eig(&(&self.a - &self.b * &k * &self.c))?;
+        let poles = self.closed_loop_poles(gains)?;
         let stable = hurwitz(&poles);
-        let (k11, kc, k22) = (gains.k11, gains.kcf * gains.k11, gains.k22);
-        let dk = k11 * k22;
-        let loop_of = |g: &[C64; 4], dg: C64| -> f64 {
-            let l = [
-                k11 * g[0],
-                k11 * g[1],
-                kc * g[0] + k22 * g[2],
-                kc * g[1] + k22 * g[3],
-            ];
-            sigma_from_parts(l, dg * dk)
-        };
         let sigma: Vec<f64> = self
             .g
             .iter()
             .zip(&self.det_g)
-            .map(|(g, &dg)| loop_of(g, dg))
+            .map(|(g, &dg)| classical_sigma(gains, g, dg))
             .collect();
-        let sig_at = |w: f64| {
-            let (g, dg) = self.eval(w);
-            let s = loop_of(&g, dg);
-            if s.is_nan() {
-                f64::INFINITY
-            } else {
-                s
-            }
-        };
+        let sig_at = |w: f64| self.sigma_at(gains, w);
         Ok(summarise(&self.omega, &sigma, sig_at, &poles, stable))
     }
+}
+
+/// σ_min[I + L⁻¹] of the classical loop `L = K·G` from `G(jω)` and `det G(jω)`.
+fn classical_sigma(gains: &ClassicalGains, g: &[C64; 4], dg: C64) -> f64 {
+    let (k11, kc, k22) = (gains.k11, gains.kcf * gains.k11, gains.k22);
+    let l = [
+        k11 * g[0],
+        k11 * g[1],
+        kc * g[0] + k22 * g[2],
+        kc * g[1] + k22 * g[3],
+    ];
+    sigma_from_parts(l, dg * k11 * k22)
+}
+
+/// `mp` with its minima improved by [`light_mode_minima`] at `poles` (τ only for a stable
+/// point).
+pub fn touch_up_point(
+    omega: &[f64],
+    poles: &[C64],
+    mp: MapPoint,
+    sig_at: impl Fn(f64) -> f64,
+) -> MapPoint {
+    let tau = (mp.tau_freq_rad_s, mp.tau_max_s.unwrap_or(f64::INFINITY));
+    let sig = (mp.sigma_min_freq_rad_s, mp.sigma_min);
+    let (tau, sig) = light_mode_minima(omega, poles, tau, sig, &sig_at);
+    let mut out = mp;
+    if sig.1 < mp.sigma_min {
+        out.sigma_min = sig.1;
+        out.sigma_min_freq_rad_s = sig.0;
+    }
+    if mp.stable && tau.1.is_finite() && mp.tau_max_s.is_none_or(|t| tau.1 < t) {
+        out.tau_max_s = Some(tau.1);
+        out.tau_freq_rad_s = tau.0;
+    }
+    out
 }
 
 /// The modal form of the feedback plant, checked against the Hessenberg evaluation.
@@ -1012,7 +1161,34 @@ impl MfMapData {
                 poles: kf.observer_poles,
             })
         })?;
-        let omega = spec.omega();
+        // The range from every state-feedback and observer pole of the map, the clusters
+        // from the plant's poles and zeros (closed-loop light modes: per point, see
+        // [`light_mode_minima`]).
+        let mut omega = spec.omega_for(&plant.sweep_features(&[]));
+        let all: Vec<C64> = rho
+            .iter()
+            .flat_map(|r| r.poles.iter())
+            .chain(q.iter().flat_map(|q| q.poles.iter()))
+            .copied()
+            .collect();
+        let (lo, hi) = search_range(spec.omega_range_rad_s, &all);
+        let (w_lo, w_hi) = (omega[0], omega[omega.len() - 1]);
+        if lo < w_lo || hi > w_hi {
+            let per_decade = (omega.len() as f64 / (w_hi / w_lo).log10()).max(20.0);
+            let ext = |a: f64, b: f64| {
+                let n = ((b / a).log10() * per_decade).ceil() as usize + 1;
+                log_grid(a, b, n.max(2))
+            };
+            let mut w: Vec<f64> = Vec::new();
+            if lo < w_lo {
+                w.extend(ext(lo, w_lo).into_iter().filter(|&v| v < w_lo));
+            }
+            w.extend(omega.iter().copied());
+            if hi > w_hi {
+                w.extend(ext(w_hi, hi).into_iter().filter(|&v| v > w_hi));
+            }
+            omega = w;
+        }
         let gev = FreqEvaluator::new(&plant.g);
         let mut g = Vec::with_capacity(omega.len());
         let mut det_g = Vec::with_capacity(omega.len());
@@ -1045,6 +1221,35 @@ impl MfMapData {
     /// Closed-loop stability (separation principle: state-feedback ∪ observer poles).
     pub fn stable(&self, ir: usize, iq: usize) -> bool {
         hurwitz(&self.rho[ir].poles) && hurwitz(&self.q[iq].poles)
+    }
+
+    /// `mp` (e.g. from the GPU) improved at the point's unresolved light closed-loop modes
+    /// ([`light_mode_minima`], in `f64`).
+    ///
+    /// # Errors
+    /// [`MapError::Core`] when the compensator cannot be formed.
+    pub fn touch_up(&self, ir: usize, iq: usize, mp: MapPoint) -> Result<MapPoint, MapError> {
+        let (r, q) = (&self.rho[ir], &self.q[iq]);
+        let poles = &r.poles;
+        if !poles.iter().any(|p| {
+            let (z, _) = damping(*p);
+            p.im > 0.0 && z < 0.5
+        }) {
+            return Ok(mp);
+        }
+        let comp = StateSpace::new(&r.a_bk - &q.lc, q.l.clone(), r.kx.clone(), None)?;
+        let kev = FreqEvaluator::new(&comp);
+        let sig_at = |w: f64| {
+            let s = C64::new(0.0, w);
+            match (kev.eval(s), self.gev.eval(s)) {
+                (Ok(k), Ok(g)) => {
+                    let l = to4(&(k * g));
+                    sigma_from_parts(l, det4(&l))
+                }
+                _ => f64::INFINITY,
+            }
+        };
+        Ok(touch_up_point(&self.omega, poles, mp, sig_at))
     }
 
     /// The map point at `(ρ index, q index)` (CPU, `f64`).

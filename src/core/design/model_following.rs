@@ -141,6 +141,9 @@ pub struct Compensator {
     pub cancelled: Vec<Vec<usize>>,
     /// ψ_K = φ_K·det K(s).
     pub psi_k: Zpk,
+    /// Why some ZPK forms above could not be computed (display only: those entries have gain
+    /// NaN and the poles only); `None` when all are available.
+    pub unavailable: Option<String>,
 }
 
 /// The model-following design.
@@ -437,7 +440,8 @@ pub fn ltr_state_space(
     let v = DMatrix::identity(ny, ny);
     let kf = kalman(&sys.a, cy, &w, &v)?;
     let l = kf.gain;
-    let ak = &sys.a - &sys.b * kx - &l * cy;
+    // With y_fb = C_fb·x + D_fb·u the observer subtracts D_fb·u = −D_fb·K_x·x̂.
+    let ak = &sys.a - &sys.b * kx - &l * cy + &l * &plant.g.d * kx;
     let ss = StateSpace::new(ak, l.clone(), kx.clone(), None)?;
     Ok((ss, l, kf.observer_poles))
 }
@@ -451,26 +455,47 @@ pub fn ltr_compensator(
     cancel_tol: f64,
 ) -> CoreResult<(Compensator, DMatrix<f64>, Vec<C64>)> {
     let (ss, l, observer_poles) = ltr_state_space(plant, kx, q)?;
+    let poles = ss.poles()?;
+    let mut unavailable = None;
+    let mut fallback = |e: CoreError| {
+        unavailable.get_or_insert_with(|| e.to_string());
+        Zpk {
+            gain: f64::NAN,
+            zeros: Vec::new(),
+            poles: poles.clone(),
+        }
+    };
     let mut entries = Vec::new();
     let mut cancelled = Vec::new();
     for i in 0..ss.n_outputs() {
         let mut row = Vec::new();
         let mut crow = Vec::new();
         for j in 0..ss.n_inputs() {
-            let mut z = ss.siso_zpk(i, j)?;
-            crow.push(z.cancel(cancel_tol));
+            let mut z = ss
+                .siso_zpk_with_poles(i, j, poles.clone())
+                .unwrap_or_else(&mut fallback);
+            crow.push(if z.gain.is_nan() {
+                0
+            } else {
+                z.cancel(cancel_tol)
+            });
             row.push(z);
         }
         entries.push(row);
         cancelled.push(crow);
     }
-    let psi_k = ss.zero_polynomial()?;
+    let psi_k = ss.zero_polynomial().unwrap_or_else(|e| {
+        let mut z = fallback(e);
+        z.poles.clear();
+        z
+    });
     Ok((
         Compensator {
             ss,
             entries,
             cancelled,
             psi_k,
+            unavailable,
         },
         l,
         observer_poles,
@@ -507,7 +532,12 @@ pub fn finish_model_following(
     let kx = k.columns(0, nx).into_owned();
     let kd = k.columns(nx, 1).into_owned();
     let state_feedback_poles = eig(&(&problem.az - &problem.bz * &k))?;
-    let closed_loop = StateSpace::new(&sys.a - &sys.b * &kx, -(&sys.b * &kd), sys.c.clone(), None)?;
+    let closed_loop = StateSpace::new(
+        &sys.a - &sys.b * &kx,
+        -(&sys.b * &kd),
+        &sys.c - &sys.d * &kx,
+        Some(-(&sys.d * &kd)),
+    )?;
     let closed_loop_tfs = closed_loop_channels(&closed_loop, outputs, "delta")?;
     let cl_poles = eig(&closed_loop.a)?;
     let sf_loop = StateSpace::new(sys.a.clone(), sys.b.clone(), kx.clone(), None)?;
@@ -531,13 +561,8 @@ pub fn finish_model_following(
         &features,
         hurwitz(&all_cl),
     )?;
-    let analytic = sigma_approximation(
-        &compensator.ss,
-        &plant.g,
-        &all_cl,
-        &robustness.omega_rad_s,
-        &robustness.sigma_min,
-    )?;
+    let (w_plot, s_plot) = robustness.within(sweep.omega_range_rad_s);
+    let analytic = sigma_approximation(&compensator.ss, &plant.g, &all_cl, &w_plot, &s_plot)?;
     Ok(MfDesign {
         params: *params,
         k,

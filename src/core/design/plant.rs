@@ -33,6 +33,30 @@ pub fn modes(poles: &[C64]) -> Vec<Mode> {
     m
 }
 
+/// For each mode of `closed`, the index of the open-loop mode of `open` it continues, or
+/// `None`: the pairs (closed, open) are taken in order of increasing pole distance
+/// `|p_cl − p_ol|`, each mode at most once. So a closed-loop pair is named after the open-loop
+/// mode it came from (with `k11 = 0.5` the short-period pair splits into real poles, and the
+/// remaining pair is still the aeroelastic one), not after its rank in ωn.
+pub fn mode_labels(open: &[Mode], closed: &[Mode]) -> Vec<Option<usize>> {
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::with_capacity(open.len() * closed.len());
+    for (i, c) in closed.iter().enumerate() {
+        for (j, o) in open.iter().enumerate() {
+            pairs.push(((c.pole - o.pole).norm(), i, j));
+        }
+    }
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut label = vec![None; closed.len()];
+    let mut used = vec![false; open.len()];
+    for (_, i, j) in pairs {
+        if label[i].is_none() && !used[j] {
+            label[i] = Some(j);
+            used[j] = true;
+        }
+    }
+    label
+}
+
 /// A SISO channel in ZPK form.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ChannelTf {
@@ -42,6 +66,9 @@ pub struct ChannelTf {
     pub input: String,
     /// The transfer function.
     pub zpk: Zpk,
+    /// Why the ZPK form could not be computed (a display-only result: the design stands
+    /// without it; `zpk` is then gain NaN with the poles only); `None` when available.
+    pub unavailable: Option<String>,
 }
 
 /// Everything the two syntheses need from the open-loop plant.
@@ -83,6 +110,7 @@ impl PlantAnalysis {
                     output: out.clone(),
                     input: inp.clone(),
                     zpk: sys.siso_zpk_with_poles(i, j, poles.clone())?,
+                    unavailable: None,
                 });
             }
         }

@@ -15,32 +15,70 @@ use super::freq::adaptive_grid;
 use crate::core::error::CoreResult;
 use std::cell::RefCell;
 
+use super::linalg::eig;
 use super::linalg::{sigma_max, svd2, CMatrix, C64};
 use super::statespace::{FreqEvaluator, StateSpace};
+use nalgebra::DMatrix;
 
 /// The result of a robustness sweep.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Robustness {
-    /// Grid frequencies (rad/s).
+    /// Grid frequencies (rad/s), over the searched range (see [`search_range`]).
     pub omega_rad_s: Vec<f64>,
     /// σ_min[I + L⁻¹] on the grid.
     pub sigma_min: Vec<f64>,
-    /// The refined minimum of σ_min over the grid range.
+    /// The minimum of σ_min over all ω ≥ 0 (ω = ∞ included): when `certified`, a lower bound
+    /// within [`CERT_REL_GAP`] of a value attained at `sigma_min_freq_rad_s`.
     pub sigma_min_min: f64,
-    /// Its frequency (rad/s).
+    /// Its frequency (rad/s; 0 when the minimum is the DC value, ∞ when it is the limit σ(∞)).
     pub sigma_min_freq_rad_s: f64,
-    /// The allowable delay τ_max (s); `None` when σ_min ≥ 2 at every frequency (unbounded).
+    /// The allowable delay τ_max (s); `None` when σ_min ≥ 2 at every frequency (unbounded) or
+    /// the nominal loop is unstable. When `certified`, a lower bound within [`CERT_REL_GAP`]
+    /// of the bound attained at `tau_max_freq_rad_s`.
     pub tau_max_s: Option<f64>,
     /// The binding frequency of τ_max (rad/s).
     pub tau_max_freq_rad_s: Option<f64>,
     /// Whether the nominal closed loop is stable (the test is meaningless otherwise).
     pub nominal_stable: bool,
+    /// σ_min at ω = 0, from the closed-loop realization (finite with integrators in L).
+    pub sigma_at_zero: f64,
+    /// Whether both minima are certified over [0, ∞) by the branch-and-bound of [`analyze`].
+    pub certified: bool,
 }
 
+impl Robustness {
+    /// The grid samples `(ω, σ)` inside `range` (e.g. the plotted range).
+    pub fn within(&self, range: (f64, f64)) -> (Vec<f64>, Vec<f64>) {
+        self.omega_rad_s
+            .iter()
+            .zip(&self.sigma_min)
+            .filter(|(w, _)| **w >= range.0 * (1.0 - 1e-12) && **w <= range.1 * (1.0 + 1e-12))
+            .map(|(w, s)| (*w, *s))
+            .unzip()
+    }
+}
+
+/// Relative gap to which the certified minima of [`analyze`] are closed: the reported
+/// σ_min and τ_max are at most this much (relatively) below values attained at the reported
+/// frequencies, and never above the true minima.
+pub const CERT_REL_GAP: f64 = 1e-6;
+
+/// Largest eigenvector-basis condition number of the modal form of T used by the certificate
+/// (the form is accepted only where it reproduces the Hessenberg evaluation to
+/// [`super::statespace::MODAL_TOL`]; a larger condition number only loosens the residue bounds).
+pub const CERT_MAX_COND: f64 = 1e6;
+
 /// Evaluates σ_min[I + L(jω)⁻¹] for a loop transfer given in state-space form.
+///
+/// σ comes from the closed-loop realization of `T = L(I + L)⁻¹ = I − (I + L)⁻¹`:
+/// with `E = I + D`, `T(s) = (I − E⁻¹) + E⁻¹C(sI − A + BE⁻¹C)⁻¹BE⁻¹`, and
+/// `σ_min[I + L⁻¹] = 1/σ_max[T(jω)]`. Its poles are the closed-loop poles, so T is finite at
+/// open-loop poles on the jω axis (integrators, ω = 0 included) where L is not. When `I + D` is
+/// singular (a loop that is not well posed) L itself is used.
 #[derive(Clone, Debug)]
 pub struct LoopEvaluator {
     ev: FreqEvaluator,
+    t_ev: Option<FreqEvaluator>,
     m: usize,
 }
 
@@ -49,6 +87,7 @@ impl LoopEvaluator {
     pub fn new(loop_ss: &StateSpace) -> Self {
         LoopEvaluator {
             ev: FreqEvaluator::new_sweep(loop_ss),
+            t_ev: complementary(loop_ss).map(|t| FreqEvaluator::new_sweep_cond(&t, CERT_MAX_COND)),
             m: loop_ss.n_inputs(),
         }
     }
@@ -58,9 +97,15 @@ impl LoopEvaluator {
         self.ev.eval(C64::new(0.0, omega_rad_s))
     }
 
-    /// σ_min[I + L⁻¹] at one frequency (`f64::INFINITY` where L(I+L)⁻¹ vanishes).
+    /// The evaluator of `T = L(I + L)⁻¹`, when the loop is well posed.
+    pub fn complementary_evaluator(&self) -> Option<&FreqEvaluator> {
+        self.t_ev.as_ref()
+    }
+
+    /// σ_min[I + L⁻¹] at one frequency (`f64::INFINITY` where L(I+L)⁻¹ vanishes, 0 at a
+    /// closed-loop pole on the jω axis).
     ///
-    /// Uses a per-thread scratch loop matrix and solve buffer, so a sweep does not allocate.
+    /// Uses a per-thread scratch matrix and solve buffer, so a sweep does not allocate.
     pub fn sigma(&self, omega_rad_s: f64) -> CoreResult<f64> {
         SCRATCH.with(|cell| match cell.try_borrow_mut() {
             Ok(mut scratch) => {
@@ -68,16 +113,80 @@ impl LoopEvaluator {
                 if l.nrows() != self.m || l.ncols() != self.m {
                     *l = CMatrix::zeros(self.m, self.m);
                 }
-                self.ev.eval_into(C64::new(0.0, omega_rad_s), l, work)?;
-                Ok(sigma_from_loop(l, self.m))
+                self.sigma_into(omega_rad_s, l, work)
             }
             // Re-entered (cannot happen today): fall back to fresh buffers.
             Err(_) => {
-                let l = self.loop_at(omega_rad_s)?;
-                Ok(sigma_from_loop(&l, self.m))
+                let mut l = CMatrix::zeros(self.m, self.m);
+                self.sigma_into(omega_rad_s, &mut l, &mut Vec::new())
             }
         })
     }
+
+    fn sigma_into(&self, w: f64, l: &mut CMatrix, work: &mut Vec<C64>) -> CoreResult<f64> {
+        let s = C64::new(0.0, w);
+        match &self.t_ev {
+            Some(t) => match t.eval_into(s, l, work) {
+                Ok(()) => Ok(sigma_from_complementary(l, self.m)),
+                // s is a closed-loop pole: I + L is singular there.
+                Err(_) => Ok(0.0),
+            },
+            None => {
+                self.ev.eval_into(s, l, work)?;
+                Ok(sigma_from_loop(l, self.m))
+            }
+        }
+    }
+}
+
+/// The realization of `T = L(I + L)⁻¹` (see [`LoopEvaluator`]); `None` when `I + D` is
+/// singular.
+pub fn complementary(l: &StateSpace) -> Option<StateSpace> {
+    let m = l.n_inputs();
+    let e = DMatrix::<f64>::identity(m, m) + &l.d;
+    let einv = e.try_inverse()?;
+    if einv.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let a = &l.a - &l.b * &einv * &l.c;
+    let b = &l.b * &einv;
+    let c = &einv * &l.c;
+    let d = DMatrix::<f64>::identity(m, m) - &einv;
+    StateSpace::new(a, b, c, Some(d)).ok()
+}
+
+/// σ_min[I + L⁻¹] = 1/σ_max[T] from `T = L(I + L)⁻¹` at one frequency.
+pub fn sigma_from_complementary(t: &CMatrix, m: usize) -> f64 {
+    let s = if m == 2 {
+        sigma_max_2x2([t[(0, 0)], t[(0, 1)], t[(1, 0)], t[(1, 1)]])
+    } else {
+        sigma_max(t)
+    };
+    if s == 0.0 {
+        f64::INFINITY
+    } else if s.is_finite() {
+        1.0 / s
+    } else {
+        0.0
+    }
+}
+
+/// σ_max of the 2×2 complex matrix `[[a, b], [c, d]]`: √λ_max(MMᴴ) with
+/// λ_max = (p + t)/2 + hypot((p − t)/2, |r|), after scaling by the largest modulus (no
+/// difference of nearly equal squares).
+pub fn sigma_max_2x2(m: [C64; 4]) -> f64 {
+    let s = m
+        .iter()
+        .fold(0.0f64, |acc, z| acc.max(z.re.abs()).max(z.im.abs()));
+    if s == 0.0 || !s.is_finite() {
+        return s;
+    }
+    let [a, b, c, d] = m.map(|z| z / s);
+    let p = a.norm_sqr() + b.norm_sqr();
+    let t = c.norm_sqr() + d.norm_sqr();
+    let r = a * c.conj() + b * d.conj();
+    let lam = 0.5 * (p + t) + (0.5 * (p - t)).hypot(r.norm());
+    s * lam.sqrt()
 }
 
 thread_local! {
@@ -298,9 +407,57 @@ pub fn refined_min(omega: &[f64], vals: &[f64], f: impl Fn(f64) -> f64) -> (f64,
     best
 }
 
-/// The robustness sweep of a loop `L` over `[omega_min, omega_max]` with `n_base` log points
-/// refined near `features` (the lightly damped poles/zeros), for a closed loop whose nominal
-/// stability is `nominal_stable`.
+/// Base points per decade of the search grid, at least (the caller's `n_base` is spread over
+/// its own range; the paper's 400 points over 0.01–100 rad/s give 100 per decade).
+pub const MIN_POINTS_PER_DECADE: f64 = 20.0;
+
+/// Most σ evaluations the branch-and-bound of [`analyze`] may spend beyond the grid.
+pub const MAX_CERT_EVALS: usize = 200_000;
+
+/// Decades the search may add above its range to bound the tail ω → ∞.
+const MAX_TAIL_DECADES: usize = 12;
+
+/// The searched frequency range: the requested (plotted) range, widened to a decade below the
+/// slowest and a decade above the fastest nonzero root in `roots` (open- and closed-loop
+/// poles and zeros).
+pub fn search_range(omega_range_rad_s: (f64, f64), roots: &[C64]) -> (f64, f64) {
+    let (mut lo, mut hi) = omega_range_rad_s;
+    for r in roots {
+        let w = r.norm();
+        if w > 0.0 && w.is_finite() {
+            lo = lo.min(0.1 * w);
+            hi = hi.max(10.0 * w);
+        }
+    }
+    (lo, hi)
+}
+
+/// The robustness sweep of a loop `L` for a closed loop whose nominal stability is
+/// `nominal_stable`: σ_min[I + L(jω)⁻¹] and τ_max over every ω ≥ 0.
+///
+/// * **Range.** [`search_range`] of `omega_range_rad_s` and the roots: `features` (the
+///   caller's poles and zeros) plus the poles of L and of the closed loop (eigenvalues of the
+///   realizations) and the high-frequency crossover 2·σ_max(C_T·B_T) (where σ ≈ ω/σ_max(CB)
+///   reaches 2); `n_base` over `omega_range_rad_s` sets the density per decade
+///   (≥ [`MIN_POINTS_PER_DECADE`]), and [`adaptive_grid`] adds 25 points across every lightly
+///   damped root (ζ < 0.5, over ±3ζωn: the dip of a resonance is ≈ 2ζωn wide).
+/// * **ω = 0** is evaluated exactly from the closed-loop realization of `T = L(I + L)⁻¹` (so
+///   integrators in L are no special case), **ω → ∞** from its feedthrough `I − (I + D)⁻¹`.
+/// * **Refinement.** Every grid local minimum of σ and of `2·asin(σ/2)/ω` is refined by
+///   [`brent_log`].
+/// * **Certificate** (stable loops whose T has a modal form, [`FreqEvaluator::modal_residues`]):
+///   with `T(s) = D_T + Σ Rₖ/(s − λₖ)`, on `[a, b]`
+///   `‖T(jω) − T(ja)‖₂ ≤ (ω − a)·Σ ‖Rₖ‖/(dₖ·|ja − λₖ|)`, `dₖ` the distance of λₖ to the segment
+///   `j[a, b]` (and likewise from `b`); the two lines give an upper bound of σ_max T, hence a
+///   lower bound of σ and of τ on the interval. Intervals whose bound is not within
+///   [`CERT_REL_GAP`] of the best value found are bisected (new samples improve the best),
+///   and the tail `[ω_hi, ∞)` is bounded by `‖D_T‖₂ + Σ ‖Rₖ‖/dₖ` (the range grows a decade at a
+///   time until that bound suffices). The reported minima are then the smallest lower bound
+///   over all intervals: never above the true minima (up to rounding and the modal form's
+///   accuracy, checked to [`super::statespace::MODAL_TOL`] against a Hessenberg solve), and at
+///   most [`CERT_REL_GAP`] below values attained at the reported frequencies. Otherwise
+///   (unstable loop, no modal form, or more than [`MAX_CERT_EVALS`] evaluations) the values
+///   are the refined samples and `certified` is false.
 pub fn analyze(
     loop_ss: &StateSpace,
     omega_range_rad_s: (f64, f64),
@@ -309,22 +466,79 @@ pub fn analyze(
     nominal_stable: bool,
 ) -> CoreResult<Robustness> {
     let ev = LoopEvaluator::new(loop_ss);
-    let omega = adaptive_grid(omega_range_rad_s.0, omega_range_rad_s.1, n_base, features);
+    let mut roots: Vec<C64> = features.to_vec();
+    match ev.ev.modal_residues() {
+        Some(r) => roots.extend(r.iter().map(|x| x.0)),
+        None => roots.extend(eig(&loop_ss.a).unwrap_or_default()),
+    }
+    if let Some(t) = &ev.t_ev {
+        if let Some(r) = t.modal_residues() {
+            roots.extend(r.iter().map(|x| x.0));
+        }
+    }
+    // The high-frequency crossover: for ω above every pole, L(jω) ≈ D + CB/(jω), so σ rises
+    // like ω/σ_max(CB) and stays below 2 up to ≈ 2·σ_max(CB), which can lie far above the
+    // poles (a large state-feedback gain). Treated as one more root.
+    if let Some(t) = complementary(loop_ss) {
+        let cb = sigma_max(&super::linalg::to_complex(&(&t.c * &t.b)));
+        if cb.is_finite() && cb > 0.0 {
+            roots.push(C64::new(-2.0 * cb, 0.0));
+        }
+    }
+    let (w0, w1) = omega_range_rad_s;
+    let decades = if w0 > 0.0 && w1 > w0 {
+        (w1 / w0).log10()
+    } else {
+        1.0
+    };
+    let per_decade = (n_base as f64 / decades).max(MIN_POINTS_PER_DECADE);
+    let (lo, hi) = search_range(omega_range_rad_s, &roots);
+    let n = ((hi / lo).log10() * per_decade).ceil().max(2.0) as usize + 1;
+    let omega = adaptive_grid(lo, hi, n, &roots);
     let mut sigma = Vec::with_capacity(omega.len());
     for &w in &omega {
         sigma.push(ev.sigma(w)?);
     }
-    analyze_samples(&ev, omega, sigma, nominal_stable)
+    analyze_samples(&ev, omega, sigma, nominal_stable, per_decade)
 }
 
-/// Completes a sweep from precomputed samples (shared by the CPU paths).
+/// Completes a sweep from samples on an ascending positive grid (see [`analyze`]).
 pub fn analyze_samples(
     ev: &LoopEvaluator,
-    omega: Vec<f64>,
-    sigma: Vec<f64>,
+    mut omega: Vec<f64>,
+    mut sigma: Vec<f64>,
     nominal_stable: bool,
+    per_decade: f64,
 ) -> CoreResult<Robustness> {
     let sig = |w: f64| ev.sigma(w).unwrap_or(f64::INFINITY);
+    let sigma_at_zero = ev.sigma(0.0).unwrap_or(f64::NAN);
+    let mut cert = match (nominal_stable, &ev.t_ev) {
+        (true, Some(t)) => t.modal_residues().map(|res| Certifier::new(t, res)),
+        _ => None,
+    };
+    // The tail: extend the grid a decade at a time until [ω_hi, ∞) is bounded well enough.
+    if let Some(c) = &mut cert {
+        let mut added = 0;
+        loop {
+            let (sb, tb) = best_of(&omega, &sigma, sigma_at_zero, c.sigma_inf);
+            let hi = *omega.last().unwrap_or(&1.0);
+            let f_hi = inv(*sigma.last().unwrap_or(&f64::INFINITY));
+            if c.tail_ok(hi, f_hi, sb.1, tb.1) {
+                break;
+            }
+            if added == MAX_TAIL_DECADES {
+                c.failed = true;
+                break;
+            }
+            let k = per_decade.ceil() as usize;
+            for i in 1..=k {
+                let w = hi * 10f64.powf(i as f64 / k as f64);
+                omega.push(w);
+                sigma.push(sig(w));
+            }
+            added += 1;
+        }
+    }
     let (w_s, s_min) = refined_min(&omega, &sigma, sig);
     let taus: Vec<f64> = omega
         .iter()
@@ -332,20 +546,226 @@ pub fn analyze_samples(
         .map(|(&w, &s)| tau_bound(s, w))
         .collect();
     let (w_t, t_min) = refined_min(&omega, &taus, |w| tau_bound(sig(w), w));
-    let (tau, tau_w) = if nominal_stable && t_min.is_finite() {
-        (Some(t_min), Some(w_t))
+    let (mut best_s, mut best_t) = ((w_s, s_min), (w_t, t_min));
+    let (sb, tb) = best_of(&omega, &sigma, sigma_at_zero, ev_sigma_inf(ev));
+    if sb.1 < best_s.1 {
+        best_s = sb;
+    }
+    if tb.1 < best_t.1 {
+        best_t = tb;
+    }
+    let mut certified = false;
+    if let Some(c) = &mut cert {
+        if !c.failed {
+            let (lb_s, lb_t) = c.run(&omega, &sigma, sigma_at_zero, &mut best_s, &mut best_t);
+            if !c.failed {
+                certified = true;
+                best_s.1 = best_s.1.min(lb_s);
+                best_t.1 = best_t.1.min(lb_t);
+            }
+        }
+    }
+    let (tau, tau_w) = if nominal_stable && best_t.1.is_finite() {
+        (Some(best_t.1), Some(best_t.0))
     } else {
         (None, None)
     };
     Ok(Robustness {
         omega_rad_s: omega,
         sigma_min: sigma,
-        sigma_min_min: s_min,
-        sigma_min_freq_rad_s: w_s,
+        sigma_min_min: best_s.1,
+        sigma_min_freq_rad_s: if best_s.1.is_finite() {
+            best_s.0
+        } else {
+            f64::NAN
+        },
         tau_max_s: tau,
         tau_max_freq_rad_s: tau_w,
         nominal_stable,
+        sigma_at_zero,
+        certified,
     })
+}
+
+/// `1/x` with `1/∞ = 0`, `1/0 = ∞`.
+fn inv(x: f64) -> f64 {
+    if x == 0.0 {
+        f64::INFINITY
+    } else {
+        1.0 / x
+    }
+}
+
+/// σ(∞) = 1/σ_max(I − (I + D)⁻¹) (∞ for a strictly proper loop).
+fn ev_sigma_inf(ev: &LoopEvaluator) -> f64 {
+    ev.t_ev.as_ref().map_or(f64::INFINITY, |t| {
+        inv(sigma_max(&super::linalg::to_complex(t.feedthrough())))
+    })
+}
+
+/// The best samples `(ω, σ)` and `(ω, τ bound)` among the grid, ω = 0 and ω = ∞ (τ bound 0
+/// at ∞ when σ(∞) < 2: the phase loss of any delay reaches 2 there).
+fn best_of(omega: &[f64], sigma: &[f64], s0: f64, s_inf: f64) -> ((f64, f64), (f64, f64)) {
+    let mut bs = (f64::NAN, f64::INFINITY);
+    let mut bt = (f64::NAN, f64::INFINITY);
+    if s0 < bs.1 {
+        bs = (0.0, s0);
+    }
+    for (&w, &s) in omega.iter().zip(sigma) {
+        if s < bs.1 {
+            bs = (w, s);
+        }
+        let t = tau_bound(s, w);
+        if t < bt.1 {
+            bt = (w, t);
+        }
+    }
+    if s_inf < bs.1 {
+        bs = (f64::INFINITY, s_inf);
+    }
+    if s_inf < 2.0 {
+        bt = (f64::INFINITY, 0.0);
+    }
+    (bs, bt)
+}
+
+/// The branch-and-bound certificate of [`analyze`] over the modal form of T.
+struct Certifier<'a> {
+    t: &'a FreqEvaluator,
+    res: &'a [(C64, f64)],
+    /// ‖D_T‖₂.
+    d_norm: f64,
+    /// σ(∞).
+    sigma_inf: f64,
+    failed: bool,
+}
+
+/// Relative inflation of every upper bound of σ_max T (rounding, modal-form accuracy).
+const BOUND_SLACK: f64 = 1e-9;
+
+impl<'a> Certifier<'a> {
+    fn new(t: &'a FreqEvaluator, res: &'a [(C64, f64)]) -> Self {
+        let d_norm = sigma_max(&super::linalg::to_complex(t.feedthrough()));
+        Certifier {
+            t,
+            res,
+            d_norm,
+            sigma_inf: inv(d_norm),
+            failed: false,
+        }
+    }
+
+    /// σ at ω from T (0 at a pole).
+    fn sigma(&self, w: f64) -> f64 {
+        match self.t.eval(C64::new(0.0, w)) {
+            Ok(t) => sigma_from_complementary(&t, t.nrows()),
+            Err(_) => 0.0,
+        }
+    }
+
+    /// `Σ ‖Rₖ‖/(dₖ·|j·w_end − λₖ|)` with dₖ the distance of λₖ to `j[a, b]`.
+    fn slope(&self, w_end: f64, a: f64, b: f64) -> f64 {
+        self.res
+            .iter()
+            .map(|&(l, r)| {
+                let d = l.re.hypot(l.im - l.im.clamp(a, b));
+                let e = l.re.hypot(l.im - w_end);
+                r / (d * e)
+            })
+            .sum()
+    }
+
+    /// Upper bound of σ_max T over `[a, b]` from the endpoint values.
+    fn f_upper(&self, a: f64, fa: f64, b: f64, fb: f64) -> f64 {
+        let (ma, mb) = (self.slope(a, a, b), self.slope(b, a, b));
+        let h = b - a;
+        let f = if !(ma.is_finite() && mb.is_finite() && fa.is_finite() && fb.is_finite()) {
+            f64::INFINITY
+        } else if ma + mb == 0.0 {
+            fa.max(fb)
+        } else {
+            // max over the interval of min(fa + ma·(ω − a), fb + mb·(b − ω)): at the
+            // crossing of the two lines, clipped to the interval.
+            let x = ((fb - fa + mb * h) / (ma + mb)).clamp(0.0, h);
+            (fa + ma * x).min(fb + mb * (h - x))
+        };
+        f * (1.0 + BOUND_SLACK)
+    }
+
+    /// Whether the tail `[hi, ∞)` is bounded within the gap of the best σ and τ so far.
+    fn tail_ok(&self, hi: f64, f_hi: f64, best_s: f64, best_t: f64) -> bool {
+        let crude: f64 = self.d_norm
+            + self
+                .res
+                .iter()
+                .map(|&(l, r)| r / l.re.hypot(l.im - l.im.max(hi)))
+                .sum::<f64>();
+        let from_hi: f64 = f_hi
+            + self
+                .res
+                .iter()
+                .map(|&(l, r)| {
+                    r * (1.0 / l.re.hypot(l.im - l.im.max(hi)) + 1.0 / l.re.hypot(l.im - hi))
+                })
+                .sum::<f64>();
+        let s_lb = inv(crude.min(from_hi) * (1.0 + BOUND_SLACK));
+        let s_ok = s_lb >= best_s * (1.0 - CERT_REL_GAP);
+        let t_ok = s_lb >= 2.0 || best_t == 0.0;
+        s_ok && t_ok
+    }
+
+    /// Bisects the grid intervals (and [0, ω₀]) until every interval's lower bounds are within
+    /// the gap of the best values; returns the smallest lower bounds `(σ, τ)`.
+    fn run(
+        &mut self,
+        omega: &[f64],
+        sigma: &[f64],
+        s0: f64,
+        best_s: &mut (f64, f64),
+        best_t: &mut (f64, f64),
+    ) -> (f64, f64) {
+        let mut stack: Vec<(f64, f64, f64, f64)> = Vec::with_capacity(omega.len() + 64);
+        let mut prev = (0.0, inv(s0));
+        for (&w, &s) in omega.iter().zip(sigma) {
+            stack.push((prev.0, prev.1, w, inv(s)));
+            prev = (w, inv(s));
+        }
+        let (mut lb_s, mut lb_t) = (f64::INFINITY, f64::INFINITY);
+        let mut evals = 0usize;
+        while let Some((a, fa, b, fb)) = stack.pop() {
+            let s_lb = inv(self.f_upper(a, fa, b, fb));
+            let t_lb = if s_lb >= 2.0 {
+                f64::INFINITY
+            } else {
+                2.0 * (0.5 * s_lb).asin() / b
+            };
+            let ok_s = s_lb >= best_s.1 * (1.0 - CERT_REL_GAP);
+            let ok_t = t_lb >= best_t.1 * (1.0 - CERT_REL_GAP);
+            let tiny = b - a <= 1e-13 * b;
+            if (ok_s && ok_t) || tiny || evals >= MAX_CERT_EVALS {
+                if !(tiny || ok_s && ok_t) {
+                    self.failed = true;
+                }
+                lb_s = lb_s.min(s_lb);
+                lb_t = lb_t.min(t_lb);
+                continue;
+            }
+            let mid = if a > 0.0 { (a * b).sqrt() } else { 0.5 * b };
+            let sm = self.sigma(mid);
+            evals += 1;
+            if sm < best_s.1 {
+                *best_s = (mid, sm);
+            }
+            let tm = tau_bound(sm, mid);
+            if tm < best_t.1 {
+                *best_t = (mid, tm);
+            }
+            let fm = inv(sm);
+            stack.push((a, fa, mid, fm));
+            stack.push((mid, fm, b, fb));
+        }
+        (lb_s, lb_t)
+    }
 }
 
 #[cfg(test)]

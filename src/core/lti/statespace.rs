@@ -273,6 +273,9 @@ pub struct FreqEvaluator {
 #[derive(Clone, Debug)]
 struct Modal {
     lambda: Vec<C64>,
+    /// Per eigenvalue `λₖ`, the spectral norm of its rank-one residue,
+    /// `‖Rₖ‖₂ = ‖(CV)ₖ‖₂·‖(V⁻¹B)ₖ‖₂` (for derivative bounds, [`FreqEvaluator::modal_residues`]).
+    residue_norms: Vec<(C64, f64)>,
     terms: Vec<ModalTerm>,
     /// Per term, p·m coefficients: `Rₖ` for a single pole, `P + jQ` for a pair.
     coef: Vec<C64>,
@@ -335,14 +338,32 @@ impl FreqEvaluator {
     /// Like [`FreqEvaluator::new`], plus the modal form when `A` is diagonalisable and well
     /// conditioned (for sweeps over many frequencies; it costs one eigen-decomposition).
     pub fn new_sweep(sys: &StateSpace) -> Self {
+        Self::new_sweep_cond(sys, MODAL_MAX_COND)
+    }
+
+    /// [`FreqEvaluator::new_sweep`] accepting eigenvector bases up to condition number
+    /// `max_cond` (still only where the modal form reproduces the Hessenberg evaluation to
+    /// [`MODAL_TOL`]); the robustness certificate uses 1e6, for its residue bounds.
+    pub fn new_sweep_cond(sys: &StateSpace, max_cond: f64) -> Self {
         let mut ev = FreqEvaluator::new(sys);
-        ev.modal = Modal::new(sys).filter(|md| ev.modal_agrees(md));
+        ev.modal = Modal::new(sys, max_cond).filter(|md| ev.modal_agrees(md));
         ev
     }
 
     /// Whether the modal form is in use.
     pub fn is_modal(&self) -> bool {
         self.modal.is_some()
+    }
+
+    /// `(λₖ, ‖Rₖ‖₂)` for every eigenvalue of the modal form `G(s) = D + Σ Rₖ/(s − λₖ)`, when
+    /// the modal form is in use (it reproduced the Hessenberg evaluation to [`MODAL_TOL`]).
+    pub fn modal_residues(&self) -> Option<&[(C64, f64)]> {
+        self.modal.as_ref().map(|md| md.residue_norms.as_slice())
+    }
+
+    /// The feedthrough D.
+    pub fn feedthrough(&self) -> &DMatrix<f64> {
+        &self.d
     }
 
     /// The evaluator without its modal form (Hessenberg solves only).
@@ -535,7 +556,7 @@ impl Modal {
     /// The modal form from the eigen-decomposition `A = VΛV⁻¹` ([`super::eigen::Eigen`]:
     /// eigenvectors from the real Schur form, O(n³) once), or `None` when an eigenvalue is
     /// repeated or V is ill conditioned.
-    fn new(sys: &StateSpace) -> Option<Modal> {
+    fn new(sys: &StateSpace, max_cond: f64) -> Option<Modal> {
         let n = sys.n_states();
         if n == 0 {
             return None;
@@ -560,7 +581,7 @@ impl Modal {
         let vinv = v.clone().lu().try_inverse()?;
         // ‖V‖_F·‖V⁻¹‖_F ≥ n (unit columns): divide by n for a size-independent measure.
         let cond = v.norm() * vinv.norm() / n as f64;
-        if !(cond.is_finite() && cond <= MODAL_MAX_COND) {
+        if !(cond.is_finite() && cond <= max_cond) {
             return None;
         }
         let bm = &vinv * super::linalg::to_complex(&sys.b); // V⁻¹B, n×m
@@ -571,6 +592,13 @@ impl Modal {
                 .map(|idx| cm[(idx % p, k)] * bm[(k, idx / p)])
                 .collect()
         };
+        let residue_norms = (0..n)
+            .map(|k| {
+                let c2: f64 = (0..p).map(|i| cm[(i, k)].norm_sqr()).sum();
+                let b2: f64 = (0..m).map(|j| bm[(k, j)].norm_sqr()).sum();
+                (lambda[k], (c2 * b2).sqrt())
+            })
+            .collect();
         let mut terms = Vec::with_capacity(n);
         let mut coef = Vec::with_capacity(n * p * m);
         let mut k = 0;
@@ -593,6 +621,7 @@ impl Modal {
         }
         Some(Modal {
             lambda,
+            residue_norms,
             terms,
             coef,
         })
