@@ -68,6 +68,23 @@ pub fn robustness_ui(ui: &mut egui::Ui, s: &Studio, tau_s: f64, style: &ViewStyl
     });
 }
 
+/// The plotted frequency range: the paper's 0.01–100 rad/s (Figs. 11–12), widened to show
+/// the binding frequencies of σ_min and τ_max (×3 either side) when they lie outside it; the
+/// sweep itself covers the loop-derived range (see `core::lti::robustness::analyze`).
+fn plot_range(r: &Robustness) -> (f64, f64) {
+    let (mut lo, mut hi) = crate::core::lti::freq::OMEGA_RANGE_RAD_S;
+    for f in [
+        r.sigma_min_freq_rad_s,
+        r.tau_max_freq_rad_s.unwrap_or(f64::NAN),
+    ] {
+        if f.is_finite() && f > 0.0 {
+            lo = lo.min(f / 3.0);
+            hi = hi.max(3.0 * f);
+        }
+    }
+    (lo, hi)
+}
+
 fn sigma_plot(ui: &mut egui::Ui, p: &Panel<'_>, tau_s: f64, w: f32, h: f32, style: &ViewStyle) {
     let plot = log_omega_plot(p.id, w, h)
         .y_axis_label("σ_min[I + (KG)^-1]")
@@ -84,12 +101,15 @@ fn sigma_plot(ui: &mut egui::Ui, p: &Panel<'_>, tau_s: f64, w: f32, h: f32, styl
             };
             Some(format!("ω = {:.4} rad/s\nσ = {:.4}", 10f64.powf(q.x), q.y))
         });
+    let (w_lo, w_hi) = plot_range(p.rob);
+    let shown = move |w: &f64| *w >= w_lo && *w <= w_hi;
     plot.show(ui, |pu| {
         let line = |r: &Robustness| {
             finite_points(
                 r.omega_rad_s
                     .iter()
                     .zip(&r.sigma_min)
+                    .filter(|(w, _)| shown(w))
                     .map(|(w, s)| (w.log10(), *s)),
             )
         };
@@ -127,6 +147,7 @@ fn sigma_plot(ui: &mut egui::Ui, p: &Panel<'_>, tau_s: f64, w: f32, h: f32, styl
                     p.rob
                         .omega_rad_s
                         .iter()
+                        .filter(|w| shown(w))
                         .map(|w| (w.log10(), phase_loss_envelope(*w, tau_s))),
                 ),
             )
