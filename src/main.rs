@@ -1,6 +1,8 @@
 //! The `aeroservo` command line. Each subcommand lives in its own module under `src/cli/`.
-//! Errors from user input exit with status 2 and one clear message; no panics.
+//! Errors from user input exit with status 2 and one clear message; no panics. A closed
+//! standard output (`aeroservo report | head -1`) ends the command quietly with status 0.
 
+use std::io::Write as _;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -44,8 +46,12 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        // `aeroservo report | head -1`: the reader has what it wanted.
+        Err(e) if e.downcast_ref::<cli::output::BrokenPipe>().is_some() => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("aeroservo: error: {e:#}");
+            // User-given text (names, paths) inside the message is printed escaped.
+            let msg = cli::output::terminal_safe(&format!("{e:#}")).into_owned();
+            let _ = writeln!(std::io::stderr(), "aeroservo: error: {msg}");
             ExitCode::from(2)
         }
     }

@@ -18,12 +18,16 @@ use crate::bench::{
 /// Updates timed when `--updates` is not given.
 pub const DEFAULT_UPDATES: usize = 200;
 
+/// Most updates `--updates` accepts (each takes about a millisecond; the timings are kept in
+/// memory, 12 numbers per update).
+pub const MAX_UPDATES: usize = 100_000;
+
 /// Arguments of `aeroservo bench`.
 #[derive(Args, Debug, Default)]
 pub struct BenchArgs {
-    /// Number of timed updates (after one warm-up update); default 200.
-    #[arg(long, value_name = "N")]
-    pub updates: Option<usize>,
+    /// Number of timed updates (after one warm-up update), 1 to 100000; default 200.
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    pub updates: Option<i128>,
     /// Print one JSON line instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -31,10 +35,11 @@ pub struct BenchArgs {
 
 /// Runs `aeroservo bench`.
 pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
-    let n = a.updates.unwrap_or(DEFAULT_UPDATES);
-    if n == 0 {
-        anyhow::bail!("--updates must be at least 1");
-    }
+    let n = match a.updates {
+        None => DEFAULT_UPDATES,
+        Some(u) if (1..=MAX_UPDATES as i128).contains(&u) => u as usize,
+        Some(u) => anyhow::bail!("--updates = {u} is out of range: give 1 to {MAX_UPDATES}"),
+    };
     let w = Workload::paper();
     let t = run_updates(&w, n).context("benchmark update failed")?;
     let sl = run_slider_updates(&w, n).context("benchmark slider update failed")?;
@@ -68,38 +73,38 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
             "rho_locus_riccati_s_median": riccati,
             "update_with_riccati_rho_locus_s_median": with_riccati,
         });
-        println!("{line}");
+        crate::outln!("{line}")?;
     } else {
-        println!("aeroservo bench: {n} updates each (python-control workload, paper model)");
-        println!("{:<16} {:>14} {:>14}", "stage", "full (µs)", "slider (µs)");
+        crate::outln!("aeroservo bench: {n} updates each (python-control workload, paper model)")?;
+        crate::outln!("{:<16} {:>14} {:>14}", "stage", "full (µs)", "slider (µs)")?;
         for (k, name) in STAGES.iter().enumerate() {
-            println!(
+            crate::outln!(
                 "{:<16} {:>14.1} {:>14.1}",
                 name,
                 median(&t.stages[k]) * 1e6,
                 median(&sl.stages[k]) * 1e6
-            );
+            )?;
         }
-        println!(
+        crate::outln!(
             "{:<16} {:>14.1} {:>14.1}",
             "update (median)",
             median(&t.total) * 1e6,
             median(&sl.total) * 1e6
-        );
-        println!(
+        )?;
+        crate::outln!(
             "{:<16} {:>14.1} {:>14.1}",
             "update (min)",
             min(&t) * 1e6,
             min(&sl) * 1e6
-        );
-        println!("(slider: one of k22, kcf, k11, p, ρ, q_ltr moved per update; only what it changes recomputed)");
-        println!(
+        )?;
+        crate::outln!("(slider: one of k22, kcf, k11, p, ρ, q_ltr moved per update; only what it changes recomputed)")?;
+        crate::outln!(
             "reference: the ρ locus by 100 warm-started Riccati solves (the script's method) {:.1} µs \
              instead of {:.1} µs; a full update with it {:.1} µs",
             riccati * 1e6,
             rho_stage * 1e6,
             with_riccati * 1e6
-        );
+        )?;
     }
     Ok(())
 }

@@ -1,11 +1,11 @@
 //! `aeroservo gui [--model FILE] [design flags]`: the interactive studio in a native window
 //! (eframe with the wgpu renderer).
 
-use anyhow::Context as _;
 use clap::Args;
 
 use super::design_flags::DesignFlags;
 use crate::app::{AppOptions, StudioApp};
+use crate::core::design::model::Model;
 
 /// Arguments of `aeroservo gui`.
 #[derive(Args, Debug, Default)]
@@ -45,9 +45,7 @@ pub fn run(a: &GuiArgs) -> anyhow::Result<()> {
                 n.to_string_lossy().into_owned()
             });
         let text = match &a.design.model {
-            Some(p) => Some(
-                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?,
-            ),
+            Some(p) => Some(Model::read_text(p)?),
             None => None,
         };
         Some((model, name, inputs, text))

@@ -4,18 +4,24 @@
 //! (rendered offscreen through egui) and optionally a CSV.
 
 use std::path::PathBuf;
-use std::time::Instant;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 
 use super::design_flags::DesignFlags;
+use super::output::{check_output_file, terminal_safe};
 use crate::app::map_view::{heat_map, map_texture};
-use crate::core::design::map::{sweep_cpu_with_plant, DesignMap, MapAxis, MapDesign, MapSpec};
+use crate::core::design::map::{
+    sweep_cpu_with_plant, DesignMap, MapAxis, MapDesign, MapError, MapProgress, MapSpec,
+};
+use crate::core::design::model::Model;
 use crate::core::design::plant::PlantAnalysis;
-use crate::gpu::device::GpuContext;
-use crate::gpu::map::GpuMapper;
-use crate::snapshot::render::OffscreenRenderer;
+use crate::fileio::write_atomic;
+use crate::gpu::device::{GpuContext, GpuError};
+use crate::gpu::map::{GpuMapError, GpuMapper};
+use crate::snapshot::render::{OffscreenRenderer, RgbaImage};
 
 /// Which design to map.
 #[derive(Copy, Clone, Debug, Default, PartialEq, Eq, ValueEnum)]
@@ -36,7 +42,8 @@ pub struct MapArgs {
     /// Which design to map.
     #[arg(long = "design", value_enum, default_value = "classical")]
     pub design_choice: MapDesignArg,
-    /// Horizontal axis NAME:FROM:TO:COUNT, both ends included [classical default
+    /// Horizontal axis NAME:FROM:TO:COUNT, both ends included, COUNT ≤ 4096 and at most
+    /// 2048² grid points in all [classical default
     /// k22:0:0.2:256; model following rho:0.001:10000:64].
     #[arg(long, allow_hyphen_values = true)]
     pub x: Option<String>,
@@ -44,9 +51,9 @@ pub struct MapArgs {
     /// ltr_q:1:10000:64].
     #[arg(long, allow_hyphen_values = true)]
     pub y: Option<String>,
-    /// Number of log-spaced frequencies, 0.01–100 rad/s [512].
-    #[arg(long)]
-    pub freqs: Option<usize>,
+    /// Number of log-spaced frequencies, 2 to 65536 [512].
+    #[arg(long, allow_negative_numbers = true)]
+    pub freqs: Option<i64>,
     /// PNG heat map to write.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -65,8 +72,40 @@ pub struct MapArgs {
     pub gpu: bool,
 }
 
+/// Most grid points (`--x` COUNT × `--y` COUNT) a map accepts: 2048 × 2048. The CPU path
+/// takes ≈ 1–2 µs per point and frequency per core, so the largest map at 512 frequencies is a
+/// matter of minutes on two cores; the GPU path falls back to the CPU when its storage
+/// buffers cannot hold the grid.
+pub const MAX_GRID_POINTS: usize = 2048 * 2048;
+
+/// CPU maps of more points than this print their progress on stderr.
+pub const PROGRESS_ABOVE_POINTS: usize = 65_536;
+
+/// The user's flag for a map setting named by the core (`frequencies` → `--freqs`, …).
+fn flag_of(what: &str, x: &MapAxis, y: &MapAxis) -> String {
+    match what {
+        "frequencies" => "--freqs".into(),
+        "frequency range" => "frequency range".into(),
+        "axes" => "--x/--y".into(),
+        w if w == x.gain.name() => "--x".into(),
+        w if w == y.gain.name() => "--y".into(),
+        "k22" | "kcf" | "k11" | "p" => format!("--{what}"),
+        w => w.to_string(),
+    }
+}
+
 /// Runs `aeroservo map`.
 pub fn run(a: &MapArgs) -> anyhow::Result<()> {
+    // Output paths first: nothing is computed for a file that cannot be written.
+    if a.out.is_none() && !a.no_png {
+        bail!("--out FILE.png is required (or pass --no-png)");
+    }
+    if let (Some(out), false) = (&a.out, a.no_png) {
+        check_output_file("--out", out, "png")?;
+    }
+    if let Some(csv) = &a.csv {
+        check_output_file("--csv", csv, "csv")?;
+    }
     let (model, inputs) = a.design.load()?;
     let design = match a.design_choice {
         MapDesignArg::Classical => MapDesign::Classical,
@@ -76,19 +115,35 @@ pub fn run(a: &MapArgs) -> anyhow::Result<()> {
         MapDesign::Classical => ("k22:0:0.2:256", "k11:-0.2:0:256"),
         MapDesign::ModelFollowing => ("rho:0.001:10000:64", "ltr_q:1:10000:64"),
     };
-    let x = MapAxis::parse(a.x.as_deref().unwrap_or(dx)).context("--x")?;
-    let y = MapAxis::parse(a.y.as_deref().unwrap_or(dy)).context("--y")?;
+    let xs = a.x.as_deref().unwrap_or(dx);
+    let ys = a.y.as_deref().unwrap_or(dy);
+    let x = MapAxis::parse(xs).with_context(|| format!("--x {}", terminal_safe(xs)))?;
+    let y = MapAxis::parse(ys).with_context(|| format!("--y {}", terminal_safe(ys)))?;
     let mut spec = MapSpec::new(design, x, y);
     spec.fixed_classical = inputs.classical;
     spec.fixed_mf = inputs.mf;
     if let Some(n) = a.freqs {
-        spec.n_freq = n;
+        spec.n_freq = usize::try_from(n)
+            .ok()
+            .filter(|n| (2..=65536).contains(n))
+            .ok_or_else(|| anyhow::anyhow!("--freqs = {n} is out of range: give 2 to 65536"))?;
     }
-    spec.validate()?;
-    if a.out.is_none() && !a.no_png {
-        bail!("--out FILE.png is required (or pass --no-png)");
+    spec.validate().map_err(|e| match e {
+        MapError::InvalidSpec { what, reason } => {
+            anyhow::anyhow!("{}: {reason}", flag_of(&what, &x, &y))
+        }
+        e => e.into(),
+    })?;
+    let n_points = spec.n_points();
+    if n_points > MAX_GRID_POINTS {
+        bail!(
+            "--x × --y = {} × {} = {n_points} grid points; the limit is {MAX_GRID_POINTS} \
+             (2048 × 2048)",
+            spec.x.count,
+            spec.y.count
+        );
     }
-    let plant = PlantAnalysis::new(&model)?;
+    let plant = PlantAnalysis::new(&model).map_err(|e| a.design.explain(e))?;
     let dims = format!(
         "{}×{} points × {} frequencies",
         spec.x.count, spec.y.count, spec.n_freq
@@ -102,71 +157,131 @@ pub fn run(a: &MapArgs) -> anyhow::Result<()> {
         let t = Instant::now();
         match GpuContext::new_blocking() {
             Ok(g) => {
-                println!(
+                crate::outln!(
                     "GPU adapter: {} (acquired in {:.3} s)",
                     g.describe(),
                     t.elapsed().as_secs_f64()
-                );
+                )?;
                 gpu_ctx = Some(g);
             }
             Err(e) if a.gpu => return Err(e).context("--gpu"),
-            Err(e) => println!("no GPU adapter ({e}); running the CPU path"),
+            Err(e) => crate::outln!("no GPU adapter ({e}); running the CPU path")?,
         }
     } else if design == MapDesign::ModelFollowing && !a.cpu {
-        println!("model-following maps run on the CPU path unless --gpu is given");
+        crate::outln!("model-following maps run on the CPU path unless --gpu is given")?;
     }
 
-    let map: DesignMap = if let Some(g) = &gpu_ctx {
+    let mut map: Option<DesignMap> = None;
+    if let Some(g) = &gpu_ctx {
         let t = Instant::now();
         let mapper = GpuMapper::new(g)?;
         let compile = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let map = mapper.sweep(g, &plant, &model, &spec)?;
-        println!(
-            "path: GPU (f32, {}): {dims} in {:.3} s (pipeline compile {:.3} s, excluded)",
-            g.describe(),
-            t.elapsed().as_secs_f64(),
-            compile
-        );
-        map
-    } else {
-        let t = Instant::now();
-        let map = sweep_cpu_with_plant(&plant, &model, &spec, None)?;
-        println!(
-            "path: CPU (f64, {} threads): {dims} in {:.3} s",
-            rayon::current_num_threads(),
-            t.elapsed().as_secs_f64()
-        );
-        map
-    };
+        match mapper.sweep(g, &plant, &model, &spec) {
+            Ok(m) => {
+                crate::outln!(
+                    "path: GPU (f32, {}): {dims} in {:.3} s (pipeline compile {:.3} s, excluded)",
+                    g.describe(),
+                    t.elapsed().as_secs_f64(),
+                    compile
+                )?;
+                map = Some(m);
+            }
+            Err(e @ (GpuMapError::Unsupported(_) | GpuMapError::Gpu(GpuError::Validation(_))))
+                if !a.gpu =>
+            {
+                let why = e.to_string().replace('\n', " ");
+                eprintln!("aeroservo: {why}; running the CPU path instead");
+            }
+            Err(e) => {
+                return Err(e).context("--gpu (drop it to let the map fall back to the CPU path)")
+            }
+        }
+    }
     drop(gpu_ctx);
+    let map = match map {
+        Some(m) => m,
+        None => {
+            let t = Instant::now();
+            let m = sweep_cpu_reporting(&plant, &model, &spec)
+                .with_context(|| format!("map for {}", a.design.given()))?;
+            crate::outln!(
+                "path: CPU (f64, {} threads): {dims} in {:.3} s",
+                rayon::current_num_threads(),
+                t.elapsed().as_secs_f64()
+            )?;
+            m
+        }
+    };
 
     let bounded = map.points.iter().filter(|p| p.tau_max_s.is_some()).count();
     let stable = map.points.iter().filter(|p| p.stable).count();
     match map.tau_range() {
-        Some((lo, hi)) => println!(
+        Some((lo, hi)) => crate::outln!(
             "τ_max {lo:.4}–{hi:.4} s over {bounded} bounded points; {stable} of {} stable",
             map.points.len()
-        ),
-        None => println!(
+        )?,
+        None => crate::outln!(
             "no bounded τ_max; {stable} of {} points stable",
             map.points.len()
-        ),
+        )?,
     }
+    // Render before writing anything, so that a rendering failure leaves no partial output.
+    let png = match (&a.out, a.no_png) {
+        (Some(out), false) => Some((out, render_png(&map)?)),
+        _ => None,
+    };
     if let Some(csv) = &a.csv {
-        std::fs::write(csv, map.to_csv()).with_context(|| format!("writing {}", csv.display()))?;
-        println!("wrote {}", csv.display());
+        write_atomic(csv, map.to_csv().as_bytes())
+            .with_context(|| format!("--csv: writing {}", csv.display()))?;
+        crate::outln!("wrote {}", csv.display())?;
     }
-    if !a.no_png {
-        if let Some(out) = &a.out {
-            write_png(&map, out)?;
-            println!("wrote {}", out.display());
-        }
+    if let Some((out, img)) = png {
+        img.save_png(out)
+            .with_context(|| format!("--out: writing {}", out.display()))?;
+        crate::outln!("wrote {}", out.display())?;
     }
     Ok(())
 }
 
-fn write_png(map: &DesignMap, out: &std::path::Path) -> anyhow::Result<()> {
+/// The CPU sweep; grids above [`PROGRESS_ABOVE_POINTS`] report their progress on stderr
+/// every two seconds.
+fn sweep_cpu_reporting(
+    plant: &PlantAnalysis,
+    model: &Model,
+    spec: &MapSpec,
+) -> anyhow::Result<DesignMap> {
+    let total = spec.n_points();
+    if total <= PROGRESS_ABOVE_POINTS {
+        return Ok(sweep_cpu_with_plant(plant, model, spec, None)?);
+    }
+    let progress = MapProgress::default();
+    let finished = AtomicBool::new(false);
+    let t0 = Instant::now();
+    let result = std::thread::scope(|scope| {
+        scope.spawn(|| {
+            let mut last = Instant::now();
+            while !finished.load(Ordering::Relaxed) {
+                std::thread::sleep(Duration::from_millis(100));
+                if last.elapsed() >= Duration::from_secs(2) {
+                    last = Instant::now();
+                    let done = progress.done.load(Ordering::Relaxed);
+                    eprintln!(
+                        "map: {:.0} % ({done} of {total} points, {:.0} s)",
+                        100.0 * done as f64 / total as f64,
+                        t0.elapsed().as_secs_f64()
+                    );
+                }
+            }
+        });
+        let r = sweep_cpu_with_plant(plant, model, spec, Some(&progress));
+        finished.store(true, Ordering::Relaxed);
+        r
+    });
+    Ok(result?)
+}
+
+fn render_png(map: &DesignMap) -> anyhow::Result<RgbaImage> {
     let mut r = OffscreenRenderer::new().context("rendering the PNG needs a GPU adapter")?;
     let texture = map_texture(r.context(), map);
     let s = &map.spec;
@@ -195,7 +310,5 @@ fn write_png(map: &DesignMap, out: &std::path::Path) -> anyhow::Result<()> {
         let size = ui.available_size();
         heat_map(ui, map, &texture, None, size);
     })?;
-    img.save_png(out)
-        .with_context(|| format!("writing {}", out.display()))?;
-    Ok(())
+    Ok(img)
 }

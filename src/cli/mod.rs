@@ -5,5 +5,6 @@ pub mod bench;
 pub mod design_flags;
 pub mod gui;
 pub mod map;
+pub mod output;
 pub mod report;
 pub mod snapshot;

@@ -38,11 +38,11 @@ pub fn run(a: &ReportArgs) -> anyhow::Result<()> {
         DesignArg::ModelFollowing => DesignChoice::ModelFollowing,
         DesignArg::Both => DesignChoice::Both,
     };
-    let report = Report::compute(&model, &inputs, choice)?;
+    let report = Report::compute(&model, &inputs, choice).map_err(|e| a.design.explain(e))?;
     if a.json {
-        println!("{}", report.to_json());
+        crate::outln!("{}", report.to_json())?;
     } else {
-        print!("{}", report.to_text());
+        crate::cli::output::print(&report.to_text())?;
     }
     Ok(())
 }

@@ -7,6 +7,7 @@ use anyhow::{bail, Context as _};
 use clap::Args;
 
 use super::design_flags::DesignFlags;
+use super::output::{check_output_file, check_output_folder, terminal_safe};
 use crate::app::views::ViewKind;
 use crate::app::worker::compute;
 use crate::snapshot::render::OffscreenRenderer;
@@ -22,16 +23,16 @@ pub struct SnapshotArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// Width in pixels.
-    #[arg(long, default_value_t = 1280)]
-    pub width: u32,
+    #[arg(long, default_value_t = 1280, allow_negative_numbers = true)]
+    pub width: i64,
     /// Height in pixels.
-    #[arg(long, default_value_t = 800)]
-    pub height: u32,
+    #[arg(long, default_value_t = 800, allow_negative_numbers = true)]
+    pub height: i64,
     /// Physical pixels per egui point.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub scale: f32,
     /// Phase-loss delay τ of the robustness envelope (s).
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
     pub tau: f64,
     /// Presentation mode (light background, large fonts, thick lines).
     #[arg(long)]
@@ -52,52 +53,70 @@ pub fn run(a: &SnapshotArgs) -> anyhow::Result<()> {
         match ViewKind::from_name(&a.view) {
             Some(v) => vec![v],
             None => bail!(
-                "unknown --view {:?}: expected rlocus, bode, robustness, tables, steps or all",
-                a.view
+                "unknown --view {}: expected rlocus, bode, robustness, tables, steps or all",
+                terminal_safe(&format!("{:?}", a.view))
             ),
         }
     };
-    if a.width == 0 || a.height == 0 || a.width > 8192 || a.height > 8192 {
-        bail!(
-            "invalid size {}×{}: --width and --height must be 1..=8192 pixels",
-            a.width,
-            a.height
-        );
+    for (flag, v) in [("--width", a.width), ("--height", a.height)] {
+        if !(1..=8192).contains(&v) {
+            bail!("{flag} = {v} is out of range: give 1 to 8192 pixels");
+        }
     }
     if !(a.scale.is_finite() && a.scale > 0.0 && a.scale <= 8.0) {
-        bail!("invalid --scale {}: must be in (0, 8]", a.scale);
-    }
-    if !(a.tau.is_finite() && a.tau >= 0.0) {
         bail!(
-            "invalid --tau {}: must be a non-negative number of seconds",
+            "--scale = {} is out of range: give a number in (0, 8]",
+            a.scale
+        );
+    }
+    if !(a.tau.is_finite() && (0.0..=100.0).contains(&a.tau)) {
+        bail!(
+            "--tau = {} is out of range: give a delay of 0 to 100 seconds",
             a.tau
         );
     }
-    let (model, inputs) = a.design.load()?;
-    let t0 = std::time::Instant::now();
-    let computed = compute(&model, &inputs).map_err(|e| anyhow::anyhow!("design failed: {e}"))?;
-    let compute_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let opts = SnapshotOptions {
-        width: a.width,
-        height: a.height,
-        pixels_per_point: a.scale,
-        tau_s: a.tau,
-        presentation: a.presentation,
-    };
+    // Output paths before any work.
     let targets: Vec<(ViewKind, PathBuf)> = if a.view == "all" {
-        std::fs::create_dir_all(&a.out)
-            .with_context(|| format!("creating folder {}", a.out.display()))?;
+        if a.out
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+        {
+            bail!(
+                "--out {}: with --view all this is the folder the PNGs go into, not a .png file",
+                terminal_safe(&a.out.display().to_string())
+            );
+        }
+        if !a.out.is_dir() {
+            if let Some(parent) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+                check_output_folder("--out", parent)?;
+            }
+            std::fs::create_dir_all(&a.out).with_context(|| {
+                format!(
+                    "--out: creating folder {}",
+                    terminal_safe(&a.out.display().to_string())
+                )
+            })?;
+        }
+        check_output_folder("--out", &a.out)?;
         views
             .iter()
             .map(|v| (*v, a.out.join(format!("{}.png", v.name()))))
             .collect()
     } else {
-        if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-            if !dir.is_dir() {
-                bail!("output folder {} does not exist", dir.display());
-            }
-        }
+        check_output_file("--out", &a.out, "png")?;
         vec![(views[0], a.out.clone())]
+    };
+    let (model, inputs) = a.design.load()?;
+    let t0 = std::time::Instant::now();
+    let computed = compute(&model, &inputs)
+        .map_err(|e| anyhow::anyhow!("design for {} failed: {e}", a.design.given()))?;
+    let compute_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let opts = SnapshotOptions {
+        width: a.width as u32,
+        height: a.height as u32,
+        pixels_per_point: a.scale,
+        tau_s: a.tau,
+        presentation: a.presentation,
     };
     let mut renderer = OffscreenRenderer::new().map_err(|e| {
         anyhow::anyhow!(

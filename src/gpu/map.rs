@@ -486,6 +486,27 @@ impl Pipeline {
         total: usize,
     ) -> Result<Vec<T>, GpuMapError> {
         let device = &gpu.device;
+        let limits = device.limits();
+        let cap = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
+        let per_point = std::mem::size_of::<T>() as u64;
+        let need = total as u64 * per_point;
+        if need > cap {
+            return Err(GpuMapError::Unsupported(format!(
+                "{total} grid points need {need} bytes of GPU output, the adapter binds at most \
+                 {cap} bytes ({} points)",
+                cap / per_point
+            )));
+        }
+        for bytes in inputs {
+            if bytes.len() as u64 > cap {
+                return Err(GpuMapError::Unsupported(format!(
+                    "an input table of {} bytes exceeds the adapter's {cap}-byte storage binding",
+                    bytes.len()
+                )));
+            }
+        }
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let mut buffers = vec![init_buffer(device, params, wgpu::BufferUsages::UNIFORM)];
         for bytes in inputs {

@@ -213,13 +213,14 @@ impl RgbaImage {
         Ok(image)
     }
 
-    /// Writes the image to `path` as a PNG (see [`Self::encode_png`]).
+    /// Writes the image to `path` as a PNG (see [`Self::encode_png`]), atomically
+    /// ([`crate::fileio::write_atomic`]: a failed write leaves the previous file intact).
     ///
     /// # Errors
     /// A PNG error, or [`RenderError::Io`] if the file cannot be written.
     pub fn save_png(&self, path: &Path) -> Result<(), RenderError> {
         let bytes = self.encode_png()?;
-        std::fs::write(path, bytes).map_err(|source| RenderError::Io {
+        crate::fileio::write_atomic(path, &bytes).map_err(|source| RenderError::Io {
             path: path.display().to_string(),
             source,
         })

@@ -14,6 +14,18 @@
 //! tracks, e.g. `["alpha", "q"]`). An optional `[paper]` table holds the paper's printed values,
 //! shown beside the computed ones. Every defect gives a [`ModelError`] naming the file, the
 //! field and what is wrong.
+//!
+//! ## Input limits
+//!
+//! | what | limit | why |
+//! | --- | --- | --- |
+//! | file | a regular file of at most [`MAX_FILE_BYTES`] (64 MiB) of UTF-8 text | FIFOs, devices (`/dev/urandom`) and folders are refused before they are opened for reading, so nothing blocks or reads without end |
+//! | entries of A, B, C, D and of `[derivatives]` | finite, \|x\| ≤ [`MAX_ENTRY_ABS`] (1e12), and 0 or \|x\| ≥ [`MIN_ENTRY_ABS`] (1e-100) | beyond 1e12 sums of products of entries lose every digit of the smaller terms and the balancing of the eigenvalue routines stops converging (one entry of 1.4e154 hung it); one non-zero entry of 1e-200 made the balancing scale the matrix out of range (σ_min 13 % off) |
+//! | states | 1 to [`MAX_STATES`] (1000) | the dense kernels cost O(n³): ≈ 25·n³ flops for eigenvalues with vectors, ≈ 200·(2n)³ for a Riccati solve (≈ 1.6·10¹² at n = 1000, minutes on one core) |
+//! | inputs, outputs | 1 to [`MAX_SIGNALS`] (64) each | the loops are square (inputs = feedback measurements) |
+//!
+//! Strings (names, units, descriptions) are stored as given; the command line escapes control
+//! characters when it prints them.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -39,6 +51,23 @@ pub const SHIPPED_MODELS: &[(&str, &str)] = &[
         ELASTIC_TRANSPORT_DERIVATIVES_TOML,
     ),
 ];
+
+/// Largest accepted model file, bytes (64 MiB).
+pub const MAX_FILE_BYTES: u64 = 64 * 1024 * 1024;
+
+/// Largest accepted magnitude of a matrix entry or a stability derivative.
+pub const MAX_ENTRY_ABS: f64 = 1e12;
+
+/// Smallest accepted magnitude of a non-zero matrix entry or stability derivative: below it
+/// (1e-200 and less) the balancing of the eigenvalue routines scales the matrix out of range
+/// and the frequency responses come out wrong; such an entry is zero to every digit anyway.
+pub const MIN_ENTRY_ABS: f64 = 1e-100;
+
+/// Largest accepted number of states.
+pub const MAX_STATES: usize = 1000;
+
+/// Largest accepted number of inputs, and of outputs.
+pub const MAX_SIGNALS: usize = 64;
 
 /// A defect in a model file.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -265,15 +294,24 @@ impl Model {
             .unwrap_or_else(|e| panic!("embedded model is invalid: {e}"))
     }
 
-    /// Loads a model file.
+    /// Loads a model file: a regular file of at most [`MAX_FILE_BYTES`] of UTF-8 text.
+    ///
+    /// The path is checked before it is opened for reading, and opened non-blocking, so a
+    /// FIFO or a device (`/dev/urandom`) is refused instead of blocking or being read without
+    /// end.
     pub fn load(path: &Path) -> Result<Model, ModelError> {
-        let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ModelError {
-            origin: origin.clone(),
+        let text = Model::read_text(path)?;
+        Model::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// The text of a model file, with the checks of [`Model::load`] (regular file, size,
+    /// UTF-8) but not parsed.
+    pub fn read_text(path: &Path) -> Result<String, ModelError> {
+        read_model_text(path).map_err(|message| ModelError {
+            origin: path.display().to_string(),
             field: "file".into(),
-            message: format!("cannot read: {e}"),
-        })?;
-        Model::from_toml_str(&text, &origin)
+            message,
+        })
     }
 
     /// Parses and validates a model from TOML text; `origin` names it in errors.
@@ -283,6 +321,15 @@ impl Model {
             field: field.to_string(),
             message,
         };
+        if text.len() as u64 > MAX_FILE_BYTES {
+            return Err(err(
+                "file",
+                format!(
+                    "{} bytes; the limit is {MAX_FILE_BYTES} bytes (64 MiB)",
+                    text.len()
+                ),
+            ));
+        }
         let f: ModelFile = toml::from_str(text).map_err(|e| {
             err(
                 "toml",
@@ -300,6 +347,24 @@ impl Model {
         }
         if p == 0 {
             return Err(err("outputs", "at least one output is needed".into()));
+        }
+        if n > MAX_STATES {
+            return Err(err(
+                "states",
+                format!(
+                    "{n} states; the limit is {MAX_STATES} (the dense O(n³) kernels would take \
+                     ≈ {:.0e} flops per Riccati solve)",
+                    200.0 * (2.0 * n as f64).powi(3)
+                ),
+            ));
+        }
+        for (field, k) in [("inputs", m), ("outputs", p)] {
+            if k > MAX_SIGNALS {
+                return Err(err(
+                    field,
+                    format!("{k} {field}; the limit is {MAX_SIGNALS}"),
+                ));
+            }
         }
         for (field, names) in [
             ("states", &f.states),
@@ -319,6 +384,23 @@ impl Model {
                         return Err(err(
                             &format!("derivatives.{k}"),
                             format!("{v} is not finite"),
+                        ));
+                    }
+                    if v != 0.0 && v.abs() < MIN_ENTRY_ABS {
+                        return Err(err(
+                            &format!("derivatives.{k}"),
+                            format!(
+                                "{v:e} is below the limit |x| ≥ {MIN_ENTRY_ABS:e} for a non-zero \
+                                 value (write 0)"
+                            ),
+                        ));
+                    }
+                    if v.abs() > MAX_ENTRY_ABS {
+                        return Err(err(
+                            &format!("derivatives.{k}"),
+                            format!(
+                                "{v:e} exceeds the limit |x| ≤ {MAX_ENTRY_ABS:e} (rescale the units)"
+                            ),
                         ));
                     }
                 }
@@ -451,6 +533,81 @@ impl Model {
     }
 }
 
+/// Reads the text of a model file, refusing anything but a regular file of at most
+/// [`MAX_FILE_BYTES`] of UTF-8; the error is the message (the caller names the file).
+fn read_model_text(path: &Path) -> Result<String, String> {
+    use std::io::Read;
+    let not_regular = |meta: &std::fs::Metadata| -> Option<String> {
+        let ft = meta.file_type();
+        if ft.is_file() {
+            return None;
+        }
+        let kind = if ft.is_dir() {
+            "a folder"
+        } else {
+            special_kind(&ft)
+        };
+        Some(format!(
+            "is {kind}, not a regular file; give a model file (.toml)"
+        ))
+    };
+    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read: {e}"))?;
+    if let Some(m) = not_regular(&meta) {
+        return Err(m);
+    }
+    let too_big = |len: u64| format!("{len} bytes; the limit is {MAX_FILE_BYTES} bytes (64 MiB)");
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(too_big(meta.len()));
+    }
+    let mut opts = std::fs::OpenOptions::new();
+    opts.read(true);
+    #[cfg(unix)]
+    {
+        // The path may have been replaced by a FIFO since the check: never block in open.
+        use std::os::unix::fs::OpenOptionsExt;
+        opts.custom_flags(libc::O_NONBLOCK);
+    }
+    let file = opts.open(path).map_err(|e| format!("cannot read: {e}"))?;
+    let meta = file.metadata().map_err(|e| format!("cannot read: {e}"))?;
+    if let Some(m) = not_regular(&meta) {
+        return Err(m);
+    }
+    let mut bytes = Vec::new();
+    file.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| format!("cannot read: {e}"))?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(too_big(bytes.len() as u64));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        format!(
+            "not UTF-8 text (invalid byte at offset {}); a model file is TOML text",
+            e.utf8_error().valid_up_to()
+        )
+    })
+}
+
+#[cfg(unix)]
+fn special_kind(ft: &std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if ft.is_fifo() {
+        "a FIFO (named pipe)"
+    } else if ft.is_char_device() {
+        "a character device"
+    } else if ft.is_block_device() {
+        "a block device"
+    } else if ft.is_socket() {
+        "a socket"
+    } else {
+        "not a plain file"
+    }
+}
+
+#[cfg(not(unix))]
+fn special_kind(_: &std::fs::FileType) -> &'static str {
+    "a special file"
+}
+
 fn fill_units(given: &[String], n: usize, default: &str) -> Vec<String> {
     (0..n)
         .map(|i| given.get(i).cloned().unwrap_or_else(|| default.to_string()))
@@ -491,6 +648,28 @@ fn rows_to_matrix(
                 return Err((
                     name,
                     format!("entry ({}, {}) = {v} is not finite", i + 1, j + 1),
+                ));
+            }
+            if *v != 0.0 && v.abs() < MIN_ENTRY_ABS {
+                return Err((
+                    name,
+                    format!(
+                        "entry ({}, {}) = {v:e} is below the limit |x| ≥ {MIN_ENTRY_ABS:e} for a \
+                         non-zero entry (write 0)",
+                        i + 1,
+                        j + 1
+                    ),
+                ));
+            }
+            if v.abs() > MAX_ENTRY_ABS {
+                return Err((
+                    name,
+                    format!(
+                        "entry ({}, {}) = {v:e} exceeds the limit |x| ≤ {MAX_ENTRY_ABS:e} \
+                         (rescale the units)",
+                        i + 1,
+                        j + 1
+                    ),
                 ));
             }
         }
