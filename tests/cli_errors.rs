@@ -78,6 +78,14 @@ fn finding_08_limits_on_entries_and_files() {
         "big_entry.toml",
         &GOOD.replacen("[-292, -182]", "[1e150, -182]", 1),
     );
+    let tiny = write(
+        "tiny_entry.toml",
+        &GOOD.replacen(
+            "[-0.0591, -0.0165, 0.764, -0.986]",
+            "[-0.0591, -0.0165, 0.764, -1e-300]",
+            1,
+        ),
+    );
     let many_states = {
         let names: Vec<String> = (0..1001).map(|i| format!("\"x{i}\"")).collect();
         let text = GOOD.replacen(
@@ -136,6 +144,15 @@ fn finding_08_limits_on_entries_and_files() {
         (
             vec!["report".into(), "--model".into(), big.display().to_string()],
             vec!["big_entry.toml", "B", "entry (1, 1) = 1e150", "1e12"],
+        ),
+        (
+            // found by tests/fuzz.rs: a non-zero 1e-300 made σ_min 13 % off
+            vec![
+                "report".into(),
+                "--model".into(),
+                tiny.display().to_string(),
+            ],
+            vec!["tiny_entry.toml", "A", "entry (4, 4) = -1e-300", "write 0"],
         ),
         (
             vec![
@@ -264,6 +281,11 @@ fn finding_11_messages_name_the_input() {
         (vec!["report", "--k22", "1e308"], vec!["--k22 = 1e308"]),
         (vec!["report", "--kcf", "-1e7"], vec!["--kcf = -1e7"]),
         (vec!["report", "--k11", "inf"], vec!["--k11 = inf"]),
+        // found by tests/fuzz.rs: a subnormal gain made σ_min 2 % off
+        (
+            vec!["report", "--k11", "-5e-324"],
+            vec!["--k11 = -5e-324", "write 0"],
+        ),
         (vec!["report", "--p", "1e308"], vec!["--p = 1e308"]),
         (vec!["report", "--ltr-q", "1e300"], vec!["--ltr-q = 1e300"]),
         (vec!["report", "--rho", "1e-300"], vec!["--rho = 1e-300"]),

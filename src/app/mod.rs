@@ -444,7 +444,8 @@ mod autosave {
             if let Some(dir) = p.parent() {
                 let _ = std::fs::create_dir_all(dir);
             }
-            let _ = std::fs::write(p, d.to_toml_string());
+            // Atomic: an interrupted save never leaves a truncated design file.
+            let _ = crate::fileio::write_atomic(&p, d.to_toml_string().as_bytes());
         }
     }
 
