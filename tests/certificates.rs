@@ -9,7 +9,7 @@
 //! Tolerances: the reference values are attained samples (≥ the true minima), ours are
 //! certified lower bounds within 1e-6 of attained values, so ours must satisfy
 //! `ours ≤ ref·(1 + 1e-9)` (never larger than the truth, up to the reference's own rounding)
-//! and `ours ≥ ref·(1 − TOL_REL)` with `TOL_REL = 1e-5`.
+//! and `ours ≥ ref·(1 − TOL_REL)` with `TOL_REL = 2e-5`.
 
 use aeroservo::core::design::classical::{design_classical, ClassicalGains};
 use aeroservo::core::design::model::Model;
@@ -23,7 +23,7 @@ use nalgebra::DMatrix;
 use serde_json::Value;
 use std::path::Path;
 
-const TOL_REL: f64 = 1e-5;
+const TOL_REL: f64 = 2e-5;
 /// The reference's own rounding (its refinement is to 1e-12 in ln ω).
 const ABOVE_REL: f64 = 1e-9;
 

@@ -655,12 +655,25 @@ impl<'a> Certifier<'a> {
         }
     }
 
-    /// σ at ω from T (0 at a pole).
+    /// σ at ω from T (0 at a pole), through the per-thread scratch of [`LoopEvaluator`].
     fn sigma(&self, w: f64) -> f64 {
-        match self.t.eval(C64::new(0.0, w)) {
-            Ok(t) => sigma_from_complementary(&t, t.nrows()),
-            Err(_) => 0.0,
-        }
+        SCRATCH.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut scratch) => {
+                let (l, work) = &mut *scratch;
+                let m = self.t.n_outputs();
+                if l.nrows() != m || l.ncols() != m {
+                    *l = CMatrix::zeros(m, m);
+                }
+                match self.t.eval_into(C64::new(0.0, w), l, work) {
+                    Ok(()) => sigma_from_complementary(l, m),
+                    Err(_) => 0.0,
+                }
+            }
+            Err(_) => match self.t.eval(C64::new(0.0, w)) {
+                Ok(t) => sigma_from_complementary(&t, t.nrows()),
+                Err(_) => 0.0,
+            },
+        })
     }
 
     /// `Σ ‖Rₖ‖/(dₖ·|j·w_end − λₖ|)` with dₖ the distance of λₖ to `j[a, b]`.
@@ -753,6 +766,7 @@ impl<'a> Certifier<'a> {
             let mid = if a > 0.0 { (a * b).sqrt() } else { 0.5 * b };
             let sm = self.sigma(mid);
             evals += 1;
+
             if sm < best_s.1 {
                 *best_s = (mid, sm);
             }
