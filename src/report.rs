@@ -470,6 +470,9 @@ fn analytic_text(a: &SigmaApprox, label: &str, paper: &str) -> String {
     if let Some(why) = &a.unavailable {
         return format!("  {label}: not available: {why}\n");
     }
+    if a.form.gain == 0.0 {
+        return format!("  {label}: σ_min = ∞ (the loop gain is zero)\n");
+    }
     let r = a.reduced(REDUCED_FORM.0, REDUCED_FORM.1);
     format!(
         "  {label}: σ_min ≈ |{}| / {}|{}|   (max rel. error {:.2} % over {}–{} rad/s){paper}\n",
@@ -477,7 +480,7 @@ fn analytic_text(a: &SigmaApprox, label: &str, paper: &str) -> String {
         fmt_num(r.gain, 4),
         factors_string(&r.poles, 4).replace("(s", "(jω"),
         100.0 * a.max_rel_error,
-        a.omega_rad_s.first().copied().unwrap_or(0.0),
-        a.omega_rad_s.last().copied().unwrap_or(0.0),
+        fmt_num(a.omega_rad_s.first().copied().unwrap_or(0.0), 2),
+        fmt_num(a.omega_rad_s.last().copied().unwrap_or(0.0), 2),
     )
 }
