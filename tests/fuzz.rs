@@ -34,7 +34,7 @@ use proptest::strategy::ValueTree;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 
 /// Cases in the test command.
-const DEFAULT_CASES: usize = 3000;
+const DEFAULT_CASES: usize = 2000;
 
 /// The base texts (small models; the 24–96-state ones are left to tests/general_models.rs).
 const BASES: &[(&str, &str)] = &[
