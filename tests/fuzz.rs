@@ -20,7 +20,8 @@
 //!   complex LU solve of (jωI − A) and an SVD.
 //!
 //! `cargo test --test fuzz` runs [`DEFAULT_CASES`] cases; `AEROSERVO_FUZZ_CASES=N` sets the
-//! count and `AEROSERVO_FUZZ_SEED` the seed (bench/fuzz.sh: 100 000 in release).
+//! count, `AEROSERVO_FUZZ_SEED` the seed and `AEROSERVO_FUZZ_SECONDS` an optional wall-clock
+//! budget after which the workers stop (bench/fuzz.sh: 100 000 in release).
 
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -613,13 +614,16 @@ struct Tally {
     findings: Vec<String>,
 }
 
-fn run_worker(seed: u64, cases: usize, limit: Duration) -> Tally {
+fn run_worker(seed: u64, cases: usize, limit: Duration, deadline: Option<Instant>) -> Tally {
     let mut bytes = [0u8; 32];
     bytes[..8].copy_from_slice(&seed.to_le_bytes());
     let rng = TestRng::from_seed(RngAlgorithm::ChaCha, &bytes);
     let mut runner = TestRunner::new_with_rng(Config::default(), rng);
     let mut t = Tally::default();
     for i in 0..cases {
+        if deadline.is_some_and(|d| Instant::now() >= d) {
+            break;
+        }
         let case = generate(&mut runner);
         t.cases += 1;
         match run_guarded(&case, limit) {
@@ -663,11 +667,16 @@ fn fuzz_model_text_and_design_inputs() {
         .min(cases.max(1));
     let limit = Duration::from_secs(60);
     let t0 = Instant::now();
+    // An optional wall-clock budget (the count reached is printed).
+    let deadline = std::env::var("AEROSERVO_FUZZ_SECONDS")
+        .ok()
+        .and_then(|s| s.parse::<u64>().ok())
+        .map(|s| t0 + Duration::from_secs(s));
     let tallies: Vec<Tally> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..workers)
             .map(|w| {
                 let n = cases / workers + usize::from(w < cases % workers);
-                s.spawn(move || run_worker(seed.wrapping_add(w as u64), n, limit))
+                s.spawn(move || run_worker(seed.wrapping_add(w as u64), n, limit, deadline))
             })
             .collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
