@@ -157,7 +157,7 @@ impl Report {
         o += &format!("aeroservo report — {}\n", m.name);
         o += &format!("model: {}\n\n", m.origin);
         o += "== Open loop (Table 2) ==\n";
-        o += &format!("d(s) = {}{}\n", factors_string(&p.poles, 5), paper("poles"));
+        o += &roots_text("d(s)", &p.poles, &paper("poles"));
         let own: Vec<Option<usize>> = (0..p.modes.len()).map(Some).collect();
         o += &modes_text(&p.modes, &own, &[paper("zeta_sp"), paper("zeta_f1")]);
         for tf in &p.transfer_functions {
@@ -165,40 +165,60 @@ impl Report {
             o += &format!(
                 "{:>20} = {} / d(s){}\n",
                 key,
-                tf.zpk.numerator_string(5),
+                numerator_text(&tf.zpk, 5),
                 paper(&key)
             );
         }
         let fb: Vec<&str> = m.feedback.iter().map(|&i| m.outputs[i].as_str()).collect();
         let fo: Vec<&str> = m.followed.iter().map(|&i| m.outputs[i].as_str()).collect();
-        o += &format!(
-            "ψ_G [{}] from [{}] (Eq. 5) = {} {}{}\n",
-            fb.join(", "),
-            m.inputs.join(", "),
-            fmt_num(p.psi_g.gain, 5),
-            factors_string(&p.psi_g.zeros, 5),
-            paper("psi_g")
-        );
-        o += &format!(
-            "transmission zeros [{}] = {}{}\n\n",
-            fo.join(", "),
-            p.zeros_followed
-                .iter()
-                .map(|z| cfmt(*z))
-                .collect::<Vec<_>>()
-                .join(", "),
-            paper("zeros_followed")
-        );
+        if p.psi_g.zeros.len() <= TABLE_ABOVE {
+            o += &format!(
+                "ψ_G [{}] from [{}] (Eq. 5) = {} {}{}\n",
+                fb.join(", "),
+                m.inputs.join(", "),
+                fmt_num(p.psi_g.gain, 5),
+                factors_string(&p.psi_g.zeros, 5),
+                paper("psi_g")
+            );
+        } else {
+            o += &format!(
+                "ψ_G [{}] from [{}] (Eq. 5): gain {}, {} zeros, dominant first\n{}",
+                fb.join(", "),
+                m.inputs.join(", "),
+                fmt_num(p.psi_g.gain, 5),
+                p.psi_g.zeros.len(),
+                roots_table(&p.psi_g.zeros)
+            );
+        }
+        if p.zeros_followed.len() <= TABLE_ABOVE {
+            o += &format!(
+                "transmission zeros [{}] = {}{}\n\n",
+                fo.join(", "),
+                p.zeros_followed
+                    .iter()
+                    .map(|z| cfmt(*z))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                paper("zeros_followed")
+            );
+        } else {
+            o += &format!(
+                "transmission zeros [{}]: {} zeros, dominant first\n{}\n",
+                fo.join(", "),
+                p.zeros_followed.len(),
+                roots_table(&p.zeros_followed)
+            );
+        }
         if let Some(c) = &self.classical {
             let g = &c.gains;
             o += &format!(
                 "== Classical design (Fig. 7): k22 = {}, kcf = {}, k11 = {}, p = {} ==\n",
                 g.k22, g.kcf, g.k11, g.p
             );
-            o += &format!(
-                "closed loop d(s) = {}{}\n",
-                factors_string(&c.closed_loop_poles, 5),
-                paper("classical.poles")
+            o += &roots_text(
+                "closed loop d(s)",
+                &c.closed_loop_poles,
+                &paper("classical.poles"),
             );
             o += &modes_text(
                 &c.modes,
@@ -222,10 +242,10 @@ impl Report {
                     .collect();
                 o += &format!("  [{}]\n", row.join(" "));
             }
-            o += &format!(
-                "state-feedback poles = {}{}\n",
-                factors_string(&mf.state_feedback_poles, 5),
-                paper("model_following.poles")
+            o += &roots_text(
+                "state-feedback poles",
+                &mf.state_feedback_poles,
+                &paper("model_following.poles"),
             );
             o += &modes_text(
                 &mf.modes,
@@ -241,14 +261,18 @@ impl Report {
                 &mf.robustness_state_feedback,
                 &paper("model_following.tau_max_s"),
             );
-            o += &format!(
-                "LTR: observer poles = {}\n",
-                mf.observer_poles
-                    .iter()
-                    .map(|z| cfmt(*z))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            );
+            if mf.observer_poles.len() <= TABLE_ABOVE {
+                o += &format!(
+                    "LTR: observer poles = {}\n",
+                    mf.observer_poles
+                        .iter()
+                        .map(|z| cfmt(*z))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
+            } else {
+                o += &roots_text("LTR: observer poles", &mf.observer_poles, "");
+            }
             o += &format!(
                 "compensator K(s) (cancellations at relative tolerance {:e}):\n",
                 mf.params.cancel_tol
@@ -266,22 +290,34 @@ impl Report {
                         "  K{}{}(s) = {} / {}   ({} pairs cancelled)\n",
                         i + 1,
                         j + 1,
-                        z.numerator_string(4),
-                        factors_string(&z.poles, 4),
+                        numerator_text(z, 4),
+                        if z.poles.len() <= TABLE_ABOVE {
+                            factors_string(&z.poles, 4)
+                        } else {
+                            format!("d_K(s) ({} poles)", z.poles.len())
+                        },
                         mf.compensator.cancelled[i][j]
                     );
                 }
             }
-            o += &if mf.compensator.psi_k.gain.is_nan() {
-                "ψ_K: not available\n".to_string()
-            } else {
-                format!(
+            let psi_k = &mf.compensator.psi_k;
+            if psi_k.gain.is_nan() {
+                o += "ψ_K: not available\n";
+            } else if psi_k.zeros.len() <= TABLE_ABOVE {
+                o += &format!(
                     "ψ_K = {} {}{}\n",
-                    fmt_num(mf.compensator.psi_k.gain, 4),
-                    factors_string(&mf.compensator.psi_k.zeros, 4),
+                    fmt_num(psi_k.gain, 4),
+                    factors_string(&psi_k.zeros, 4),
                     paper("model_following.psi_k")
-                )
-            };
+                );
+            } else {
+                o += &format!(
+                    "ψ_K: gain {}, {} zeros, dominant first\n{}",
+                    fmt_num(psi_k.gain, 4),
+                    psi_k.zeros.len(),
+                    roots_table(&psi_k.zeros)
+                );
+            }
             o += "robustness with the LTR compensator K(s)G(s):\n";
             o += &robust_text(&mf.robustness, "");
             o += &analytic_text(&mf.analytic, "Eq. 42", &paper("model_following.eq42"));
@@ -322,8 +358,20 @@ fn c2(z: &C64) -> Value {
     json!([z.re, z.im])
 }
 
+/// `[[re, im], …]`; lists longer than [`TABLE_ABOVE`] dominant first (smallest |Re| first,
+/// then ωn, a conjugate pair adjacent with Im > 0 first).
 fn cplx_list(v: &[C64]) -> Value {
-    Value::Array(v.iter().map(c2).collect())
+    if v.len() <= TABLE_ABOVE {
+        return Value::Array(v.iter().map(c2).collect());
+    }
+    let mut sorted = v.to_vec();
+    sorted.sort_by(|a, b| {
+        a.re.abs()
+            .total_cmp(&b.re.abs())
+            .then(a.norm().total_cmp(&b.norm()))
+            .then(b.im.total_cmp(&a.im))
+    });
+    Value::Array(sorted.iter().map(c2).collect())
 }
 
 fn modes_json(m: &[Mode]) -> Value {
@@ -364,12 +412,25 @@ fn analytic_json(a: &SigmaApprox) -> Value {
     if let Some(why) = &a.unavailable {
         return json!({ "available": false, "not_available": why });
     }
+    let bound = crate::core::design::analytic::APPROX_ERROR_BOUND;
+    let err = |e: f64| if e.is_finite() { json!(e) } else { Value::Null };
+    if !a.closed_form {
+        return json!({
+            "closed_form": false,
+            "max_rel_error": err(a.max_rel_error),
+            "error_bound": bound,
+            "warning": a.warning,
+        });
+    }
     let r = a.reduced(REDUCED_FORM.0, REDUCED_FORM.1);
     json!({
+        "closed_form": true,
+        "error_bound": bound,
+        "warning": a.warning,
         "gain": a.form.gain,
         "zeros": cplx_list(&a.form.zeros),
         "poles": cplx_list(&a.form.poles),
-        "max_rel_error": a.max_rel_error,
+        "max_rel_error": err(a.max_rel_error),
         "reduced": {"gain": r.gain, "zeros": cplx_list(&r.zeros), "poles": cplx_list(&r.poles),
                     "cancel_tolerance": REDUCED_FORM.0, "folded_beyond_rad_s": REDUCED_FORM.1},
     })
@@ -422,7 +483,7 @@ fn tfs_text(t: &[ChannelTf], prefix: &str, paper: &dyn Fn(&str) -> String) -> St
             format!(
                 "{:>20} = {} / d(s){}\n",
                 format!("{}/δ", tf.output),
-                tf.zpk.numerator_string(5),
+                numerator_text(&tf.zpk, 5),
                 paper(&format!("{prefix}.{}", tf.output))
             )
         })
@@ -473,7 +534,22 @@ fn analytic_text(a: &SigmaApprox, label: &str, paper: &str) -> String {
     if a.form.gain == 0.0 {
         return format!("  {label}: σ_min = ∞ (the loop gain is zero)\n");
     }
+    let warn = a
+        .warning
+        .as_ref()
+        .map(|w| format!("  WARNING ({label}): {w}\n"))
+        .unwrap_or_default();
+    if !a.closed_form {
+        return format!("  {label}: not printed\n{warn}");
+    }
     let r = a.reduced(REDUCED_FORM.0, REDUCED_FORM.1);
+    if a.warning.is_some() {
+        return format!(
+            "  {label}: σ_min ≈ |φ_cl(jω)| / |D(jω)|, {} zeros / {} poles (not printed: it does not apply here){paper}\n{warn}",
+            r.zeros.len(),
+            r.poles.len()
+        );
+    }
     format!(
         "  {label}: σ_min ≈ |{}| / {}|{}|   (max rel. error {:.2} % over {}–{} rad/s){paper}\n",
         factors_string(&r.zeros, 4).replace("(s", "(jω"),
@@ -483,4 +559,81 @@ fn analytic_text(a: &SigmaApprox, label: &str, paper: &str) -> String {
         fmt_num(a.omega_rad_s.first().copied().unwrap_or(0.0), 2),
         fmt_num(a.omega_rad_s.last().copied().unwrap_or(0.0), 2),
     )
+}
+
+/// Above this many roots a list is printed as a table (dominant first), not as factors.
+pub const TABLE_ABOVE: usize = 12;
+
+/// Roots of a real problem, one per conjugate pair (Im ≥ 0), dominant first: slowest decay
+/// (smallest |Re s|) first, then by ωn.
+pub fn dominant_first(roots: &[C64]) -> Vec<C64> {
+    let mut r: Vec<C64> = roots.iter().copied().filter(|z| z.im >= 0.0).collect();
+    r.sort_by(|a, b| {
+        a.re.abs()
+            .total_cmp(&b.re.abs())
+            .then(a.norm().total_cmp(&b.norm()))
+    });
+    r
+}
+
+/// A sorted table of roots (`re, ±im, ωn, ζ`, dominant first), indented.
+pub fn roots_table(roots: &[C64]) -> String {
+    let mut o = format!(
+        "    {:>4} {:>14} {:>14} {:>14} {:>9}\n",
+        "#", "re (1/s)", "±im (rad/s)", "ωn (rad/s)", "ζ"
+    );
+    for (i, z) in dominant_first(roots).iter().enumerate() {
+        let wn = z.norm();
+        let zeta = if wn > 0.0 { -z.re / wn } else { f64::NAN };
+        o += &format!(
+            "    {:>4} {:>14} {:>14} {:>14} {:>9.4}\n",
+            i + 1,
+            fmt_num(z.re, 6),
+            fmt_num(z.im, 6),
+            fmt_num(wn, 6),
+            zeta
+        );
+    }
+    o
+}
+
+/// `label = factors` for short lists, else `label: N roots (M pairs), dominant first` and a
+/// table.
+fn roots_text(label: &str, roots: &[C64], paper: &str) -> String {
+    if roots.len() <= TABLE_ABOVE {
+        return format!("{label} = {}{paper}\n", factors_string(roots, 5));
+    }
+    format!(
+        "{label}: {} roots, dominant first{paper}\n{}",
+        roots.len(),
+        roots_table(roots)
+    )
+}
+
+/// A channel's numerator: `gain·Π(s − z)` for few zeros, else the gain, the zero count and
+/// the dominant zeros.
+fn numerator_text(z: &crate::core::lti::poly::Zpk, digits: usize) -> String {
+    if z.zeros.len() <= TABLE_ABOVE {
+        return z.numerator_string(digits);
+    }
+    let dom: Vec<String> = dominant_first(&z.zeros)
+        .iter()
+        .take(4)
+        .map(|r| cfmt_pm(*r))
+        .collect();
+    format!(
+        "{} × ({} zeros; dominant {}, …; all in --json)",
+        fmt_num(z.gain, digits),
+        z.zeros.len(),
+        dom.join(", ")
+    )
+}
+
+/// `a ± jb` for an upper-half-plane root (a conjugate pair), `a` for a real one.
+fn cfmt_pm(z: C64) -> String {
+    if z.im == 0.0 {
+        fmt_num(z.re, 5)
+    } else {
+        format!("{}±j{}", fmt_num(z.re, 5), fmt_num(z.im.abs(), 5))
+    }
 }

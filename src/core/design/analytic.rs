@@ -101,6 +101,59 @@ pub struct SigmaApprox {
     /// Why the approximation could not be formed (an auxiliary result: the design stands
     /// without it); `None` when it is available.
     pub unavailable: Option<String>,
+    /// Whether the closed form (`n`, `phi_cl`, `form`) was formed: only for loops of at most
+    /// [`APPROX_MAX_STATES`] states (beyond, its polynomials leave the range of f64 and the
+    /// approximation is evaluated on the grid from the state space instead).
+    pub closed_form: bool,
+    /// A warning when the approximation does not apply here (its error beyond
+    /// [`APPROX_WARN_REL`], or the closed form not formed).
+    pub warning: Option<String>,
+}
+
+/// Largest loop order (K states + G states) for which Eq. 30's polynomials are formed.
+pub const APPROX_MAX_STATES: usize = 16;
+
+/// Relative error above which the approximation gets a warning.
+pub const APPROX_WARN_REL: f64 = 0.05;
+
+/// The a-priori bound of Eq. 30 with exact inputs: for a 2×2 `M = I + L⁻¹`,
+/// `σ_max ≤ ‖M‖_F ≤ √2·σ_max`, so `|det M|/‖M‖_F` lies in `[σ_min/√2, σ_min]`: at most
+/// `1 − 1/√2` (29.3 %) low.
+pub const APPROX_ERROR_BOUND: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
+
+/// The warning for a measured maximum relative error (None when within [`APPROX_WARN_REL`]).
+fn warning_for(max_rel_error: f64, closed_form: bool, n_states: usize) -> Option<String> {
+    if !closed_form {
+        return Some(format!(
+            "closed form not formed for a {n_states}-state loop (its polynomials exceed the \
+             range of f64 beyond {APPROX_MAX_STATES} states); |det M|/‖M‖_F evaluated on the \
+             grid, max rel. error {:.1} % (bound {:.1} %)",
+            100.0 * max_rel_error,
+            100.0 * APPROX_ERROR_BOUND
+        ));
+    }
+    if max_rel_error.is_nan() || max_rel_error > APPROX_WARN_REL {
+        let what = if max_rel_error.is_finite() && max_rel_error <= APPROX_ERROR_BOUND + 1e-3 {
+            format!("{:.1} %", 100.0 * max_rel_error)
+        } else if max_rel_error.is_finite() && max_rel_error < 10.0 {
+            format!(
+                "{:.1} %, beyond its exact-arithmetic bound of {:.1} %: the polynomial form \
+                 lost accuracy",
+                100.0 * max_rel_error,
+                100.0 * APPROX_ERROR_BOUND
+            )
+        } else {
+            format!(
+                "> 1000 % (bound {:.1} %): the polynomial form lost accuracy",
+                100.0 * APPROX_ERROR_BOUND
+            )
+        };
+        return Some(format!(
+            "the approximation does not apply here: max rel. error {what}; read σ_min from \
+             the exact sweep"
+        ));
+    }
+    None
 }
 
 impl SigmaApprox {
@@ -169,6 +222,8 @@ pub fn sigma_approximation(
                 omega_rad_s: omega_rad_s.to_vec(),
                 approx: vec![f64::NAN; omega_rad_s.len()],
                 max_rel_error: f64::NAN,
+                closed_form: false,
+                warning: Some(format!("not available: {e}")),
                 unavailable: Some(e.to_string()),
             }
         }),
@@ -182,6 +237,10 @@ fn try_sigma_approximation(
     omega_rad_s: &[f64],
     exact: &[f64],
 ) -> CoreResult<SigmaApprox> {
+    let n_states = k.n_states() + g.n_states();
+    if n_states > APPROX_MAX_STATES {
+        return grid_approximation(k, g, closed_loop_poles, omega_rad_s, exact);
+    }
     let kp = PolyMatrix2::from_state_space(k)?;
     let gp = PolyMatrix2::from_state_space(g)?;
     let psi = kp.psi.mul(&gp.psi);
@@ -219,6 +278,8 @@ fn try_sigma_approximation(
             approx: vec![f64::INFINITY; omega_rad_s.len()],
             max_rel_error: 0.0,
             unavailable: None,
+            closed_form: true,
+            warning: None,
         });
     }
     let roots = p.roots()?;
@@ -245,16 +306,81 @@ fn try_sigma_approximation(
         approx: Vec::new(),
         max_rel_error: 0.0,
         unavailable: None,
+        closed_form: true,
+        warning: None,
     };
     out.approx = omega_rad_s.iter().map(|&w| out.eval(w)).collect();
-    out.max_rel_error = out
-        .approx
+    out.max_rel_error = max_rel(&out.approx, exact);
+    out.warning = warning_for(out.max_rel_error, true, n_states);
+    Ok(out)
+}
+
+fn max_rel(approx: &[f64], exact: &[f64]) -> f64 {
+    approx
         .iter()
         .zip(exact)
         .filter(|(_, e)| e.is_finite() && **e > 0.0)
-        .map(|(a, e)| (a - e).abs() / e)
-        .fold(0.0, f64::max);
-    Ok(out)
+        .map(|(a, e)| {
+            let r = (a - e).abs() / e;
+            if r.is_nan() {
+                f64::INFINITY
+            } else {
+                r
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Eq. 30 for a loop too large for its polynomials: `|det M|/‖M‖_F`, `M = I + L⁻¹`, on the
+/// grid, with `L = K·G` from the state space (modal form, O(n) per frequency); written without
+/// L⁻¹ as `|1 + tr L + det L| / ‖adj L + det L·I‖_F`.
+fn grid_approximation(
+    k: &StateSpace,
+    g: &StateSpace,
+    closed_loop_poles: &[C64],
+    omega_rad_s: &[f64],
+    exact: &[f64],
+) -> CoreResult<SigmaApprox> {
+    let l = g.series(k)?;
+    let ev = crate::core::lti::statespace::FreqEvaluator::new_sweep(&l);
+    let one = C64::new(1.0, 0.0);
+    let approx: Vec<f64> = omega_rad_s
+        .iter()
+        .map(|&w| match ev.eval(C64::new(0.0, w)) {
+            Ok(m) if m.nrows() == 2 && m.ncols() == 2 => {
+                let (a, b, c, d) = (m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]);
+                let det = a * d - b * c;
+                let num = (one + a + d + det).norm();
+                let fro =
+                    ((d + det).norm_sqr() + (a + det).norm_sqr() + b.norm_sqr() + c.norm_sqr())
+                        .sqrt();
+                if fro == 0.0 {
+                    f64::INFINITY
+                } else {
+                    num / fro
+                }
+            }
+            _ => f64::NAN,
+        })
+        .collect();
+    let max_rel_error = max_rel(&approx, exact);
+    let n_states = l.n_states();
+    let zero = || [[Poly::zero(), Poly::zero()], [Poly::zero(), Poly::zero()]];
+    Ok(SigmaApprox {
+        n: zero(),
+        phi_cl: Poly::zero(),
+        form: Zpk {
+            gain: f64::NAN,
+            zeros: closed_loop_poles.to_vec(),
+            poles: Vec::new(),
+        },
+        omega_rad_s: omega_rad_s.to_vec(),
+        approx,
+        max_rel_error,
+        unavailable: None,
+        closed_form: false,
+        warning: warning_for(max_rel_error, false, n_states),
+    })
 }
 
 /// One literal approximation: the two terms the paper prints and their sum.

@@ -14,7 +14,7 @@ use super::plant::{modes, ChannelTf, Mode, PlantAnalysis};
 use crate::core::error::{CoreError, CoreResult};
 use crate::core::lti::linalg::{eig, C64};
 use crate::core::lti::poly::Zpk;
-use crate::core::lti::rlocus::{root_locus, RootLocus};
+use crate::core::lti::rlocus::{root_locus, root_locus_ss, RootLocus, SsLocus, POLY_LOCUS_MAX_N};
 use crate::core::lti::robustness::{analyze, Robustness};
 use crate::core::lti::statespace::StateSpace;
 
@@ -252,6 +252,65 @@ pub fn closed_loop_channels(
         .collect())
 }
 
+/// The three loci of Eqs. 2–7 on the state space ([`root_locus_ss`], no polynomial of degree
+/// n): with the feedback plant `(A, [b₁ b₂], [c₁; c₂], D)`,
+/// * k22: closed-loop poles of `(A, b₂, c₂, d₂₂)` under `δC = −k22·q′`;
+/// * kcf: zeros of the δE → q channel with the inner loop closed and `δC = kcf·δE − k22·q′`
+///   (`α = 1/(1 + k22·d₂₂)`): `A′ = A − αk22·b₂c₂`, `b′ = b₁ − αk22·d₂₁b₂ + kcf·αb₂`,
+///   `c′ = c₁ − αk22·d₁₂c₂`, `d′ = d₁₁ − αk22·d₂₁d₁₂ + kcf·αd₁₂`;
+/// * k11: closed-loop poles of that channel `(A′, b′, c′, d′)` at the current kcf.
+fn loci_state_space(
+    plant: &PlantAnalysis,
+    gains: &ClassicalGains,
+    ranges: &LocusRanges,
+) -> CoreResult<(RootLocus, RootLocus, RootLocus)> {
+    let g = &plant.g;
+    let a = &g.a;
+    let (b1, b2) = (g.b.column(0).into_owned(), g.b.column(1).into_owned());
+    let (c1, c2) = (
+        g.c.row(0).transpose().into_owned(),
+        g.c.row(1).transpose().into_owned(),
+    );
+    let d = &g.d;
+    let k22 = gains.k22;
+    let locus_k22 = root_locus_ss(
+        "k22",
+        &SsLocus::closed_loop(a, &b2, &c2, d[(1, 1)]),
+        include(ranges.k22, k22),
+        k22,
+    )?;
+    let alpha = 1.0 / (1.0 + k22 * d[(1, 1)]);
+    if !alpha.is_finite() {
+        return Err(CoreError::InvalidParameter {
+            name: "--k22".into(),
+            value: k22.to_string(),
+            reason: "1 + k22·D[q′, δC] = 0: the inner loop is not well posed".into(),
+        });
+    }
+    let ak = alpha * k22;
+    let a1 = a - &b2 * c2.transpose() * ak;
+    let b_den = &b1 - &b2 * (ak * d[(1, 0)]);
+    let b_num = &b2 * alpha;
+    let c_q = &c1 - &c2 * (ak * d[(0, 1)]);
+    let d_den = d[(0, 0)] - ak * d[(1, 0)] * d[(0, 1)];
+    let d_num = alpha * d[(0, 1)];
+    let locus_kcf = root_locus_ss(
+        "kcf",
+        &SsLocus::new(&a1, &b_den, &b_num, &c_q, d_den, d_num),
+        include(ranges.kcf, gains.kcf),
+        gains.kcf,
+    )?;
+    let b3 = &b_den + &b_num * gains.kcf;
+    let d3 = d_den + d_num * gains.kcf;
+    let locus_k11 = root_locus_ss(
+        "k11",
+        &SsLocus::closed_loop(&a1, &b3, &c_q, d3),
+        include(ranges.k11, gains.k11),
+        gains.k11,
+    )?;
+    Ok((locus_k22, locus_kcf, locus_k11))
+}
+
 /// Synthesises the classical design.
 pub fn design_classical(
     plant: &PlantAnalysis,
@@ -272,22 +331,27 @@ pub fn design_classical(
             reason: "the classical law of Fig. 7 needs 2 inputs and 2 feedback measurements".into(),
         });
     }
-    let n = &plant.n;
-    let d = &plant.d;
-    let psi = plant.psi_g.numerator();
-    let (n11, n12, n22) = (&n[0][0], &n[0][1], &n[1][1]);
-    let locus_k22 = root_locus("k22", d, n22, include(ranges.k22, gains.k22), gains.k22)?;
-    let den2 = n11.add_scaled(&psi, gains.k22);
-    let locus_kcf = root_locus("kcf", &den2, n12, include(ranges.kcf, gains.kcf), gains.kcf)?;
-    let den3 = d.add_scaled(n22, gains.k22);
-    let num3 = den2.add_scaled(n12, gains.kcf);
-    let locus_k11 = root_locus(
-        "k11",
-        &den3,
-        &num3,
-        include(ranges.k11, gains.k11),
-        gains.k11,
-    )?;
+    let (locus_k22, locus_kcf, locus_k11) = if plant.sys.n_states() > POLY_LOCUS_MAX_N {
+        loci_state_space(plant, gains, ranges)?
+    } else {
+        let n = &plant.n;
+        let d = &plant.d;
+        let psi = plant.psi_g.numerator();
+        let (n11, n12, n22) = (&n[0][0], &n[0][1], &n[1][1]);
+        let locus_k22 = root_locus("k22", d, n22, include(ranges.k22, gains.k22), gains.k22)?;
+        let den2 = n11.add_scaled(&psi, gains.k22);
+        let locus_kcf = root_locus("kcf", &den2, n12, include(ranges.kcf, gains.kcf), gains.kcf)?;
+        let den3 = d.add_scaled(n22, gains.k22);
+        let num3 = den2.add_scaled(n12, gains.kcf);
+        let locus_k11 = root_locus(
+            "k11",
+            &den3,
+            &num3,
+            include(ranges.k11, gains.k11),
+            gains.k11,
+        )?;
+        (locus_k22, locus_kcf, locus_k11)
+    };
 
     let k = gains.k_matrix();
     let prefilter = gains.prefilter();

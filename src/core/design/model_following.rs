@@ -16,12 +16,12 @@ use nalgebra::DMatrix;
 use super::analytic::{sigma_approximation, SigmaApprox};
 use super::classical::{closed_loop_channels, hurwitz, SweepOptions};
 use super::plant::{modes, ChannelTf, Mode, PlantAnalysis};
-use super::symmetric_locus::SymmetricLocus;
+use super::symmetric_locus::{ModalRhoLocus, SymmetricLocus};
 use crate::core::error::{CoreError, CoreResult};
 use crate::core::lti::linalg::{eig, sigma_min_real, C64};
 use crate::core::lti::poly::{match_to, Zpk};
 use crate::core::lti::riccati::{care, care_warm, kalman, CareSolution};
-use crate::core::lti::rlocus::ParametricLocus;
+use crate::core::lti::rlocus::{ParametricLocus, POLY_LOCUS_MAX_N};
 use crate::core::lti::robustness::{analyze, Robustness};
 use crate::core::lti::statespace::StateSpace;
 
@@ -352,6 +352,9 @@ impl MfProblem {
         current: &CareSolution,
         rho: f64,
     ) -> Option<Vec<Vec<C64>>> {
+        if self.cost_output.n_states() > POLY_LOCUS_MAX_N {
+            return self.modal_columns(values, current, rho);
+        }
         let sl = SymmetricLocus::new(&self.cost_output, self.q_weights).ok()?;
         let cols = sl.sweep(values).ok()?;
         let last = values.last().copied()?;
@@ -368,6 +371,46 @@ impl MfProblem {
             && cols
                 .last()
                 .is_some_and(|c| agree(c, &at_last.closed_loop_poles));
+        ok.then_some(cols)
+    }
+
+    /// The columns by the modal return-difference continuation ([`ModalRhoLocus`]): from the
+    /// current LQR poles to the nearest swept ρ, then along the sweep both ways (an LQR solve
+    /// at a point where it does not converge); accepted when
+    /// it reproduces a Riccati solve at the smallest ρ to [`LOCUS_CHECK_TOL`].
+    fn modal_columns(
+        &self,
+        values: &[f64],
+        current: &CareSolution,
+        rho: f64,
+    ) -> Option<Vec<Vec<C64>>> {
+        let ml = ModalRhoLocus::new(&self.cost_output, self.q_weights)?;
+        let i0 = (0..values.len()).min_by(|&a, &b| {
+            (values[a] / rho)
+                .ln()
+                .abs()
+                .total_cmp(&(values[b] / rho).ln().abs())
+        })?;
+        let start = ml
+            .sweep_from(&[rho, values[i0]], &current.closed_loop_poles)?
+            .pop()?;
+        // Where the continuation stalls (rarely: near-double roots), one LQR solve.
+        let lqr = |r: f64| self.solve(r).ok().map(|s| s.closed_loop_poles);
+        let fwd = ml.sweep_with(&values[i0..], &start, lqr)?;
+        let back_values: Vec<f64> = values[..=i0].iter().rev().copied().collect();
+        let mut cols = ml.sweep_with(&back_values, &start, lqr)?;
+        cols.reverse();
+        cols.pop(); // values[i0] is fwd[0]
+        cols.extend(fwd);
+        let last = values.last().copied()?;
+        let at_last = self.solve(last).ok()?;
+        let want = &at_last.closed_loop_poles;
+        let got = cols.last()?;
+        let ok = got.len() == want.len()
+            && match_to(want, got.to_vec())
+                .iter()
+                .zip(want)
+                .all(|(g, w)| (g - w).norm() <= LOCUS_CHECK_TOL * w.norm().max(1.0));
         ok.then_some(cols)
     }
 

@@ -176,6 +176,316 @@ impl SymmetricLocus {
     }
 }
 
+/// The return-difference identity of the module docs in modal form, for models whose
+/// polynomials would over- or underflow (no polynomial is formed).
+///
+/// With `A = VΛV⁻¹` (one O(n³) eigen-decomposition, [`crate::core::lti::eigen::Eigen`]),
+/// `T(s) = D + Σⱼ Rⱼ/(s − λⱼ)`, `Rⱼ = (MV)ⱼ(V⁻¹B)ⱼ` (rank one), and
+/// `p(w) = φ(s)φ(−s)·det(ρI + T(−s)ᵀQT(s))`, `w = s²`, has the n roots whose stable square
+/// roots are the closed-loop poles. Its logarithmic derivative
+/// `dlog p/dw = [Σⱼ (1/(s − λⱼ) + 1/(s + λⱼ)) + tr(M⁻¹M′)]/(2s)`,
+/// `M = ρI + T(−s)ᵀQT(s)`, costs O(n) per root, so each ρ is one Aberth–Ehrlich iteration in
+/// w (O(n²) per sweep) warm-started from the previous ρ.
+#[derive(Clone, Debug)]
+pub struct ModalRhoLocus {
+    lambda: Vec<C64>,
+    /// `(MV)ⱼ`: the two output weights of mode j.
+    cv: Vec<[C64; 2]>,
+    /// `(V⁻¹B)ⱼ`: the two input weights of mode j.
+    vb: Vec<[C64; 2]>,
+    d: [[f64; 2]; 2],
+    q: [f64; 2],
+    scale: f64,
+}
+
+/// Accepted relative disagreement of the modal T(s) with the Hessenberg evaluation.
+const RHO_MODAL_TOL: f64 = 1e-9;
+
+/// Largest accepted `‖V‖_F·‖V⁻¹‖_F / n`.
+const RHO_MAX_COND: f64 = 1e6;
+
+type M2 = [[C64; 2]; 2];
+
+fn m2_mul(a: &M2, b: &M2) -> M2 {
+    let mut o = [[C64::new(0.0, 0.0); 2]; 2];
+    for (i, row) in o.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = a[i][0] * b[0][j] + a[i][1] * b[1][j];
+        }
+    }
+    o
+}
+
+fn m2_t(a: &M2) -> M2 {
+    [[a[0][0], a[1][0]], [a[0][1], a[1][1]]]
+}
+
+impl ModalRhoLocus {
+    /// The modal form of `t` (two inputs, two outputs) with `Q = diag q`; `None` when A is
+    /// defective or ill conditioned, or the modal form does not reproduce T(s).
+    pub fn new(t: &StateSpace, q: [f64; 2]) -> Option<Self> {
+        let n = t.n_states();
+        if n == 0 || t.n_inputs() != 2 || t.n_outputs() != 2 {
+            return None;
+        }
+        let e = crate::core::lti::eigen::Eigen::new(&t.a).ok()?;
+        let vinv = e.inverse_vectors().ok()?;
+        let v = e.vectors();
+        let cond = v.norm() * vinv.norm() / n as f64;
+        if !(cond.is_finite() && cond <= RHO_MAX_COND) {
+            return None;
+        }
+        let mv = crate::core::lti::linalg::to_complex(&t.c) * v;
+        let vb = &vinv * crate::core::lti::linalg::to_complex(&t.b);
+        let lambda = e.values().to_vec();
+        let scale = lambda.iter().fold(1e-300f64, |m, l| m.max(l.norm()));
+        let ml = ModalRhoLocus {
+            cv: (0..n).map(|j| [mv[(0, j)], mv[(1, j)]]).collect(),
+            vb: (0..n).map(|j| [vb[(j, 0)], vb[(j, 1)]]).collect(),
+            lambda,
+            d: [[t.d[(0, 0)], t.d[(0, 1)]], [t.d[(1, 0)], t.d[(1, 1)]]],
+            q,
+            scale,
+        };
+        ml.agrees(t).then_some(ml)
+    }
+
+    /// Number of closed-loop poles.
+    pub fn n_poles(&self) -> usize {
+        self.lambda.len()
+    }
+
+    fn t_of(&self, s: C64) -> M2 {
+        let mut o = [[C64::new(0.0, 0.0); 2]; 2];
+        for (i, row) in o.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = C64::new(self.d[i][j], 0.0);
+            }
+        }
+        for ((l, c), b) in self.lambda.iter().zip(&self.cv).zip(&self.vb) {
+            let t = (s - l).inv();
+            for (i, row) in o.iter_mut().enumerate() {
+                for (j, v) in row.iter_mut().enumerate() {
+                    *v += c[i] * b[j] * t;
+                }
+            }
+        }
+        o
+    }
+
+    fn agrees(&self, t: &StateSpace) -> bool {
+        let ev = crate::core::lti::statespace::FreqEvaluator::new(t);
+        let lo = self
+            .lambda
+            .iter()
+            .map(|l| l.norm())
+            .filter(|w| *w > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        let lo = if lo.is_finite() { lo } else { 1.0 };
+        let mut w = 0.1 * lo;
+        while w < 10.0 * self.scale {
+            for s in [C64::new(-0.05 * w, w), C64::new(0.3 * w, 0.7 * w)] {
+                let Ok(g) = ev.eval(s) else { continue };
+                let m = self.t_of(s);
+                let scale = g.iter().fold(0.0f64, |a, v| a.max(v.norm()));
+                let mut err = 0.0f64;
+                for i in 0..2 {
+                    for j in 0..2 {
+                        err = err.max((m[i][j] - g[(i, j)]).norm());
+                    }
+                }
+                if err.is_nan() || err > RHO_MODAL_TOL * scale {
+                    return false;
+                }
+            }
+            w *= 4.0;
+        }
+        true
+    }
+
+    /// `d log p / dw` at `w` (s = √w).
+    fn log_derivative(&self, rho: f64, w: C64) -> C64 {
+        let mut s = w.sqrt();
+        if s.norm() < 1e-150 {
+            s = C64::new(1e-150, 0.0);
+        }
+        let zero = C64::new(0.0, 0.0);
+        let mut sphi = zero;
+        let mut tp = [[zero; 2]; 2];
+        let mut tm = [[zero; 2]; 2];
+        let mut dtp = [[zero; 2]; 2];
+        let mut dtm = [[zero; 2]; 2];
+        for i in 0..2 {
+            for j in 0..2 {
+                tp[i][j] = C64::new(self.d[i][j], 0.0);
+                tm[i][j] = tp[i][j];
+            }
+        }
+        // A root exactly at a pole or a mirrored pole (an uncontrollable mode, e.g. the
+        // δ state's −100) would divide by zero: nudge by a rounding-size amount.
+        let nudge = |d: C64, l: &C64| {
+            if d.re == 0.0 && d.im == 0.0 {
+                C64::new(1e-15 * (1.0 + l.norm()), 0.0)
+            } else {
+                d
+            }
+        };
+        for ((l, c), b) in self.lambda.iter().zip(&self.cv).zip(&self.vb) {
+            let t = nudge(s - l, l).inv();
+            let u = nudge(s + l, l).inv();
+            sphi += t + u;
+            let (t2, u2) = (t * t, u * u);
+            for i in 0..2 {
+                for j in 0..2 {
+                    let r = c[i] * b[j];
+                    tp[i][j] += r * t;
+                    tm[i][j] -= r * u;
+                    dtp[i][j] -= r * t2;
+                    dtm[i][j] += r * u2;
+                }
+            }
+        }
+        let qd = |m: &M2| -> M2 {
+            [
+                [m[0][0] * self.q[0], m[0][1] * self.q[0]],
+                [m[1][0] * self.q[1], m[1][1] * self.q[1]],
+            ]
+        };
+        let mut mm = m2_mul(&m2_t(&tm), &qd(&tp));
+        mm[0][0] += rho;
+        mm[1][1] += rho;
+        let a1 = m2_mul(&m2_t(&dtm), &qd(&tp));
+        let a2 = m2_mul(&m2_t(&tm), &qd(&dtp));
+        let mp = [
+            [a1[0][0] + a2[0][0], a1[0][1] + a2[0][1]],
+            [a1[1][0] + a2[1][0], a1[1][1] + a2[1][1]],
+        ];
+        let det = mm[0][0] * mm[1][1] - mm[0][1] * mm[1][0];
+        // tr(adj(M)·M′)
+        let tr =
+            mm[1][1] * mp[0][0] - mm[0][1] * mp[1][0] - mm[1][0] * mp[0][1] + mm[0][0] * mp[1][1];
+        (sphi + tr / det) / (s * 2.0)
+    }
+
+    /// The n roots in w at ρ by the Aberth–Ehrlich iteration from `guess` (in w); `None`
+    /// when some root does not converge within `sweeps` sweeps.
+    fn aberth_w(&self, rho: f64, guess: &[C64], sweeps: usize) -> Option<Vec<C64>> {
+        let m = guess.len();
+        let mut z = guess.to_vec();
+        let mut done = vec![false; m];
+        let mut last_step = vec![f64::INFINITY; m];
+        let tiny = 1e-8 * self.scale * self.scale;
+        for _ in 0..sweeps {
+            let mut all = true;
+            for i in 0..m {
+                if done[i] {
+                    continue;
+                }
+                let zi = z[i];
+                let lp = self.log_derivative(rho, zi);
+                let mut rep = C64::new(0.0, 0.0);
+                for (j, zj) in z.iter().enumerate() {
+                    if j != i {
+                        rep += (zi - zj).inv();
+                    }
+                }
+                let step = (lp - rep).inv();
+                if !(step.re.is_finite() && step.im.is_finite()) {
+                    return None;
+                }
+                z[i] = zi - step;
+                let (h, size) = (step.norm(), zi.norm() + tiny);
+                // Converged, or at the rounding floor of the evaluation (the step stopped
+                // shrinking while already small).
+                if h <= 1e-13 * size || (h <= 1e-9 * size && h >= 0.5 * last_step[i]) {
+                    done[i] = true;
+                } else {
+                    all = false;
+                }
+                last_step[i] = h;
+            }
+            if all {
+                return Some(z);
+            }
+        }
+        // Out of sweeps: accept when every remaining step is below 1e-7 relative (a root
+        // stalled at a near-double or near-cancelled point); callers check the result.
+        let ok = z
+            .iter()
+            .zip(&last_step)
+            .zip(&done)
+            .all(|((zi, h), d)| *d || *h <= 1e-7 * (zi.norm() + tiny));
+        ok.then_some(z)
+    }
+
+    /// The closed-loop poles at each ρ of `rho` (each column in the previous column's order),
+    /// continued from `start`, the poles at `rho[0]` (e.g. from an LQR solve); steps that do
+    /// not converge are halved in log ρ (up to 2⁴ sub-steps). `None` when that fails.
+    pub fn sweep_from(&self, rho: &[f64], start: &[C64]) -> Option<Vec<Vec<C64>>> {
+        self.sweep_with(rho, start, |_| None)
+    }
+
+    /// [`ModalRhoLocus::sweep_from`] with `fallback(ρ)` giving the poles at a ρ where the
+    /// continuation does not converge (e.g. an LQR solve); `None` when that fails too.
+    pub fn sweep_with(
+        &self,
+        rho: &[f64],
+        start: &[C64],
+        fallback: impl Fn(f64) -> Option<Vec<C64>>,
+    ) -> Option<Vec<Vec<C64>>> {
+        let n = self.n_poles();
+        if start.len() != n || rho.is_empty() {
+            return None;
+        }
+        let to_w = |s: &[C64]| -> Vec<C64> { s.iter().map(|s| s * s).collect() };
+        let to_s = |w: &[C64]| -> Vec<C64> { w.iter().map(|w| -w.sqrt()).collect() };
+        let mut w_cur = self.aberth_w(rho[0], &to_w(start), 4 * ABERTH_SWEEPS)?;
+        let mut out = vec![to_s(&w_cur)];
+        let mut w_before: Option<Vec<C64>> = None;
+        for pair in rho.windows(2) {
+            let (r0, r1) = (pair[0], pair[1]);
+            // Linear predictor in log ρ from the previous point (the sweep is log-spaced).
+            let guess: Vec<C64> = match &w_before {
+                Some(b) => w_cur.iter().zip(b).map(|(a, b)| a * 2.0 - b).collect(),
+                None => w_cur.clone(),
+            };
+            let next = match self
+                .aberth_w(r1, &guess, ABERTH_SWEEPS)
+                .or_else(|| self.substeps(r0, r1, &w_cur, 4))
+            {
+                Some(w) => w,
+                None => {
+                    let poles = fallback(r1)?;
+                    if poles.len() != n {
+                        return None;
+                    }
+                    to_w(&poles)
+                }
+            };
+            let next = match_to(&w_cur, next);
+            out.push(to_s(&next));
+            w_before = Some(std::mem::replace(&mut w_cur, next));
+        }
+        Some(out)
+    }
+
+    /// From `w0` at ρ `r0` to ρ `r1` in halved log steps.
+    fn substeps(&self, r0: f64, r1: f64, w0: &[C64], depth: usize) -> Option<Vec<C64>> {
+        if let Some(w) = self.aberth_w(r1, w0, ABERTH_SWEEPS) {
+            return Some(w);
+        }
+        if depth == 0 {
+            return None;
+        }
+        let mid = (r0 * r1).sqrt();
+        let wm = self.substeps(r0, mid, w0, depth - 1)?;
+        self.substeps(mid, r1, &match_to(w0, wm), depth - 1)
+    }
+}
+
+/// Aberth sweeps per ρ step before it is halved.
+const ABERTH_SWEEPS: usize = 60;
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -8,10 +8,31 @@
 //! step's roots ([`Poly::roots_from`]), which keeps the branches continuous and ordered;
 //! breakaway points are the roots of `den′·num − den·num′` with a real gain in range;
 //! asymptotes have the centroid (Σp − Σz)/(n_p − n_z).
+//!
+//! **State-space loci** ([`root_locus_ss`], for models above [`POLY_LOCUS_MAX_N`] states):
+//! no polynomial is formed. The locus is posed on the state space ([`SsLocus`]) as the roots
+//! of `P_k(s) = φ(s)·f_k(s)`, `f_k(s) = (d_den + k·d_num) + c(sI − A)⁻¹(b_den + k·b_num)`,
+//! `φ = det(sI − A)`: closed-loop poles `eig(A − k·b·c)` (b_den = 0, d_den = 1) or the zeros
+//! of `(A, b_den + k·b_num, c)`. After one O(n³) eigen-decomposition `A = VΛV⁻¹`
+//! ([`super::eigen::Eigen`]) `f_k(s) = d + Σⱼ rⱼ/(s − λⱼ)` with residues `rⱼ = (cV)ⱼ(V⁻¹b)ⱼ`,
+//! so `P′/P = Σⱼ 1/(s − λⱼ) + f′/f` costs O(n) per root, and each gain step is an
+//! Aberth–Ehrlich iteration (Aberth 1973; Bini, *Numer. Algorithms* 13, 1996) on `P_k`
+//! warm-started from the previous gain (O(n²) per sweep, no O(n³) work per gain). Where the
+//! iteration does not converge, or the modal form is not accurate, the roots come from one
+//! O(n³) eigenvalue (or zeros) computation at that gain ([`SsLocus::direct_roots`]), matched
+//! to the previous gain's. Breakaway points are located where two real branches turn complex
+//! (or back) between gains and refined by bisection on `d k/dσ = 0` along the real axis.
 
-use super::linalg::C64;
+use nalgebra::{DMatrix, DVector};
+
+use super::linalg::{eig, CMatrix, C64};
 use super::poly::{aberth_from, match_to, Poly};
+use super::zeros::transmission_zeros;
 use crate::core::error::{numerical, CoreResult};
+
+/// Largest model order whose loci are computed from polynomials (the paper's 4-state model
+/// and other small ones); above it [`root_locus_ss`] works on the state space.
+pub const POLY_LOCUS_MAX_N: usize = 12;
 
 /// Largest relative root displacement accepted in one gain step.
 pub const MAX_MOVE: f64 = 0.01;
@@ -79,31 +100,20 @@ fn roots_padded(p: &Poly, n: usize, prev: Option<&[C64]>) -> CoreResult<Vec<C64>
     Ok(r)
 }
 
-/// The root locus of `den + k·num` for k from `gain_range.0` to `gain_range.1`,
-/// with the closed-loop poles at `current_gain` (which is added to the swept gains when
-/// inside the range).
-pub fn root_locus(
-    parameter: &str,
-    den: &Poly,
-    num: &Poly,
+/// The adaptive gain stepping shared by [`root_locus`] and [`root_locus_ss`]: from `k0` (roots
+/// `first`) to `k1`, landing once exactly on `current_gain` when it is inside the range; a step
+/// is halved while some root moves more than [`MAX_MOVE`] of its scale and doubled (up to
+/// span/40) when all move less than a quarter of that. `roots(k, columns, gains)` gives the
+/// roots at `k`, branch-ordered like the last column.
+fn trace_gains(
     gain_range: (f64, f64),
     current_gain: f64,
-) -> CoreResult<RootLocus> {
+    first: Vec<C64>,
+    mut roots: impl FnMut(f64, &[Vec<C64>], &[f64]) -> CoreResult<Vec<C64>>,
+) -> CoreResult<(Vec<f64>, Vec<Vec<C64>>)> {
     let (k0, k1) = gain_range;
-    if !(k0.is_finite() && k1.is_finite()) || k0 == k1 {
-        return Err(numerical(
-            "root locus",
-            format!("invalid gain range {k0} … {k1} for {parameter}"),
-        ));
-    }
-    if den.is_zero() {
-        return Err(numerical("root locus", "the open-loop denominator is zero"));
-    }
-    let n = den.degree().max(num.degree());
     let span = k1 - k0;
     let mut gains = vec![k0];
-    let mut first = roots_padded(&den.add_scaled(num, k0), n, None)?;
-    crate::core::lti::linalg::sort_roots(&mut first);
     let mut cols: Vec<Vec<C64>> = vec![first];
     let mut dk = span / 100.0;
     let dk_max = span / 40.0;
@@ -122,8 +132,8 @@ pub fn root_locus(
         if !current_done && (k + step - current_gain) * span.signum() >= 0.0 {
             step = current_gain - k;
         }
-        let prev = cols.last().cloned().unwrap_or_default();
-        let cand = roots_padded(&den.add_scaled(num, k + step), n, Some(&prev))?;
+        let cand = roots(k + step, &cols, &gains)?;
+        let prev = cols.last().map(|c| c.as_slice()).unwrap_or_default();
         let mv = prev
             .iter()
             .zip(&cand)
@@ -153,6 +163,36 @@ pub fn root_locus(
             dk = span / 100.0;
         }
     }
+    Ok((gains, cols))
+}
+
+/// The root locus of `den + k·num` for k from `gain_range.0` to `gain_range.1`,
+/// with the closed-loop poles at `current_gain` (which is added to the swept gains when
+/// inside the range).
+pub fn root_locus(
+    parameter: &str,
+    den: &Poly,
+    num: &Poly,
+    gain_range: (f64, f64),
+    current_gain: f64,
+) -> CoreResult<RootLocus> {
+    let (k0, k1) = gain_range;
+    if !(k0.is_finite() && k1.is_finite()) || k0 == k1 {
+        return Err(numerical(
+            "root locus",
+            format!("invalid gain range {k0} … {k1} for {parameter}"),
+        ));
+    }
+    if den.is_zero() {
+        return Err(numerical("root locus", "the open-loop denominator is zero"));
+    }
+    let n = den.degree().max(num.degree());
+    let mut first = roots_padded(&den.add_scaled(num, k0), n, None)?;
+    crate::core::lti::linalg::sort_roots(&mut first);
+    let (gains, cols) = trace_gains(gain_range, current_gain, first, |k, cols, _| {
+        let prev = cols.last().cloned().unwrap_or_default();
+        roots_padded(&den.add_scaled(num, k), n, Some(&prev))
+    })?;
     let branches: Vec<Vec<C64>> = (0..n)
         .map(|i| cols.iter().map(|c| c[i]).collect())
         .collect();
@@ -301,6 +341,531 @@ pub fn breakaway_points(
         }
     }
     Ok(out)
+}
+
+/// A root locus posed on the state space: the roots of
+/// `φ(s)·[(d_den + k·d_num) + c(sI − A)⁻¹(b_den + k·b_num)]`, `φ(s) = det(sI − A)`.
+///
+/// With `den = φ·(d_den + c(sI − A)⁻¹b_den)` and `num = φ·(d_num + c(sI − A)⁻¹b_num)` these
+/// are the roots of `den + k·num` of [`root_locus`], without forming either polynomial.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SsLocus {
+    a: DMatrix<f64>,
+    b_den: DVector<f64>,
+    b_num: DVector<f64>,
+    c: DVector<f64>,
+    d_den: f64,
+    d_num: f64,
+}
+
+impl SsLocus {
+    /// The locus of `φ·[(d_den + k·d_num) + c(sI − A)⁻¹(b_den + k·b_num)]`.
+    pub fn new(
+        a: &DMatrix<f64>,
+        b_den: &DVector<f64>,
+        b_num: &DVector<f64>,
+        c: &DVector<f64>,
+        d_den: f64,
+        d_num: f64,
+    ) -> Self {
+        SsLocus {
+            a: a.clone(),
+            b_den: b_den.clone(),
+            b_num: b_num.clone(),
+            c: c.clone(),
+            d_den,
+            d_num,
+        }
+    }
+
+    /// Closed-loop poles of `ẋ = Ax + bu, y = cx + du` under `u = −k·y`: the roots of
+    /// `det(sI − A)·(1 + k·(d + c(sI − A)⁻¹b))`.
+    pub fn closed_loop(a: &DMatrix<f64>, b: &DVector<f64>, c: &DVector<f64>, d: f64) -> Self {
+        SsLocus {
+            a: a.clone(),
+            b_den: DVector::zeros(a.nrows()),
+            b_num: b.clone(),
+            c: c.clone(),
+            d_den: 1.0,
+            d_num: d,
+        }
+    }
+
+    /// Transmission zeros of `(A, b_den + k·b_num, c, 0)` versus k.
+    pub fn zeros(
+        a: &DMatrix<f64>,
+        b_den: &DVector<f64>,
+        b_num: &DVector<f64>,
+        c: &DVector<f64>,
+    ) -> Self {
+        SsLocus {
+            a: a.clone(),
+            b_den: b_den.clone(),
+            b_num: b_num.clone(),
+            c: c.clone(),
+            d_den: 0.0,
+            d_num: 0.0,
+        }
+    }
+
+    /// Order n of A.
+    pub fn n_states(&self) -> usize {
+        self.a.nrows()
+    }
+
+    /// The roots at gain k by one O(n³) computation: `eig(A − b·c/d)` with
+    /// `b = b_den + k·b_num`, `d = d_den + k·d_num` when d ≠ 0, else the transmission zeros
+    /// of `(A, b, c, 0)` (staircase + QZ, [`super::zeros`]).
+    pub fn direct_roots(&self, k: f64) -> CoreResult<Vec<C64>> {
+        self.roots_of(
+            &(&self.b_den + &self.b_num * k),
+            self.d_den + k * self.d_num,
+        )
+    }
+
+    /// Roots of `den` (k = 0).
+    pub fn den_roots(&self) -> CoreResult<Vec<C64>> {
+        self.roots_of(&self.b_den, self.d_den)
+    }
+
+    /// Roots of `num` (the finite end points, k → ∞).
+    pub fn num_roots(&self) -> CoreResult<Vec<C64>> {
+        self.roots_of(&self.b_num, self.d_num)
+    }
+
+    fn roots_of(&self, b: &DVector<f64>, d: f64) -> CoreResult<Vec<C64>> {
+        let n = self.n_states();
+        let scale = b.amax() * self.c.amax();
+        if d != 0.0 && d.abs() > 1e-13 * scale {
+            return eig(&(&self.a - b * self.c.transpose() / d));
+        }
+        if b.amax() == 0.0 || self.c.amax() == 0.0 {
+            return Ok(Vec::new()); // identically zero
+        }
+        transmission_zeros(
+            &self.a,
+            &DMatrix::from_column_slice(n, 1, b.as_slice()),
+            &DMatrix::from_row_slice(1, n, self.c.as_slice()),
+            &DMatrix::zeros(1, 1),
+        )
+    }
+}
+
+/// The modal form of an [`SsLocus`]: `f_k(s) = d_den + k·d_num + Σⱼ (rd_j + k·rn_j)/(s − λⱼ)`.
+#[derive(Clone, Debug)]
+struct ModalLocus {
+    lambda: Vec<C64>,
+    rd: Vec<C64>,
+    rn: Vec<C64>,
+    d_den: f64,
+    d_num: f64,
+    /// max |λ| (≥ 1e-300), the scale of the convergence test.
+    scale: f64,
+}
+
+/// Largest accepted `‖V‖_F·‖V⁻¹‖_F / n` of the eigenvector basis of a modal locus.
+const LOCUS_MAX_COND: f64 = 1e6;
+
+/// Accepted relative disagreement of the modal `f_k` with the Hessenberg evaluation
+/// ([`super::statespace::FreqEvaluator`]) at the check points.
+const LOCUS_MODAL_TOL: f64 = 1e-8;
+
+/// Aberth sweeps per gain before the direct O(n³) roots are used instead.
+const ABERTH_MAX_SWEEPS: usize = 60;
+
+impl ModalLocus {
+    fn new(sys: &SsLocus) -> Option<Self> {
+        let n = sys.n_states();
+        if n == 0 {
+            return None;
+        }
+        let e = super::eigen::Eigen::new(&sys.a).ok()?;
+        let vinv = e.inverse_vectors().ok()?;
+        let v = e.vectors();
+        let cond = v.norm() * vinv.norm() / n as f64;
+        if !(cond.is_finite() && cond <= LOCUS_MAX_COND) {
+            return None;
+        }
+        let cv = v.transpose()
+            * super::linalg::to_complex(&DMatrix::from_column_slice(n, 1, sys.c.as_slice()));
+        let res = |b: &DVector<f64>| -> Vec<C64> {
+            let vb =
+                &vinv * super::linalg::to_complex(&DMatrix::from_column_slice(n, 1, b.as_slice()));
+            (0..n).map(|j| cv[j] * vb[j]).collect()
+        };
+        let lambda = e.values().to_vec();
+        let scale = lambda.iter().fold(1e-300f64, |m, l| m.max(l.norm()));
+        let ml = ModalLocus {
+            rd: res(&sys.b_den),
+            rn: res(&sys.b_num),
+            lambda,
+            d_den: sys.d_den,
+            d_num: sys.d_num,
+            scale,
+        };
+        ml.agrees(sys).then_some(ml)
+    }
+
+    /// `(g_den(s), g_num(s))` in modal form.
+    fn eval(&self, s: C64) -> (C64, C64) {
+        let mut gd = C64::new(self.d_den, 0.0);
+        let mut gn = C64::new(self.d_num, 0.0);
+        for ((l, rd), rn) in self.lambda.iter().zip(&self.rd).zip(&self.rn) {
+            let t = (s - l).inv();
+            gd += rd * t;
+            gn += rn * t;
+        }
+        (gd, gn)
+    }
+
+    /// Whether the modal form reproduces the Hessenberg evaluation of both transfer functions
+    /// at points spread over the modes' range.
+    fn agrees(&self, sys: &SsLocus) -> bool {
+        let n = sys.n_states();
+        let b = DMatrix::from_fn(
+            n,
+            2,
+            |i, j| if j == 0 { sys.b_den[i] } else { sys.b_num[i] },
+        );
+        let ss = match super::statespace::StateSpace::new(
+            sys.a.clone(),
+            b,
+            DMatrix::from_row_slice(1, n, sys.c.as_slice()),
+            Some(DMatrix::from_row_slice(1, 2, &[sys.d_den, sys.d_num])),
+        ) {
+            Ok(ss) => ss,
+            Err(_) => return false,
+        };
+        let ev = super::statespace::FreqEvaluator::new(&ss);
+        let lo = self
+            .lambda
+            .iter()
+            .map(|l| l.norm())
+            .filter(|w| *w > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        let lo = if lo.is_finite() { lo } else { 1.0 };
+        let mut pts = Vec::new();
+        let mut w = lo * 0.1;
+        while w < self.scale * 10.0 {
+            pts.push(C64::new(-0.05 * w, w));
+            pts.push(C64::new(0.3 * w, 0.7 * w));
+            w *= 4.0;
+        }
+        for s in pts {
+            let Ok(g) = ev.eval(s) else { continue };
+            let (gd, gn) = self.eval(s);
+            let scale = g[(0, 0)].norm().max(g[(0, 1)].norm());
+            let err = (gd - g[(0, 0)]).norm().max((gn - g[(0, 1)]).norm());
+            if err.is_nan() || err > LOCUS_MODAL_TOL * scale {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// The roots of `P_k` by the Aberth–Ehrlich iteration from `guess`; `None` when some root
+    /// does not converge within [`ABERTH_MAX_SWEEPS`] sweeps.
+    fn aberth(&self, k: f64, guess: &[C64]) -> Option<Vec<C64>> {
+        let m = guess.len();
+        let r: Vec<C64> = self
+            .rd
+            .iter()
+            .zip(&self.rn)
+            .map(|(a, b)| a + b * k)
+            .collect();
+        let d = C64::new(self.d_den + k * self.d_num, 0.0);
+        let mut z = guess.to_vec();
+        if z.iter().any(|v| !finite(v)) {
+            return None;
+        }
+        let mut done = vec![false; m];
+        let mut last_step = vec![f64::INFINITY; m];
+        let tiny = 1e-8 * self.scale;
+        for _ in 0..ABERTH_MAX_SWEEPS {
+            let mut all = true;
+            for i in 0..m {
+                if done[i] {
+                    continue;
+                }
+                let mut zi = z[i];
+                let mut sphi = C64::new(0.0, 0.0);
+                let mut f = d;
+                let mut fp = C64::new(0.0, 0.0);
+                for (l, rj) in self.lambda.iter().zip(&r) {
+                    let mut dz = zi - l;
+                    if dz.re == 0.0 && dz.im == 0.0 {
+                        zi += C64::new(1e-14 * (1.0 + l.norm()), 0.0);
+                        dz = zi - l;
+                    }
+                    let t = dz.inv();
+                    sphi += t;
+                    let rt = rj * t;
+                    f += rt;
+                    fp -= rt * t;
+                }
+                if f.re == 0.0 && f.im == 0.0 {
+                    z[i] = zi;
+                    done[i] = true;
+                    continue;
+                }
+                let lp = sphi + fp / f;
+                let mut rep = C64::new(0.0, 0.0);
+                for (j, zj) in z.iter().enumerate() {
+                    if j != i {
+                        rep += (zi - zj).inv();
+                    }
+                }
+                let w = (lp - rep).inv();
+                if !finite(&w) {
+                    return None;
+                }
+                z[i] = zi - w;
+                let (h, size) = (w.norm(), zi.norm() + tiny);
+                // Converged, or at the rounding floor of the evaluation (the step stopped
+                // shrinking while already small).
+                if h <= 1e-13 * size || (h <= 1e-9 * size && h >= 0.5 * last_step[i]) {
+                    done[i] = true;
+                } else {
+                    all = false;
+                }
+                last_step[i] = h;
+            }
+            if all {
+                return Some(z);
+            }
+        }
+        // Out of sweeps: accept when every remaining step is below 1e-7 relative (a root
+        // stalled at a near-double or near-cancelled point); callers check the result.
+        let ok = z
+            .iter()
+            .zip(&last_step)
+            .zip(&done)
+            .all(|((zi, h), d)| *d || *h <= 1e-7 * (zi.norm() + tiny));
+        ok.then_some(z)
+    }
+
+    /// `h(σ) = g_den′·g_num − g_den·g_num′` on the real axis (zero where dk/dσ = 0).
+    fn breakaway_fn(&self, sigma: f64) -> f64 {
+        let s = C64::new(sigma, 0.0);
+        let (mut gd, mut gn) = (C64::new(self.d_den, 0.0), C64::new(self.d_num, 0.0));
+        let (mut gdp, mut gnp) = (C64::new(0.0, 0.0), C64::new(0.0, 0.0));
+        for ((l, rd), rn) in self.lambda.iter().zip(&self.rd).zip(&self.rn) {
+            let t = (s - l).inv();
+            gd += rd * t;
+            gn += rn * t;
+            gdp -= rd * t * t;
+            gnp -= rn * t * t;
+        }
+        (gdp * gn - gd * gnp).re
+    }
+
+    /// `k(σ) = −g_den(σ)/g_num(σ)`.
+    fn gain_at(&self, sigma: f64) -> f64 {
+        let (gd, gn) = self.eval(C64::new(sigma, 0.0));
+        (-gd / gn).re
+    }
+}
+
+fn is_real(z: &C64) -> bool {
+    z.im.abs() <= 1e-9 * (1.0 + z.norm())
+}
+
+/// Breakaway (break-in) points of traced branches: where a pair of real roots becomes a
+/// complex pair (or back) between two gains, refined by bisection of `dk/dσ = 0` between the
+/// two real roots.
+fn breakaway_from_branches(
+    modal: Option<&ModalLocus>,
+    gains: &[f64],
+    cols: &[Vec<C64>],
+    gain_range: (f64, f64),
+) -> Vec<Breakaway> {
+    let (lo, hi) = (
+        gain_range.0.min(gain_range.1),
+        gain_range.0.max(gain_range.1),
+    );
+    let mut out = Vec::new();
+    for w in 1..cols.len() {
+        let (a, b) = (&cols[w - 1], &cols[w]);
+        for i in 0..a.len() {
+            // i turns complex (Im > 0) between the gains; its partner is the conjugate.
+            let (real_side, cplx_side, kk) = if is_real(&a[i]) && !is_real(&b[i]) && b[i].im > 0.0 {
+                (a, b, (gains[w - 1], gains[w]))
+            } else if !is_real(&a[i]) && a[i].im > 0.0 && is_real(&b[i]) {
+                (b, a, (gains[w], gains[w - 1]))
+            } else {
+                continue;
+            };
+            let partner = (0..a.len()).filter(|&j| j != i).min_by(|&x, &y| {
+                (cplx_side[x] - cplx_side[i].conj())
+                    .norm()
+                    .total_cmp(&(cplx_side[y] - cplx_side[i].conj()).norm())
+            });
+            let Some(j) = partner else { continue };
+            if !is_real(&real_side[j]) || !finite(&real_side[j]) || !finite(&real_side[i]) {
+                continue;
+            }
+            let (mut x0, mut x1) = (real_side[i].re, real_side[j].re);
+            let (mut point, mut gain) = (0.5 * (x0 + x1), 0.5 * (kk.0 + kk.1));
+            if let Some(m) = modal {
+                let (mut h0, h1) = (m.breakaway_fn(x0), m.breakaway_fn(x1));
+                if h0.is_finite() && h1.is_finite() && h0 * h1 < 0.0 {
+                    for _ in 0..80 {
+                        let xm = 0.5 * (x0 + x1);
+                        let hm = m.breakaway_fn(xm);
+                        if hm * h0 <= 0.0 {
+                            x1 = xm;
+                        } else {
+                            x0 = xm;
+                            h0 = hm;
+                        }
+                    }
+                    point = 0.5 * (x0 + x1);
+                    let g = m.gain_at(point);
+                    if g.is_finite() {
+                        gain = g;
+                    }
+                }
+            }
+            if gain >= lo && gain <= hi {
+                out.push(Breakaway {
+                    gain,
+                    point: C64::new(point, 0.0),
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Pads `r` with NaN (roots at infinity) or truncates it to `n` and matches it to `prev`.
+fn pad_match(mut r: Vec<C64>, n: usize, prev: Option<&[C64]>) -> Vec<C64> {
+    while r.len() < n {
+        r.push(C64::new(f64::NAN, f64::NAN));
+    }
+    r.truncate(n);
+    match prev {
+        Some(p) => match_to(p, r),
+        None => r,
+    }
+}
+
+/// The root locus of an [`SsLocus`] for k from `gain_range.0` to `gain_range.1` (the same
+/// stepping, fields and conventions as [`root_locus`]; see the module docs for the method).
+pub fn root_locus_ss(
+    parameter: &str,
+    sys: &SsLocus,
+    gain_range: (f64, f64),
+    current_gain: f64,
+) -> CoreResult<RootLocus> {
+    let (k0, k1) = gain_range;
+    if !(k0.is_finite() && k1.is_finite()) || k0 == k1 {
+        return Err(numerical(
+            "root locus",
+            format!("invalid gain range {k0} … {k1} for {parameter}"),
+        ));
+    }
+    let open_loop_poles = sys.den_roots()?;
+    let open_loop_zeros = sys.num_roots()?;
+    let (np, nz) = (open_loop_poles.len(), open_loop_zeros.len());
+    let n = np.max(nz);
+    let modal = ModalLocus::new(sys);
+    let mut first = pad_match(sys.direct_roots(k0)?, n, None);
+    crate::core::lti::linalg::sort_roots(&mut first);
+    let (gains, cols) = trace_gains(gain_range, current_gain, first, |k, cols, gains| {
+        let prev = cols.last().map(|c| c.as_slice()).unwrap_or_default();
+        if let Some(m) = &modal {
+            // Predictor: linear extrapolation of each branch from the last two gains.
+            let guess: Vec<C64> = match (cols.len(), gains.len()) {
+                (c, g) if c >= 2 && g >= 2 && gains[g - 1] != gains[g - 2] => {
+                    let t = (k - gains[g - 1]) / (gains[g - 1] - gains[g - 2]);
+                    prev.iter()
+                        .zip(&cols[c - 2])
+                        .map(|(a, b)| {
+                            if finite(a) && finite(b) {
+                                a + (a - b) * t
+                            } else {
+                                *a
+                            }
+                        })
+                        .collect()
+                }
+                _ => prev.to_vec(),
+            };
+            if let Some(r) = m.aberth(k, &guess) {
+                return Ok(match_to(prev, r));
+            }
+        }
+        Ok(pad_match(sys.direct_roots(k)?, n, Some(prev)))
+    })?;
+    let branches: Vec<Vec<C64>> = (0..n)
+        .map(|i| cols.iter().map(|c| c[i]).collect())
+        .collect();
+    let asymptotes = if np > nz {
+        let sp: f64 = open_loop_poles.iter().map(|p| p.re).sum();
+        let sz: f64 = open_loop_zeros.iter().map(|z| z.re).sum();
+        let q = (np - nz) as f64;
+        // sign(num/den) at a real s beyond every root = sign of the leading-coefficient ratio.
+        let r = open_loop_poles
+            .iter()
+            .chain(&open_loop_zeros)
+            .fold(1.0f64, |m, z| m.max(z.norm()));
+        let s_far = C64::new(1e3 * r, 0.0);
+        let ratio = match &modal {
+            Some(m) => {
+                let (gd, gn) = m.eval(s_far);
+                (gn / gd).re
+            }
+            None => {
+                let (gd, gn) = ss_eval(sys, s_far)?;
+                (gn / gd).re
+            }
+        };
+        let sign = -(k1.signum()) * ratio.signum();
+        let base = if sign > 0.0 {
+            0.0
+        } else {
+            std::f64::consts::PI
+        };
+        Some(Asymptotes {
+            centroid: (sp - sz) / q,
+            angles_rad: (0..(np - nz))
+                .map(|l| (base + 2.0 * std::f64::consts::PI * l as f64) / q)
+                .collect(),
+        })
+    } else {
+        None
+    };
+    let breakaway = breakaway_from_branches(modal.as_ref(), &gains, &cols, gain_range);
+    let current_poles = sys.direct_roots(current_gain)?;
+    Ok(RootLocus {
+        parameter: parameter.to_string(),
+        gains,
+        branches,
+        open_loop_poles,
+        open_loop_zeros,
+        asymptotes,
+        breakaway,
+        current_gain,
+        current_poles,
+    })
+}
+
+/// `(g_den(s), g_num(s))` by the Hessenberg evaluation.
+fn ss_eval(sys: &SsLocus, s: C64) -> CoreResult<(C64, C64)> {
+    let n = sys.n_states();
+    let b = DMatrix::from_fn(
+        n,
+        2,
+        |i, j| if j == 0 { sys.b_den[i] } else { sys.b_num[i] },
+    );
+    let ss = super::statespace::StateSpace::new(
+        sys.a.clone(),
+        b,
+        DMatrix::from_row_slice(1, n, sys.c.as_slice()),
+        Some(DMatrix::from_row_slice(1, 2, &[sys.d_den, sys.d_num])),
+    )?;
+    let g: CMatrix = ss.eval(s)?;
+    Ok((g[(0, 0)], g[(0, 1)]))
 }
 
 /// A locus of closed-loop poles versus a design parameter (e.g. ρ of the LQR).

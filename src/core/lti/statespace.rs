@@ -227,12 +227,17 @@ fn gain_from_eval(
     ];
     for s0 in pts {
         let g = f(&ev.eval(s0)?);
+        // Poles and zeros interleaved: each factor pair |s0 − p|/|s0 − z| lies in [1/3, 3]
+        // (|s0| = 2r), so the running product stays in range at any order (a product of all
+        // poles first overflows beyond ~100 states).
         let mut ratio = g;
-        for p in poles {
-            ratio *= s0 - p;
-        }
-        for z in zeros {
-            ratio /= s0 - z;
+        for i in 0..poles.len().max(zeros.len()) {
+            if let Some(p) = poles.get(i) {
+                ratio *= s0 - p;
+            }
+            if let Some(z) = zeros.get(i) {
+                ratio /= s0 - z;
+            }
         }
         if !ratio.re.is_finite() {
             return Err(numerical("transfer-function gain", "evaluation overflowed"));
