@@ -4,7 +4,8 @@
 //! it). Each iteration sets the k22 (or ρ) slider to a new value the way assistive technology
 //! does (an AccessKit `SetValue`), then steps frames until the root-locus markers the views
 //! draw equal the closed-loop poles the core computes for the new design. The clock covers
-//! the event frame, the background computation and the frame that draws the result.
+//! the event frame, the background computation (the worker's own `Pipeline::update`, which
+//! recomputes only the stages the moved slider feeds) and the frame that draws the result.
 //!
 //! Variants:
 //! - `norender`: frames are laid out and tessellated but not rasterised (the harness's lazy
@@ -157,8 +158,8 @@ fn bench_knob(c: &mut Criterion, knob: Knob, mode: Mode, name: &str) {
             knob.set(&mut inputs, v);
             let core = run(&Model::elastic_transport(), &inputs).expect("core");
             let poles = match knob {
-                Knob::K22 => core.classical.locus_k22.current_poles,
-                Knob::Rho => core.model_following.rho_locus.current_poles,
+                Knob::K22 => core.classical.locus_k22.current_poles.clone(),
+                Knob::Rho => core.model_following.rho_locus.current_poles.clone(),
             };
             (v, inputs, poles)
         })

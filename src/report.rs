@@ -3,78 +3,48 @@
 
 use serde_json::{json, Value};
 
-use crate::core::design::analytic::{LiteralDipole, SigmaApprox};
-use crate::core::design::classical::{design_classical, ClassicalDesign};
+use std::sync::Arc;
+
+use crate::core::design::analytic::SigmaApprox;
 use crate::core::design::model::Model;
-use crate::core::design::model_following::{design_model_following, MfDesign};
-use crate::core::design::pipeline::DesignInputs;
-use crate::core::design::plant::{mode_labels, ChannelTf, Mode, PlantAnalysis};
+use crate::core::design::pipeline::{Design, DesignInputs, Pipeline, PipelineOptions};
+use crate::core::design::plant::{mode_labels, ChannelTf, Mode};
 use crate::core::error::CoreResult;
 use crate::core::lti::linalg::C64;
 use crate::core::lti::poly::{factors_string, fmt_num};
 use crate::core::lti::robustness::Robustness;
 
-/// Which designs to report.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum DesignChoice {
-    /// Classical only.
-    Classical,
-    /// Model following only.
-    ModelFollowing,
-    /// Both.
-    Both,
+pub use crate::core::design::pipeline::DesignChoice;
+
+/// The report of one [`Design`] (text or JSON); `Deref`s to the design it formats.
+#[derive(Clone, Debug)]
+pub struct Report {
+    /// The design.
+    pub design: Arc<Design>,
 }
 
-/// The computed report.
-pub struct Report {
-    /// The model.
-    pub model: Model,
-    /// Open-loop analysis.
-    pub plant: PlantAnalysis,
-    /// Classical design (when requested).
-    pub classical: Option<ClassicalDesign>,
-    /// Model-following design (when requested).
-    pub model_following: Option<MfDesign>,
-    /// Eqs. 37–38 and their source.
-    pub literal: Option<(LiteralDipole, &'static str)>,
+impl std::ops::Deref for Report {
+    type Target = Design;
+    fn deref(&self) -> &Design {
+        &self.design
+    }
 }
 
 impl Report {
-    /// Computes the requested designs.
+    /// The report of a design computed elsewhere (the app's pipeline, say).
+    pub fn new(design: Arc<Design>) -> Self {
+        Report { design }
+    }
+
+    /// Computes the requested designs (a fresh [`Pipeline`] with
+    /// [`PipelineOptions::report`]) and reports them.
     pub fn compute(
         model: &Model,
         inputs: &DesignInputs,
         choice: DesignChoice,
     ) -> CoreResult<Report> {
-        let plant = PlantAnalysis::new(model)?;
-        let classical = match choice {
-            DesignChoice::ModelFollowing => None,
-            _ => Some(design_classical(
-                &plant,
-                &model.outputs,
-                &inputs.classical,
-                &inputs.ranges,
-                &inputs.sweep,
-            )?),
-        };
-        let model_following = match choice {
-            DesignChoice::Classical => None,
-            _ => Some(design_model_following(
-                &plant,
-                &model.followed_plant().c,
-                &model.outputs,
-                &inputs.mf,
-                &inputs.sweep,
-            )?),
-        };
-        let literal = crate::core::design::pipeline::literal_for(model, &plant);
-        Ok(Report {
-            model: model.clone(),
-            plant,
-            classical,
-            model_following,
-            literal,
-        })
+        let design = Pipeline::new(PipelineOptions::report(choice)).update(model, inputs)?;
+        Ok(Report { design })
     }
 
     /// The JSON object.

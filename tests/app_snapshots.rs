@@ -3,12 +3,12 @@
 //!
 //! Refresh with `UPDATE_SNAPSHOTS=1 cargo test --test app_snapshots`.
 
+use aeroservo::app::export::{snapshot_ui, SnapshotOptions};
 use aeroservo::app::views::ViewKind;
 use aeroservo::app::worker::{compute, Computed};
 use aeroservo::app::{AppOptions, StudioApp};
 use aeroservo::core::design::model::Model;
 use aeroservo::core::design::pipeline::DesignInputs;
-use aeroservo::snapshot::views::{snapshot_ui, SnapshotOptions};
 use egui_kittest::Harness;
 
 fn paper() -> Computed {

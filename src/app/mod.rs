@@ -4,6 +4,8 @@
 //! the last good computation (made off the UI thread by [`worker`]), view settings and the
 //! error banner. Each view lives in [`views`] and only draws what was computed.
 
+#[cfg(not(target_arch = "wasm32"))]
+pub mod export;
 pub mod map_view;
 pub mod platform;
 pub mod state;
@@ -332,12 +334,12 @@ impl StudioApp {
         let ctx = ctx.clone();
         self.state.info = Some(format!("rendering {}.png…", kind.name()));
         std::thread::spawn(move || {
-            let opts = crate::snapshot::views::SnapshotOptions {
+            let opts = export::SnapshotOptions {
                 tau_s: tau,
                 presentation,
                 ..Default::default()
             };
-            let r = crate::snapshot::views::render_png(kind, &c, &opts)
+            let r = export::render_png(kind, &c, &opts)
                 .map(|bytes| (format!("{}.png", kind.name()), bytes))
                 .map_err(|e| format!("PNG export failed: {e}"));
             let _ = tx.send(r);

@@ -7,9 +7,9 @@ use serde::{Deserialize, Serialize};
 
 use super::worker::{Computed, Done, Job, Worker};
 use crate::core::design::classical::ClassicalGains;
+use crate::core::design::inputs::{DesignInputs, InputField};
 use crate::core::design::model::{Model, SHIPPED_MODELS};
 use crate::core::design::model_following::FollowedModel;
-use crate::core::design::pipeline::DesignInputs;
 use crate::core::lti::linalg::C64;
 
 /// The central views (tabs).
@@ -165,7 +165,8 @@ impl Default for ViewState {
     }
 }
 
-/// The small design file (TOML): model, gains and weights.
+/// The small design file (TOML): the model, the [`DesignInputs`] (serialized from the input
+/// structs themselves: `[inputs.classical]`, `[inputs.mf]`, …) and the view's τ and mode.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DesignFile {
     /// Name of the model (a shipped model's file name, or the loaded file's).
@@ -173,32 +174,15 @@ pub struct DesignFile {
     /// The model's TOML text when it is not a shipped model.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub model_toml: Option<String>,
-    /// q' to δC gain.
-    pub k22: f64,
-    /// Crossfeed.
-    pub kcf: f64,
-    /// q to δE gain.
-    pub k11: f64,
-    /// Prefilter.
-    pub p: f64,
-    /// LQR weight ρ.
-    pub rho: f64,
-    /// Q weight on α.
-    pub q_alpha: f64,
-    /// Q weight on q.
-    pub q_q: f64,
-    /// Followed model ωn (rad/s).
-    pub model_wn: f64,
-    /// Followed model ζ.
-    pub model_zeta: f64,
-    /// LTR recovery gain.
-    pub ltr_q: f64,
     /// Phase-loss delay τ (s).
     #[serde(default = "default_tau")]
     pub tau_s: f64,
     /// Presentation mode.
     #[serde(default)]
     pub presentation: bool,
+    /// The design inputs (fields left out take their defaults).
+    #[serde(default)]
+    pub inputs: DesignInputs,
 }
 
 fn default_tau() -> f64 {
@@ -212,24 +196,14 @@ impl DesignFile {
     /// A message naming the problem when the TOML is malformed or a number is not finite.
     pub fn from_toml_str(text: &str) -> Result<Self, String> {
         let d: DesignFile = toml::from_str(text).map_err(|e| format!("bad design file: {e}"))?;
-        for (name, v) in [
-            ("k22", d.k22),
-            ("kcf", d.kcf),
-            ("k11", d.k11),
-            ("p", d.p),
-            ("rho", d.rho),
-            ("q_alpha", d.q_alpha),
-            ("q_q", d.q_q),
-            ("model_wn", d.model_wn),
-            ("model_zeta", d.model_zeta),
-            ("ltr_q", d.ltr_q),
-            ("tau_s", d.tau_s),
-        ] {
-            if !v.is_finite() {
-                return Err(format!(
-                    "bad design file: {name} = {v} is not a finite number"
-                ));
-            }
+        d.inputs
+            .validate()
+            .map_err(|e| format!("bad design file: {e}"))?;
+        if !d.tau_s.is_finite() {
+            return Err(format!(
+                "bad design file: tau_s = {} is not a finite number",
+                d.tau_s
+            ));
         }
         Ok(d)
     }
@@ -250,19 +224,9 @@ impl DesignFile {
         shipped_model(&self.model_name)
     }
 
-    /// Applies the gains and weights to `inputs` (other inputs unchanged).
+    /// The design inputs this file holds.
     pub fn apply(&self, inputs: &mut DesignInputs) {
-        inputs.classical = ClassicalGains {
-            k22: self.k22,
-            kcf: self.kcf,
-            k11: self.k11,
-            p: self.p,
-        };
-        inputs.mf.rho = self.rho;
-        inputs.mf.q_weights = [self.q_alpha, self.q_q];
-        inputs.mf.model.wn = self.model_wn;
-        inputs.mf.model.zeta = self.model_zeta;
-        inputs.mf.ltr_q = self.ltr_q;
+        *inputs = self.inputs;
     }
 }
 
@@ -292,6 +256,8 @@ pub struct AppState {
     pub computed: Option<Arc<Computed>>,
     /// The error of the last computation or action (shown as a banner).
     pub error: Option<String>,
+    /// The input field the error banner is about (highlighted in the design panel).
+    pub invalid_field: Option<InputField>,
     /// A transient information message (exports).
     pub info: Option<String>,
     /// Recompute time of the last finished computation (ms).
@@ -320,6 +286,7 @@ impl AppState {
             inputs,
             computed: None,
             error: None,
+            invalid_field: None,
             info: None,
             last_compute_ms: None,
             view: ViewState::default(),
@@ -331,12 +298,28 @@ impl AppState {
     }
 
     /// Submits a computation when the inputs changed since the last request (or `force`).
+    /// Inputs that fail [`DesignInputs::validate`] are not submitted: the banner names the
+    /// field and the design panel highlights it (the last good design stays).
     pub fn request_if_changed(&mut self, force: bool) {
         let changed = self
             .last_submitted
             .as_ref()
             .is_none_or(|(_, i)| *i != self.inputs);
-        if changed || force {
+        if !(changed || force) {
+            return;
+        }
+        if let Err(e) = self.inputs.validate() {
+            self.error = Some(format!(
+                "{} = {}: {} (the highlighted field; the last good design is shown)",
+                e.field, e.value, e.reason
+            ));
+            self.invalid_field = Some(e.field);
+            return;
+        }
+        if self.invalid_field.take().is_some() {
+            self.error = None;
+        }
+        {
             self.next_id += 1;
             self.last_submitted = Some((self.next_id, self.inputs));
             self.worker.submit(Job {
@@ -397,22 +380,12 @@ impl AppState {
 
     /// The current design as a design file.
     pub fn design_file(&self) -> DesignFile {
-        let i = &self.inputs;
         DesignFile {
             model_name: self.model_name.clone(),
             model_toml: self.model_toml.clone(),
-            k22: i.classical.k22,
-            kcf: i.classical.kcf,
-            k11: i.classical.k11,
-            p: i.classical.p,
-            rho: i.mf.rho,
-            q_alpha: i.mf.q_weights[0],
-            q_q: i.mf.q_weights[1],
-            model_wn: i.mf.model.wn,
-            model_zeta: i.mf.model.zeta,
-            ltr_q: i.mf.ltr_q,
             tau_s: self.view.tau_s,
             presentation: self.view.presentation,
+            inputs: self.inputs,
         }
     }
 

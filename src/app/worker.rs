@@ -1,12 +1,14 @@
-//! Background computation: the core pipeline runs off the UI thread natively (one worker
-//! thread fed by a channel; rapid slider changes coalesce to the newest request), and
-//! synchronously on the web (it takes milliseconds).
+//! Background computation: the core [`Pipeline`] runs off the UI thread natively (one worker
+//! thread that owns the pipeline, fed by a channel; rapid slider changes coalesce to the
+//! newest request), and synchronously on the web (it takes milliseconds). The worker keeps
+//! one pipeline for the session, so a slider move recomputes only the stages that slider
+//! feeds ([`Pipeline::update`]).
 
 use std::sync::mpsc::{Receiver, Sender};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use crate::core::design::model::Model;
-use crate::core::design::pipeline::{run, DesignInputs, Studio};
+use crate::core::design::pipeline::{DesignInputs, Pipeline, Studio};
 use crate::report::Report;
 
 /// Everything the views draw, computed once per change (no computation while drawing).
@@ -40,39 +42,46 @@ pub struct Done {
     pub elapsed_ms: f64,
 }
 
-/// Runs the pipeline and builds the report text, turning errors (and panics) into messages.
+/// Runs a fresh pipeline and builds the report text (see [`compute_with`]).
 pub fn compute(model: &Model, inputs: &DesignInputs) -> Result<Computed, String> {
-    let work = || -> Result<Computed, String> {
-        let studio = run(model, inputs).map_err(|e| e.to_string())?;
-        let report = Report {
-            model: studio.model.clone(),
-            plant: studio.plant.clone(),
-            classical: Some(studio.classical.clone()),
-            model_following: Some(studio.model_following.clone()),
-            literal: studio.literal.clone(),
-        };
+    compute_with(&mut Pipeline::default(), model, inputs)
+}
+
+/// Updates `pipeline` and builds the report text, turning errors (and panics) into messages.
+/// After a panic the pipeline starts afresh.
+pub fn compute_with(
+    pipeline: &mut Pipeline,
+    model: &Model,
+    inputs: &DesignInputs,
+) -> Result<Computed, String> {
+    let work = |pipeline: &mut Pipeline| -> Result<Computed, String> {
+        let design = pipeline.update(model, inputs).map_err(|e| e.to_string())?;
         // The UI fonts lack a few glyphs the report uses.
-        let report_text = report
+        let report_text = Report::new(design.clone())
             .to_text()
             .replace("⁻¹", "^-1")
             .replace('′', "'")
             .replace('○', "o")
             .replace('→', "->")
             .replace('ᵀ', "^T");
+        let studio = Studio::new(design).map_err(|e| e.to_string())?;
         Ok(Computed {
             studio,
             report_text,
         })
     };
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)) {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| work(pipeline))) {
         Ok(r) => r,
-        Err(_) => Err("internal error while computing this design (kept the last good one)".into()),
+        Err(_) => {
+            *pipeline = Pipeline::default();
+            Err("internal error while computing this design (kept the last good one)".into())
+        }
     }
 }
 
-fn timed(job: &Job) -> Done {
+fn timed(pipeline: &mut Pipeline, job: &Job) -> Done {
     let t0 = web_time_now();
-    let result = compute(&job.model, &job.inputs).map(Arc::new);
+    let result = compute_with(pipeline, &job.model, &job.inputs).map(Arc::new);
     Done {
         id: job.id,
         result,
@@ -112,6 +121,8 @@ pub struct Worker {
     rx: Receiver<Done>,
     /// Results produced synchronously (web, or synchronous mode).
     sync_tx: Sender<Done>,
+    /// The pipeline of synchronous computations (the thread owns its own).
+    sync_pipeline: Mutex<Pipeline>,
 }
 
 impl Worker {
@@ -125,12 +136,13 @@ impl Worker {
             let spawned = std::thread::Builder::new()
                 .name("aeroservo-compute".into())
                 .spawn(move || {
+                    let mut pipeline = Pipeline::default();
                     while let Ok(mut job) = job_rx.recv() {
                         // Coalesce: only the newest request matters.
                         while let Ok(newer) = job_rx.try_recv() {
                             job = newer;
                         }
-                        if out.send(timed(&job)).is_err() {
+                        if out.send(timed(&mut pipeline, &job)).is_err() {
                             break;
                         }
                         if let Some(ctx) = &repaint {
@@ -146,19 +158,24 @@ impl Worker {
             tx,
             rx: done_rx,
             sync_tx: done_tx,
+            sync_pipeline: Mutex::new(Pipeline::default()),
         }
     }
 
     /// Submits a request (computes it right away when there is no thread).
     pub fn submit(&self, job: Job) {
-        if let Some(tx) = &self.tx {
-            if let Err(e) = tx.send(job) {
-                let job = e.0;
-                let _ = self.sync_tx.send(timed(&job));
-            }
-        } else {
-            let _ = self.sync_tx.send(timed(&job));
-        }
+        let job = match &self.tx {
+            Some(tx) => match tx.send(job) {
+                Ok(()) => return,
+                Err(e) => e.0,
+            },
+            None => job,
+        };
+        let mut pipeline = self
+            .sync_pipeline
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let _ = self.sync_tx.send(timed(&mut pipeline, &job));
     }
 
     /// The newest finished result, if any arrived since the last call.

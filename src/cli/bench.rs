@@ -1,19 +1,24 @@
-//! `aeroservo bench`: times the interactive update (the python-control comparison workload of
-//! [`crate::bench`]) and prints the median of each stage and of the whole update, or one JSON
-//! line (`--json`) with `update_s_median`, `update_s_min`, `updates` and per-stage medians.
+//! `aeroservo bench`: times the interactive update through [`Pipeline::update`] (the
+//! python-control comparison workload of [`crate::bench`]) and prints the median of each stage
+//! and of the whole update, or one JSON line (`--json`).
 //!
-//! Two measurements: the **full update** (everything recomputed, as the python script does:
-//! `update_s_*`) and the **slider update** (one slider moved per update, only what it changes
-//! recomputed, as the studio does: `slider_update_s_*`). Beside them, as a reference, the ρ
+//! Three measurements: the **full update** (a fresh pipeline, everything recomputed, as the
+//! python script does: `update_s_*`), the **slider update** (one pipeline, one slider moved per
+//! update, only the stages it feeds recomputed: `slider_update_s_*`, and per slider
+//! `slider_update_s_median_by_slider`) and the **app's slider update** (the same with the app's
+//! own grids and step responses: `app_slider_update_s_*`). Beside them, as a reference, the ρ
 //! locus by the script's method (100 Riccati solves, `rho_locus_riccati_s_median`) and the full
 //! update it would make (`update_with_riccati_rho_locus_s_median`).
+//!
+//! [`Pipeline::update`]: crate::core::design::pipeline::Pipeline::update
 
 use anyhow::Context;
 use clap::Args;
 
 use crate::bench::{
-    median, run_rho_locus_riccati, run_slider_updates, run_updates, BenchTimes, Workload, STAGES,
+    median, run_rho_locus_riccati, run_slider_updates, run_updates, BenchTimes, Workload, SLIDERS,
 };
+use crate::core::design::pipeline::Stage;
 
 /// Updates timed when `--updates` is not given.
 pub const DEFAULT_UPDATES: usize = 200;
@@ -33,6 +38,22 @@ pub struct BenchArgs {
     pub json: bool,
 }
 
+fn stage_medians(t: &BenchTimes) -> serde_json::Map<String, serde_json::Value> {
+    let mut m = serde_json::Map::new();
+    for (s, v) in Stage::ALL.iter().zip(&t.stages) {
+        m.insert(s.name().to_string(), serde_json::json!(median(v)));
+    }
+    m
+}
+
+fn by_slider(t: &BenchTimes) -> serde_json::Map<String, serde_json::Value> {
+    let mut m = serde_json::Map::new();
+    for (k, name) in SLIDERS.iter().enumerate() {
+        m.insert((*name).to_string(), serde_json::json!(t.slider_median(k)));
+    }
+    m
+}
+
 /// Runs `aeroservo bench`.
 pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
     let n = match a.updates {
@@ -43,68 +64,76 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
     let w = Workload::paper();
     let t = run_updates(&w, n).context("benchmark update failed")?;
     let sl = run_slider_updates(&w, n).context("benchmark slider update failed")?;
+    let app = run_slider_updates(&Workload::app(), n).context("app slider update failed")?;
     let riccati = median(
         &run_rho_locus_riccati(&w, n.min(100)).context("benchmark reference ρ locus failed")?,
     );
-    let rho_stage = STAGES
+    let rho_stages: f64 = [Stage::RhoSweep, Stage::RhoLocus]
         .iter()
-        .position(|s| *s == "mf_rho_locus")
-        .map_or(0.0, |k| median(&t.stages[k]));
+        .map(|s| median(&t.stages[*s as usize]))
+        .sum();
     // A full update with the ρ locus by 100 Riccati solves instead (the script's method).
-    let with_riccati = median(&t.total) - rho_stage + riccati;
-    let min = |t: &BenchTimes| t.total.iter().copied().fold(f64::INFINITY, f64::min);
-    let stages = |t: &BenchTimes| {
-        let mut m = serde_json::Map::new();
-        for (name, s) in STAGES.iter().zip(&t.stages) {
-            m.insert((*name).to_string(), serde_json::json!(median(s)));
-        }
-        m
-    };
+    let with_riccati = median(&t.total) - rho_stages + riccati;
     if a.json {
         let line = serde_json::json!({
             "tool": concat!("aeroservo ", env!("CARGO_PKG_VERSION")),
             "updates": n,
             "update_s_median": median(&t.total),
-            "update_s_min": min(&t),
-            "stage_s_median": stages(&t),
+            "update_s_min": t.min(),
+            "stage_s_median": stage_medians(&t),
             "slider_update_s_median": median(&sl.total),
-            "slider_update_s_min": min(&sl),
-            "slider_stage_s_median": stages(&sl),
+            "slider_update_s_min": sl.min(),
+            "slider_update_s_median_by_slider": by_slider(&sl),
+            "slider_stage_s_median": stage_medians(&sl),
+            "app_slider_update_s_median": median(&app.total),
+            "app_slider_update_s_median_by_slider": by_slider(&app),
             "rho_locus_riccati_s_median": riccati,
             "update_with_riccati_rho_locus_s_median": with_riccati,
         });
         crate::outln!("{line}")?;
-    } else {
-        crate::outln!("aeroservo bench: {n} updates each (python-control workload, paper model)")?;
-        crate::outln!("{:<16} {:>14} {:>14}", "stage", "full (µs)", "slider (µs)")?;
-        for (k, name) in STAGES.iter().enumerate() {
-            crate::outln!(
-                "{:<16} {:>14.1} {:>14.1}",
-                name,
-                median(&t.stages[k]) * 1e6,
-                median(&sl.stages[k]) * 1e6
-            )?;
-        }
+        return Ok(());
+    }
+    crate::outln!(
+        "aeroservo bench: {n} updates each through Pipeline::update (python-control workload, paper model)"
+    )?;
+    crate::outln!("{:<20} {:>14} {:>14}", "stage", "full (µs)", "slider (µs)")?;
+    for (k, s) in Stage::ALL.iter().enumerate() {
         crate::outln!(
-            "{:<16} {:>14.1} {:>14.1}",
-            "update (median)",
-            median(&t.total) * 1e6,
-            median(&sl.total) * 1e6
-        )?;
-        crate::outln!(
-            "{:<16} {:>14.1} {:>14.1}",
-            "update (min)",
-            min(&t) * 1e6,
-            min(&sl) * 1e6
-        )?;
-        crate::outln!("(slider: one of k22, kcf, k11, p, ρ, q_ltr moved per update; only what it changes recomputed)")?;
-        crate::outln!(
-            "reference: the ρ locus by 100 warm-started Riccati solves (the script's method) {:.1} µs \
-             instead of {:.1} µs; a full update with it {:.1} µs",
-            riccati * 1e6,
-            rho_stage * 1e6,
-            with_riccati * 1e6
+            "{:<20} {:>14.1} {:>14.1}",
+            s.name(),
+            median(&t.stages[k]) * 1e6,
+            median(&sl.stages[k]) * 1e6
         )?;
     }
+    crate::outln!(
+        "{:<20} {:>14.1} {:>14.1}",
+        "update (median)",
+        median(&t.total) * 1e6,
+        median(&sl.total) * 1e6
+    )?;
+    crate::outln!(
+        "{:<20} {:>14.1} {:>14.1}",
+        "update (min)",
+        t.min() * 1e6,
+        sl.min() * 1e6
+    )?;
+    crate::outln!(
+        "slider update by slider, median µs (script grids | the app's grids and steps):"
+    )?;
+    for (k, name) in SLIDERS.iter().enumerate() {
+        crate::outln!(
+            "  {:<8} {:>10.1} | {:>10.1}",
+            name,
+            sl.slider_median(k) * 1e6,
+            app.slider_median(k) * 1e6
+        )?;
+    }
+    crate::outln!(
+        "reference: the ρ locus by 100 warm-started Riccati solves (the script's method) {:.1} µs \
+         instead of {:.1} µs; a full update with it {:.1} µs",
+        riccati * 1e6,
+        rho_stages * 1e6,
+        with_riccati * 1e6
+    )?;
     Ok(())
 }

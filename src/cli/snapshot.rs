@@ -8,10 +8,10 @@ use clap::Args;
 
 use super::design_flags::DesignFlags;
 use super::output::{check_output_file, check_output_folder, terminal_safe};
+use crate::app::export::{render_view, SnapshotOptions};
 use crate::app::views::ViewKind;
 use crate::app::worker::compute;
 use crate::snapshot::render::OffscreenRenderer;
-use crate::snapshot::views::{render_view, SnapshotOptions};
 
 /// Arguments of `aeroservo snapshot`.
 #[derive(Args, Debug, Default)]

@@ -19,7 +19,7 @@ pub enum CoreError {
     /// A user parameter is out of its admissible range.
     #[error("invalid parameter {name} = {value}: {reason}")]
     InvalidParameter {
-        /// The parameter name as the user sees it (e.g. `--rho`).
+        /// The parameter's name (e.g. `ρ`, `model wn`).
         name: String,
         /// The value given.
         value: String,
@@ -49,6 +49,10 @@ pub enum CoreError {
     /// Riccati / LQR / Kalman failure.
     #[error(transparent)]
     Riccati(#[from] RiccatiError),
+    /// A design input out of its range, with the field named
+    /// ([`DesignInputs::validate`](super::design::inputs::DesignInputs::validate)).
+    #[error(transparent)]
+    Input(#[from] super::design::inputs::InputError),
 }
 
 /// Result alias of the core.

@@ -6,9 +6,10 @@
 //!   [`lti::rlocus`], [`lti::riccati`], [`lti::robustness`], [`lti::step`];
 //! * [`design`] — this paper's aircraft models and syntheses, built on [`lti`]:
 //!   [`design::model`], [`design::plant`] → [`design::classical`],
-//!   [`design::model_following`] (with [`design::symmetric_locus`]), [`design::analytic`] →
-//!   [`design::pipeline`] (both designs at once, the single source of numbers for the report,
-//!   the app and the snapshots) and [`design::map`] (design-space sweeps).
+//!   [`design::model_following`] (with [`design::symmetric_locus`]), [`design::analytic`],
+//!   [`design::inputs`] → [`design::pipeline`] (both designs as memoized stages, the single
+//!   source of numbers for the report, the app, the snapshots and the bench) and
+//!   [`design::map`] (design-space sweeps).
 //!
 //! [`error`] holds the typed errors both share.
 pub mod design;

@@ -145,3 +145,45 @@ mod tests {
         assert!(gpu.device.limits().max_texture_dimension_2d >= 2048);
     }
 }
+
+/// Waits (at most `timeout`) for `submission`, maps the first `size` bytes of the mappable
+/// `buffer` (all of it when `None`), hands them to `read` and unmaps: the one GPU read-back of
+/// the crate (the map kernels' results, the offscreen renderer's pixels).
+///
+/// # Errors
+/// [`GpuError::Readback`] when the wait times out or the map fails.
+pub fn read_mapped<R>(
+    device: &wgpu::Device,
+    buffer: &wgpu::Buffer,
+    size: Option<wgpu::BufferAddress>,
+    submission: wgpu::SubmissionIndex,
+    timeout: std::time::Duration,
+    read: impl FnOnce(&[u8]) -> R,
+) -> Result<R, GpuError> {
+    let slice = match size {
+        Some(n) => buffer.slice(..n),
+        None => buffer.slice(..),
+    };
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        // The receiver only disappears if we already returned with an error.
+        let _ = tx.send(r);
+    });
+    device
+        .poll(wgpu::PollType::Wait {
+            submission_index: Some(submission),
+            timeout: Some(timeout),
+        })
+        .map_err(|e| GpuError::Readback(format!("waiting for the GPU: {e}")))?;
+    rx.recv()
+        .map_err(|_| GpuError::Readback("buffer map callback never ran".into()))?
+        .map_err(|e| GpuError::Readback(format!("mapping the buffer: {e}")))?;
+    let out = {
+        let mapped = slice
+            .get_mapped_range()
+            .map_err(|e| GpuError::Readback(format!("reading the mapped buffer: {e}")))?;
+        read(&mapped)
+    };
+    buffer.unmap();
+    Ok(out)
+}

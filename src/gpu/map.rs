@@ -47,13 +47,12 @@
 //! each source ([`SHADERS`]).
 #![cfg(not(target_arch = "wasm32"))]
 
-use std::sync::mpsc;
 use std::time::Duration;
 
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
-use super::device::{GpuContext, GpuError};
+use super::device::{read_mapped, GpuContext, GpuError};
 use crate::core::design::map::{
     finish_point, ClassicalMapData, DesignMap, MapDesign, MapError, MapGain, MapPoint, MapSpec,
     MfMapData,
@@ -434,28 +433,14 @@ fn read_back<T: Pod>(
     size: wgpu::BufferAddress,
     submission: wgpu::SubmissionIndex,
 ) -> Result<Vec<T>, GpuMapError> {
-    let slice = b_read.slice(..size);
-    let (tx, rx) = mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    gpu.device
-        .poll(wgpu::PollType::Wait {
-            submission_index: Some(submission),
-            timeout: Some(GPU_TIMEOUT),
-        })
-        .map_err(|e| GpuError::Readback(format!("waiting for the map: {e}")))?;
-    rx.recv()
-        .map_err(|_| GpuError::Readback("buffer map callback never ran".into()))?
-        .map_err(|e| GpuError::Readback(format!("mapping the buffer: {e}")))?;
-    let raw: Vec<T> = {
-        let mapped = slice
-            .get_mapped_range()
-            .map_err(|e| GpuError::Readback(format!("reading the mapped buffer: {e}")))?;
-        bytemuck::pod_collect_to_vec(&mapped)
-    };
-    b_read.unmap();
-    Ok(raw)
+    Ok(read_mapped(
+        &gpu.device,
+        b_read,
+        Some(size),
+        submission,
+        GPU_TIMEOUT,
+        |bytes| bytemuck::pod_collect_to_vec(bytes),
+    )?)
 }
 
 fn pop_validation(scope: wgpu::ErrorScopeGuard) -> Result<(), GpuMapError> {

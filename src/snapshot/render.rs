@@ -11,10 +11,9 @@
 
 use std::collections::HashSet;
 use std::path::Path;
-use std::sync::mpsc;
 use std::time::Duration;
 
-use crate::gpu::device::{GpuContext, GpuError};
+use crate::gpu::device::{read_mapped, GpuContext, GpuError};
 
 /// Texture format rendered into: gamma-space RGBA, 8 bits per channel.
 ///
@@ -499,32 +498,13 @@ impl OffscreenRenderer {
             return Err(GpuError::Validation(err.to_string()).into());
         }
 
-        let slice = readback.slice(..);
-        let (tx, rx) = mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |result| {
-            // The receiver only disappears if we already returned with an error.
-            let _ = tx.send(result);
-        });
-        device
-            .poll(wgpu::PollType::Wait {
-                submission_index: Some(submission),
-                timeout: Some(GPU_TIMEOUT),
-            })
-            .map_err(|err| GpuError::Readback(format!("waiting for the frame: {err}")))?;
-        rx.recv()
-            .map_err(|_| GpuError::Readback("buffer map callback never ran".into()))?
-            .map_err(|err| GpuError::Readback(format!("mapping the buffer: {err}")))?;
-
-        let mut pixels = Vec::with_capacity(unpadded_row * height as usize);
-        {
-            let mapped = slice
-                .get_mapped_range()
-                .map_err(|err| GpuError::Readback(format!("reading the mapped buffer: {err}")))?;
+        let pixels = read_mapped(device, &readback, None, submission, GPU_TIMEOUT, |mapped| {
+            let mut pixels = Vec::with_capacity(unpadded_row * height as usize);
             for row in mapped.chunks_exact(padded_row) {
                 pixels.extend_from_slice(&row[..unpadded_row]);
             }
-        }
-        readback.unmap();
+            pixels
+        })?;
 
         Ok(RgbaImage {
             width,

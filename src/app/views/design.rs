@@ -3,6 +3,7 @@
 //! choice (shipped models, or a model file).
 
 use crate::app::state::AppState;
+use crate::core::design::inputs::InputField;
 use crate::core::design::model::SHIPPED_MODELS;
 
 /// What the panel asks the app to do (file dialogs and the like live in the app).
@@ -16,6 +17,24 @@ pub enum DesignAction {
     SaveDesign,
     /// Load a design TOML.
     LoadDesign,
+}
+
+/// Draws `add` inside a frame in the error colour when `field` is the one the error banner
+/// names (`bad`, from [`DesignInputs::validate`](crate::core::design::inputs::DesignInputs::validate)).
+fn field_ui(
+    ui: &mut egui::Ui,
+    bad: Option<InputField>,
+    field: InputField,
+    add: impl FnOnce(&mut egui::Ui),
+) {
+    if bad == Some(field) {
+        egui::Frame::new()
+            .stroke(egui::Stroke::new(1.5, ui.visuals().error_fg_color))
+            .inner_margin(egui::Margin::same(2))
+            .show(ui, add);
+    } else {
+        add(ui);
+    }
 }
 
 fn gain_slider(
@@ -86,17 +105,26 @@ pub fn design_ui(ui: &mut egui::Ui, state: &mut AppState) -> Vec<DesignAction> {
     ui.separator();
 
     ui.heading("Classical (Fig. 7)");
+    let bad = state.invalid_field;
     let c = &mut state.inputs.classical;
-    gain_slider(ui, &mut c.k22, 0.0..=0.2, "k22", "rad per rad/s, q' to δC");
-    gain_slider(
-        ui,
-        &mut c.kcf,
-        -3.0..=0.0,
-        "kcf",
-        "rad/rad, δE to δC crossfeed",
-    );
-    gain_slider(ui, &mut c.k11, -0.2..=0.0, "k11", "rad per rad/s, q to δE");
-    gain_slider(ui, &mut c.p, 0.0..=2.0, "p", "rad/rad, prefilter on δ");
+    field_ui(ui, bad, InputField::K22, |ui| {
+        gain_slider(ui, &mut c.k22, 0.0..=0.2, "k22", "rad per rad/s, q' to δC");
+    });
+    field_ui(ui, bad, InputField::Kcf, |ui| {
+        gain_slider(
+            ui,
+            &mut c.kcf,
+            -3.0..=0.0,
+            "kcf",
+            "rad/rad, δE to δC crossfeed",
+        );
+    });
+    field_ui(ui, bad, InputField::K11, |ui| {
+        gain_slider(ui, &mut c.k11, -0.2..=0.0, "k11", "rad per rad/s, q to δE");
+    });
+    field_ui(ui, bad, InputField::P, |ui| {
+        gain_slider(ui, &mut c.p, 0.0..=2.0, "p", "rad/rad, prefilter on δ");
+    });
     if ui.button("Paper values (classical)").clicked() {
         state.reset_classical();
     }
@@ -104,40 +132,52 @@ pub fn design_ui(ui: &mut egui::Ui, state: &mut AppState) -> Vec<DesignAction> {
 
     ui.heading("Model following");
     let mf = &mut state.inputs.mf;
-    log_slider(
-        ui,
-        &mut mf.rho,
-        1e-3..=1e4,
-        "ρ",
-        "LQR control weight, R = ρI",
-    );
-    ui.add(
-        egui::Slider::new(&mut mf.q_weights[0], 0.0..=10.0)
-            .text("Q weight α")
-            .clamping(egui::SliderClamping::Never),
-    );
-    ui.add(
-        egui::Slider::new(&mut mf.q_weights[1], 0.0..=10.0)
-            .text("Q weight q")
-            .clamping(egui::SliderClamping::Never),
-    );
-    ui.add(
-        egui::Slider::new(&mut mf.model.wn, 0.2..=5.0)
-            .text("model ωn (rad/s)")
-            .clamping(egui::SliderClamping::Never),
-    );
-    ui.add(
-        egui::Slider::new(&mut mf.model.zeta, 0.05..=1.5)
-            .text("model ζ")
-            .clamping(egui::SliderClamping::Never),
-    );
-    log_slider(
-        ui,
-        &mut mf.ltr_q,
-        1.0..=1e5,
-        "q_ltr",
-        "LTR recovery gain q (W = I + q²BB^T)",
-    );
+    field_ui(ui, bad, InputField::Rho, |ui| {
+        log_slider(
+            ui,
+            &mut mf.rho,
+            1e-3..=1e4,
+            "ρ",
+            "LQR control weight, R = ρI",
+        );
+    });
+    field_ui(ui, bad, InputField::QAlpha, |ui| {
+        ui.add(
+            egui::Slider::new(&mut mf.q_weights[0], 0.0..=10.0)
+                .text("Q weight α")
+                .clamping(egui::SliderClamping::Never),
+        );
+    });
+    field_ui(ui, bad, InputField::QQ, |ui| {
+        ui.add(
+            egui::Slider::new(&mut mf.q_weights[1], 0.0..=10.0)
+                .text("Q weight q")
+                .clamping(egui::SliderClamping::Never),
+        );
+    });
+    field_ui(ui, bad, InputField::ModelWn, |ui| {
+        ui.add(
+            egui::Slider::new(&mut mf.model.wn, 0.2..=5.0)
+                .text("model ωn (rad/s)")
+                .clamping(egui::SliderClamping::Never),
+        );
+    });
+    field_ui(ui, bad, InputField::ModelZeta, |ui| {
+        ui.add(
+            egui::Slider::new(&mut mf.model.zeta, 0.05..=1.5)
+                .text("model ζ")
+                .clamping(egui::SliderClamping::Never),
+        );
+    });
+    field_ui(ui, bad, InputField::LtrQ, |ui| {
+        log_slider(
+            ui,
+            &mut mf.ltr_q,
+            1.0..=1e5,
+            "q_ltr",
+            "LTR recovery gain q (W = I + q²BB^T)",
+        );
+    });
     if ui.button("Paper values (model following)").clicked() {
         state.reset_mf();
     }

@@ -8,18 +8,22 @@
 //! `1 + k11·(n11 + k22ψ_G + kcf·n12)/(d + k22·n22)`.
 
 use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
 
 use super::analytic::{is_zero_channel, sigma_approximation, SigmaApprox};
 use super::plant::{modes, ChannelTf, Mode, PlantAnalysis};
 use crate::core::error::{CoreError, CoreResult};
 use crate::core::lti::linalg::{eig, C64};
 use crate::core::lti::poly::Zpk;
-use crate::core::lti::rlocus::{root_locus, root_locus_ss, RootLocus, SsLocus, POLY_LOCUS_MAX_N};
+use crate::core::lti::rlocus::{
+    root_locus, root_locus_ss, root_locus_uniform, RootLocus, SsLocus, POLY_LOCUS_MAX_N,
+};
 use crate::core::lti::robustness::{analyze, Robustness};
 use crate::core::lti::statespace::StateSpace;
 
 /// Classical gains (rad/rad/s for k22, k11; rad/rad for kcf, p).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct ClassicalGains {
     /// q′ → δC feedback gain.
     pub k22: f64,
@@ -59,7 +63,7 @@ impl ClassicalGains {
         ] {
             if !v.is_finite() {
                 return Err(CoreError::InvalidParameter {
-                    name: format!("--{name}"),
+                    name: name.to_string(),
                     value: v.to_string(),
                     reason: "must be a finite number".into(),
                 });
@@ -76,7 +80,8 @@ impl Default for ClassicalGains {
 }
 
 /// Settings shared by the robustness sweeps.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct SweepOptions {
     /// Frequency range (rad/s).
     pub omega_range_rad_s: (f64, f64),
@@ -94,7 +99,8 @@ impl Default for SweepOptions {
 }
 
 /// Gain ranges of the three loci (each extended to include the current gain).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct LocusRanges {
     /// k22 range (Fig. 4).
     pub k22: (f64, f64),
@@ -252,73 +258,9 @@ pub fn closed_loop_channels(
         .collect())
 }
 
-/// The three loci of Eqs. 2–7 on the state space ([`root_locus_ss`], no polynomial of degree
-/// n): with the feedback plant `(A, [b₁ b₂], [c₁; c₂], D)`,
-/// * k22: closed-loop poles of `(A, b₂, c₂, d₂₂)` under `δC = −k22·q′`;
-/// * kcf: zeros of the δE → q channel with the inner loop closed and `δC = kcf·δE − k22·q′`
-///   (`α = 1/(1 + k22·d₂₂)`): `A′ = A − αk22·b₂c₂`, `b′ = b₁ − αk22·d₂₁b₂ + kcf·αb₂`,
-///   `c′ = c₁ − αk22·d₁₂c₂`, `d′ = d₁₁ − αk22·d₂₁d₁₂ + kcf·αd₁₂`;
-/// * k11: closed-loop poles of that channel `(A′, b′, c′, d′)` at the current kcf.
-fn loci_state_space(
-    plant: &PlantAnalysis,
-    gains: &ClassicalGains,
-    ranges: &LocusRanges,
-) -> CoreResult<(RootLocus, RootLocus, RootLocus)> {
-    let g = &plant.g;
-    let a = &g.a;
-    let (b1, b2) = (g.b.column(0).into_owned(), g.b.column(1).into_owned());
-    let (c1, c2) = (
-        g.c.row(0).transpose().into_owned(),
-        g.c.row(1).transpose().into_owned(),
-    );
-    let d = &g.d;
-    let k22 = gains.k22;
-    let locus_k22 = root_locus_ss(
-        "k22",
-        &SsLocus::closed_loop(a, &b2, &c2, d[(1, 1)]),
-        include(ranges.k22, k22),
-        k22,
-    )?;
-    let alpha = 1.0 / (1.0 + k22 * d[(1, 1)]);
-    if !alpha.is_finite() {
-        return Err(CoreError::InvalidParameter {
-            name: "--k22".into(),
-            value: k22.to_string(),
-            reason: "1 + k22·D[q′, δC] = 0: the inner loop is not well posed".into(),
-        });
-    }
-    let ak = alpha * k22;
-    let a1 = a - &b2 * c2.transpose() * ak;
-    let b_den = &b1 - &b2 * (ak * d[(1, 0)]);
-    let b_num = &b2 * alpha;
-    let c_q = &c1 - &c2 * (ak * d[(0, 1)]);
-    let d_den = d[(0, 0)] - ak * d[(1, 0)] * d[(0, 1)];
-    let d_num = alpha * d[(0, 1)];
-    let locus_kcf = root_locus_ss(
-        "kcf",
-        &SsLocus::new(&a1, &b_den, &b_num, &c_q, d_den, d_num),
-        include(ranges.kcf, gains.kcf),
-        gains.kcf,
-    )?;
-    let b3 = &b_den + &b_num * gains.kcf;
-    let d3 = d_den + d_num * gains.kcf;
-    let locus_k11 = root_locus_ss(
-        "k11",
-        &SsLocus::closed_loop(&a1, &b3, &c_q, d3),
-        include(ranges.k11, gains.k11),
-        gains.k11,
-    )?;
-    Ok((locus_k22, locus_kcf, locus_k11))
-}
-
-/// Synthesises the classical design.
-pub fn design_classical(
-    plant: &PlantAnalysis,
-    outputs: &[String],
-    gains: &ClassicalGains,
-    ranges: &LocusRanges,
-    sweep: &SweepOptions,
-) -> CoreResult<ClassicalDesign> {
+/// Checks the gains and that the model has the two inputs and two feedback measurements the
+/// law of Fig. 7 needs.
+pub fn check_classical(plant: &PlantAnalysis, gains: &ClassicalGains) -> CoreResult<()> {
     gains.check()?;
     if plant.sys.n_inputs() != 2 || plant.n.len() != 2 {
         return Err(CoreError::InvalidParameter {
@@ -331,43 +273,223 @@ pub fn design_classical(
             reason: "the classical law of Fig. 7 needs 2 inputs and 2 feedback measurements".into(),
         });
     }
-    let (locus_k22, locus_kcf, locus_k11) = if plant.sys.n_states() > POLY_LOCUS_MAX_N {
-        loci_state_space(plant, gains, ranges)?
-    } else {
-        let n = &plant.n;
-        let d = &plant.d;
-        let psi = plant.psi_g.numerator();
-        let (n11, n12, n22) = (&n[0][0], &n[0][1], &n[1][1]);
-        let locus_k22 = root_locus("k22", d, n22, include(ranges.k22, gains.k22), gains.k22)?;
-        let den2 = n11.add_scaled(&psi, gains.k22);
-        let locus_kcf = root_locus("kcf", &den2, n12, include(ranges.kcf, gains.kcf), gains.kcf)?;
-        let den3 = d.add_scaled(n22, gains.k22);
-        let num3 = den2.add_scaled(n12, gains.kcf);
-        let locus_k11 = root_locus(
-            "k11",
-            &den3,
-            &num3,
-            include(ranges.k11, gains.k11),
-            gains.k11,
-        )?;
-        (locus_k22, locus_kcf, locus_k11)
-    };
+    Ok(())
+}
 
+/// How the gains of the three classical loci are chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum LocusGains {
+    /// Adaptive steps over each range extended to include the current gain ([`root_locus`]).
+    #[default]
+    Adaptive,
+    /// This many evenly spaced gains over each range as given (python-control's
+    /// `root_locus_map` on a fixed grid, [`root_locus_uniform`]).
+    Uniform(usize),
+}
+
+/// Which of the three classical loci (Figs. 4–6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ClassicalLocus {
+    /// `1 + k22·n22/d` (Fig. 4).
+    K22,
+    /// `1 + kcf·n12/(n11 + k22ψ_G)` (Fig. 5).
+    Kcf,
+    /// `1 + k11·(n11 + k22ψ_G + kcf·n12)/(d + k22·n22)` (Fig. 6).
+    K11,
+}
+
+impl ClassicalLocus {
+    /// The gains this locus reads, `[k22, kcf, k11]` with the unread ones zero: k22 only,
+    /// k22 and kcf, or all three (p never).
+    pub fn gains_read(self, g: &ClassicalGains) -> ClassicalGains {
+        let (kcf, k11) = match self {
+            ClassicalLocus::K22 => (0.0, 0.0),
+            ClassicalLocus::Kcf => (g.kcf, 0.0),
+            ClassicalLocus::K11 => (g.kcf, g.k11),
+        };
+        ClassicalGains {
+            k22: g.k22,
+            kcf,
+            k11,
+            p: 0.0,
+        }
+    }
+
+    /// This locus's gain range.
+    pub fn range(self, r: &LocusRanges) -> (f64, f64) {
+        match self {
+            ClassicalLocus::K22 => r.k22,
+            ClassicalLocus::Kcf => r.kcf,
+            ClassicalLocus::K11 => r.k11,
+        }
+    }
+}
+
+/// One of the three classical root loci at the current gains.
+pub fn classical_locus(
+    plant: &PlantAnalysis,
+    which: ClassicalLocus,
+    gains: &ClassicalGains,
+    range: (f64, f64),
+    grid: LocusGains,
+) -> CoreResult<RootLocus> {
+    if plant.sys.n_states() > POLY_LOCUS_MAX_N {
+        return locus_state_space(plant, which, gains, range);
+    }
+    let n = &plant.n;
+    let d = &plant.d;
+    let (n11, n12, n22) = (&n[0][0], &n[0][1], &n[1][1]);
+    let den2 = || n11.add_scaled(&plant.psi_g.numerator(), gains.k22);
+    let (name, den, num, current) = match which {
+        ClassicalLocus::K22 => ("k22", d.clone(), n22.clone(), gains.k22),
+        ClassicalLocus::Kcf => ("kcf", den2(), n12.clone(), gains.kcf),
+        ClassicalLocus::K11 => (
+            "k11",
+            d.add_scaled(n22, gains.k22),
+            den2().add_scaled(n12, gains.kcf),
+            gains.k11,
+        ),
+    };
+    match grid {
+        LocusGains::Adaptive => root_locus(name, &den, &num, include(range, current), current),
+        LocusGains::Uniform(points) => root_locus_uniform(name, &den, &num, range, points, current),
+    }
+}
+
+/// One of the three loci of Eqs. 2–7 on the state space ([`root_locus_ss`], no polynomial of
+/// degree n; adaptive gains over `range` extended to the current gain): with the feedback plant
+/// `(A, [b₁ b₂], [c₁; c₂], D)`,
+/// * k22: closed-loop poles of `(A, b₂, c₂, d₂₂)` under `δC = −k22·q′`;
+/// * kcf: zeros of the δE → q channel with the inner loop closed and `δC = kcf·δE − k22·q′`
+///   (`α = 1/(1 + k22·d₂₂)`): `A′ = A − αk22·b₂c₂`, `b′ = b₁ − αk22·d₂₁b₂ + kcf·αb₂`,
+///   `c′ = c₁ − αk22·d₁₂c₂`, `d′ = d₁₁ − αk22·d₂₁d₁₂ + kcf·αd₁₂`;
+/// * k11: closed-loop poles of that channel `(A′, b′, c′, d′)` at the current kcf.
+fn locus_state_space(
+    plant: &PlantAnalysis,
+    which: ClassicalLocus,
+    gains: &ClassicalGains,
+    range: (f64, f64),
+) -> CoreResult<RootLocus> {
+    let g = &plant.g;
+    let a = &g.a;
+    let (b1, b2) = (g.b.column(0).into_owned(), g.b.column(1).into_owned());
+    let (c1, c2) = (
+        g.c.row(0).transpose().into_owned(),
+        g.c.row(1).transpose().into_owned(),
+    );
+    let d = &g.d;
+    let k22 = gains.k22;
+    if which == ClassicalLocus::K22 {
+        let sys = SsLocus::closed_loop(a, &b2, &c2, d[(1, 1)]);
+        return root_locus_ss("k22", &sys, include(range, k22), k22);
+    }
+    let alpha = 1.0 / (1.0 + k22 * d[(1, 1)]);
+    if !alpha.is_finite() {
+        return Err(CoreError::InvalidParameter {
+            name: "k22".into(),
+            value: k22.to_string(),
+            reason: "1 + k22·D[q′, δC] = 0: the inner loop is not well posed".into(),
+        });
+    }
+    let ak = alpha * k22;
+    let a1 = a - &b2 * c2.transpose() * ak;
+    let b_den = &b1 - &b2 * (ak * d[(1, 0)]);
+    let b_num = &b2 * alpha;
+    let c_q = &c1 - &c2 * (ak * d[(0, 1)]);
+    let d_den = d[(0, 0)] - ak * d[(1, 0)] * d[(0, 1)];
+    let d_num = alpha * d[(0, 1)];
+    if which == ClassicalLocus::Kcf {
+        let sys = SsLocus::new(&a1, &b_den, &b_num, &c_q, d_den, d_num);
+        return root_locus_ss("kcf", &sys, include(range, gains.kcf), gains.kcf);
+    }
+    let b3 = &b_den + &b_num * gains.kcf;
+    let d3 = d_den + d_num * gains.kcf;
+    let sys = SsLocus::closed_loop(&a1, &b3, &c_q, d3);
+    root_locus_ss("k11", &sys, include(range, gains.k11), gains.k11)
+}
+
+/// The classical loop at the feedback gains k22, kcf, k11 (the prefilter p does not enter).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClassicalLoop {
+    /// K (u = −K y_fb + P δ).
+    pub k: DMatrix<f64>,
+    /// Closed-loop poles, eig(A − BKC_fb).
+    pub closed_loop_poles: Vec<C64>,
+    /// Closed-loop modes.
+    pub modes: Vec<Mode>,
+    /// The loop at the plant input, L = K·C_fb·(sI − A)⁻¹B.
+    pub loop_ss: StateSpace,
+}
+
+/// The classical loop ([`classical_loops`]): its closed-loop poles, modes and the loop at the
+/// plant input.
+pub fn classical_loop(plant: &PlantAnalysis, gains: &ClassicalGains) -> CoreResult<ClassicalLoop> {
+    let k = gains.k_matrix();
+    // The closed-loop A and the loop do not depend on the prefilter.
+    let no_prefilter = DMatrix::zeros(plant.sys.n_inputs(), 1);
+    let (closed_loop, loop_ss) = classical_loops(&plant.sys, &plant.g, &k, &no_prefilter)?;
+    let closed_loop_poles = eig(&closed_loop.a)?;
+    Ok(ClassicalLoop {
+        k,
+        modes: modes(&closed_loop_poles),
+        closed_loop_poles,
+        loop_ss,
+    })
+}
+
+/// The classical closed loop from the pilot input δ (all four gains).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClassicalChannels {
+    /// P.
+    pub prefilter: DMatrix<f64>,
+    /// Closed loop from δ to all outputs.
+    pub closed_loop: StateSpace,
+    /// Closed-loop transfer functions from δ (Table 3).
+    pub closed_loop_tfs: Vec<ChannelTf>,
+}
+
+/// The classical closed loop from δ ([`classical_loops`]) and its channels.
+pub fn classical_channels(
+    plant: &PlantAnalysis,
+    outputs: &[String],
+    gains: &ClassicalGains,
+) -> CoreResult<ClassicalChannels> {
     let k = gains.k_matrix();
     let prefilter = gains.prefilter();
-    let sys = &plant.sys;
-    let g = &plant.g;
-    let (closed_loop, loop_ss) = classical_loops(sys, g, &k, &prefilter)?;
-    let closed_loop_poles = eig(&closed_loop.a)?;
+    let (closed_loop, _) = classical_loops(&plant.sys, &plant.g, &k, &prefilter)?;
     let closed_loop_tfs = closed_loop_channels(&closed_loop, outputs, "delta")?;
-    let features = plant.sweep_features(&closed_loop_poles);
-    let robustness = analyze(
-        &loop_ss,
+    Ok(ClassicalChannels {
+        prefilter,
+        closed_loop,
+        closed_loop_tfs,
+    })
+}
+
+/// σ_min[I + L⁻¹] and τ_max of a loop `loop_ss` whose closed loop has `closed_loop_poles`.
+pub fn loop_robustness(
+    plant: &PlantAnalysis,
+    loop_ss: &StateSpace,
+    closed_loop_poles: &[C64],
+    sweep: &SweepOptions,
+) -> CoreResult<Robustness> {
+    let features = plant.sweep_features(closed_loop_poles);
+    analyze(
+        loop_ss,
         sweep.omega_range_rad_s,
         sweep.n_base,
         &features,
-        hurwitz(&closed_loop_poles),
-    )?;
+        hurwitz(closed_loop_poles),
+    )
+}
+
+/// The Eq. 30/33 approximation of the classical loop's σ_min (static compensator K).
+pub fn classical_approximation(
+    plant: &PlantAnalysis,
+    k: &DMatrix<f64>,
+    closed_loop_poles: &[C64],
+    robustness: &Robustness,
+    sweep: &SweepOptions,
+) -> CoreResult<SigmaApprox> {
     let k_ss = StateSpace::new(
         DMatrix::zeros(0, 0),
         DMatrix::zeros(0, 2),
@@ -375,20 +497,63 @@ pub fn design_classical(
         Some(k.clone()),
     )?;
     let (w_plot, s_plot) = robustness.within(sweep.omega_range_rad_s);
-    let analytic = sigma_approximation(&k_ss, g, &closed_loop_poles, &w_plot, &s_plot)?;
-    Ok(ClassicalDesign {
-        gains: *gains,
-        k,
-        prefilter,
-        locus_k22,
-        locus_kcf,
-        locus_k11,
-        closed_loop,
-        modes: modes(&closed_loop_poles),
-        closed_loop_poles,
-        closed_loop_tfs,
-        loop_ss,
+    sigma_approximation(&k_ss, &plant.g, closed_loop_poles, &w_plot, &s_plot)
+}
+
+/// Synthesises the classical design (the stages of
+/// [`Pipeline`](super::pipeline::Pipeline), run in order without memoization).
+pub fn design_classical(
+    plant: &PlantAnalysis,
+    outputs: &[String],
+    gains: &ClassicalGains,
+    ranges: &LocusRanges,
+    sweep: &SweepOptions,
+) -> CoreResult<ClassicalDesign> {
+    check_classical(plant, gains)?;
+    let locus =
+        |w: ClassicalLocus| classical_locus(plant, w, gains, w.range(ranges), LocusGains::Adaptive);
+    let locus_k22 = locus(ClassicalLocus::K22)?;
+    let locus_kcf = locus(ClassicalLocus::Kcf)?;
+    let locus_k11 = locus(ClassicalLocus::K11)?;
+    let lp = classical_loop(plant, gains)?;
+    let ch = classical_channels(plant, outputs, gains)?;
+    let robustness = loop_robustness(plant, &lp.loop_ss, &lp.closed_loop_poles, sweep)?;
+    let analytic =
+        classical_approximation(plant, &lp.k, &lp.closed_loop_poles, &robustness, sweep)?;
+    Ok(ClassicalDesign::assemble(
+        *gains,
+        [locus_k22, locus_kcf, locus_k11],
+        lp,
+        ch,
         robustness,
         analytic,
-    })
+    ))
+}
+
+impl ClassicalDesign {
+    /// The design from its stages' results.
+    pub fn assemble(
+        gains: ClassicalGains,
+        [locus_k22, locus_kcf, locus_k11]: [RootLocus; 3],
+        lp: ClassicalLoop,
+        ch: ClassicalChannels,
+        robustness: Robustness,
+        analytic: SigmaApprox,
+    ) -> Self {
+        ClassicalDesign {
+            gains,
+            k: lp.k,
+            prefilter: ch.prefilter,
+            locus_k22,
+            locus_kcf,
+            locus_k11,
+            closed_loop: ch.closed_loop,
+            closed_loop_poles: lp.closed_loop_poles,
+            modes: lp.modes,
+            closed_loop_tfs: ch.closed_loop_tfs,
+            loop_ss: lp.loop_ss,
+            robustness,
+            analytic,
+        }
+    }
 }

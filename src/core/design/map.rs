@@ -41,6 +41,7 @@ use super::classical::{hurwitz, ClassicalGains};
 use super::model::Model;
 use super::model_following::MfProblem;
 use super::plant::{modes, PlantAnalysis};
+use crate::core::design::inputs::DesignInputs;
 use crate::core::error::CoreError;
 use crate::core::lti::freq::{adaptive_grid, log_grid};
 use crate::core::lti::linalg::{eig, CMatrix, C64};
@@ -304,9 +305,22 @@ impl MapSpec {
         if self.x.gain == self.y.gain {
             return Err(invalid(
                 "axes",
-                format!("--x and --y both sweep {}", self.x.gain.name()),
+                format!("the x and y axes both sweep {}", self.x.gain.name()),
             ));
         }
+        // The fixed design inputs: the one check of the core.
+        DesignInputs {
+            classical: self.fixed_classical,
+            mf: self.fixed_mf,
+            ..Default::default()
+        }
+        .validate()
+        .map_err(|e| {
+            invalid(
+                e.field.name(),
+                format!("the fixed value {}: {}", e.value, e.reason),
+            )
+        })?;
         match self.design {
             MapDesign::Classical => {
                 for a in [&self.x, &self.y] {
@@ -315,12 +329,6 @@ impl MapSpec {
                             a.gain.name(),
                             "the classical map sweeps two of k22, kcf, k11",
                         ));
-                    }
-                }
-                let g = &self.fixed_classical;
-                for (n, v) in [("k22", g.k22), ("kcf", g.kcf), ("k11", g.k11), ("p", g.p)] {
-                    if !v.is_finite() {
-                        return Err(invalid(n, "the fixed gains must be finite"));
                     }
                 }
             }

@@ -12,8 +12,10 @@
 //! Both carry the signal names and roles: `feedback` (the measurements both control laws feed
 //! back, e.g. `["q", "q_cockpit"]`) and `followed` (the outputs the model-following design
 //! tracks, e.g. `["alpha", "q"]`). An optional `[paper]` table holds the paper's printed values,
-//! shown beside the computed ones. Every defect gives a [`ModelError`] naming the file, the
-//! field and what is wrong.
+//! shown beside the computed ones (display only). An optional `[dipole]` table ([`DipoleSpec`])
+//! asks for the literal aeroelastic-dipole approximations of Eqs. 37–38: which zero is the
+//! dipole's and whose derivatives to use. Every defect gives a [`ModelError`] naming the file,
+//! the field and what is wrong.
 //!
 //! ## Input limits
 //!
@@ -241,6 +243,40 @@ struct ModelFile {
     paper: BTreeMap<String, String>,
     #[serde(default)]
     derivatives: Option<Derivatives>,
+    #[serde(default)]
+    dipole: Option<DipoleSpec>,
+}
+
+/// Whose stability derivatives Eqs. 37–38 use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DipoleDerivatives {
+    /// This model's own `[derivatives]` table.
+    Own,
+    /// The paper's Eq. 39 derivatives (the shipped `elastic_transport_derivatives.toml`), for a
+    /// state-space model of the same aircraft (the paper's Table 1).
+    Eq39,
+}
+
+/// The `[dipole]` table: the literal aeroelastic-dipole approximations of Eqs. 37–38 for this
+/// model. The dipole is the highest-frequency open-loop mode and the upper-half-plane zero of
+/// the second feedback measurement from the second input (q′/δC for the paper) nearest
+/// `zero_near_rad_s` (the paper's dipole zero lies near 3 rad/s).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DipoleSpec {
+    /// The dipole zero is the upper-half-plane zero nearest this modulus |z| (rad/s).
+    pub zero_near_rad_s: f64,
+    /// Whose derivatives (default `own` when the model has a `[derivatives]` table).
+    #[serde(default)]
+    pub derivatives: Option<DipoleDerivatives>,
+}
+
+impl DipoleSpec {
+    /// The derivatives to use: as given, else the model's own.
+    pub fn source(&self) -> DipoleDerivatives {
+        self.derivatives.unwrap_or(DipoleDerivatives::Own)
+    }
 }
 
 /// Units of the signals (for axis labels); defaults: inputs rad, outputs as given.
@@ -284,6 +320,8 @@ pub struct Model {
     pub paper: BTreeMap<String, String>,
     /// The stability derivatives when the model was given in that form.
     pub derivatives: Option<Derivatives>,
+    /// The `[dipole]` table: Eqs. 37–38 are computed only when it is given.
+    pub dipole: Option<DipoleSpec>,
 }
 
 impl Model {
@@ -493,6 +531,20 @@ impl Model {
                 format!("expected {p} entries, got {}", units.outputs.len()),
             ));
         }
+        if let Some(d) = &f.dipole {
+            if !(d.zero_near_rad_s.is_finite() && d.zero_near_rad_s > 0.0) {
+                return Err(err(
+                    "dipole.zero_near_rad_s",
+                    format!("{} is not a positive frequency", d.zero_near_rad_s),
+                ));
+            }
+            if d.source() == DipoleDerivatives::Own && f.derivatives.is_none() {
+                return Err(err(
+                    "dipole.derivatives",
+                    "\"own\" needs a [derivatives] table (or give derivatives = \"eq39\")".into(),
+                ));
+            }
+        }
         Ok(Model {
             name: f.name,
             description: f.description,
@@ -507,6 +559,7 @@ impl Model {
             followed,
             paper: f.paper,
             derivatives: f.derivatives,
+            dipole: f.dipole,
         })
     }
 

@@ -12,9 +12,10 @@
 //! recovers the state-feedback loop `K_x(sI − A)⁻¹B` as q → ∞.
 
 use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
 
 use super::analytic::{sigma_approximation, SigmaApprox};
-use super::classical::{closed_loop_channels, hurwitz, SweepOptions};
+use super::classical::{closed_loop_channels, hurwitz, loop_robustness, SweepOptions};
 use super::plant::{modes, ChannelTf, Mode, PlantAnalysis};
 use super::symmetric_locus::{ModalRhoLocus, SymmetricLocus};
 use crate::core::error::{CoreError, CoreResult};
@@ -27,7 +28,8 @@ use crate::core::lti::statespace::StateSpace;
 
 /// The followed model of Eq. 14: α_m/δ = k_α/(s² + 2ζωn s + ωn²),
 /// q_m/δ = k_q(s + z_q)/(s² + 2ζωn s + ωn²).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct FollowedModel {
     /// Natural frequency (rad/s).
     pub wn: f64,
@@ -39,6 +41,13 @@ pub struct FollowedModel {
     pub q_gain: f64,
     /// q zero z_q (1/s).
     pub q_zero: f64,
+}
+
+impl Default for FollowedModel {
+    /// The paper's model (Eq. 14).
+    fn default() -> Self {
+        Self::paper()
+    }
 }
 
 impl FollowedModel {
@@ -98,7 +107,8 @@ fn bad(name: &str, v: f64, reason: &str) -> CoreError {
 }
 
 /// Model-following design parameters.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct MfParams {
     /// Control weight ρ (R = ρI).
     pub rho: f64,
@@ -180,7 +190,7 @@ pub struct MfDesign {
 }
 
 /// The augmented LQR problem of a model-following design.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct MfProblem {
     /// A_z = blkdiag(A, −100).
     pub az: DMatrix<f64>,
@@ -285,7 +295,8 @@ impl MfProblem {
     /// point), accepted when it reproduces the LQR poles at the current ρ (`current`) and a
     /// Riccati solve at the smallest ρ to [`LOCUS_CHECK_TOL`]; otherwise (or when the
     /// polynomials cannot be formed) the LQR is solved at every point, warm-started along the
-    /// sweep ([`MfProblem::rho_locus_riccati`]).
+    /// sweep ([`MfProblem::rho_locus_riccati`]). The same as [`MfProblem::rho_sweep`] then
+    /// [`MfProblem::rho_locus_on`].
     pub fn rho_locus(
         &self,
         range: (f64, f64),
@@ -293,10 +304,76 @@ impl MfProblem {
         current: &CareSolution,
         rho: f64,
     ) -> CoreResult<ParametricLocus> {
-        self.locus_by(range, points, current, rho, |values| {
-            self.symmetric_columns(values, current, rho)
-                .map_or_else(|| self.riccati_columns(values), Ok)
-        })
+        self.rho_locus_on(&self.rho_sweep(range, points)?, current, rho)
+    }
+
+    /// The part of [`MfProblem::rho_locus`] that does not depend on the current ρ: the ρ
+    /// values, and the symmetric locus over them when it can be formed and reproduces a
+    /// Riccati solve at the smallest ρ.
+    pub fn rho_sweep(&self, range: (f64, f64), points: usize) -> CoreResult<RhoSweep> {
+        let values = rho_values(range, points)?;
+        let symmetric = (|| {
+            if self.cost_output.n_states() > POLY_LOCUS_MAX_N {
+                return None; // no degree-n polynomial: the modal continuation in rho_locus_on
+            }
+            let sl = SymmetricLocus::new(&self.cost_output, self.q_weights).ok()?;
+            let cols = sl.sweep(&values).ok()?;
+            let last = values.last().copied()?;
+            let at_last = self.solve(last).ok()?;
+            let ok = cols
+                .last()
+                .is_some_and(|c| poles_agree(c, &at_last.closed_loop_poles));
+            ok.then(|| {
+                let locus = ParametricLocus::from_columns(
+                    "rho",
+                    values.clone(),
+                    cols,
+                    f64::NAN,
+                    Vec::new(),
+                );
+                (sl, locus)
+            })
+        })();
+        Ok(RhoSweep { values, symmetric })
+    }
+
+    /// The ρ locus of `sweep` with its markers at the current ρ: the symmetric locus when it
+    /// also reproduces the LQR poles `current` at `rho`, else a Riccati solve at every point.
+    pub fn rho_locus_on(
+        &self,
+        sweep: &RhoSweep,
+        current: &CareSolution,
+        rho: f64,
+    ) -> CoreResult<ParametricLocus> {
+        if let Some((sl, locus)) = &sweep.symmetric {
+            let at_current = sl.sweep(&[rho]).ok();
+            if at_current
+                .as_ref()
+                .and_then(|c| c.first())
+                .is_some_and(|c| poles_agree(c, &current.closed_loop_poles))
+            {
+                let mut locus = locus.clone();
+                locus.current_value = rho;
+                locus.current_poles.clone_from(&current.closed_loop_poles);
+                return Ok(locus);
+            }
+        }
+        let modal = if self.cost_output.n_states() > POLY_LOCUS_MAX_N {
+            self.modal_columns(&sweep.values, current, rho)
+        } else {
+            None
+        };
+        let cols = match modal {
+            Some(cols) => cols,
+            None => self.riccati_columns(&sweep.values)?,
+        };
+        Ok(ParametricLocus::from_columns(
+            "rho",
+            sweep.values.clone(),
+            cols,
+            rho,
+            current.closed_loop_poles.clone(),
+        ))
     }
 
     /// [`MfProblem::rho_locus`] by a warm-started LQR solve at every point (the reference).
@@ -343,35 +420,6 @@ impl MfProblem {
             rho,
             current.closed_loop_poles.clone(),
         ))
-    }
-
-    /// The symmetric-locus columns, or `None` when they cannot be formed or fail the check.
-    fn symmetric_columns(
-        &self,
-        values: &[f64],
-        current: &CareSolution,
-        rho: f64,
-    ) -> Option<Vec<Vec<C64>>> {
-        if self.cost_output.n_states() > POLY_LOCUS_MAX_N {
-            return self.modal_columns(values, current, rho);
-        }
-        let sl = SymmetricLocus::new(&self.cost_output, self.q_weights).ok()?;
-        let cols = sl.sweep(values).ok()?;
-        let last = values.last().copied()?;
-        let check_cur = sl.sweep(&[rho]).ok()?;
-        let at_last = self.solve(last).ok()?;
-        let agree = |got: &[C64], want: &[C64]| {
-            got.len() == want.len()
-                && match_to(want, got.to_vec())
-                    .iter()
-                    .zip(want)
-                    .all(|(g, w)| (g - w).norm() <= LOCUS_CHECK_TOL * w.norm().max(1.0))
-        };
-        let ok = agree(&check_cur[0], &current.closed_loop_poles)
-            && cols
-                .last()
-                .is_some_and(|c| agree(c, &at_last.closed_loop_poles));
-        ok.then_some(cols)
     }
 
     /// The columns by the modal return-difference continuation ([`ModalRhoLocus`]): from the
@@ -439,6 +487,26 @@ impl MfProblem {
 /// LQR before it is used.
 pub const LOCUS_CHECK_TOL: f64 = 1e-8;
 
+/// The ρ values of a locus and the checked symmetric locus over them
+/// ([`MfProblem::rho_sweep`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RhoSweep {
+    /// ρ, falling log-evenly.
+    pub values: Vec<f64>,
+    /// The symmetric locus and its poles at `values` (markers unset), when it could be formed
+    /// and agreed with the LQR at the smallest ρ.
+    pub symmetric: Option<(SymmetricLocus, ParametricLocus)>,
+}
+
+/// `got` matches `want` pole for pole to [`LOCUS_CHECK_TOL`].
+fn poles_agree(got: &[C64], want: &[C64]) -> bool {
+    got.len() == want.len()
+        && match_to(want, got.to_vec())
+            .iter()
+            .zip(want)
+            .all(|(g, w)| (g - w).norm() <= LOCUS_CHECK_TOL * w.norm().max(1.0))
+}
+
 /// `points` values of ρ falling log-evenly from `range.1` to `range.0`.
 fn rho_values(range: (f64, f64), points: usize) -> CoreResult<Vec<f64>> {
     check_rho(range.0)?;
@@ -453,7 +521,7 @@ fn rho_values(range: (f64, f64), points: usize) -> CoreResult<Vec<f64>> {
 fn check_rho(rho: f64) -> CoreResult<()> {
     if !(rho.is_finite() && rho > 0.0) {
         return Err(CoreError::InvalidParameter {
-            name: "--rho".into(),
+            name: "ρ".into(),
             value: rho.to_string(),
             reason: "the control weight ρ must be a positive finite number".into(),
         });
@@ -545,30 +613,34 @@ pub fn ltr_compensator(
     ))
 }
 
-/// Synthesises the model-following design with LTR.
-pub fn design_model_following(
-    plant: &PlantAnalysis,
-    h: &DMatrix<f64>,
-    outputs: &[String],
-    params: &MfParams,
-    sweep: &SweepOptions,
-) -> CoreResult<MfDesign> {
-    let problem = MfProblem::new(plant, h, params)?;
-    let lqr = problem.solve(params.rho)?;
-    let rho_locus = problem.rho_locus(params.rho_range, params.rho_points, &lqr, params.rho)?;
-    finish_model_following(plant, outputs, params, sweep, &problem, lqr, rho_locus)
+/// The state-feedback closed loop of a model-following design at one LQR solution.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MfLoop {
+    /// State-feedback gain K = [K_x, K_δ].
+    pub k: DMatrix<f64>,
+    /// K_x (the columns of K on the plant states).
+    pub kx: DMatrix<f64>,
+    /// Poles of A_z − B_z K (includes the δ pole −100).
+    pub state_feedback_poles: Vec<C64>,
+    /// Modes of `state_feedback_poles`.
+    pub modes: Vec<Mode>,
+    /// Closed loop from δ: (A − B·K_x, −B·K_δ, C).
+    pub closed_loop: StateSpace,
+    /// Closed-loop transfer functions from δ (Table 3).
+    pub closed_loop_tfs: Vec<ChannelTf>,
+    /// Poles of A − B·K_x.
+    pub closed_loop_poles: Vec<C64>,
+    /// The state-feedback loop K_x(sI − A)⁻¹B.
+    pub sf_loop: StateSpace,
 }
 
-/// The part of the design after the LQR (shared by the app's incremental path).
-pub fn finish_model_following(
+/// The state-feedback closed loop for the LQR solution `lqr` of `problem`.
+pub fn mf_loop(
     plant: &PlantAnalysis,
     outputs: &[String],
-    params: &MfParams,
-    sweep: &SweepOptions,
     problem: &MfProblem,
-    lqr: CareSolution,
-    rho_locus: ParametricLocus,
-) -> CoreResult<MfDesign> {
+    lqr: &CareSolution,
+) -> CoreResult<MfLoop> {
     let sys = &plant.sys;
     let nx = sys.n_states();
     let k = lqr.gain.clone();
@@ -582,44 +654,145 @@ pub fn finish_model_following(
         Some(-(&sys.d * &kd)),
     )?;
     let closed_loop_tfs = closed_loop_channels(&closed_loop, outputs, "delta")?;
-    let cl_poles = eig(&closed_loop.a)?;
+    let closed_loop_poles = eig(&closed_loop.a)?;
     let sf_loop = StateSpace::new(sys.a.clone(), sys.b.clone(), kx.clone(), None)?;
-    let features = plant.sweep_features(&cl_poles);
-    let robustness_state_feedback = analyze(
-        &sf_loop,
-        sweep.omega_range_rad_s,
-        sweep.n_base,
-        &features,
-        hurwitz(&cl_poles),
-    )?;
-    let (compensator, kalman_gain, observer_poles) =
-        ltr_compensator(plant, &kx, params.ltr_q, params.cancel_tol)?;
-    let ltr_loop = plant.g.series(&compensator.ss)?;
-    let mut all_cl = cl_poles.clone();
-    all_cl.extend(observer_poles.iter().copied());
-    let robustness = analyze(
-        &ltr_loop,
-        sweep.omega_range_rad_s,
-        sweep.n_base,
-        &features,
-        hurwitz(&all_cl),
-    )?;
-    let (w_plot, s_plot) = robustness.within(sweep.omega_range_rad_s);
-    let analytic = sigma_approximation(&compensator.ss, &plant.g, &all_cl, &w_plot, &s_plot)?;
-    Ok(MfDesign {
-        params: *params,
+    Ok(MfLoop {
         k,
-        lqr,
+        kx,
         modes: modes(&state_feedback_poles),
         state_feedback_poles,
         closed_loop,
         closed_loop_tfs,
-        rho_locus,
-        robustness_state_feedback,
-        robustness,
+        closed_loop_poles,
+        sf_loop,
+    })
+}
+
+/// The LTR compensator for the state-feedback gain of `lp`, its Kalman gain and the observer
+/// poles ([`ltr_compensator`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ltr {
+    /// The compensator.
+    pub compensator: Compensator,
+    /// Kalman-filter gain L.
+    pub kalman_gain: DMatrix<f64>,
+    /// Observer poles eig(A − LC_y).
+    pub observer_poles: Vec<C64>,
+}
+
+/// [`ltr_compensator`] as one stage result.
+pub fn ltr(plant: &PlantAnalysis, kx: &DMatrix<f64>, q: f64, cancel_tol: f64) -> CoreResult<Ltr> {
+    let (compensator, kalman_gain, observer_poles) = ltr_compensator(plant, kx, q, cancel_tol)?;
+    Ok(Ltr {
+        compensator,
         kalman_gain,
         observer_poles,
-        compensator,
-        analytic,
     })
+}
+
+/// The poles of the loop with the LTR compensator: the state-feedback closed loop's and the
+/// observer's (separation principle).
+pub fn ltr_closed_loop_poles(lp: &MfLoop, ltr: &Ltr) -> Vec<C64> {
+    let mut all_cl = lp.closed_loop_poles.clone();
+    all_cl.extend(ltr.observer_poles.iter().copied());
+    all_cl
+}
+
+/// σ_min and τ_max with the LTR compensator, L = K(s)G(s) (Fig. 12); the grid is refined at
+/// the features of the state-feedback closed loop.
+pub fn ltr_robustness(
+    plant: &PlantAnalysis,
+    lp: &MfLoop,
+    ltr: &Ltr,
+    sweep: &SweepOptions,
+) -> CoreResult<Robustness> {
+    let ltr_loop = plant.g.series(&ltr.compensator.ss)?;
+    let features = plant.sweep_features(&lp.closed_loop_poles);
+    analyze(
+        &ltr_loop,
+        sweep.omega_range_rad_s,
+        sweep.n_base,
+        &features,
+        hurwitz(&ltr_closed_loop_poles(lp, ltr)),
+    )
+}
+
+/// The Eq. 30/42 approximation of σ_min with the LTR compensator.
+pub fn ltr_approximation(
+    plant: &PlantAnalysis,
+    lp: &MfLoop,
+    ltr: &Ltr,
+    robustness: &Robustness,
+    sweep: &SweepOptions,
+) -> CoreResult<SigmaApprox> {
+    let (w_plot, s_plot) = robustness.within(sweep.omega_range_rad_s);
+    sigma_approximation(
+        &ltr.compensator.ss,
+        &plant.g,
+        &ltr_closed_loop_poles(lp, ltr),
+        &w_plot,
+        &s_plot,
+    )
+}
+
+/// Synthesises the model-following design with LTR (the stages of
+/// [`Pipeline`](super::pipeline::Pipeline), run in order without memoization).
+pub fn design_model_following(
+    plant: &PlantAnalysis,
+    h: &DMatrix<f64>,
+    outputs: &[String],
+    params: &MfParams,
+    sweep: &SweepOptions,
+) -> CoreResult<MfDesign> {
+    let problem = MfProblem::new(plant, h, params)?;
+    let lqr = problem.solve(params.rho)?;
+    let rho_locus = problem.rho_locus(params.rho_range, params.rho_points, &lqr, params.rho)?;
+    let lp = mf_loop(plant, outputs, &problem, &lqr)?;
+    let robustness_state_feedback =
+        loop_robustness(plant, &lp.sf_loop, &lp.closed_loop_poles, sweep)?;
+    let l = ltr(plant, &lp.kx, params.ltr_q, params.cancel_tol)?;
+    let robustness = ltr_robustness(plant, &lp, &l, sweep)?;
+    let analytic = ltr_approximation(plant, &lp, &l, &robustness, sweep)?;
+    Ok(MfDesign::assemble(
+        *params,
+        lqr,
+        lp,
+        rho_locus,
+        robustness_state_feedback,
+        l,
+        robustness,
+        analytic,
+    ))
+}
+
+impl MfDesign {
+    /// The design from its stages' results.
+    #[allow(clippy::too_many_arguments)]
+    pub fn assemble(
+        params: MfParams,
+        lqr: CareSolution,
+        lp: MfLoop,
+        rho_locus: ParametricLocus,
+        robustness_state_feedback: Robustness,
+        ltr: Ltr,
+        robustness: Robustness,
+        analytic: SigmaApprox,
+    ) -> Self {
+        MfDesign {
+            params,
+            k: lp.k,
+            lqr,
+            state_feedback_poles: lp.state_feedback_poles,
+            modes: lp.modes,
+            closed_loop: lp.closed_loop,
+            closed_loop_tfs: lp.closed_loop_tfs,
+            rho_locus,
+            robustness_state_feedback,
+            robustness,
+            kalman_gain: ltr.kalman_gain,
+            observer_poles: ltr.observer_poles,
+            compensator: ltr.compensator,
+            analytic,
+        }
+    }
 }

@@ -1,161 +1,963 @@
-//! Both syntheses, their frequency and step responses, at once: the single source of every
-//! number the report, the app, the snapshots and the benchmark show.
+//! The staged pipeline: both syntheses, their frequency and step responses and the
+//! approximations, as named [`Stage`]s, each a function of exactly the inputs it reads and
+//! memoized on them (compared by value). [`Pipeline::update`] recomputes only the stages whose
+//! inputs changed and times each one; it is the single source of every number the report, the
+//! app, the snapshots and the benchmark show.
+//!
+//! Dependencies (an arrow: "is read by"):
+//!
+//! ```text
+//! model → plant → locus_k22 (k22) · locus_kcf (k22, kcf) · locus_k11 (k22, kcf, k11)
+//!               → classical_loop (k22, kcf, k11) → classical_sigma → classical_approx
+//!               → classical_channels (k22, kcf, k11, p)
+//!               → mf_problem (Q, followed model) → mf_lqr (ρ) → mf_loop → mf_sf_sigma
+//!                                                 → rho_sweep (ρ range, points) → rho_locus (ρ)
+//!                                       mf_loop → mf_ltr (q_ltr) → mf_sigma → mf_approx
+//!   loops → responses (grid) · steps;  model, plant → literal (Eqs. 37–38)
+//! ```
+//!
+//! A stage's memo key holds its inputs: scalars by value and upstream results as [`Dep`]s
+//! (equal when they are the same result or equal values), so a stage whose upstream was
+//! recomputed to an equal value is not recomputed either.
 
-use super::analytic::{literal_dipole, LiteralDipole};
+use std::sync::Arc;
+
+use super::analytic::{literal_dipole, LiteralDipole, SigmaApprox};
+pub use super::inputs::DesignInputs;
+
 use super::classical::{
-    design_classical, ClassicalDesign, ClassicalGains, LocusRanges, SweepOptions,
+    check_classical, classical_approximation, classical_channels, classical_locus, classical_loop,
+    loop_robustness, ClassicalChannels, ClassicalDesign, ClassicalGains, ClassicalLocus,
+    ClassicalLoop, LocusGains, SweepOptions,
 };
-use super::model::{Derivatives, Model, ELASTIC_TRANSPORT_DERIVATIVES_TOML};
-use super::model_following::{design_model_following, MfDesign, MfParams};
+use super::model::{Derivatives, DipoleDerivatives, Model, ELASTIC_TRANSPORT_DERIVATIVES_TOML};
+use super::model_following::{
+    ltr, ltr_approximation, ltr_robustness, mf_loop, Ltr, MfDesign, MfLoop, MfParams, MfProblem,
+    RhoSweep,
+};
 use super::plant::PlantAnalysis;
 use crate::core::error::CoreResult;
-use crate::core::lti::freq::{adaptive_grid, responses_from_input, FrequencyResponse};
+use crate::core::lti::freq::{adaptive_grid, log_grid, responses_from_input, FrequencyResponse};
 use crate::core::lti::linalg::C64;
+use crate::core::lti::riccati::CareSolution;
+use crate::core::lti::rlocus::{ParametricLocus, RootLocus};
+use crate::core::lti::robustness::Robustness;
 use crate::core::lti::step::{step_response, StepResponse};
 
-/// Everything a user can set.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct DesignInputs {
-    /// Classical gains.
-    pub classical: ClassicalGains,
-    /// Model-following parameters.
-    pub mf: MfParams,
-    /// Root-locus gain ranges.
-    pub ranges: LocusRanges,
-    /// Frequency sweep settings.
-    pub sweep: SweepOptions,
+/// Which syntheses a pipeline runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum DesignChoice {
+    /// Classical only.
+    Classical,
+    /// Model following only.
+    ModelFollowing,
+    /// Both.
+    #[default]
+    Both,
+}
+
+impl DesignChoice {
+    /// The classical design is computed.
+    pub fn classical(self) -> bool {
+        self != DesignChoice::ModelFollowing
+    }
+
+    /// The model-following design is computed.
+    pub fn model_following(self) -> bool {
+        self != DesignChoice::Classical
+    }
+}
+
+/// The frequency grid of the Bode responses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ResponseGrid {
+    /// `sweep.n_base` log points over `sweep.omega_range_rad_s`, refined near the lightly
+    /// damped poles and zeros of the plant and both closed loops ([`adaptive_grid`]).
+    #[default]
+    Adaptive,
+    /// This many log points over `sweep.omega_range_rad_s` (python-control's fixed grid).
+    Log(usize),
+}
+
+/// What a pipeline computes besides the designs' own numbers, and on which grids.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PipelineOptions {
+    /// Which syntheses.
+    pub designs: DesignChoice,
+    /// The gains of the three classical loci.
+    pub locus_gains: LocusGains,
+    /// The Bode responses (open loop and both closed loops, so both designs), or none.
+    pub responses: Option<ResponseGrid>,
+    /// The step responses (both designs).
+    pub steps: bool,
+}
+
+impl Default for PipelineOptions {
+    /// Everything the app shows: both designs, adaptive loci and Bode grids, step responses.
+    fn default() -> Self {
+        PipelineOptions {
+            designs: DesignChoice::Both,
+            locus_gains: LocusGains::Adaptive,
+            responses: Some(ResponseGrid::Adaptive),
+            steps: true,
+        }
+    }
+}
+
+impl PipelineOptions {
+    /// What `aeroservo report` prints: the chosen designs, no Bode or step responses.
+    pub fn report(designs: DesignChoice) -> Self {
+        PipelineOptions {
+            designs,
+            responses: None,
+            steps: false,
+            ..Default::default()
+        }
+    }
 }
 
 /// Bode data: α, q, q′ (all outputs) for the open loop from the first input, and both closed
-/// loops from δ, on one adaptive grid.
+/// loops from δ, on one grid.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BodeSet {
+    /// The frequencies (rad/s).
+    pub omega_rad_s: Arc<Vec<f64>>,
     /// Open loop from input 0 (δE), one response per output.
-    pub open_loop: Vec<FrequencyResponse>,
+    pub open_loop: Arc<Vec<FrequencyResponse>>,
     /// Classical closed loop from δ.
-    pub classical: Vec<FrequencyResponse>,
+    pub classical: Arc<Vec<FrequencyResponse>>,
     /// Model-following closed loop from δ.
-    pub model_following: Vec<FrequencyResponse>,
+    pub model_following: Arc<Vec<FrequencyResponse>>,
 }
 
 /// Step responses of all outputs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepSet {
     /// Open loop, unit step on input 0 (δE).
-    pub open_loop: StepResponse,
+    pub open_loop: Arc<StepResponse>,
     /// Classical, unit step on δ.
-    pub classical: StepResponse,
+    pub classical: Arc<StepResponse>,
     /// Model following, unit step on δ.
-    pub model_following: StepResponse,
+    pub model_following: Arc<StepResponse>,
 }
 
-/// The full computation for one model and one set of inputs.
+/// Eqs. 37–38 and the source of the derivatives they use.
+pub type Literal = Option<(LiteralDipole, &'static str)>;
+
+/// The named stages, in the order [`Pipeline::update`] runs them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Stage {
+    /// Open-loop analysis ([`PlantAnalysis`]).
+    Plant,
+    /// Root locus versus k22 (Fig. 4).
+    LocusK22,
+    /// Root locus versus kcf (Fig. 5).
+    LocusKcf,
+    /// Root locus versus k11 (Fig. 6).
+    LocusK11,
+    /// Classical loop poles and the loop at the plant input ([`classical_loop`]).
+    ClassicalLoop,
+    /// Classical closed loop from δ and its channels ([`classical_channels`]).
+    ClassicalChannels,
+    /// Classical σ_min and τ_max.
+    ClassicalSigma,
+    /// Eq. 33 approximation.
+    ClassicalApprox,
+    /// The augmented model-following LQR problem ([`MfProblem::new`]).
+    MfProblem,
+    /// The LQR at the current ρ.
+    MfLqr,
+    /// The ρ values and the symmetric locus over them ([`MfProblem::rho_sweep`]).
+    RhoSweep,
+    /// The ρ locus with its current-ρ markers ([`MfProblem::rho_locus_on`]).
+    RhoLocus,
+    /// The state-feedback closed loop ([`mf_loop`]).
+    MfLoop,
+    /// σ_min and τ_max of the state-feedback loop.
+    MfSfSigma,
+    /// The LTR Kalman filter and compensator ([`ltr`]).
+    MfLtr,
+    /// σ_min and τ_max with the LTR compensator.
+    MfSigma,
+    /// Eq. 42 approximation.
+    MfApprox,
+    /// Bode responses (grid and the three responses).
+    Responses,
+    /// Step responses.
+    Steps,
+    /// Eqs. 37–38.
+    Literal,
+    /// Assembling the designs from their stages.
+    Assemble,
+}
+
+impl Stage {
+    /// All stages, in run order.
+    pub const ALL: [Stage; 21] = [
+        Stage::Plant,
+        Stage::LocusK22,
+        Stage::LocusKcf,
+        Stage::LocusK11,
+        Stage::ClassicalLoop,
+        Stage::ClassicalChannels,
+        Stage::ClassicalSigma,
+        Stage::ClassicalApprox,
+        Stage::MfProblem,
+        Stage::MfLqr,
+        Stage::RhoSweep,
+        Stage::RhoLocus,
+        Stage::MfLoop,
+        Stage::MfSfSigma,
+        Stage::MfLtr,
+        Stage::MfSigma,
+        Stage::MfApprox,
+        Stage::Responses,
+        Stage::Steps,
+        Stage::Literal,
+        Stage::Assemble,
+    ];
+
+    /// The stage's name (bench output, JSON keys).
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Plant => "plant",
+            Stage::LocusK22 => "locus_k22",
+            Stage::LocusKcf => "locus_kcf",
+            Stage::LocusK11 => "locus_k11",
+            Stage::ClassicalLoop => "classical_loop",
+            Stage::ClassicalChannels => "classical_channels",
+            Stage::ClassicalSigma => "classical_sigma",
+            Stage::ClassicalApprox => "classical_approx",
+            Stage::MfProblem => "mf_problem",
+            Stage::MfLqr => "mf_lqr",
+            Stage::RhoSweep => "rho_sweep",
+            Stage::RhoLocus => "rho_locus",
+            Stage::MfLoop => "mf_loop",
+            Stage::MfSfSigma => "mf_sf_sigma",
+            Stage::MfLtr => "mf_ltr",
+            Stage::MfSigma => "mf_sigma",
+            Stage::MfApprox => "mf_approx",
+            Stage::Responses => "responses",
+            Stage::Steps => "steps",
+            Stage::Literal => "literal",
+            Stage::Assemble => "assemble",
+        }
+    }
+}
+
+/// Seconds each [`Stage`] spent computing in one update (0 where its result was reused; NaN
+/// on wasm32, which has no clock here).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct StageTimes(pub [f64; Stage::ALL.len()]);
+
+impl StageTimes {
+    /// Seconds of one stage.
+    pub fn get(&self, s: Stage) -> f64 {
+        self.0[s as usize]
+    }
+
+    /// The stages that were recomputed (time > 0), in run order.
+    pub fn recomputed(&self) -> Vec<Stage> {
+        Stage::ALL
+            .into_iter()
+            .filter(|s| self.get(*s) > 0.0)
+            .collect()
+    }
+
+    fn slot(&mut self, s: Stage) -> &mut f64 {
+        &mut self.0[s as usize]
+    }
+}
+
+/// The result of one [`Pipeline::update`]: every stage's output for one model and one set of
+/// inputs (the parts the options left out are `None`).
+#[derive(Clone, Debug)]
+pub struct Design {
+    /// The model.
+    pub model: Arc<Model>,
+    /// The inputs used.
+    pub inputs: DesignInputs,
+    /// The options used.
+    pub options: PipelineOptions,
+    /// Open-loop analysis.
+    pub plant: Arc<PlantAnalysis>,
+    /// Classical design.
+    pub classical: Option<Arc<ClassicalDesign>>,
+    /// Model-following design with LTR.
+    pub model_following: Option<Arc<MfDesign>>,
+    /// Bode data.
+    pub bode: Option<BodeSet>,
+    /// Step responses.
+    pub steps: Option<StepSet>,
+    /// Eqs. 37–38, when derivatives are available (see [`literal_for`]).
+    pub literal: Literal,
+    /// Seconds each stage spent in this update.
+    pub times: StageTimes,
+}
+
+/// A [`Design`] with every part computed (both syntheses, Bode and step responses): what the
+/// app's views and the snapshots draw.
 #[derive(Clone, Debug)]
 pub struct Studio {
+    /// The pipeline's result this view was taken from.
+    pub design: Arc<Design>,
     /// The model.
-    pub model: Model,
+    pub model: Arc<Model>,
     /// The inputs used.
     pub inputs: DesignInputs,
     /// Open-loop analysis.
-    pub plant: PlantAnalysis,
+    pub plant: Arc<PlantAnalysis>,
     /// Classical design.
-    pub classical: ClassicalDesign,
+    pub classical: Arc<ClassicalDesign>,
     /// Model-following design with LTR.
-    pub model_following: MfDesign,
+    pub model_following: Arc<MfDesign>,
     /// Bode data.
     pub bode: BodeSet,
     /// Step responses.
     pub steps: StepSet,
-    /// Eqs. 37–38, when derivatives are available (the model's own, or for the paper's
-    /// Table 1 model, the shipped Eq. 39 derivative model).
-    pub literal: Option<(LiteralDipole, &'static str)>,
+    /// Eqs. 37–38.
+    pub literal: Literal,
+}
+
+impl Studio {
+    /// The complete view of `design`, or an error naming the missing part (a pipeline whose
+    /// options left it out).
+    pub fn new(design: Arc<Design>) -> CoreResult<Self> {
+        let missing = |what: &str| {
+            crate::core::error::numerical("pipeline", format!("the {what} was not computed"))
+        };
+        Ok(Studio {
+            model: design.model.clone(),
+            inputs: design.inputs,
+            plant: design.plant.clone(),
+            classical: design
+                .classical
+                .clone()
+                .ok_or_else(|| missing("classical design"))?,
+            model_following: design
+                .model_following
+                .clone()
+                .ok_or_else(|| missing("model-following design"))?,
+            bode: design.bode.clone().ok_or_else(|| missing("Bode data"))?,
+            steps: design
+                .steps
+                .clone()
+                .ok_or_else(|| missing("step responses"))?,
+            literal: design.literal.clone(),
+            design,
+        })
+    }
 }
 
 /// Step-response horizon and sample time (s).
 pub const STEP_TIME_S: (f64, f64) = (10.0, 0.01);
 
-/// The aeroelastic (highest-frequency) mode pole and the matching q′/δC zero in the upper
-/// half plane, used to compare Eqs. 37–38.
-fn dipole(plant: &PlantAnalysis, model: &Model) -> Option<(C64, C64)> {
+/// An upstream result in a memo key: equal when it is the same result or an equal value.
+#[derive(Debug)]
+pub struct Dep<T>(pub Arc<T>);
+
+impl<T> Clone for Dep<T> {
+    fn clone(&self) -> Self {
+        Dep(self.0.clone())
+    }
+}
+
+impl<T: PartialEq> PartialEq for Dep<T> {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0) || *self.0 == *other.0
+    }
+}
+
+impl<T> std::ops::Deref for Dep<T> {
+    type Target = T;
+    fn deref(&self) -> &T {
+        &self.0
+    }
+}
+
+/// One stage's memo: the key (its inputs) it last ran on and its result.
+#[derive(Debug)]
+struct Memo<K, V>(Option<(K, Arc<V>)>);
+
+impl<K, V> Default for Memo<K, V> {
+    fn default() -> Self {
+        Memo(None)
+    }
+}
+
+impl<K: PartialEq, V> Memo<K, V> {
+    /// The result for `key`: the stored one when `key` equals the last key, else `f(&key)`
+    /// (its time added to `seconds`). `f` sees only the key, so the result is a function of
+    /// exactly the inputs compared.
+    fn get(
+        &mut self,
+        key: K,
+        seconds: &mut f64,
+        f: impl FnOnce(&K) -> CoreResult<V>,
+    ) -> CoreResult<Arc<V>> {
+        if let Some((k, v)) = &self.0 {
+            if *k == key {
+                return Ok(v.clone());
+            }
+        }
+        let t0 = clock::now();
+        let v = Arc::new(f(&key)?);
+        *seconds += clock::since(t0);
+        self.0 = Some((key, v.clone()));
+        Ok(v)
+    }
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+mod clock {
+    pub fn now() -> std::time::Instant {
+        std::time::Instant::now()
+    }
+    pub fn since(t0: std::time::Instant) -> f64 {
+        // At least a nanosecond, so a recomputed stage never reads as reused.
+        t0.elapsed().as_secs_f64().max(1e-9)
+    }
+}
+
+#[cfg(target_arch = "wasm32")]
+mod clock {
+    pub fn now() {}
+    pub fn since(_: ()) -> f64 {
+        f64::NAN
+    }
+}
+
+type P = Dep<PlantAnalysis>;
+type M = Dep<Model>;
+
+/// The memoized stages (see the module docs for what each reads).
+#[derive(Debug, Default)]
+struct Memos {
+    plant: Memo<M, PlantAnalysis>,
+    loci: [Memo<(P, ClassicalGains, (f64, f64), LocusGains), RootLocus>; 3],
+    classical_loop: Memo<(P, ClassicalGains), ClassicalLoop>,
+    classical_channels: Memo<(P, M, ClassicalGains), ClassicalChannels>,
+    classical_sigma: Memo<(P, Dep<ClassicalLoop>, SweepOptions), Robustness>,
+    classical_approx: Memo<(P, Dep<ClassicalLoop>, Dep<Robustness>, SweepOptions), SigmaApprox>,
+    classical: Memo<ClassicalParts, ClassicalDesign>,
+    mf_problem: Memo<(P, M, [f64; 2], super::model_following::FollowedModel), MfProblem>,
+    mf_lqr: Memo<(Dep<MfProblem>, f64), CareSolution>,
+    rho_sweep: Memo<(Dep<MfProblem>, (f64, f64), usize), RhoSweep>,
+    rho_locus: Memo<(Dep<MfProblem>, Dep<RhoSweep>, Dep<CareSolution>, f64), ParametricLocus>,
+    mf_loop: Memo<(P, M, Dep<MfProblem>, Dep<CareSolution>), MfLoop>,
+    mf_sf_sigma: Memo<(P, Dep<MfLoop>, SweepOptions), Robustness>,
+    mf_ltr: Memo<(P, Dep<MfLoop>, f64, f64), Ltr>,
+    mf_sigma: Memo<(P, Dep<MfLoop>, Dep<Ltr>, SweepOptions), Robustness>,
+    mf_approx: Memo<(P, Dep<MfLoop>, Dep<Ltr>, Dep<Robustness>, SweepOptions), SigmaApprox>,
+    model_following: Memo<MfParts, MfDesign>,
+    grid: Memo<(Vec<C64>, SweepOptions, ResponseGrid), Vec<f64>>,
+    responses: ResponseMemos,
+    steps: StepMemos,
+    literal: Memo<(M, P), Literal>,
+}
+
+/// The Bode responses' memos: each on its system's stage and the grid.
+#[derive(Debug, Default)]
+struct ResponseMemos {
+    open_loop: Memo<(P, Dep<Vec<f64>>), Vec<FrequencyResponse>>,
+    classical: Memo<(Dep<ClassicalChannels>, Dep<Vec<f64>>), Vec<FrequencyResponse>>,
+    model_following: Memo<(Dep<MfLoop>, Dep<Vec<f64>>), Vec<FrequencyResponse>>,
+}
+
+/// The step responses' memos: each on its system's stage.
+#[derive(Debug, Default)]
+struct StepMemos {
+    open_loop: Memo<P, StepResponse>,
+    classical: Memo<Dep<ClassicalChannels>, StepResponse>,
+    model_following: Memo<Dep<MfLoop>, StepResponse>,
+}
+
+type ClassicalParts = (
+    ClassicalGains,
+    [Dep<RootLocus>; 3],
+    Dep<ClassicalLoop>,
+    Dep<ClassicalChannels>,
+    Dep<Robustness>,
+    Dep<SigmaApprox>,
+);
+
+type MfParts = (
+    MfParams,
+    Dep<CareSolution>,
+    Dep<MfLoop>,
+    Dep<ParametricLocus>,
+    Dep<Robustness>,
+    Dep<Ltr>,
+    Dep<Robustness>,
+    Dep<SigmaApprox>,
+);
+
+/// The staged, memoized computation of both designs (see the module docs).
+#[derive(Debug, Default)]
+pub struct Pipeline {
+    options: PipelineOptions,
+    model: Option<Arc<Model>>,
+    memos: Memos,
+}
+
+impl Pipeline {
+    /// A pipeline computing what `options` ask for (nothing computed yet).
+    pub fn new(options: PipelineOptions) -> Self {
+        Pipeline {
+            options,
+            ..Default::default()
+        }
+    }
+
+    /// The options.
+    pub fn options(&self) -> PipelineOptions {
+        self.options
+    }
+
+    /// The design for `model` and `inputs`, recomputing only the stages whose inputs differ
+    /// from the ones they last ran on. The inputs are checked first
+    /// ([`DesignInputs::validate`]); on an error the stages computed before it keep their
+    /// results.
+    pub fn update(&mut self, model: &Model, inputs: &DesignInputs) -> CoreResult<Arc<Design>> {
+        inputs.validate()?;
+        let opts = self.options;
+        let mut times = StageTimes::default();
+        let model = match &self.model {
+            Some(m) if **m == *model => m.clone(),
+            _ => {
+                let m = Arc::new(model.clone());
+                self.model = Some(m.clone());
+                m
+            }
+        };
+        let mem = &mut self.memos;
+        let m = Dep(model.clone());
+        let plant = mem.plant.get(m.clone(), times.slot(Stage::Plant), |m| {
+            PlantAnalysis::new(m)
+        })?;
+        let p = Dep(plant.clone());
+
+        let mut classical_parts = None;
+        if opts.designs.classical() {
+            let g = inputs.classical;
+            check_classical(&plant, &g)?;
+            let loci = [
+                (ClassicalLocus::K22, Stage::LocusK22),
+                (ClassicalLocus::Kcf, Stage::LocusKcf),
+                (ClassicalLocus::K11, Stage::LocusK11),
+            ];
+            let mut locus = Vec::with_capacity(3);
+            for ((which, stage), memo) in loci.into_iter().zip(mem.loci.iter_mut()) {
+                let key = (
+                    p.clone(),
+                    which.gains_read(&g),
+                    which.range(&inputs.ranges),
+                    opts.locus_gains,
+                );
+                locus.push(Dep(memo.get(
+                    key,
+                    times.slot(stage),
+                    |(p, g, r, grid)| classical_locus(p, which, g, *r, *grid),
+                )?));
+            }
+            let feedback_gains = ClassicalGains { p: 0.0, ..g };
+            let lp = Dep(mem.classical_loop.get(
+                (p.clone(), feedback_gains),
+                times.slot(Stage::ClassicalLoop),
+                |(p, g)| classical_loop(p, g),
+            )?);
+            let ch = Dep(mem.classical_channels.get(
+                (p.clone(), m.clone(), g),
+                times.slot(Stage::ClassicalChannels),
+                |(p, m, g)| classical_channels(p, &m.outputs, g),
+            )?);
+            let rob = Dep(mem.classical_sigma.get(
+                (p.clone(), lp.clone(), inputs.sweep),
+                times.slot(Stage::ClassicalSigma),
+                |(p, lp, sweep)| loop_robustness(p, &lp.loop_ss, &lp.closed_loop_poles, sweep),
+            )?);
+            let approx = Dep(mem.classical_approx.get(
+                (p.clone(), lp.clone(), rob.clone(), inputs.sweep),
+                times.slot(Stage::ClassicalApprox),
+                |(p, lp, rob, sweep)| {
+                    classical_approximation(p, &lp.k, &lp.closed_loop_poles, rob, sweep)
+                },
+            )?);
+            let [l22, lcf, l11]: [Dep<RootLocus>; 3] = locus
+                .try_into()
+                .map_err(|_| crate::core::error::numerical("pipeline", "three loci expected"))?;
+            classical_parts = Some((g, [l22, lcf, l11], lp, ch, rob, approx));
+        }
+
+        let mut mf_parts = None;
+        if opts.designs.model_following() {
+            let mf = inputs.mf;
+            let problem = Dep(mem.mf_problem.get(
+                (p.clone(), m.clone(), mf.q_weights, mf.model),
+                times.slot(Stage::MfProblem),
+                |(p, m, q, fm)| {
+                    let params = MfParams {
+                        q_weights: *q,
+                        model: *fm,
+                        ..MfParams::default()
+                    };
+                    MfProblem::new(p, &m.followed_plant().c, &params)
+                },
+            )?);
+            let lqr = Dep(mem.mf_lqr.get(
+                (problem.clone(), mf.rho),
+                times.slot(Stage::MfLqr),
+                |(pr, rho)| pr.solve(*rho),
+            )?);
+            let sweep = Dep(mem.rho_sweep.get(
+                (problem.clone(), mf.rho_range, mf.rho_points),
+                times.slot(Stage::RhoSweep),
+                |(pr, range, points)| pr.rho_sweep(*range, *points),
+            )?);
+            let rho_locus = Dep(mem.rho_locus.get(
+                (problem.clone(), sweep, lqr.clone(), mf.rho),
+                times.slot(Stage::RhoLocus),
+                |(pr, sw, lqr, rho)| pr.rho_locus_on(sw, lqr, *rho),
+            )?);
+            let lp = Dep(mem.mf_loop.get(
+                (p.clone(), m.clone(), problem, lqr.clone()),
+                times.slot(Stage::MfLoop),
+                |(p, m, pr, lqr)| mf_loop(p, &m.outputs, pr, lqr),
+            )?);
+            let sf_rob = Dep(mem.mf_sf_sigma.get(
+                (p.clone(), lp.clone(), inputs.sweep),
+                times.slot(Stage::MfSfSigma),
+                |(p, lp, sweep)| loop_robustness(p, &lp.sf_loop, &lp.closed_loop_poles, sweep),
+            )?);
+            let l = Dep(mem.mf_ltr.get(
+                (p.clone(), lp.clone(), mf.ltr_q, mf.cancel_tol),
+                times.slot(Stage::MfLtr),
+                |(p, lp, q, tol)| ltr(p, &lp.kx, *q, *tol),
+            )?);
+            let rob = Dep(mem.mf_sigma.get(
+                (p.clone(), lp.clone(), l.clone(), inputs.sweep),
+                times.slot(Stage::MfSigma),
+                |(p, lp, l, sweep)| ltr_robustness(p, lp, l, sweep),
+            )?);
+            let approx = Dep(mem.mf_approx.get(
+                (p.clone(), lp.clone(), l.clone(), rob.clone(), inputs.sweep),
+                times.slot(Stage::MfApprox),
+                |(p, lp, l, rob, sweep)| ltr_approximation(p, lp, l, rob, sweep),
+            )?);
+            mf_parts = Some((mf, lqr, lp, rho_locus, sf_rob, l, rob, approx));
+        }
+
+        // Responses need both closed loops.
+        let both = classical_parts.as_ref().zip(mf_parts.as_ref());
+        let bode = match (opts.responses, both) {
+            (Some(grid), Some((c, f))) => {
+                let (ch, lp, mfl) = (&c.3, &c.2, &f.2);
+                let features: Vec<C64> = match grid {
+                    ResponseGrid::Adaptive => plant
+                        .poles
+                        .iter()
+                        .chain(lp.closed_loop_poles.iter())
+                        .chain(mfl.state_feedback_poles.iter())
+                        .chain(
+                            plant
+                                .transfer_functions
+                                .iter()
+                                .flat_map(|t| t.zpk.zeros.iter()),
+                        )
+                        .copied()
+                        .collect(),
+                    ResponseGrid::Log(_) => Vec::new(),
+                };
+                let t = times.slot(Stage::Responses);
+                let omega = Dep(mem.grid.get(
+                    (features, inputs.sweep, grid),
+                    t,
+                    |(features, sweep, grid)| {
+                        let (w0, w1) = sweep.omega_range_rad_s;
+                        Ok(match grid {
+                            ResponseGrid::Adaptive => adaptive_grid(w0, w1, sweep.n_base, features),
+                            ResponseGrid::Log(n) => log_grid(w0, w1, *n),
+                        })
+                    },
+                )?);
+                let r = &mut mem.responses;
+                let open_loop = r.open_loop.get((p.clone(), omega.clone()), t, |(p, w)| {
+                    responses_from_input(&p.sys, 0, w)
+                })?;
+                let classical = r.classical.get((ch.clone(), omega.clone()), t, |(ch, w)| {
+                    responses_from_input(&ch.closed_loop, 0, w)
+                })?;
+                let model_following =
+                    r.model_following
+                        .get((mfl.clone(), omega.clone()), t, |(lp, w)| {
+                            responses_from_input(&lp.closed_loop, 0, w)
+                        })?;
+                Some(BodeSet {
+                    omega_rad_s: omega.0,
+                    open_loop,
+                    classical,
+                    model_following,
+                })
+            }
+            _ => None,
+        };
+        let steps = match (opts.steps, both) {
+            (true, Some((c, f))) => {
+                let t = times.slot(Stage::Steps);
+                let (tf, dt) = STEP_TIME_S;
+                let r = &mut mem.steps;
+                let open_loop = r
+                    .open_loop
+                    .get(p.clone(), t, |p| step_response(&p.sys, 0, tf, dt))?;
+                let classical = r.classical.get(c.3.clone(), t, |ch| {
+                    step_response(&ch.closed_loop, 0, tf, dt)
+                })?;
+                let model_following = r.model_following.get(f.2.clone(), t, |lp| {
+                    step_response(&lp.closed_loop, 0, tf, dt)
+                })?;
+                Some(StepSet {
+                    open_loop,
+                    classical,
+                    model_following,
+                })
+            }
+            _ => None,
+        };
+        let literal = mem.literal.get(
+            (m.clone(), p.clone()),
+            times.slot(Stage::Literal),
+            |(m, p)| Ok(literal_for(m, p)),
+        )?;
+
+        let t = times.slot(Stage::Assemble);
+        let classical = match classical_parts {
+            Some(parts) => Some(mem.classical.get(
+                parts,
+                t,
+                |(g, loci, lp, ch, rob, approx)| {
+                    Ok(ClassicalDesign::assemble(
+                        *g,
+                        loci.clone().map(|l| (*l.0).clone()),
+                        (*lp.0).clone(),
+                        (*ch.0).clone(),
+                        (*rob.0).clone(),
+                        (*approx.0).clone(),
+                    ))
+                },
+            )?),
+            None => None,
+        };
+        let model_following = match mf_parts {
+            Some(parts) => Some(mem.model_following.get(
+                parts,
+                t,
+                |(mf, lqr, lp, locus, sf_rob, l, rob, approx)| {
+                    Ok(MfDesign::assemble(
+                        *mf,
+                        (*lqr.0).clone(),
+                        (*lp.0).clone(),
+                        (*locus.0).clone(),
+                        (*sf_rob.0).clone(),
+                        (*l.0).clone(),
+                        (*rob.0).clone(),
+                        (*approx.0).clone(),
+                    ))
+                },
+            )?),
+            None => None,
+        };
+        Ok(Arc::new(Design {
+            model,
+            inputs: *inputs,
+            options: opts,
+            plant,
+            classical,
+            model_following,
+            bode,
+            steps,
+            literal: (*literal).clone(),
+            times,
+        }))
+    }
+}
+
+/// Runs both syntheses and their responses once (a fresh [`Pipeline`] with the default
+/// options).
+pub fn run(model: &Model, inputs: &DesignInputs) -> CoreResult<Studio> {
+    Studio::new(Pipeline::default().update(model, inputs)?)
+}
+
+/// The aeroelastic (highest-frequency) mode pole and the dipole zero: the upper-half-plane
+/// zero of the second feedback measurement from the second input (q′/δC) nearest
+/// `zero_near_rad_s` in modulus ([`DipoleSpec`](super::model::DipoleSpec)).
+fn dipole(plant: &PlantAnalysis, model: &Model, zero_near_rad_s: f64) -> Option<(C64, C64)> {
     let pole = plant.modes.last()?.pole;
     let q_cockpit = model.outputs.get(*model.feedback.get(1)?)?;
     let canard = model.inputs.get(1)?;
     let tf = plant.channel(q_cockpit, canard)?;
+    let near = |z: &C64| (z.norm() - zero_near_rad_s).abs();
     let zero = tf
         .zpk
         .zeros
         .iter()
         .filter(|z| z.im > 0.0)
-        .min_by(|a, b| (a.norm() - 3.0).abs().total_cmp(&(b.norm() - 3.0).abs()))
+        .min_by(|a, b| near(a).total_cmp(&near(b)))
         .copied()?;
     Some((pole, zero))
 }
 
-/// Runs both syntheses.
-pub fn run(model: &Model, inputs: &DesignInputs) -> CoreResult<Studio> {
-    let plant = PlantAnalysis::new(model)?;
-    let classical = design_classical(
-        &plant,
-        &model.outputs,
-        &inputs.classical,
-        &inputs.ranges,
-        &inputs.sweep,
-    )?;
-    let h = model.followed_plant().c;
-    let model_following =
-        design_model_following(&plant, &h, &model.outputs, &inputs.mf, &inputs.sweep)?;
-    let features: Vec<C64> = plant
-        .poles
-        .iter()
-        .chain(classical.closed_loop_poles.iter())
-        .chain(model_following.state_feedback_poles.iter())
-        .chain(
-            plant
-                .transfer_functions
-                .iter()
-                .flat_map(|t| t.zpk.zeros.iter()),
-        )
-        .copied()
-        .collect();
-    let (w0, w1) = inputs.sweep.omega_range_rad_s;
-    let omega = adaptive_grid(w0, w1, inputs.sweep.n_base, &features);
-    let bode = BodeSet {
-        open_loop: responses_from_input(&plant.sys, 0, &omega)?,
-        classical: responses_from_input(&classical.closed_loop, 0, &omega)?,
-        model_following: responses_from_input(&model_following.closed_loop, 0, &omega)?,
-    };
-    let (tf, dt) = STEP_TIME_S;
-    let steps = StepSet {
-        open_loop: step_response(&plant.sys, 0, tf, dt)?,
-        classical: step_response(&classical.closed_loop, 0, tf, dt)?,
-        model_following: step_response(&model_following.closed_loop, 0, tf, dt)?,
-    };
-    let literal = literal_for(model, &plant);
-    Ok(Studio {
-        model: model.clone(),
-        inputs: *inputs,
-        plant,
-        classical,
-        model_following,
-        bode,
-        steps,
-        literal,
-    })
+/// Eqs. 37–38 for `model` when its file has a `[dipole]` table ([`DipoleSpec`](super::model::DipoleSpec)), with the
+/// derivatives it names (the model's own, or the paper's Eq. 39 model).
+pub fn literal_for(model: &Model, plant: &PlantAnalysis) -> Literal {
+    let spec = model.dipole.as_ref()?;
+    let (pole, zero) = dipole(plant, model, spec.zero_near_rad_s)?;
+    match spec.source() {
+        DipoleDerivatives::Own => {
+            let d = model.derivatives.as_ref()?;
+            Some((literal_dipole(d, pole, zero), "this model's derivatives"))
+        }
+        DipoleDerivatives::Eq39 => {
+            // The shipped Eq. 39 model, parsed once.
+            static EQ39: std::sync::OnceLock<Option<Derivatives>> = std::sync::OnceLock::new();
+            let der = EQ39
+                .get_or_init(|| {
+                    Model::from_toml_str(ELASTIC_TRANSPORT_DERIVATIVES_TOML, "<embedded>")
+                        .ok()?
+                        .derivatives
+                })
+                .as_ref()?;
+            Some((
+                literal_dipole(der, pole, zero),
+                "Eq. 39 derivatives (elastic_transport_derivatives.toml)",
+            ))
+        }
+    }
 }
 
-pub fn literal_for(model: &Model, plant: &PlantAnalysis) -> Option<(LiteralDipole, &'static str)> {
-    let (pole, zero) = dipole(plant, model)?;
-    if let Some(d) = &model.derivatives {
-        return Some((literal_dipole(d, pole, zero), "this model's derivatives"));
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::design::model::ELASTIC_TRANSPORT_TOML;
+
+    /// The stages `update` recomputed, by name.
+    fn recomputed(d: &Design) -> Vec<&'static str> {
+        d.times.recomputed().into_iter().map(Stage::name).collect()
     }
-    if model.paper.is_empty() {
-        return None;
+
+    #[test]
+    fn a_slider_recomputes_only_the_stages_it_feeds() {
+        let model = Model::elastic_transport();
+        let base = DesignInputs::default();
+        let mut p = Pipeline::default();
+        let first = p.update(&model, &base).expect("first");
+        assert_eq!(first.times.recomputed().len(), Stage::ALL.len());
+        let again = p.update(&model, &base).expect("same inputs");
+        assert!(recomputed(&again).is_empty(), "{:?}", recomputed(&again));
+        let mut inp = base;
+        inp.classical.p *= 1.1;
+        let d = p.update(&model, &inp).expect("p");
+        assert_eq!(
+            recomputed(&d),
+            ["classical_channels", "responses", "steps", "assemble"]
+        );
+        inp.mf.ltr_q *= 2.0;
+        let d = p.update(&model, &inp).expect("q_ltr");
+        assert_eq!(
+            recomputed(&d),
+            ["mf_ltr", "mf_sigma", "mf_approx", "assemble"]
+        );
+        inp.mf.rho *= 1.1;
+        let d = p.update(&model, &inp).expect("ρ");
+        for s in [
+            "plant",
+            "locus_k22",
+            "classical_sigma",
+            "mf_problem",
+            "rho_sweep",
+        ] {
+            assert!(!recomputed(&d).contains(&s), "{s} recomputed for ρ");
+        }
+        assert!(recomputed(&d).contains(&"rho_locus"));
+        inp.classical.kcf *= 1.1;
+        let d = p.update(&model, &inp).expect("kcf");
+        assert!(!recomputed(&d).contains(&"locus_k22"));
+        assert!(recomputed(&d).contains(&"locus_kcf"));
+        assert!(!recomputed(&d).contains(&"mf_lqr"));
     }
-    let der: Derivatives = Model::from_toml_str(ELASTIC_TRANSPORT_DERIVATIVES_TOML, "<embedded>")
-        .ok()?
-        .derivatives?;
-    Some((
-        literal_dipole(&der, pole, zero),
-        "Eq. 39 derivatives (elastic_transport_derivatives.toml)",
-    ))
+
+    #[test]
+    fn incremental_updates_equal_fresh_ones() {
+        let model = Model::elastic_transport();
+        let mut p = Pipeline::default();
+        let mut inp = DesignInputs::default();
+        let moves: [fn(&mut DesignInputs); 7] = [
+            |i| i.classical.k22 = 0.08,
+            |i| i.classical.kcf = -1.2,
+            |i| i.classical.k11 = -0.07,
+            |i| i.classical.p = 0.5,
+            |i| i.mf.rho = 3.0,
+            |i| i.mf.ltr_q = 300.0,
+            |i| i.mf.q_weights = [2.0, 0.5],
+        ];
+        p.update(&model, &inp).expect("first");
+        for mv in moves {
+            mv(&mut inp);
+            let got = Studio::new(p.update(&model, &inp).expect("update")).expect("all");
+            let fresh = run(&model, &inp).expect("fresh");
+            assert_eq!(got.classical, fresh.classical);
+            assert_eq!(
+                got.model_following.rho_locus,
+                fresh.model_following.rho_locus
+            );
+            assert_eq!(
+                got.model_following.robustness,
+                fresh.model_following.robustness
+            );
+            assert_eq!(got.model_following.k, fresh.model_following.k);
+            assert_eq!(got.bode, fresh.bode);
+            assert_eq!(got.steps, fresh.steps);
+            assert_eq!(got.literal, fresh.literal);
+        }
+        // A new model (same numbers, another origin) recomputes the plant.
+        let other = Model::from_toml_str(ELASTIC_TRANSPORT_TOML, "copy.toml").expect("model");
+        let d = p.update(&other, &inp).expect("model change");
+        assert!(recomputed(&d).contains(&"plant"));
+    }
+
+    #[test]
+    fn invalid_inputs_name_the_field() {
+        let mut inp = DesignInputs::default();
+        inp.mf.rho = -1.0;
+        let e = Pipeline::default()
+            .update(&Model::elastic_transport(), &inp)
+            .expect_err("ρ < 0");
+        assert!(matches!(
+            e,
+            crate::core::error::CoreError::Input(crate::core::design::inputs::InputError {
+                field: crate::core::design::inputs::InputField::Rho,
+                ..
+            })
+        ));
+        assert!(!e.to_string().contains("--"), "{e}");
+    }
+
+    #[test]
+    fn eq37_38_only_with_a_dipole_table() {
+        let paper = Model::elastic_transport();
+        let plant = PlantAnalysis::new(&paper).expect("plant");
+        let (_, src) = literal_for(&paper, &plant).expect("the paper model has [dipole]");
+        assert!(src.contains("Eq. 39"));
+        // The same file with a [paper] table but no [dipole] table: no Eqs. 37–38.
+        let text = ELASTIC_TRANSPORT_TOML.replace(
+            "[dipole]\nzero_near_rad_s = 3.0\nderivatives = \"eq39\"\n",
+            "",
+        );
+        let m = Model::from_toml_str(&text, "no_dipole.toml").expect("model");
+        assert!(!m.paper.is_empty());
+        assert!(literal_for(&m, &plant).is_none());
+        // "own" derivatives need a [derivatives] table.
+        let bad = ELASTIC_TRANSPORT_TOML.replace("derivatives = \"eq39\"", "derivatives = \"own\"");
+        let e = Model::from_toml_str(&bad, "bad.toml").expect_err("own without derivatives");
+        assert_eq!(e.field, "dipole.derivatives");
+    }
 }

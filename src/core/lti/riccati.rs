@@ -210,7 +210,7 @@ pub enum RiccatiError {
 }
 
 /// Stabilizing solution of the CARE.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct CareSolution {
     /// Stabilizing symmetric solution `X`.
     pub x: DMatrix<f64>,

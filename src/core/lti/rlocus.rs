@@ -193,6 +193,47 @@ pub fn root_locus(
         let prev = cols.last().cloned().unwrap_or_default();
         roots_padded(&den.add_scaled(num, k), n, Some(&prev))
     })?;
+    complete_locus(parameter, den, num, gain_range, gains, &cols, current_gain)
+}
+
+/// The root locus of `den + k·num` at `points` evenly spaced gains from `gain_range.0` to
+/// `gain_range.1` (python-control's `root_locus_map` on a fixed grid; roots by
+/// [`roots_at_gains`]), with the closed-loop poles at `current_gain` (not added to the gains).
+pub fn root_locus_uniform(
+    parameter: &str,
+    den: &Poly,
+    num: &Poly,
+    gain_range: (f64, f64),
+    points: usize,
+    current_gain: f64,
+) -> CoreResult<RootLocus> {
+    let (k0, k1) = gain_range;
+    if !(k0.is_finite() && k1.is_finite()) || k0 == k1 || points < 2 {
+        return Err(numerical(
+            "root locus",
+            format!("invalid gain grid {k0} … {k1} ({points} points) for {parameter}"),
+        ));
+    }
+    let gains: Vec<f64> = (0..points)
+        .map(|k| k0 + (k1 - k0) * (k as f64 / (points - 1) as f64))
+        .collect();
+    let cols = roots_at_gains(den, num, &gains)?;
+    complete_locus(parameter, den, num, gain_range, gains, &cols, current_gain)
+}
+
+/// A root locus from its roots `cols[k]` at `gains[k]`: branches, open-loop poles and zeros,
+/// asymptotes, breakaway points in `gain_range`, and the poles at `current_gain`.
+fn complete_locus(
+    parameter: &str,
+    den: &Poly,
+    num: &Poly,
+    gain_range: (f64, f64),
+    gains: Vec<f64>,
+    cols: &[Vec<C64>],
+    current_gain: f64,
+) -> CoreResult<RootLocus> {
+    let k1 = gain_range.1;
+    let n = cols.first().map_or(0, Vec::len);
     let branches: Vec<Vec<C64>> = (0..n)
         .map(|i| cols.iter().map(|c| c[i]).collect())
         .collect();

@@ -683,8 +683,8 @@ pub fn col(v: &[f64]) -> DVector<f64> {
 #[cfg(test)]
 mod modal_tests {
     use super::*;
-    use crate::bench::Workload;
-    use crate::core::design::pipeline::run;
+    use crate::core::design::model::Model;
+    use crate::core::design::pipeline::{run, DesignInputs};
     use crate::core::lti::freq::log_grid;
 
     /// max over the grid of max|ΔG| / max|G| between the modal and the Hessenberg paths.
@@ -707,10 +707,10 @@ mod modal_tests {
 
     #[test]
     fn modal_matches_hessenberg_on_the_papers_systems() {
-        let w = Workload::paper();
-        let studio = run(&w.model, &w.inputs).unwrap();
+        let inputs = DesignInputs::default();
+        let studio = run(&Model::elastic_transport(), &inputs).unwrap();
         let omega = log_grid(0.01, 100.0, 1000);
-        let gains = w.inputs.classical;
+        let gains = inputs.classical;
         let g = &studio.plant.g;
         let sys = &studio.plant.sys;
         let loop_ss =

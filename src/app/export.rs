@@ -1,10 +1,12 @@
-//! Headless snapshots of the app's views: each view drawn by the same `*_ui` function as in
-//! the app, rendered offscreen through [`OffscreenRenderer`] into PNG.
+//! The app's Export PNG (native): a view drawn by the same `*_ui` function as in the window,
+//! with a one-line caption, rendered offscreen through [`OffscreenRenderer`] into PNG.
+//! `aeroservo snapshot` loops over the views with [`render_view`]. (The browser crops a
+//! screenshot of the window instead, `view_png.rs`.)
 
-use super::render::{OffscreenRenderer, RenderError, RgbaImage};
-use crate::app::state::{apply_theme, ViewStyle};
-use crate::app::views::{view_ui, ViewKind};
-use crate::app::worker::Computed;
+use super::state::{apply_theme, ViewStyle};
+use super::views::{view_ui, ViewKind};
+use super::worker::Computed;
+use crate::snapshot::render::{OffscreenRenderer, RenderError, RgbaImage};
 
 /// Size, scale and view settings of a snapshot.
 #[derive(Clone, Copy, Debug, PartialEq)]
