@@ -269,8 +269,10 @@ mod tests {
         let out = studio(&w);
         // Same inputs, the app's grids: the σ sweeps do not depend on them.
         let app_grids = run(&w.model, &w.inputs).expect("pipeline");
-        // The report's own inputs (base grid of 400 points): the refined minima agree.
+        // The report's own inputs (base grid of 400 points): certified lower bounds, each within
+        // CERT_REL_GAP of an attained value, so two grids agree to twice that.
         let report = run(&w.model, &DesignInputs::default()).expect("pipeline");
+        let cert = 2.0 * crate::core::lti::robustness::CERT_REL_GAP;
         for (got, want, tol) in [
             (
                 &out.classical.robustness,
@@ -285,12 +287,12 @@ mod tests {
             (
                 &out.classical.robustness,
                 &report.classical.robustness,
-                1e-9,
+                cert,
             ),
             (
                 &out.model_following.robustness,
                 &report.model_following.robustness,
-                1e-9,
+                cert,
             ),
         ] {
             let (t, tw) = (

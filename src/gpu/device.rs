@@ -125,27 +125,6 @@ fn summary(info: &wgpu::AdapterInfo) -> String {
     )
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn no_adapter_message_says_how_to_fix_it() {
-        let msg = GpuError::NoAdapter("none".into()).to_string();
-        assert!(msg.contains("mesa-vulkan-drivers"), "{msg}");
-        assert!(msg.contains("WGPU_BACKEND=gl"), "{msg}");
-    }
-
-    #[test]
-    fn acquires_a_device_and_describes_it() {
-        // Needs an adapter: on a machine without a GPU install lavapipe (mesa-vulkan-drivers).
-        let gpu = GpuContext::new_blocking().unwrap_or_else(|err| panic!("{err}"));
-        let text = gpu.describe();
-        assert_eq!(text.split(" | ").count(), 3, "{text}");
-        assert!(gpu.device.limits().max_texture_dimension_2d >= 2048);
-    }
-}
-
 /// Waits (at most `timeout`) for `submission`, maps the first `size` bytes of the mappable
 /// `buffer` (all of it when `None`), hands them to `read` and unmaps: the one GPU read-back of
 /// the crate (the map kernels' results, the offscreen renderer's pixels).
@@ -186,4 +165,25 @@ pub fn read_mapped<R>(
     };
     buffer.unmap();
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_adapter_message_says_how_to_fix_it() {
+        let msg = GpuError::NoAdapter("none".into()).to_string();
+        assert!(msg.contains("mesa-vulkan-drivers"), "{msg}");
+        assert!(msg.contains("WGPU_BACKEND=gl"), "{msg}");
+    }
+
+    #[test]
+    fn acquires_a_device_and_describes_it() {
+        // Needs an adapter: on a machine without a GPU install lavapipe (mesa-vulkan-drivers).
+        let gpu = GpuContext::new_blocking().unwrap_or_else(|err| panic!("{err}"));
+        let text = gpu.describe();
+        assert_eq!(text.split(" | ").count(), 3, "{text}");
+        assert!(gpu.device.limits().max_texture_dimension_2d >= 2048);
+    }
 }

@@ -373,7 +373,7 @@ impl OffscreenRenderer {
         let mut output = self.ctx.run_ui(input, |root| {
             // The panel's fill is left to the clear colour (`paint` clears with
             // `panel_fill`): same pixels, but a software rasteriser spends most of a frame
-            // shading one full-screen quad (≈60 ms at 1280×800 on lavapipe).
+            // shading one full-screen quad.
             let frame = egui::Frame::central_panel(root.style()).fill(egui::Color32::TRANSPARENT);
             egui::CentralPanel::default()
                 .frame(frame)

@@ -430,7 +430,9 @@ mod clock {
 type P = Dep<PlantAnalysis>;
 type M = Dep<Model>;
 
-/// The memoized stages (see the module docs for what each reads).
+/// The memoized stages (see the module docs for what each reads). Each memo's key type spells
+/// out the inputs of its stage, which is the point (so the types are long).
+#[allow(clippy::type_complexity)]
 #[derive(Debug, Default)]
 struct Memos {
     plant: Memo<M, PlantAnalysis>,
@@ -457,6 +459,7 @@ struct Memos {
 }
 
 /// The Bode responses' memos: each on its system's stage and the grid.
+#[allow(clippy::type_complexity)]
 #[derive(Debug, Default)]
 struct ResponseMemos {
     open_loop: Memo<(P, Dep<Vec<f64>>), Vec<FrequencyResponse>>,
