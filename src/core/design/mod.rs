@@ -3,6 +3,7 @@
 //! analytical approximations, the pipeline that runs them, and the design-space maps.
 pub mod analytic;
 pub mod classical;
+pub mod delay;
 pub mod inputs;
 pub mod map;
 pub mod model;

@@ -17,6 +17,8 @@
 //!                                       mf_loop → mf_ltr (q_ltr) → mf_sigma → mf_approx
 //!                                                                          → mf_margins
 //!   loops → responses (grid) · steps;  model, plant → literal (Eqs. 37–38)
+//!   classical (k22, kcf, k11, p), classical_sigma, classical_margins → delay_steps
+//!   mf_loop, mf_ltr, mf_sigma, mf_margins                          → delay_steps
 //! ```
 //!
 //! A stage's memo key holds its inputs: scalars by value and upstream results as [`Dep`]s
@@ -33,6 +35,7 @@ use super::classical::{
     loop_robustness, ClassicalChannels, ClassicalDesign, ClassicalGains, ClassicalLocus,
     ClassicalLoop, LocusGains, SweepOptions,
 };
+use super::delay::{classical_delayed_loop, delay_steps, ltr_delayed_loop, DelaySteps};
 use super::model::{Derivatives, DipoleDerivatives, Model, ELASTIC_TRANSPORT_DERIVATIVES_TOML};
 use super::model_following::{
     ltr, ltr_approximation, ltr_robustness, mf_loop, Ltr, MfDesign, MfLoop, MfParams, MfProblem,
@@ -196,6 +199,8 @@ pub enum Stage {
     Responses,
     /// Step responses.
     Steps,
+    /// Step responses with a true delay at the plant input ([`super::delay`]).
+    DelaySteps,
     /// Eqs. 37–38.
     Literal,
     /// Assembling the designs from their stages.
@@ -204,7 +209,7 @@ pub enum Stage {
 
 impl Stage {
     /// All stages, in run order.
-    pub const ALL: [Stage; 24] = [
+    pub const ALL: [Stage; 25] = [
         Stage::Plant,
         Stage::LocusK22,
         Stage::LocusKcf,
@@ -227,6 +232,7 @@ impl Stage {
         Stage::MfMargins,
         Stage::Responses,
         Stage::Steps,
+        Stage::DelaySteps,
         Stage::Literal,
         Stage::Assemble,
     ];
@@ -256,6 +262,7 @@ impl Stage {
             Stage::MfMargins => "mf_margins",
             Stage::Responses => "responses",
             Stage::Steps => "steps",
+            Stage::DelaySteps => "delay_steps",
             Stage::Literal => "literal",
             Stage::Assemble => "assemble",
         }
@@ -310,6 +317,8 @@ pub struct Design {
     pub literal: Literal,
     /// Margins beyond the σ bound of each loop.
     pub margins: MarginSet,
+    /// The delayed loops simulated (with the step responses).
+    pub delay: DelaySet,
     /// Seconds each stage spent in this update.
     pub times: StageTimes,
 }
@@ -336,6 +345,10 @@ pub struct Studio {
     pub steps: StepSet,
     /// Eqs. 37–38.
     pub literal: Literal,
+    /// The classical loop with a delay at the plant input, simulated.
+    pub classical_delay: Arc<DelaySteps>,
+    /// The model-following loop (LTR compensator) with a delay at the plant input, simulated.
+    pub mf_delay: Arc<DelaySteps>,
 }
 
 impl Studio {
@@ -363,6 +376,16 @@ impl Studio {
                 .clone()
                 .ok_or_else(|| missing("step responses"))?,
             literal: design.literal.clone(),
+            classical_delay: design
+                .delay
+                .classical
+                .clone()
+                .ok_or_else(|| missing("classical delayed loop"))?,
+            mf_delay: design
+                .delay
+                .ltr
+                .clone()
+                .ok_or_else(|| missing("model-following delayed loop"))?,
             design,
         })
     }
@@ -382,6 +405,16 @@ pub struct MarginSet {
     pub state_feedback: Option<Margins>,
     /// The loop with the LTR compensator K(s)G(s).
     pub ltr: Option<Margins>,
+}
+
+/// The delayed loops simulated ([`super::delay`]), computed with the step responses (`None`:
+/// not asked for or design not computed).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DelaySet {
+    /// The classical loop.
+    pub classical: Option<Arc<DelaySteps>>,
+    /// The loop with the LTR compensator.
+    pub ltr: Option<Arc<DelaySteps>>,
 }
 
 /// Step-response horizon and sample time (s).
@@ -511,7 +544,12 @@ struct StepMemos {
     open_loop: Memo<P, StepResponse>,
     classical: Memo<Dep<ClassicalChannels>, StepResponse>,
     model_following: Memo<Dep<MfLoop>, StepResponse>,
+    classical_delay: Memo<(P, M, ClassicalGains, Dep<Robustness>, MarginsDep), DelaySteps>,
+    mf_delay: Memo<(P, M, Dep<MfLoop>, Dep<Ltr>, Dep<Robustness>, MarginsDep), DelaySteps>,
 }
+
+/// A loop's margins as a memo key.
+type MarginsDep = Dep<Option<LoopMargins>>;
 
 type ClassicalParts = (
     ClassicalGains,
@@ -579,6 +617,8 @@ impl Pipeline {
         let p = Dep(plant.clone());
 
         let mut classical_parts = None;
+        let mut classical_margins = None;
+        let mut mf_margins = None;
         let mut margins = MarginSet::default();
         if opts.designs.classical() {
             let g = inputs.classical;
@@ -625,14 +665,16 @@ impl Pipeline {
                     classical_approximation(p, &lp.k, &lp.closed_loop_poles, rob, sweep)
                 },
             )?);
-            margins.classical = Some(mem.classical_margins.get(
+            let cm = mem.classical_margins.get(
                 (lp.clone(), rob.clone()),
                 times.slot(Stage::ClassicalMargins),
                 |(lp, rob)| loop_margins(&lp.loop_ss, &rob.omega_rad_s, rob.nominal_stable),
-            )?);
+            )?;
+            margins.classical = Some(cm.clone());
             let [l22, lcf, l11]: [Dep<RootLocus>; 3] = locus
                 .try_into()
                 .map_err(|_| crate::core::error::numerical("pipeline", "three loci expected"))?;
+            classical_margins = Some(Dep(cm));
             classical_parts = Some((g, [l22, lcf, l11], lp, ch, rob, approx));
         }
 
@@ -696,14 +738,16 @@ impl Pipeline {
                 times.slot(Stage::MfApprox),
                 |(p, lp, l, rob, sweep)| ltr_approximation(p, lp, l, rob, sweep),
             )?);
-            margins.ltr = Some(mem.mf_margins.get(
+            let lm = mem.mf_margins.get(
                 (p.clone(), l.clone(), rob.clone()),
                 times.slot(Stage::MfMargins),
                 |(p, l, rob)| {
                     let ltr_loop = p.g.series(&l.compensator.ss)?;
                     loop_margins(&ltr_loop, &rob.omega_rad_s, rob.nominal_stable)
                 },
-            )?);
+            )?;
+            margins.ltr = Some(lm.clone());
+            mf_margins = Some(Dep(lm));
             mf_parts = Some((mf, lqr, lp, rho_locus, sf_rob, l, rob, approx));
         }
 
@@ -783,6 +827,35 @@ impl Pipeline {
             }
             _ => None,
         };
+        let mut delay = DelaySet::default();
+        if opts.steps {
+            let t = times.slot(Stage::DelaySteps);
+            if let (Some(c), Some(cm)) = (&classical_parts, &classical_margins) {
+                let key = (p.clone(), m.clone(), c.0, c.4.clone(), cm.clone());
+                delay.classical = Some(mem.steps.classical_delay.get(
+                    key,
+                    t,
+                    |(p, m, g, rob, cm)| {
+                        let dl = classical_delayed_loop(p, m, g)?;
+                        delay_steps(&dl, rob.tau_max_s, cm.0.as_ref().as_ref())
+                    },
+                )?);
+            }
+            if let (Some(f), Some(lm)) = (&mf_parts, &mf_margins) {
+                let key = (
+                    p.clone(),
+                    m.clone(),
+                    f.2.clone(),
+                    f.5.clone(),
+                    f.6.clone(),
+                    lm.clone(),
+                );
+                delay.ltr = Some(mem.steps.mf_delay.get(key, t, |(p, m, lp, l, rob, lm)| {
+                    let dl = ltr_delayed_loop(p, m, lp, l)?;
+                    delay_steps(&dl, rob.tau_max_s, lm.0.as_ref().as_ref())
+                })?);
+            }
+        }
         let literal = mem.literal.get(
             (m.clone(), p.clone()),
             times.slot(Stage::Literal),
@@ -837,6 +910,7 @@ impl Pipeline {
             steps,
             literal: (*literal).clone(),
             margins,
+            delay,
             times,
         }))
     }
@@ -919,13 +993,26 @@ mod tests {
         let d = p.update(&model, &inp).expect("p");
         assert_eq!(
             recomputed(&d),
-            ["classical_channels", "responses", "steps", "assemble"]
+            [
+                "classical_channels",
+                "responses",
+                "steps",
+                "delay_steps",
+                "assemble"
+            ]
         );
         inp.mf.ltr_q *= 2.0;
         let d = p.update(&model, &inp).expect("q_ltr");
         assert_eq!(
             recomputed(&d),
-            ["mf_ltr", "mf_sigma", "mf_approx", "mf_margins", "assemble"]
+            [
+                "mf_ltr",
+                "mf_sigma",
+                "mf_approx",
+                "mf_margins",
+                "delay_steps",
+                "assemble"
+            ]
         );
         inp.mf.rho *= 1.1;
         let d = p.update(&model, &inp).expect("ρ");

@@ -1,0 +1,328 @@
+//! The delayed loop simulated (issue #14): step responses of the classical and the
+//! model-following (LTR compensator) closed loops with a true delay τ at the plant input —
+//! no Padé approximant — at τ = 0, at the σ-bound τ_max of [`crate::core::lti::robustness`],
+//! at the exact common-delay margin of [`crate::core::lti::margins`] and at 1.05× it, so that
+//! the user sees the loop go unstable where the exact margin says (and stay stable at the
+//! bound). The simulation and the growth rate are [`DelayedLoop::step`] and
+//! [`DelayedLoop::growth_rate`] (exact ZOH-ramp discretization with a delay line).
+//!
+//! When no delay destabilises the loop (the exact margin is unbounded) the responses are
+//! taken at τ = 0, the σ bound and 4× the σ bound, which then shows that the bound is only
+//! sufficient. The horizon is long enough for the fastest-growing response to grow e⁴-fold
+//! (from its growth rate), 10–60 s.
+//!
+//! The loops (u = plant input before the delay line):
+//! * classical: `u = −K y_fb + P δ` ([`ClassicalGains::k_matrix`], [`ClassicalGains::prefilter`]);
+//! * model following with LTR: the observer-based compensator of
+//!   [`super::model_following::ltr_state_space`] with the command fed forward,
+//!   `x̂′ = A x̂ + B u + L(y_fb − C_fb x̂ − D_fb u)`, `u = −K_x x̂ − K_δ δ` — at τ = 0 the
+//!   observer error is never excited and the response is the state-feedback design's
+//!   (separation principle).
+
+use nalgebra::DMatrix;
+
+use super::classical::ClassicalGains;
+use super::model::Model;
+use super::model_following::{Ltr, MfLoop};
+use super::plant::PlantAnalysis;
+use crate::core::error::{CoreError, CoreResult};
+use crate::core::lti::margins::{DelayedLoop, LoopMargins};
+use crate::core::lti::statespace::StateSpace;
+use crate::core::lti::step::StepResponse;
+
+/// Sample time of the delayed simulations (s; shortened to τ when 0 < τ is smaller).
+pub const DELAY_DT_S: f64 = 0.01;
+
+/// Horizon bounds of the delayed simulations (s).
+pub const DELAY_HORIZON_S: (f64, f64) = (10.0, 60.0);
+
+/// The largest companion matrix [`DelayedLoop::growth_rate`] is asked to factor (its order is
+/// the loop's states plus inputs × (delay steps + 1)); beyond it the rate is not computed.
+pub const MAX_GROWTH_ORDER: usize = 400;
+
+/// Which delay a response was simulated at.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DelayCase {
+    /// No delay.
+    None,
+    /// The σ-bound τ_max (guaranteed stable).
+    SigmaBound,
+    /// The exact common-delay margin (the loop is marginally stable).
+    ExactMargin,
+    /// 1.05× the exact margin (unstable).
+    BeyondMargin,
+    /// 4× the σ bound, shown when no delay destabilises the loop.
+    BeyondBound,
+}
+
+impl DelayCase {
+    /// A label for legends and tables.
+    pub fn label(self) -> &'static str {
+        match self {
+            DelayCase::None => "no delay",
+            DelayCase::SigmaBound => "σ-bound τ_max",
+            DelayCase::ExactMargin => "exact delay margin",
+            DelayCase::BeyondMargin => "1.05 × exact margin",
+            DelayCase::BeyondBound => "4 × σ bound",
+        }
+    }
+}
+
+/// One delayed step response.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DelayedStep {
+    /// Which delay.
+    pub case: DelayCase,
+    /// The delay (s).
+    pub tau_s: f64,
+    /// The response of every output to a unit command step.
+    pub response: StepResponse,
+    /// Growth rate of the delayed loop (1/s; > 0 unstable), `None` when not computed
+    /// (τ = 0: the undelayed closed loop, or the companion matrix larger than
+    /// [`MAX_GROWTH_ORDER`]).
+    pub growth_rate_per_s: Option<f64>,
+}
+
+/// The delayed responses of one loop.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DelaySteps {
+    /// The σ-bound τ_max (s); `None` unbounded.
+    pub sigma_bound_s: Option<f64>,
+    /// The exact common-delay margin (s); `None` unbounded.
+    pub exact_margin_s: Option<f64>,
+    /// Its frequency (rad/s).
+    pub exact_margin_freq_rad_s: Option<f64>,
+    /// The responses, by increasing delay.
+    pub steps: Vec<DelayedStep>,
+}
+
+/// The classical closed loop with a delay line at the plant input.
+///
+/// # Errors
+/// Dimension mismatches of a model whose feedback plant is not 2-input.
+pub fn classical_delayed_loop(
+    plant: &PlantAnalysis,
+    model: &Model,
+    gains: &ClassicalGains,
+) -> CoreResult<DelayedLoop> {
+    let m = plant.g.n_inputs();
+    let controller = StateSpace::new(
+        DMatrix::zeros(0, 0),
+        DMatrix::zeros(0, plant.g.n_outputs()),
+        DMatrix::zeros(m, 0),
+        Some(-gains.k_matrix()),
+    )?;
+    DelayedLoop::output_feedback(
+        &plant.g,
+        &model.sys.c,
+        &model.sys.d,
+        &controller,
+        &gains.prefilter(),
+    )
+}
+
+/// The model-following loop with the LTR observer-based compensator and the command fed
+/// forward (module docs), with a delay line at the plant input.
+///
+/// # Errors
+/// Dimension mismatches (a state-feedback gain without its δ column).
+pub fn ltr_delayed_loop(
+    plant: &PlantAnalysis,
+    model: &Model,
+    lp: &MfLoop,
+    ltr: &Ltr,
+) -> CoreResult<DelayedLoop> {
+    let nx = plant.sys.n_states();
+    if lp.k.ncols() != nx + 1 {
+        return Err(CoreError::Dimension {
+            what: "model-following gain [K_x, K_δ]".into(),
+            expected: format!("{} columns", nx + 1),
+            got: format!("{} columns", lp.k.ncols()),
+        });
+    }
+    let kd = lp.k.columns(nx, 1).into_owned();
+    let k = &ltr.compensator.ss;
+    // u = −K_x x̂ − K_δ δ: the compensator's output with its sign, and N = −K_δ.
+    let controller = StateSpace::new(k.a.clone(), k.b.clone(), -&k.c, None)?;
+    let mut dl =
+        DelayedLoop::output_feedback(&plant.g, &model.sys.c, &model.sys.d, &controller, &(-&kd))?;
+    // The observer sees the command through B u − L D_fb u: E = −(B − L D_fb) K_δ.
+    let e_k = -(&plant.sys.b - &ltr.kalman_gain * &plant.g.d) * &kd;
+    dl.e.view_mut((nx, 0), (e_k.nrows(), 1)).copy_from(&e_k);
+    Ok(dl)
+}
+
+/// The growth rate when its companion matrix is small enough ([`MAX_GROWTH_ORDER`]).
+fn growth(dl: &DelayedLoop, tau_s: f64) -> CoreResult<Option<f64>> {
+    if tau_s <= 0.0 {
+        return Ok(None);
+    }
+    let dt = DELAY_DT_S.min(tau_s);
+    let lag = (tau_s / dt + 1e-9).floor() as usize + 1;
+    let order = dl.f.nrows() + dl.g.ncols() * lag;
+    if order > MAX_GROWTH_ORDER {
+        return Ok(None);
+    }
+    dl.growth_rate(tau_s, DELAY_DT_S).map(Some)
+}
+
+/// The delayed responses of `dl` at the delays of the module docs, from the loop's σ bound
+/// and margins (`margins` `None`: the nominal loop is unstable, and only τ = 0 is shown).
+///
+/// # Errors
+/// A failed discretization (overflow) or growth-rate eigenvalue solve.
+pub fn delay_steps(
+    dl: &DelayedLoop,
+    sigma_bound_s: Option<f64>,
+    margins: Option<&LoopMargins>,
+) -> CoreResult<DelaySteps> {
+    let exact = margins.and_then(|m| m.delay.tau_s);
+    let exact_freq = margins.and_then(|m| m.delay.freq_rad_s);
+    let mut cases = vec![(DelayCase::None, 0.0)];
+    if margins.is_some() {
+        if let Some(t) = sigma_bound_s.filter(|t| *t > 0.0) {
+            cases.push((DelayCase::SigmaBound, t));
+        }
+        match exact {
+            Some(t) if t > 0.0 => {
+                cases.push((DelayCase::ExactMargin, t));
+                cases.push((DelayCase::BeyondMargin, 1.05 * t));
+            }
+            Some(_) => {}
+            None => {
+                if let Some(t) = sigma_bound_s.filter(|t| *t > 0.0) {
+                    cases.push((DelayCase::BeyondBound, 4.0 * t));
+                }
+            }
+        }
+    }
+    cases.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let rates = cases
+        .iter()
+        .map(|(_, t)| growth(dl, *t))
+        .collect::<CoreResult<Vec<_>>>()?;
+    let fastest = rates.iter().flatten().fold(0.0f64, |a, r| a.max(*r));
+    let (lo, hi) = DELAY_HORIZON_S;
+    let t_final = if fastest > 0.0 {
+        (4.0 / fastest).clamp(lo, hi)
+    } else {
+        lo
+    };
+    let mut steps = Vec::with_capacity(cases.len());
+    for ((case, tau_s), growth_rate_per_s) in cases.into_iter().zip(rates) {
+        // A delay shorter than the sample time shortens the step to τ: keep ≤ 20 000 steps.
+        let dt = if tau_s > 0.0 {
+            DELAY_DT_S.min(tau_s)
+        } else {
+            DELAY_DT_S
+        };
+        let horizon = t_final.min(20_000.0 * dt);
+        steps.push(DelayedStep {
+            case,
+            tau_s,
+            response: dl.step(tau_s, horizon, DELAY_DT_S)?,
+            growth_rate_per_s,
+        });
+    }
+    Ok(DelaySteps {
+        sigma_bound_s,
+        exact_margin_s: exact,
+        exact_margin_freq_rad_s: exact_freq,
+        steps,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::design::pipeline::{run, DesignInputs, STEP_TIME_S};
+
+    fn max_diff(a: &StepResponse, b: &StepResponse) -> f64 {
+        let mut d = 0.0f64;
+        for (ya, yb) in a.outputs.iter().zip(&b.outputs) {
+            for (x, y) in ya.iter().zip(yb) {
+                d = d.max((x - y).abs());
+            }
+        }
+        d
+    }
+
+    /// τ = 0: both delayed loops reproduce the pipeline's closed-loop step responses (the LTR
+    /// observer with the command fed forward is the state-feedback design, separation
+    /// principle); the paper's loops are not destabilised by any delay, so the cases are
+    /// τ = 0, the σ bound and 4× it, all stable.
+    #[test]
+    fn undelayed_loops_are_the_designs() {
+        let model = Model::elastic_transport();
+        let s = run(&model, &DesignInputs::default()).expect("design");
+        let (tf, dt) = STEP_TIME_S;
+        let c = classical_delayed_loop(&s.plant, &model, &s.inputs.classical).expect("classical");
+        let r = c.step(0.0, tf, dt).expect("step");
+        assert!(max_diff(&r, &s.steps.classical) < 1e-9);
+        for (d, steps) in [
+            (&s.classical_delay, &s.steps.classical),
+            (&s.mf_delay, &s.steps.model_following),
+        ] {
+            let first = &d.steps[0];
+            assert_eq!(first.case, DelayCase::None);
+            let n = steps.time_s.len();
+            let head = StepResponse {
+                time_s: first.response.time_s[..n].to_vec(),
+                outputs: first
+                    .response
+                    .outputs
+                    .iter()
+                    .map(|y| y[..n].to_vec())
+                    .collect(),
+            };
+            let diff = max_diff(&head, steps);
+            assert!(diff < 1e-8, "τ = 0 differs from the design by {diff}");
+            assert_eq!(d.exact_margin_s, None);
+            let cases: Vec<DelayCase> = d.steps.iter().map(|s| s.case).collect();
+            assert_eq!(
+                cases,
+                [
+                    DelayCase::None,
+                    DelayCase::SigmaBound,
+                    DelayCase::BeyondBound
+                ]
+            );
+            for st in &d.steps[1..] {
+                let g = st.growth_rate_per_s.expect("rate");
+                assert!(g < 0.0, "{:?} at {} s: growth {g}", st.case, st.tau_s);
+            }
+        }
+    }
+
+    /// The issue's design (classical k22 = 0.12, kcf = −0.5, k11 = −0.15): exact margin
+    /// ≈ 0.3038 s (tests/margins.rs against numpy/scipy); stable at the σ bound and at the
+    /// margin's 0.97×, growing at 1.05×, and the horizon long enough to show it.
+    #[test]
+    fn beyond_the_exact_margin_the_loop_grows() {
+        let model = Model::elastic_transport();
+        let mut inputs = DesignInputs::default();
+        inputs.classical.k22 = 0.12;
+        inputs.classical.kcf = -0.5;
+        inputs.classical.k11 = -0.15;
+        let s = run(&model, &inputs).expect("design");
+        let d = &s.classical_delay;
+        let exact = d.exact_margin_s.expect("bounded");
+        assert!((exact - 0.3038).abs() < 5e-4, "{exact}");
+        let cases: Vec<DelayCase> = d.steps.iter().map(|s| s.case).collect();
+        assert_eq!(
+            cases,
+            [
+                DelayCase::None,
+                DelayCase::SigmaBound,
+                DelayCase::ExactMargin,
+                DelayCase::BeyondMargin
+            ]
+        );
+        let beyond = &d.steps[3];
+        let g = beyond.growth_rate_per_s.expect("rate");
+        assert!(g > 0.0, "1.05× margin: growth {g}");
+        assert!(d.steps[1].growth_rate_per_s.expect("rate") < 0.0);
+        let horizon = *beyond.response.time_s.last().expect("samples");
+        assert!(horizon * g >= 4.0 - 1e-9 || horizon >= DELAY_HORIZON_S.1 - 1e-9);
+    }
+}
