@@ -8,7 +8,7 @@
 //!   glyph falls back to egui's fonts or to a replacement box.
 //!
 //! The PNGs (of the 1024-point layouts; the 1920 ones are checked but not stored) are
-//! (and not of the presentation-mode Tables, 2 600 points tall) rendered at half a pixel per point to keep them small (the layout is the one at full
+//! (and not of the presentation-mode tall views, Tables 2 600 points tall) rendered at half a pixel per point to keep them small (the layout is the one at full
 //! scale; text is rasterised smaller). Refresh with
 //! `UPDATE_SNAPSHOTS=1 cargo test --test app_snapshots`.
 
@@ -152,9 +152,9 @@ fn view_snapshots(kind: ViewKind) {
                     });
                 });
             harness.run_steps(3);
-            // Tables is exported as tall as its content (as `snapshot --view tables` does).
+            // Tall views are exported as tall as their content (as `snapshot` does).
             let content = *bottom.lock().expect("lock") + 12.0;
-            let h_shown = if kind == ViewKind::Tables && content > h {
+            let h_shown = if kind.is_tall() && content > h {
                 harness.set_size(egui::vec2(w, content.ceil()));
                 harness.run_steps(3);
                 content.ceil()
@@ -173,8 +173,8 @@ fn view_snapshots(kind: ViewKind) {
                 all.push(format!("{name}: {p}"));
             }
             // PNGs of the 1024-point layouts only (the 1920 ones are checked, not stored), and
-            // not of the long presentation-mode Tables.
-            if w < 1500.0 && !(kind == ViewKind::Tables && presentation) {
+            // not of the long presentation-mode tall views (Tables, Margins).
+            if w < 1500.0 && !(kind.is_tall() && presentation) {
                 harness.snapshot(&name);
                 results.extend(harness.take_snapshot_results());
             }
@@ -212,6 +212,16 @@ fn snapshot_tables() {
 #[test]
 fn snapshot_steps() {
     view_snapshots(ViewKind::Steps);
+}
+
+#[test]
+fn snapshot_margins() {
+    view_snapshots(ViewKind::Margins);
+}
+
+#[test]
+fn snapshot_delay() {
+    view_snapshots(ViewKind::Delay);
 }
 
 #[test]

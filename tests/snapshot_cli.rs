@@ -34,12 +34,20 @@ fn snapshot_all_views_have_size_and_content() {
         "snapshot failed: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    for name in ["rlocus", "bode", "robustness", "tables", "steps"] {
+    for name in [
+        "rlocus",
+        "bode",
+        "robustness",
+        "tables",
+        "steps",
+        "margins",
+        "delay",
+    ] {
         let path = out.join(format!("{name}.png"));
         let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let img = RgbaImage::decode_png(&bytes).expect("valid PNG");
-        if name == "tables" {
-            // Tables is exported as tall as its content, at least the requested height.
+        if name == "tables" || name == "margins" {
+            // Tall views are exported as tall as their content, at least the requested height.
             assert_eq!(img.width, 640, "{name}.png width");
             assert!(img.height > 400, "{name}.png height {}", img.height);
         } else {
@@ -109,6 +117,8 @@ fn snapshot_svg_of_every_view() {
         ("robustness", &["σ", "rad/s"][..]),
         ("tables", &["τ"][..]),
         ("steps", &["s"][..]),
+        ("margins", &["disk", "τ₁"][..]),
+        ("delay", &["exact delay margin", "t (s)"][..]),
     ] {
         let path = out.join(format!("{name}.svg"));
         let text =
@@ -117,7 +127,7 @@ fn snapshot_svg_of_every_view() {
         let root = doc.root_element();
         assert_eq!(root.tag_name().name(), "svg", "{name}.svg");
         assert_eq!(root.attribute("width"), Some("1024"), "{name}.svg width");
-        if name != "tables" {
+        if name != "tables" && name != "margins" {
             assert_eq!(root.attribute("height"), Some("768"), "{name}.svg height");
         }
         let texts: String = doc

@@ -57,8 +57,8 @@ pub fn snapshot_ui(ui: &mut egui::Ui, kind: ViewKind, c: &Computed, opts: &Snaps
     view_ui(ui, kind, c, &mut tau_s, &ViewStyle::new(opts.presentation));
 }
 
-/// Renders one view with an existing renderer (Tables: as tall as its content, at least
-/// `opts.height`).
+/// Renders one view with an existing renderer (tall views, [`ViewKind::is_tall`]: as tall as
+/// their content, at least `opts.height`).
 ///
 /// # Errors
 /// The renderer's errors (bad size, GPU failure).
@@ -69,12 +69,12 @@ pub fn render_view(
     opts: &SnapshotOptions,
 ) -> Result<RgbaImage, RenderError> {
     apply_theme(renderer.context(), opts.presentation);
-    if kind != ViewKind::Tables {
+    if !kind.is_tall() {
         return renderer.render(opts.width, opts.height, opts.pixels_per_point, |ui| {
             snapshot_ui(ui, kind, c, opts)
         });
     }
-    // Tables: as tall as its content (at least the requested height), so every row shows.
+    // As tall as the content (at least the requested height), so every row shows.
     let mut bottom = 0.0f32;
     let first = renderer.render(opts.width, opts.height, opts.pixels_per_point, |ui| {
         snapshot_ui(ui, kind, c, opts);
@@ -103,7 +103,7 @@ pub fn render_png(
 }
 
 /// The view as an SVG document (the same drawing as [`render_png`], laid out by egui without
-/// a GPU, see [`crate::snapshot::svg`]); Tables is as tall as its content.
+/// a GPU, see [`crate::snapshot::svg`]); tall views are as tall as their content.
 pub fn render_svg(kind: ViewKind, c: &Computed, opts: &SnapshotOptions) -> String {
     let ctx = egui::Context::default();
     apply_theme(&ctx, opts.presentation);
@@ -114,7 +114,7 @@ pub fn render_svg(kind: ViewKind, c: &Computed, opts: &SnapshotOptions) -> Strin
     };
     let w = opts.width as f32 / ppp;
     let mut h = opts.height as f32 / ppp;
-    if kind == ViewKind::Tables {
+    if kind.is_tall() {
         let mut bottom = 0.0f32;
         let _ = crate::snapshot::svg::layout_shapes(&ctx, w, h, |ui| {
             snapshot_ui(ui, kind, c, opts);

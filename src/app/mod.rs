@@ -150,12 +150,22 @@ impl StudioApp {
                     let model = self.state.model.clone();
                     self.map.ui(ui, &model, &mut self.state.inputs);
                 }
-                tab => match (&self.state.computed, tab_view(tab)) {
+                _ => match (&self.state.computed, tab_view(&self.state.view)) {
                     (Some(c), Some(kind)) => {
                         let c = c.clone();
+                        if self.state.view.tab == Tab::Steps {
+                            ui.horizontal(|ui| {
+                                let d = &mut self.state.view.steps_delay;
+                                ui.selectable_value(d, false, "Pilot input");
+                                ui.selectable_value(d, true, "Delayed loop").on_hover_text(
+                                    "the loops with a true delay at the plant input: at the \
+                                         σ bound, the exact margin and beyond",
+                                );
+                            });
+                        }
                         #[cfg(target_arch = "wasm32")]
                         let top_left = ui.cursor().min;
-                        if kind == ViewKind::Tables {
+                        if kind.is_tall() {
                             // Taller than the window: scroll (the export is sized to it).
                             egui::ScrollArea::vertical()
                                 .auto_shrink([false, false])
@@ -199,7 +209,7 @@ impl StudioApp {
             ui.separator();
             ui.toggle_value(&mut self.state.view.presentation, "Presentation mode")
                 .on_hover_text("large fonts, thick lines, light high-contrast theme");
-            if let Some(kind) = tab_view(self.state.view.tab) {
+            if let Some(kind) = tab_view(&self.state.view) {
                 if ui.button("Export PNG").clicked() {
                     self.export_png(ui.ctx(), kind);
                 }
@@ -497,13 +507,15 @@ impl StudioApp {
     }
 }
 
-fn tab_view(tab: Tab) -> Option<ViewKind> {
-    match tab {
+fn tab_view(view: &state::ViewState) -> Option<ViewKind> {
+    match view.tab {
         Tab::RootLoci => Some(ViewKind::RootLoci),
         Tab::Bode => Some(ViewKind::Bode),
         Tab::Robustness => Some(ViewKind::Robustness),
         Tab::Tables => Some(ViewKind::Tables),
+        Tab::Steps if view.steps_delay => Some(ViewKind::Delay),
         Tab::Steps => Some(ViewKind::Steps),
+        Tab::Margins => Some(ViewKind::Margins),
         Tab::Map => None,
     }
 }

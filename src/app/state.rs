@@ -24,18 +24,21 @@ pub enum Tab {
     Robustness,
     /// Tables 2–3 and the analytic forms.
     Tables,
-    /// Step responses.
+    /// Step responses (pilot input, or the delayed loop).
     Steps,
+    /// Margins beyond the σ bound.
+    Margins,
     /// Design-space map.
     Map,
 }
 
 impl Tab {
     /// All tabs in display order.
-    pub const ALL: [Tab; 6] = [
+    pub const ALL: [Tab; 7] = [
         Tab::RootLoci,
         Tab::Bode,
         Tab::Robustness,
+        Tab::Margins,
         Tab::Tables,
         Tab::Steps,
         Tab::Map,
@@ -49,6 +52,7 @@ impl Tab {
             Tab::Robustness => "Robustness",
             Tab::Tables => "Tables",
             Tab::Steps => "Step responses",
+            Tab::Margins => "Margins",
             Tab::Map => "Map",
         }
     }
@@ -125,6 +129,15 @@ impl ViewStyle {
             egui::Color32::from_rgb(130, 0, 160)
         } else {
             egui::Color32::from_rgb(210, 150, 255)
+        }
+    }
+
+    /// Colour of bad news (a verdict that fails, a loop that grows).
+    pub fn error_color(&self) -> egui::Color32 {
+        if self.presentation {
+            egui::Color32::from_rgb(180, 0, 0)
+        } else {
+            egui::Color32::from_rgb(255, 90, 90)
         }
     }
 
@@ -206,6 +219,8 @@ pub struct ViewState {
     pub tau_s: f64,
     /// Show the recompute time in the status line (off for reproducible test images).
     pub show_timing: bool,
+    /// The Steps tab shows the delayed loop (else the pilot-input responses).
+    pub steps_delay: bool,
 }
 
 impl Default for ViewState {
@@ -215,6 +230,7 @@ impl Default for ViewState {
             presentation: false,
             tau_s: 0.05,
             show_timing: true,
+            steps_delay: false,
         }
     }
 }

@@ -18,7 +18,7 @@ use crate::snapshot::render::OffscreenRenderer;
 /// Arguments of `aeroservo snapshot`.
 #[derive(Args, Debug, Default)]
 pub struct SnapshotArgs {
-    /// View: rlocus, bode, robustness, tables, steps, or all (one PNG per view into --out).
+    /// View: rlocus, bode, robustness, tables, steps, margins, delay, or all (one PNG per view into --out).
     #[arg(long)]
     pub view: String,
     /// Output file, PNG or SVG by its extension (or the folder with --view all).

@@ -3,8 +3,10 @@
 //! function with the data behind it.
 
 pub mod bode;
+pub mod delay;
 pub mod design;
 pub mod legend;
+pub mod margins;
 pub mod rlocus;
 pub mod robustness;
 pub mod steps;
@@ -25,19 +27,25 @@ pub enum ViewKind {
     Tables,
     /// Step responses.
     Steps,
+    /// Margins beyond the σ bound: exact delay, loop-at-a-time and disk margins.
+    Margins,
+    /// Step responses with a true delay at the plant input (the Steps tab's Delay page).
+    Delay,
 }
 
 impl ViewKind {
     /// All views, in snapshot order.
-    pub const ALL: [ViewKind; 5] = [
+    pub const ALL: [ViewKind; 7] = [
         ViewKind::RootLoci,
         ViewKind::Bode,
         ViewKind::Robustness,
         ViewKind::Tables,
         ViewKind::Steps,
+        ViewKind::Margins,
+        ViewKind::Delay,
     ];
 
-    /// The file stem (`rlocus`, `bode`, `robustness`, `tables`, `steps`).
+    /// The file stem (`rlocus`, `bode`, `robustness`, `tables`, `steps`, `margins`, `delay`).
     pub fn name(self) -> &'static str {
         match self {
             ViewKind::RootLoci => "rlocus",
@@ -45,7 +53,15 @@ impl ViewKind {
             ViewKind::Robustness => "robustness",
             ViewKind::Tables => "tables",
             ViewKind::Steps => "steps",
+            ViewKind::Margins => "margins",
+            ViewKind::Delay => "delay",
         }
+    }
+
+    /// Views laid out as tall as their content (scrolled in the window, exported whole)
+    /// instead of fitted to it.
+    pub fn is_tall(self) -> bool {
+        matches!(self, ViewKind::Tables | ViewKind::Margins)
     }
 
     /// Parses a file stem.
@@ -68,6 +84,8 @@ pub fn view_ui(
         ViewKind::Robustness => robustness::robustness_ui(ui, &c.studio, tau_s, style),
         ViewKind::Tables => tables::tables_ui(ui, c, *tau_s, style),
         ViewKind::Steps => steps::steps_ui(ui, &c.studio, style),
+        ViewKind::Margins => margins::margins_ui(ui, &c.studio, style),
+        ViewKind::Delay => delay::delay_ui(ui, &c.studio, style),
     }
 }
 
@@ -79,6 +97,64 @@ pub fn view_csv(kind: ViewKind, c: &crate::app::worker::Computed, tau_s: f64) ->
         ViewKind::Robustness => robustness::robustness_csv(&c.studio, tau_s),
         ViewKind::Tables => tables::tables_csv(&c.studio),
         ViewKind::Steps => steps::steps_csv(&c.studio),
+        ViewKind::Margins => margins::margins_csv(&c.studio),
+        ViewKind::Delay => delay::delay_csv(&c.studio),
+    }
+}
+
+/// The plotted frequency range of the σ and disk-margin views: the paper's 0.01–100 rad/s
+/// (Figs. 11–12), widened to show each finite positive `marked` frequency (×3 either side)
+/// that lies outside it; the sweeps themselves cover the loop-derived range (see
+/// `core::lti::robustness::analyze`).
+pub fn marked_range(marked: impl IntoIterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = crate::core::lti::freq::OMEGA_RANGE_RAD_S;
+    for f in marked {
+        if f.is_finite() && f > 0.0 {
+            lo = lo.min(f / 3.0);
+            hi = hi.max(3.0 * f);
+        }
+    }
+    (lo, hi)
+}
+
+/// Panels of a two-design view: side by side when each gets at least `min_width` points,
+/// stacked otherwise; returns (side by side, cell width, cell height).
+pub fn two_panels(ui: &egui::Ui, min_width: f32) -> (bool, f32, f32) {
+    let gap = ui.spacing().item_spacing.x;
+    let side = (ui.available_width() - gap) / 2.0 >= min_width;
+    let (w, h) = if side {
+        cell_size(ui, 2, 1)
+    } else {
+        cell_size(ui, 1, 2)
+    };
+    (side, w, h)
+}
+
+/// Draws `panels` (side by side or stacked, see [`two_panels`]), each by `draw(ui, panel,
+/// width, height)` in its own cell.
+pub fn panel_cells<T>(
+    ui: &mut egui::Ui,
+    min_width: f32,
+    panels: &[T],
+    mut draw: impl FnMut(&mut egui::Ui, &T, f32, f32),
+) {
+    let (side, w, h) = two_panels(ui, min_width);
+    let mut cell = |ui: &mut egui::Ui, p: &T| {
+        ui.allocate_ui(egui::vec2(w, h), |ui| {
+            ui.set_width(w);
+            ui.vertical(|ui| draw(ui, p, w, h));
+        });
+    };
+    if side {
+        ui.horizontal_top(|ui| {
+            for p in panels {
+                cell(ui, p);
+            }
+        });
+    } else {
+        for p in panels {
+            cell(ui, p);
+        }
     }
 }
 

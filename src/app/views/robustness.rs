@@ -10,11 +10,34 @@ use egui_plot::{Line, PlotPoint, Points, Text, VLine};
 
 use super::legend::{legend_ui, Dash, Entry, Swatch};
 use super::{csv_num, finite_points, log_omega_plot};
-use crate::app::format::num;
+use crate::app::format::{num, num_digits};
 use crate::app::state::ViewStyle;
 use crate::core::design::analytic::SigmaApprox;
 use crate::core::design::pipeline::Studio;
+use crate::core::lti::margins::LoopMargins;
 use crate::core::lti::robustness::{phase_loss_envelope, Robustness};
+
+/// The margins inside a pipeline's [`Margins`](crate::core::design::pipeline::Margins) slot.
+pub fn margins_of(m: &Option<crate::core::design::pipeline::Margins>) -> Option<&LoopMargins> {
+    m.as_deref().and_then(Option::as_ref)
+}
+
+/// What the exact common-delay margin says, beside the σ bound.
+pub fn exact_margin_text(m: Option<&LoopMargins>) -> String {
+    match m {
+        None => "exact delay margin: not defined (closed loop unstable)".into(),
+        Some(m) => match (m.delay.tau_s, m.delay.freq_rad_s) {
+            (Some(t), Some(f)) if f.is_finite() => {
+                format!("exact delay margin = {} s at {} rad/s", num(t), num(f))
+            }
+            (Some(t), _) => format!("exact delay margin = {} s (feedthrough)", num(t)),
+            (None, _) => format!(
+                "exact delay margin: unbounded (max |λ(L)| = {})",
+                num_digits(m.delay.max_abs_eigenvalue, 2)
+            ),
+        },
+    }
+}
 
 /// Narrowest panel (points) drawn beside its neighbour; narrower ones stack.
 pub const MIN_PANEL_WIDTH: f32 = 420.0;
@@ -27,6 +50,8 @@ struct Panel<'a> {
     extra: Option<(&'static str, &'a Robustness)>,
     approx: &'a SigmaApprox,
     color: egui::Color32,
+    /// The loop's exact margins (`None`: nominally unstable or not computed).
+    margins: Option<&'a LoopMargins>,
 }
 
 /// The first frequency where the envelope |e^(−jωτ) − 1| reaches σ_min on the samples
@@ -77,6 +102,7 @@ pub fn robustness_ui(ui: &mut egui::Ui, s: &Studio, tau_s: &mut f64, style: &Vie
             extra: None,
             approx: &s.classical.analytic,
             color: style.classical_color(),
+            margins: margins_of(&s.design.margins.classical),
         },
         Panel {
             id: "sigma_mf",
@@ -89,6 +115,7 @@ pub fn robustness_ui(ui: &mut egui::Ui, s: &Studio, tau_s: &mut f64, style: &Vie
             )),
             approx: &s.model_following.analytic,
             color: style.mf_color(),
+            margins: margins_of(&s.design.margins.ltr),
         },
     ];
     ui.horizontal_wrapped(|ui| {
@@ -104,32 +131,38 @@ pub fn robustness_ui(ui: &mut egui::Ui, s: &Studio, tau_s: &mut f64, style: &Vie
                 }
             }
         }
-    });
-    let gap = ui.spacing().item_spacing.x;
-    let side = (ui.available_width() - gap) / 2.0 >= MIN_PANEL_WIDTH;
-    let (w, h) = if side {
-        super::cell_size(ui, 2, 1)
-    } else {
-        super::cell_size(ui, 1, 2)
-    };
-    let tau = *tau_s;
-    let cell = |ui: &mut egui::Ui, p: &Panel<'_>| {
-        ui.allocate_ui(egui::vec2(w, h), |ui| {
-            ui.set_width(w);
-            ui.vertical(|ui| panel_ui(ui, p, tau, w, h, style));
-        });
-    };
-    if side {
-        ui.horizontal_top(|ui| {
-            for p in &panels {
-                cell(ui, p);
-            }
-        });
-    } else {
         for p in &panels {
-            cell(ui, p);
+            if let Some(t) = p.margins.and_then(|m| m.delay.tau_s) {
+                if ui
+                    .button(format!("τ = exact margin ({})", p.short))
+                    .on_hover_text(format!(
+                        "set τ to {} s, the smallest delay that destabilises the loop",
+                        num(t)
+                    ))
+                    .clicked()
+                {
+                    *tau_s = t;
+                }
+            }
         }
-    }
+    });
+    ui.label(
+        egui::RichText::new(
+            "τ_max guards against any complex perturbation of its size: sufficient, not \
+             necessary for a delay.",
+        )
+        .weak(),
+    )
+    .on_hover_text(
+        "σ_min[I + (KG)⁻¹] > |e^(−jωτ) − 1| at every ω guarantees stability for every complex \
+         perturbation of that size, of which a delay τ is one; the exact delay margin is the \
+         smallest delay that destabilises the loop (the Margins view has it with the \
+         per-channel, loop-at-a-time and disk margins).",
+    );
+    let tau = *tau_s;
+    super::panel_cells(ui, MIN_PANEL_WIDTH, &panels, |ui, p, w, h| {
+        panel_ui(ui, p, tau, w, h, style)
+    });
 }
 
 /// Title, numbers, verdict, legend and plot of one design in a `w × h` cell.
@@ -157,6 +190,7 @@ fn panel_ui(ui: &mut egui::Ui, p: &Panel<'_>, tau_s: f64, w: f32, h: f32, style:
         ui.visuals().text_color()
     };
     ui.label(egui::RichText::new(verdict).color(color));
+    ui.label(exact_margin_text(p.margins));
     legend_ui(ui, &legend_entries(p, tau_s, style));
     ui.add_space(0.6 * ui.text_style_height(&egui::TextStyle::Body));
     let used = ui.cursor().min.y - top;
@@ -229,21 +263,13 @@ fn legend_entries(p: &Panel<'_>, tau_s: f64, style: &ViewStyle) -> Vec<Entry> {
     e
 }
 
-/// The plotted frequency range: the paper's 0.01–100 rad/s (Figs. 11–12), widened to show
-/// the binding frequencies of σ_min and τ_max (×3 either side) when they lie outside it; the
-/// sweep itself covers the loop-derived range (see `core::lti::robustness::analyze`).
+/// The plotted frequency range ([`super::marked_range`]): the paper's, widened to show the
+/// binding frequencies of σ_min and τ_max.
 fn plot_range(r: &Robustness) -> (f64, f64) {
-    let (mut lo, mut hi) = crate::core::lti::freq::OMEGA_RANGE_RAD_S;
-    for f in [
+    super::marked_range([
         r.sigma_min_freq_rad_s,
         r.tau_max_freq_rad_s.unwrap_or(f64::NAN),
-    ] {
-        if f.is_finite() && f > 0.0 {
-            lo = lo.min(f / 3.0);
-            hi = hi.max(3.0 * f);
-        }
-    }
-    (lo, hi)
+    ])
 }
 
 fn sigma_plot(
@@ -373,7 +399,7 @@ fn sigma_plot(
                 Points::new("crossing", vec![[wc.log10(), y]])
                     .shape(egui_plot::MarkerShape::Diamond)
                     .radius(style.marker_radius + 2.0)
-                    .color(ui_error_color(style)),
+                    .color(style.error_color()),
             );
             pu.text(
                 Text::new(
@@ -381,19 +407,11 @@ fn sigma_plot(
                     PlotPoint::new(wc.log10(), y + 0.08 * top),
                     format!("crossing, {} rad/s", num(wc)),
                 )
-                .color(ui_error_color(style))
+                .color(style.error_color())
                 .anchor(egui::Align2::CENTER_BOTTOM),
             );
         }
     });
-}
-
-fn ui_error_color(style: &ViewStyle) -> egui::Color32 {
-    if style.presentation {
-        egui::Color32::from_rgb(180, 0, 0)
-    } else {
-        egui::Color32::from_rgb(255, 90, 90)
-    }
 }
 
 /// CSV: `design,omega_rad_s,sigma_min,eq30_approx,envelope_tau`.

@@ -56,6 +56,18 @@ pub enum DelayCase {
 }
 
 impl DelayCase {
+    /// A key for CSV files (`none`, `sigma_bound`, `exact_margin`, `beyond_margin`,
+    /// `beyond_bound`).
+    pub fn key(self) -> &'static str {
+        match self {
+            DelayCase::None => "none",
+            DelayCase::SigmaBound => "sigma_bound",
+            DelayCase::ExactMargin => "exact_margin",
+            DelayCase::BeyondMargin => "beyond_margin",
+            DelayCase::BeyondBound => "beyond_bound",
+        }
+    }
+
     /// A label for legends and tables.
     pub fn label(self) -> &'static str {
         match self {

@@ -538,7 +538,9 @@ struct ResponseMemos {
     model_following: Memo<(Dep<MfLoop>, Dep<Vec<f64>>), Vec<FrequencyResponse>>,
 }
 
-/// The step responses' memos: each on its system's stage.
+/// The step responses' memos: each on its system's stage (the delayed ones also on the σ
+/// bound and the margins).
+#[allow(clippy::type_complexity)]
 #[derive(Debug, Default)]
 struct StepMemos {
     open_loop: Memo<P, StepResponse>,

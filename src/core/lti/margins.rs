@@ -97,6 +97,10 @@ pub struct BoundaryPoint {
     pub tau_s: [f64; 2],
 }
 
+/// Boundary points drawn per sweep-grid interval where the (τ₁, τ₂) boundary exists at both
+/// ends ([`IndependentDelays::boundary`]).
+pub const BOUNDARY_SUBDIVISIONS: usize = 16;
+
 /// Independent per-channel delays (two-input loops).
 #[derive(Clone, Debug, PartialEq)]
 pub struct IndependentDelays {
@@ -106,7 +110,8 @@ pub struct IndependentDelays {
     pub freq_rad_s: Option<f64>,
     /// The boundary point (τ₁, τ₂) attaining it (s).
     pub tau_pair_s: Option<[f64; 2]>,
-    /// Boundary points on the sweep grid (base copies, each delay in [0, 2π/ω)).
+    /// Boundary points on the sweep grid and, for drawing, [`BOUNDARY_SUBDIVISIONS`] per grid
+    /// interval where the boundary exists at both ends (base copies, each delay in [0, 2π/ω)).
     pub boundary: Vec<BoundaryPoint>,
 }
 
@@ -554,6 +559,29 @@ impl Sampled {
                 None => f64::INFINITY,
             })
             .collect();
+        // For drawing: the boundary between neighbouring samples that both have points, at
+        // BOUNDARY_SUBDIVISIONS − 1 log-spaced frequencies in between (the curve moves fast
+        // near lightly damped modes, where one grid step spans much of the plane).
+        for pair in omega.windows(2) {
+            let (w0, w1) = (pair[0], pair[1]);
+            let has = |w: f64| {
+                self.at(w)
+                    .is_some_and(|l| !Self::boundary_at(&l, w).is_empty())
+            };
+            if !(w0 > 0.0 && w1 > w0 && w1.is_finite() && has(w0) && has(w1)) {
+                continue;
+            }
+            for j in 1..BOUNDARY_SUBDIVISIONS {
+                let t = j as f64 / BOUNDARY_SUBDIVISIONS as f64;
+                let w = (w0.ln() + t * (w1.ln() - w0.ln())).exp();
+                if let Some(l) = self.at(w) {
+                    boundary.extend(Self::boundary_at(&l, w).iter().map(|p| BoundaryPoint {
+                        omega_rad_s: w,
+                        tau_s: *p,
+                    }));
+                }
+            }
+        }
         let (w_best, t_best) = refined_min(&omega, &vals, fw);
         let mut best = t_best
             .is_finite()
