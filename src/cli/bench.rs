@@ -10,6 +10,10 @@
 //! locus by the script's method (100 Riccati solves, `rho_locus_riccati_s_median`) and the full
 //! update it would make (`update_with_riccati_rho_locus_s_median`).
 //!
+//! `--model FILE` runs the same three on another model (the script's gains and grids, and the
+//! app's defaults), e.g. `tests/models/elastic_transport_96.toml`, to see how the interactive
+//! cost grows with the number of states.
+//!
 //! [`Pipeline::update`]: crate::core::design::pipeline::Pipeline::update
 
 use anyhow::Context;
@@ -36,6 +40,9 @@ pub struct BenchArgs {
     /// Print one JSON line instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Model file (.toml, .mat, .npz) instead of the paper's Table 1 model.
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<std::path::PathBuf>,
 }
 
 fn stage_medians(t: &BenchTimes) -> serde_json::Map<String, serde_json::Value> {
@@ -61,10 +68,25 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
         Some(u) if (1..=MAX_UPDATES as i128).contains(&u) => u as usize,
         Some(u) => anyhow::bail!("--updates = {u} is out of range: give 1 to {MAX_UPDATES}"),
     };
-    let w = Workload::paper();
+    let (w, app_w, model_name) = match &a.model {
+        None => (
+            Workload::paper(),
+            Workload::app(),
+            "paper model".to_string(),
+        ),
+        Some(p) => {
+            let m = crate::interchange::load_model(p)?;
+            let name = format!("{}, {} states", p.display(), m.sys.n_states());
+            let app = Workload {
+                model: m.clone(),
+                ..Workload::app()
+            };
+            (Workload::script(m), app, name)
+        }
+    };
     let t = run_updates(&w, n).context("benchmark update failed")?;
     let sl = run_slider_updates(&w, n).context("benchmark slider update failed")?;
-    let app = run_slider_updates(&Workload::app(), n).context("app slider update failed")?;
+    let app = run_slider_updates(&app_w, n).context("app slider update failed")?;
     let riccati = median(
         &run_rho_locus_riccati(&w, n.min(100)).context("benchmark reference ρ locus failed")?,
     );
@@ -78,6 +100,8 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
         let line = serde_json::json!({
             "tool": concat!("aeroservo ", env!("CARGO_PKG_VERSION")),
             "updates": n,
+            "model": model_name,
+            "states": w.model.sys.n_states(),
             "update_s_median": median(&t.total),
             "update_s_min": t.min(),
             "stage_s_median": stage_medians(&t),
@@ -87,6 +111,7 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
             "slider_stage_s_median": stage_medians(&sl),
             "app_slider_update_s_median": median(&app.total),
             "app_slider_update_s_median_by_slider": by_slider(&app),
+            "app_slider_stage_s_median": stage_medians(&app),
             "rho_locus_riccati_s_median": riccati,
             "update_with_riccati_rho_locus_s_median": with_riccati,
         });
@@ -94,15 +119,22 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     crate::outln!(
-        "aeroservo bench: {n} updates each through Pipeline::update (python-control workload, paper model)"
+        "aeroservo bench: {n} updates each through Pipeline::update (python-control workload, {model_name})"
     )?;
-    crate::outln!("{:<20} {:>14} {:>14}", "stage", "full (µs)", "slider (µs)")?;
+    crate::outln!(
+        "{:<20} {:>14} {:>14} {:>16}",
+        "stage",
+        "full (µs)",
+        "slider (µs)",
+        "app slider (µs)"
+    )?;
     for (k, s) in Stage::ALL.iter().enumerate() {
         crate::outln!(
-            "{:<20} {:>14.1} {:>14.1}",
+            "{:<20} {:>14.1} {:>14.1} {:>16.1}",
             s.name(),
             median(&t.stages[k]) * 1e6,
-            median(&sl.stages[k]) * 1e6
+            median(&sl.stages[k]) * 1e6,
+            median(&app.stages[k]) * 1e6
         )?;
     }
     crate::outln!(

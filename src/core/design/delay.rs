@@ -38,7 +38,7 @@ pub const DELAY_HORIZON_S: (f64, f64) = (10.0, 60.0);
 
 /// The largest companion matrix [`DelayedLoop::growth_rate`] is asked to factor (its order is
 /// the loop's states plus inputs × (delay steps + 1)); beyond it the rate is not computed.
-pub const MAX_GROWTH_ORDER: usize = 400;
+pub const MAX_GROWTH_ORDER: usize = 300;
 
 /// Which delay a response was simulated at.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -56,6 +56,8 @@
 
 use std::f64::consts::{PI, TAU};
 
+use std::sync::Arc;
+
 use nalgebra::{DMatrix, DVector};
 
 use super::linalg::{CMatrix, C64};
@@ -242,8 +244,7 @@ pub fn loop_margins(
         loop_at_a_time.push(sl.channel_margins(0, &delay));
     } else {
         for i in 0..m {
-            let li = loop_at_channel(loop_ss, i)?;
-            let si = Sampled::new(&li, omega_rad_s);
+            let si = sl.channel(i);
             let d = si.common_delay();
             loop_at_a_time.push(si.channel_margins(i, &d));
         }
@@ -386,35 +387,94 @@ fn bisect(f: &impl Fn(f64) -> f64, mut a: f64, mut fa: f64, mut b: f64) -> f64 {
     (a * b).sqrt()
 }
 
-/// A loop sampled on a grid, with its evaluators.
+/// The SISO loop of channel `i` from the MIMO loop's value `l` (the other channels closed):
+/// `L_ii − L_io (I + L_oo)⁻¹ L_oi` ([`loop_at_channel`] at one frequency).
+fn reduce_to_channel(l: &CMatrix, i: usize) -> Option<CMatrix> {
+    let m = l.nrows();
+    if m == 1 {
+        return Some(l.clone());
+    }
+    let others: Vec<usize> = (0..m).filter(|&j| j != i).collect();
+    let o = others.len();
+    let mut e = CMatrix::from_fn(o, o, |a, b| l[(others[a], others[b])]);
+    for k in 0..o {
+        e[(k, k)] += C64::new(1.0, 0.0);
+    }
+    let einv = e.try_inverse()?;
+    let l_io = CMatrix::from_fn(1, o, |_, c| l[(i, others[c])]);
+    let l_oi = CMatrix::from_fn(o, 1, |r, _| l[(others[r], i)]);
+    let v = l[(i, i)] - (l_io * einv * l_oi)[(0, 0)];
+    v.is_finite().then(|| CMatrix::from_element(1, 1, v))
+}
+
+/// A loop sampled on a grid, with its evaluators: the MIMO loop, or one channel of it with
+/// the other channels closed, computed from the MIMO loop's values (so a channel costs no
+/// evaluation of the state space of its own: at 96 plant states the LTR loop has 192, and
+/// the evaluations are the cost).
 struct Sampled {
-    ev: FreqEvaluator,
-    /// `T = L(I + L)⁻¹` (closed-loop realization), when the loop is well posed.
-    t_ev: Option<FreqEvaluator>,
+    ev: Arc<FreqEvaluator>,
+    /// `T = L(I + L)⁻¹` of the MIMO loop (closed-loop realization), when it is well posed.
+    t_ev: Option<Arc<FreqEvaluator>>,
+    /// `Some(i)`: this is channel i of the MIMO loop `ev`.
+    channel: Option<usize>,
     omega: Vec<f64>,
     /// L(jω) on the grid (`None` where the evaluation failed: a pole on the axis).
     l: Vec<Option<CMatrix>>,
+    /// The MIMO loop's L(jω) on the grid.
+    full: Arc<Vec<Option<CMatrix>>>,
     m: usize,
 }
 
 impl Sampled {
     fn new(loop_ss: &StateSpace, omega: &[f64]) -> Self {
         let ev = FreqEvaluator::new_sweep(loop_ss);
-        let l = omega
+        let l: Vec<Option<CMatrix>> = omega
             .iter()
             .map(|&w| ev.eval(C64::new(0.0, w)).ok())
             .collect();
         Sampled {
-            t_ev: complementary(loop_ss).map(|t| FreqEvaluator::new_sweep(&t)),
-            ev,
+            t_ev: complementary(loop_ss).map(|t| Arc::new(FreqEvaluator::new_sweep(&t))),
+            ev: Arc::new(ev),
+            channel: None,
             omega: omega.to_vec(),
+            full: Arc::new(l.clone()),
             l,
             m: loop_ss.n_inputs(),
         }
     }
 
+    /// Channel `i` of this (MIMO) loop with the other channels closed.
+    fn channel(&self, i: usize) -> Sampled {
+        Sampled {
+            ev: self.ev.clone(),
+            t_ev: self.t_ev.clone(),
+            channel: Some(i),
+            omega: self.omega.clone(),
+            l: self
+                .full
+                .iter()
+                .map(|l| l.as_ref().and_then(|l| reduce_to_channel(l, i)))
+                .collect(),
+            full: self.full.clone(),
+            m: 1,
+        }
+    }
+
+    /// This loop's value from the MIMO loop's.
+    fn select(&self, full: CMatrix) -> Option<CMatrix> {
+        match self.channel {
+            None => Some(full),
+            Some(i) => reduce_to_channel(&full, i),
+        }
+    }
+
     fn at(&self, w: f64) -> Option<CMatrix> {
-        self.ev.eval(C64::new(0.0, w)).ok()
+        self.select(self.ev.eval(C64::new(0.0, w)).ok()?)
+    }
+
+    /// The feedthrough (ω → ∞) of this loop.
+    fn feedthrough(&self) -> Option<CMatrix> {
+        self.select(super::linalg::to_complex(self.ev.feedthrough()))
     }
 
     /// h(ω) = Π(|λᵢ|² − 1) (NaN where L is not finite).
@@ -460,8 +520,10 @@ impl Sampled {
         }
         crossings.sort_by(|a, b| a.tau_s.total_cmp(&b.tau_s));
         // ω → ∞: L → D.
-        let d = super::linalg::to_complex(self.ev.feedthrough());
-        let rho_d = eigenvalues(&d)
+        let rho_d = self
+            .feedthrough()
+            .as_ref()
+            .and_then(eigenvalues)
             .map(|v| v.iter().map(|x| x.norm()).fold(0.0, f64::max))
             .unwrap_or(0.0);
         let (tau_s, freq_rad_s) = if rho_d > 1.0 {
@@ -525,8 +587,14 @@ impl Sampled {
             Some(l) => worst(&Self::boundary_at(&l, w)),
             None => f64::INFINITY,
         };
-        // Samples: the grid plus the bands found between grid points.
-        let mut omega = self.omega.clone();
+        // Samples: the grid (its sampled L) plus the bands found between grid points
+        // (evaluated).
+        let mut samples: Vec<(f64, Option<CMatrix>)> = self
+            .omega
+            .iter()
+            .copied()
+            .zip(self.l.iter().cloned())
+            .collect();
         let g: Vec<f64> = self
             .l
             .iter()
@@ -539,17 +607,19 @@ impl Sampled {
                 let (w_min, g_min) =
                     brent_log(&gf, self.omega[k - 1], self.omega[k], v, self.omega[k + 1]);
                 if g_min <= 0.0 {
-                    omega.push(w_min);
+                    samples.push((w_min, self.at(w_min)));
                 }
             }
         }
-        omega.sort_by(f64::total_cmp);
+        samples.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let omega: Vec<f64> = samples.iter().map(|s| s.0).collect();
         let mut boundary = Vec::new();
-        let vals: Vec<f64> = omega
+        let vals: Vec<f64> = samples
             .iter()
-            .map(|&w| match self.at(w) {
+            .map(|(w, l)| match l {
                 Some(l) => {
-                    let pts = Self::boundary_at(&l, w);
+                    let w = *w;
+                    let pts = Self::boundary_at(l, w);
                     boundary.extend(pts.iter().map(|p| BoundaryPoint {
                         omega_rad_s: w,
                         tau_s: *p,
@@ -562,13 +632,10 @@ impl Sampled {
         // For drawing: the boundary between neighbouring samples that both have points, at
         // BOUNDARY_SUBDIVISIONS − 1 log-spaced frequencies in between (the curve moves fast
         // near lightly damped modes, where one grid step spans much of the plane).
-        for pair in omega.windows(2) {
+        for (pair, v) in omega.windows(2).zip(vals.windows(2)) {
             let (w0, w1) = (pair[0], pair[1]);
-            let has = |w: f64| {
-                self.at(w)
-                    .is_some_and(|l| !Self::boundary_at(&l, w).is_empty())
-            };
-            if !(w0 > 0.0 && w1 > w0 && w1.is_finite() && has(w0) && has(w1)) {
+            // A finite worst delay: the boundary has points there.
+            if !(w0 > 0.0 && w1 > w0 && w1.is_finite() && v[0].is_finite() && v[1].is_finite()) {
                 continue;
             }
             for j in 1..BOUNDARY_SUBDIVISIONS {
@@ -612,24 +679,66 @@ impl Sampled {
         }
     }
 
+    /// This loop's sensitivity from the MIMO loop's: the whole matrix, or for channel i
+    /// its diagonal entry (`1/(1 + L_i)` is the Schur complement's inverse, `[(I + L)⁻¹]_ii`).
+    fn select_sensitivity(&self, s: CMatrix) -> CMatrix {
+        match self.channel {
+            None => s,
+            Some(i) => CMatrix::from_element(1, 1, s[(i, i)]),
+        }
+    }
+
+    /// The MIMO loop's S = (I + L)⁻¹ from a sampled L when L is finite and I + L is not near
+    /// singular (|det| > 1e-8 relative), else `None` (the realization of T is used).
+    fn sensitivity_from(l: &CMatrix) -> Option<CMatrix> {
+        let m = l.nrows();
+        let e = CMatrix::identity(m, m) + l;
+        let scale = 1.0 + e.iter().map(|x| x.norm_sqr()).sum::<f64>();
+        if !scale.is_finite() || e.determinant().norm() <= 1e-8 * scale.powf(0.5 * m as f64) {
+            return None;
+        }
+        e.try_inverse().filter(|s| s.iter().all(|x| x.is_finite()))
+    }
+
     /// S(jω) = I − T(jω) (or (I + L)⁻¹ when the loop is not well posed); ω = ∞ allowed.
     fn sensitivity(&self, w: f64) -> Option<CMatrix> {
-        let eye = CMatrix::identity(self.m, self.m);
-        if w.is_infinite() {
+        let full_m = self.ev.feedthrough().nrows();
+        let eye = CMatrix::identity(full_m, full_m);
+        let s = if w.is_infinite() {
             let d = super::linalg::to_complex(self.ev.feedthrough());
-            return (eye + d).try_inverse();
-        }
-        match &self.t_ev {
-            Some(t) => t.eval(C64::new(0.0, w)).ok().map(|t| eye - t),
-            None => self.at(w).and_then(|l| (eye + l).try_inverse()),
-        }
+            (eye + d).try_inverse()
+        } else {
+            match &self.t_ev {
+                Some(t) => t.eval(C64::new(0.0, w)).ok().map(|t| eye - t),
+                None => self
+                    .ev
+                    .eval(C64::new(0.0, w))
+                    .ok()
+                    .and_then(|l| (eye + l).try_inverse()),
+            }
+        }?;
+        Some(self.select_sensitivity(s))
     }
 
     /// α(ω) = 1/μ(S − I/2) (μ: closed form for m ≤ 2, σ̄ beyond).
     fn alpha_at(&self, w: f64) -> f64 {
-        match self.sensitivity(w) {
+        Self::alpha_of(self.sensitivity(w), self.m)
+    }
+
+    /// α on grid point `k`: from the sampled L where it gives S safely, else as
+    /// [`Sampled::alpha_at`].
+    fn alpha_on_grid(&self, k: usize) -> f64 {
+        match self.full[k].as_ref().and_then(Self::sensitivity_from) {
+            Some(s) => Self::alpha_of(Some(self.select_sensitivity(s)), self.m),
+            None => self.alpha_at(self.omega[k]),
+        }
+    }
+
+    /// α = 1/μ(S − I/2) of a sensitivity (0 without one: a closed-loop pole on the axis).
+    fn alpha_of(s: Option<CMatrix>, m: usize) -> f64 {
+        match s {
             Some(mut s) => {
-                for i in 0..self.m {
+                for i in 0..m {
                     s[(i, i)] -= C64::new(0.5, 0.0);
                 }
                 let mu = mu_upper(&s);
@@ -645,7 +754,9 @@ impl Sampled {
     }
 
     fn disk(&self) -> (DiskMargin, Vec<f64>) {
-        let alpha: Vec<f64> = self.omega.iter().map(|&w| self.alpha_at(w)).collect();
+        let alpha: Vec<f64> = (0..self.omega.len())
+            .map(|k| self.alpha_on_grid(k))
+            .collect();
         let (mut w_best, mut a_best) = refined_min(&self.omega, &alpha, |w| self.alpha_at(w));
         for w in [0.0, f64::INFINITY] {
             let a = self.alpha_at(w);
