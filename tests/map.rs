@@ -109,6 +109,125 @@ fn cpu_map_matches_the_report_pipeline_at_sampled_points() {
     assert_eq!(ClassicalGains::PAPER, paper.classical_gains_at(0.05, -0.05));
 }
 
+/// The map's exact common-delay margin against `core::lti::margins::loop_margins` on the same
+/// design's loop from the report pipeline (its own frequency grid): the classical plane at
+/// kcf = −0.5 through k22 = 0.12, k11 = −0.15 (bounded: ≈ 0.3038 s at 6.78 rad/s) and the
+/// paper's gains (unbounded), and model-following points at q = 1000 (ρ = 70, the paper's,
+/// unbounded; ρ = 0.01, bounded: ≈ 0.3351 s at 7.21 rad/s). Tolerance: 1e-6 relative in τ and ω (both bisect the same crossing
+/// to 1e-12 in ω, from different grids); bounded/unbounded must agree.
+#[test]
+fn map_delay_margin_matches_loop_margins() {
+    use aeroservo::core::design::classical::{classical_loop, loop_robustness};
+    use aeroservo::core::design::model_following::{ltr, ltr_robustness, mf_loop, MfProblem};
+    use aeroservo::core::design::pipeline::DesignInputs;
+    use aeroservo::core::lti::margins::loop_margins;
+    let model = Model::elastic_transport();
+    let plant = PlantAnalysis::new(&model).unwrap();
+    let sweep = DesignInputs::default().sweep;
+    let same = |what: String, map: (Option<f64>, f64), want: (Option<f64>, Option<f64>)| match (
+        map.0, want.0,
+    ) {
+        (None, None) => assert!(map.1.is_nan(), "{what}: a frequency without a margin"),
+        (Some(t), Some(tw)) => {
+            let w = want.1.unwrap();
+            assert!(
+                (t - tw).abs() <= 1e-6 * tw,
+                "{what}: τ map {t}, margins {tw}"
+            );
+            assert!(
+                (map.1 - w).abs() <= 1e-6 * w,
+                "{what}: ω map {}, margins {w}",
+                map.1
+            );
+        }
+        (a, b) => panic!("{what}: map {a:?}, margins {b:?}"),
+    };
+    // Classical: k22 × k11 at kcf = −0.5, and the paper's point.
+    let mut s = spec("k22:0.05:0.12:2", "k11:-0.15:-0.05:3");
+    s.fixed_classical.kcf = -0.5;
+    let mut cases = vec![(s, sweep_cpu(&model, &s, None).unwrap())];
+    let paper = spec("k22:0.05:0.05:1", "k11:-0.05:-0.05:1");
+    cases.push((paper, sweep_cpu(&model, &paper, None).unwrap()));
+    let mut bounded = 0;
+    let mut unbounded = 0;
+    for (s, map) in &cases {
+        assert!(map.has_delay_margin);
+        for (iy, &y) in map.y_values.iter().enumerate() {
+            for (ix, &x) in map.x_values.iter().enumerate() {
+                let gains = s.classical_gains_at(x, y);
+                let lp = classical_loop(&plant, &gains).unwrap();
+                let rob =
+                    loop_robustness(&plant, &lp.loop_ss, &lp.closed_loop_poles, &sweep).unwrap();
+                let p = map.at(ix, iy).unwrap();
+                assert_eq!(p.stable, rob.nominal_stable, "{gains:?}");
+                let want = loop_margins(&lp.loop_ss, &rob.omega_rad_s, rob.nominal_stable)
+                    .unwrap()
+                    .map_or((None, None), |m| (m.delay.tau_s, m.delay.freq_rad_s));
+                if want.0.is_some() {
+                    bounded += 1;
+                } else if p.stable {
+                    unbounded += 1;
+                }
+                same(
+                    format!("{gains:?}"),
+                    (p.delay_margin_s, p.delay_margin_freq_rad_s),
+                    want,
+                );
+            }
+        }
+    }
+    // The point of issue 14: k22 = 0.12, kcf = −0.5, k11 = −0.15.
+    let p = cases[0].1.at(1, 0).unwrap();
+    assert!((p.delay_margin_s.unwrap() - 0.3038).abs() < 5e-4, "{p:?}");
+    assert!((p.delay_margin_freq_rad_s - 6.78).abs() < 0.01, "{p:?}");
+    // The paper's gains: no delay destabilizes.
+    assert_eq!(cases[1].1.points[0].delay_margin_s, None);
+    assert!(
+        bounded >= 1 && unbounded >= 1,
+        "{bounded} bounded, {unbounded} unbounded"
+    );
+    // Model following (the LTR loop at q = 1000).
+    let mut mf = MapSpec::new(
+        MapDesign::ModelFollowing,
+        MapAxis::parse("rho:0.01:70:2").unwrap(),
+        MapAxis::parse("ltr_q:1000:1000:1").unwrap(),
+    );
+    mf.n_freq = 512;
+    let map = sweep_cpu(&model, &mf, None).unwrap();
+    for (ix, &rho) in map.x_values.iter().enumerate() {
+        let params = aeroservo::core::design::model_following::MfParams {
+            rho,
+            ltr_q: 1000.0,
+            ..DesignInputs::default().mf
+        };
+        let pr = MfProblem::new(&plant, &model.followed_plant().c, &params).unwrap();
+        let lqr = pr.solve(rho).unwrap();
+        let lp = mf_loop(&plant, &model.outputs, &pr, &lqr).unwrap();
+        let l = ltr(&plant, &lp.kx, params.ltr_q, params.cancel_tol).unwrap();
+        let rob = ltr_robustness(&plant, &lp, &l, &sweep).unwrap();
+        let ltr_loop = plant.g.series(&l.compensator.ss).unwrap();
+        let want = loop_margins(&ltr_loop, &rob.omega_rad_s, rob.nominal_stable)
+            .unwrap()
+            .map_or((None, None), |m| (m.delay.tau_s, m.delay.freq_rad_s));
+        let p = map.at(ix, 0).unwrap();
+        println!("MF ρ = {rho}: map {:?}, margins {want:?}", p.delay_margin_s);
+        same(
+            format!("MF ρ = {rho}"),
+            (p.delay_margin_s, p.delay_margin_freq_rad_s),
+            want,
+        );
+    }
+    assert!(
+        map.at(0, 0).unwrap().delay_margin_s.is_some(),
+        "ρ = 0.01: bounded"
+    );
+    assert_eq!(
+        map.at(1, 0).unwrap().delay_margin_s,
+        None,
+        "ρ = 70: unbounded"
+    );
+}
+
 /// Worst relative differences `(τ_max, σ_min)` and the number of bounded points; stability
 /// flags and the τ bounded/unbounded status must be identical, ζ within 2e-3.
 fn compare(cpu: &DesignMap, gpu: &DesignMap) -> (f64, f64, usize) {
@@ -132,6 +251,15 @@ fn compare(cpu: &DesignMap, gpu: &DesignMap) -> (f64, f64, usize) {
         }
         if a.sigma_min.is_finite() {
             worst_sigma = worst_sigma.max((a.sigma_min - b.sigma_min).abs() / a.sigma_min);
+        }
+        // The classical GPU map is completed on the CPU with the exact delay margin (f64, the
+        // same computation): equal up to rounding.
+        if gpu.has_delay_margin {
+            match (a.delay_margin_s, b.delay_margin_s) {
+                (Some(x), Some(y)) => assert!((x - y).abs() <= 1e-9 * x, "delay at {k}"),
+                (None, None) => {}
+                (x, y) => panic!("delay margin at point {k}: cpu {x:?}, gpu {y:?}"),
+            }
         }
         for (u, v) in [(a.zeta_sp, b.zeta_sp), (a.zeta_f1, b.zeta_f1)] {
             if u.is_finite() && v.is_finite() {
@@ -250,7 +378,7 @@ fn cli_writes_png_and_csv() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "k22,k11,tau_max_s,sigma_min,sigma_min_freq_rad_s,stable,zeta_sp,wn_sp,zeta_f1,wn_f1"
+        "k22,k11,tau_max_s,sigma_min,sigma_min_freq_rad_s,stable,zeta_sp,wn_sp,zeta_f1,wn_f1,delay_margin_s,delay_margin_freq_rad_s"
     );
     assert_eq!(lines.count(), 9 * 7);
     let bytes = std::fs::read(&png).unwrap();

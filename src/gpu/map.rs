@@ -825,6 +825,8 @@ impl GpuMapper {
             x_values: spec.x.values(),
             y_values: spec.y.values(),
             points,
+            // Not on this path: per point it would cost a CPU sweep of the compensator.
+            has_delay_margin: false,
         })
     }
 
@@ -915,6 +917,8 @@ impl GpuMapper {
             x_values: xs,
             y_values: ys,
             points,
+            // Completed on the CPU in `touch_up` (f64, on the precomputed G(jω) table).
+            has_delay_margin: true,
         })
     }
 }
@@ -934,6 +938,8 @@ fn point_from_gpu(o: &PointOut) -> MapPoint {
         wn_sp: nan_if(o.wn_sp >= 0.0, o.wn_sp),
         zeta_f1: nan_if(o.wn_f1 >= 0.0, o.zeta_f1),
         wn_f1: nan_if(o.wn_f1 >= 0.0, o.wn_f1),
+        delay_margin_s: None,
+        delay_margin_freq_rad_s: f64::NAN,
     }
 }
 

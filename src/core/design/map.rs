@@ -1,4 +1,5 @@
-//! Design-space maps: τ_max, σ_min and the damping of both modes over a plane of two gains.
+//! Design-space maps: τ_max, σ_min, the damping of both modes and the exact common-delay
+//! margin over a plane of two gains.
 //!
 //! **Classical** (Fig. 7 law, `K = [[k11, 0], [kcf·k11, k22]]`): any two of k22, kcf, k11 are
 //! swept, the third and p fixed. The loop at the plant input is `L(jω) = K·G(jω)` with
@@ -31,6 +32,18 @@
 //! residues `R_k = N(λ_k)/d′(λ_k)`, and `det G = ψ_G/d` in product form; the same data feed
 //! the GPU path ([`crate::gpu::map`]).
 //!
+//! **Exact common-delay margin** ([`delay_margin_2x2`]): on the same frequency set, the
+//! eigenvalues of the 2×2 loop `L(jω)` in closed form; the margin is the smallest
+//! `τ = ((arg λ − π) mod 2π)/ω` over the frequencies where an eigenvalue crosses |λ| = 1, the
+//! sign changes (and near misses) of `h(ω) = Π(|λᵢ|² − 1)` bisected in ln ω — the method and
+//! the code of [`crate::core::lti::margins`] ([`crate::core::lti::margins::common_delay_of`]).
+//! Classical: `L = K·G` from the `G(jω)` table and [`ClassicalMapData::eval`]; model
+//! following: `L = K(jω)·G(jω)` with the LTR compensator, evaluated as for σ. The GPU
+//! shaders (f32) do not compute it: the classical GPU map gets it in `f64` on the CPU in its
+//! touch-up pass (it needs only the precomputed `G(jω)` table, a few percent of a CPU map);
+//! the model-following GPU map leaves it out ([`DesignMap::has_delay_margin`] false), since
+//! it would need a CPU sweep of the compensator per point — the CPU path, the app's, has it.
+//!
 //! The CPU path runs in `f64` on all cores with rayon natively, serially on wasm32.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -45,6 +58,7 @@ use crate::core::design::inputs::DesignInputs;
 use crate::core::error::CoreError;
 use crate::core::lti::freq::{adaptive_grid, log_grid};
 use crate::core::lti::linalg::{eig, CMatrix, C64};
+use crate::core::lti::margins::{common_delay_of, eigenvalues_2x2};
 use crate::core::lti::poly::damping;
 use crate::core::lti::riccati::kalman;
 use crate::core::lti::robustness::refined_min;
@@ -421,6 +435,14 @@ pub struct MapPoint {
     pub zeta_f1: f64,
     /// Aeroelastic natural frequency (rad/s).
     pub wn_f1: f64,
+    /// Exact common-delay margin (s): the smallest delay common to both plant inputs that
+    /// destabilizes the loop ([`delay_margin_2x2`]); `None` when unbounded (no eigenvalue of
+    /// `L(jω)` reaches the unit circle), when the nominal loop is unstable, or when the map
+    /// did not compute it ([`DesignMap::has_delay_margin`]).
+    pub delay_margin_s: Option<f64>,
+    /// Its frequency (rad/s; ∞ when the feedthrough alone destabilizes), NaN when
+    /// `delay_margin_s` is `None`.
+    pub delay_margin_freq_rad_s: f64,
 }
 
 /// A computed map; `points` is row-major with y outer: index `iy·nx + ix`.
@@ -434,6 +456,9 @@ pub struct DesignMap {
     pub y_values: Vec<f64>,
     /// Per-point results.
     pub points: Vec<MapPoint>,
+    /// Whether the points carry the exact delay margin (the CPU paths and the classical GPU
+    /// path, completed on the CPU, do; the model-following GPU path does not).
+    pub has_delay_margin: bool,
 }
 
 impl DesignMap {
@@ -448,13 +473,16 @@ impl DesignMap {
     /// The CSV header.
     pub fn csv_header(&self) -> String {
         format!(
-            "{},{},tau_max_s,sigma_min,sigma_min_freq_rad_s,stable,zeta_sp,wn_sp,zeta_f1,wn_f1",
+            "{},{},tau_max_s,sigma_min,sigma_min_freq_rad_s,stable,zeta_sp,wn_sp,zeta_f1,wn_f1,\
+             delay_margin_s,delay_margin_freq_rad_s",
             self.spec.x.gain.name(),
             self.spec.y.gain.name()
         )
     }
 
-    /// The whole map as CSV (header + one row per point, y outer).
+    /// The whole map as CSV (header + one row per point, y outer). `tau_max_s` and
+    /// `delay_margin_s` are empty when unbounded or unstable; `delay_margin_s` is `n/a` when
+    /// the map did not compute it.
     pub fn to_csv(&self) -> String {
         let f = |v: f64| {
             if v.is_nan() {
@@ -469,7 +497,7 @@ impl DesignMap {
             for (ix, &x) in self.x_values.iter().enumerate() {
                 let p = &self.points[iy * self.x_values.len() + ix];
                 out.push_str(&format!(
-                    "{x:.9e},{y:.9e},{},{},{},{},{},{},{},{}\n",
+                    "{x:.9e},{y:.9e},{},{},{},{},{},{},{},{},{},{}\n",
                     p.tau_max_s.map(|t| format!("{t:.9e}")).unwrap_or_default(),
                     if p.sigma_min.is_finite() {
                         format!("{:.9e}", p.sigma_min)
@@ -482,6 +510,18 @@ impl DesignMap {
                     f(p.wn_sp),
                     f(p.zeta_f1),
                     f(p.wn_f1),
+                    if self.has_delay_margin {
+                        p.delay_margin_s
+                            .map(|t| format!("{t:.9e}"))
+                            .unwrap_or_default()
+                    } else {
+                        "n/a".into()
+                    },
+                    if self.has_delay_margin {
+                        f(p.delay_margin_freq_rad_s)
+                    } else {
+                        "n/a".into()
+                    },
                 ));
             }
         }
@@ -699,6 +739,39 @@ pub fn finish_point(tau: (f64, f64), sigma: (f64, f64), poles: &[C64], stable: b
         wn_sp,
         zeta_f1,
         wn_f1,
+        delay_margin_s: None,
+        delay_margin_freq_rad_s: f64::NAN,
+    }
+}
+
+/// The exact common-delay margin of a 2×2 loop `L` (closed by `det(I + L) ≠ 0`) sampled as
+/// `l_grid` on `omega` (ascending) and evaluated anywhere by `l_at`, with feedthrough
+/// `L(j∞) = d_inf`: `(τ, ω)` with `τ = ((arg λ − π) mod 2π)/ω` at the frequencies where an
+/// eigenvalue λ of `L(jω)` (closed form, [`eigenvalues_2x2`]) crosses |λ| = 1, found as the
+/// sign changes and near misses of `Π(|λᵢ|² − 1)` bisected in ln ω
+/// ([`crate::core::lti::margins::common_delay_of`], the method of `report`'s
+/// `delay_margin_s`); `(None, NaN)` when no eigenvalue crosses.
+pub fn delay_margin_2x2(
+    omega: &[f64],
+    l_grid: &[[C64; 4]],
+    l_at: impl Fn(f64) -> Option<[C64; 4]>,
+    d_inf: [C64; 4],
+) -> (Option<f64>, f64) {
+    let finite = |l: [C64; 4]| l.iter().all(|z| z.re.is_finite() && z.im.is_finite());
+    let eig = |l: Option<[C64; 4]>| l.filter(|l| finite(*l)).map(eigenvalues_2x2);
+    let radius = eigenvalues_2x2(d_inf)
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max);
+    let dm = common_delay_of(
+        omega,
+        |k| eig(l_grid.get(k).copied()),
+        |w| eig(l_at(w)),
+        radius,
+    );
+    match (dm.tau_s, dm.freq_rad_s) {
+        (Some(t), Some(w)) => (Some(t), w),
+        _ => (None, f64::NAN),
     }
 }
 
@@ -879,11 +952,35 @@ impl ClassicalMapData {
 
     /// `mp` (e.g. from the GPU) improved at the point's unresolved light closed-loop modes
     /// ([`light_mode_minima`], in `f64`).
+    /// The GPU path has no delay margin: it is added here, in `f64`
+    /// ([`ClassicalMapData::delay_margin`]).
     pub fn touch_up(&self, gains: &ClassicalGains, mp: MapPoint) -> Result<MapPoint, MapError> {
         let poles = self.closed_loop_poles(gains)?;
-        Ok(touch_up_point(&self.omega, &poles, mp, |w| {
-            self.sigma_at(gains, w)
-        }))
+        let mut out = touch_up_point(&self.omega, &poles, mp, |w| self.sigma_at(gains, w));
+        (out.delay_margin_s, out.delay_margin_freq_rad_s) = self.delay_margin(gains, mp.stable);
+        Ok(out)
+    }
+
+    /// The exact common-delay margin `(τ s, ω rad/s)` of the loop at `gains`
+    /// ([`delay_margin_2x2`] on the map's frequencies); `(None, NaN)` for an unstable point.
+    pub fn delay_margin(&self, gains: &ClassicalGains, stable: bool) -> (Option<f64>, f64) {
+        if !stable {
+            return (None, f64::NAN);
+        }
+        let l: Vec<[C64; 4]> = self
+            .g
+            .iter()
+            .map(|g| classical_loop_2x2(gains, g))
+            .collect();
+        let k = gains.k_matrix();
+        let kd = &k * &self.d;
+        let d_inf = [kd[(0, 0)], kd[(0, 1)], kd[(1, 0)], kd[(1, 1)]].map(|v| C64::new(v, 0.0));
+        delay_margin_2x2(
+            &self.omega,
+            &l,
+            |w| Some(classical_loop_2x2(gains, &self.eval(w).0)),
+            d_inf,
+        )
     }
 
     /// The map point at `gains`.
@@ -897,20 +994,26 @@ impl ClassicalMapData {
             .map(|(g, &dg)| classical_sigma(gains, g, dg))
             .collect();
         let sig_at = |w: f64| self.sigma_at(gains, w);
-        Ok(summarise(&self.omega, &sigma, sig_at, &poles, stable))
+        let mut p = summarise(&self.omega, &sigma, sig_at, &poles, stable);
+        (p.delay_margin_s, p.delay_margin_freq_rad_s) = self.delay_margin(gains, stable);
+        Ok(p)
     }
 }
 
-/// σ_min[I + L⁻¹] of the classical loop `L = K·G` from `G(jω)` and `det G(jω)`.
-fn classical_sigma(gains: &ClassicalGains, g: &[C64; 4], dg: C64) -> f64 {
+/// The classical loop `L = K·G` (row-major) from `G(jω)`, `K = [[k11, 0], [kcf·k11, k22]]`.
+fn classical_loop_2x2(gains: &ClassicalGains, g: &[C64; 4]) -> [C64; 4] {
     let (k11, kc, k22) = (gains.k11, gains.kcf * gains.k11, gains.k22);
-    let l = [
+    [
         k11 * g[0],
         k11 * g[1],
         kc * g[0] + k22 * g[2],
         kc * g[1] + k22 * g[3],
-    ];
-    sigma_from_parts(l, dg * k11 * k22)
+    ]
+}
+
+/// σ_min[I + L⁻¹] of the classical loop `L = K·G` from `G(jω)` and `det G(jω)`.
+fn classical_sigma(gains: &ClassicalGains, g: &[C64; 4], dg: C64) -> f64 {
+    sigma_from_parts(classical_loop_2x2(gains, g), dg * gains.k11 * gains.k22)
 }
 
 /// `mp` with its minima improved by [`light_mode_minima`] at `poles` (τ only for a stable
@@ -1066,6 +1169,7 @@ pub fn sweep_cpu_with_plant(
         x_values: xs,
         y_values: ys,
         points,
+        has_delay_margin: true,
     })
 }
 
@@ -1274,9 +1378,11 @@ impl MfMapData {
             sigma_from_parts(l, det4(&l))
         };
         let mut sigma = Vec::with_capacity(self.omega.len());
+        let mut loops = Vec::with_capacity(self.omega.len());
         for (w, g) in self.omega.iter().zip(&self.g) {
             let k = kev.eval(C64::new(0.0, *w))?;
             sigma.push(sig(&k, g));
+            loops.push(to4(&(k * CMatrix::from_row_slice(2, 2, g))));
         }
         let sig_at = |w: f64| {
             let s = C64::new(0.0, w);
@@ -1285,13 +1391,21 @@ impl MfMapData {
                 _ => f64::INFINITY,
             }
         };
-        Ok(summarise(
-            &self.omega,
-            &sigma,
-            sig_at,
-            &r.poles,
-            self.stable(ir, iq),
-        ))
+        let stable = self.stable(ir, iq);
+        let mut p = summarise(&self.omega, &sigma, sig_at, &r.poles, stable);
+        if stable {
+            // The compensator is strictly proper (no D), so L(j∞) = 0.
+            let l_at = |w: f64| {
+                let s = C64::new(0.0, w);
+                match (kev.eval(s), self.gev.eval(s)) {
+                    (Ok(k), Ok(g)) => Some(to4(&(k * g))),
+                    _ => None,
+                }
+            };
+            (p.delay_margin_s, p.delay_margin_freq_rad_s) =
+                delay_margin_2x2(&self.omega, &loops, l_at, [C64::new(0.0, 0.0); 4]);
+        }
+        Ok(p)
     }
 }
 

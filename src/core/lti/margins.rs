@@ -300,22 +300,7 @@ fn eigenvalues(l: &CMatrix) -> Option<Vec<C64>> {
     match l.nrows() {
         0 => Some(Vec::new()),
         1 => Some(vec![l[(0, 0)]]),
-        2 => {
-            let (a, b, c, d) = (l[(0, 0)], l[(0, 1)], l[(1, 0)], l[(1, 1)]);
-            let half_tr = 0.5 * (a + d);
-            let det = a * d - b * c;
-            let disc = (half_tr * half_tr - det).sqrt();
-            let l1 = half_tr + disc;
-            let l2 = half_tr - disc;
-            let big = if l1.norm() >= l2.norm() { l1 } else { l2 };
-            // The smaller root from the product (no cancellation).
-            let small = if big.norm() > 0.0 {
-                det / big
-            } else {
-                C64::new(0.0, 0.0)
-            };
-            Some(vec![big, small])
-        }
+        2 => Some(eigenvalues_2x2([l[(0, 0)], l[(0, 1)], l[(1, 0)], l[(1, 1)]]).to_vec()),
         _ => l
             .clone()
             .schur()
@@ -381,6 +366,90 @@ fn bisect(f: &impl Fn(f64) -> f64, mut a: f64, mut fa: f64, mut b: f64) -> f64 {
     (a * b).sqrt()
 }
 
+/// The eigenvalues of the 2×2 complex matrix `[[a, b], [c, d]]` (row-major) in closed form,
+/// the larger first: `tr/2 ± √(tr²/4 − det)`, the smaller from `det/λ_big` (no cancellation).
+pub fn eigenvalues_2x2(l: [C64; 4]) -> [C64; 2] {
+    let [a, b, c, d] = l;
+    let half_tr = 0.5 * (a + d);
+    let det = a * d - b * c;
+    let disc = (half_tr * half_tr - det).sqrt();
+    let l1 = half_tr + disc;
+    let l2 = half_tr - disc;
+    let big = if l1.norm() >= l2.norm() { l1 } else { l2 };
+    let small = if big.norm() > 0.0 {
+        det / big
+    } else {
+        C64::new(0.0, 0.0)
+    };
+    [big, small]
+}
+
+/// The exact common-delay margin (module doc) from the eigenvalues of `L(jω)`: `eig_grid(k)`
+/// at `omega[k]` (ascending, positive), `eig_at(ω)` anywhere (`None` where `L` is not finite),
+/// and the spectral radius of the feedthrough `L(j∞)`. The sign changes and near misses of
+/// `h(ω) = Π(|λᵢ|² − 1)` are found by [`sign_roots`]; each crossing's delay is
+/// `((arg λ − π) mod 2π)/ω` with λ the eigenvalue nearest the unit circle there. Used by
+/// [`loop_margins`] and by the design maps ([`crate::core::design::map`]).
+pub fn common_delay_of<E: AsRef<[C64]>>(
+    omega: &[f64],
+    eig_grid: impl Fn(usize) -> Option<E>,
+    eig_at: impl Fn(f64) -> Option<E>,
+    feedthrough_radius: f64,
+) -> DelayMargin {
+    let h_of = |e: Option<&E>| match e {
+        Some(lams) => lams.as_ref().iter().map(|x| x.norm_sqr() - 1.0).product(),
+        None => f64::NAN,
+    };
+    let mut max_abs = 0.0f64;
+    let vals: Vec<f64> = (0..omega.len())
+        .map(|k| {
+            let e = eig_grid(k);
+            if let Some(lams) = &e {
+                for x in lams.as_ref() {
+                    max_abs = max_abs.max(x.norm());
+                }
+            }
+            h_of(e.as_ref())
+        })
+        .collect();
+    let h = |w: f64| h_of(eig_at(w).as_ref());
+    let mut crossings = Vec::new();
+    for w in sign_roots(omega, &vals, &h) {
+        let Some(lams) = eig_at(w) else {
+            continue;
+        };
+        let Some(lam) = lams
+            .as_ref()
+            .iter()
+            .min_by(|a, b| (a.norm() - 1.0).abs().total_cmp(&(b.norm() - 1.0).abs()))
+        else {
+            continue;
+        };
+        max_abs = max_abs.max(lam.norm());
+        crossings.push(UnitCrossing {
+            omega_rad_s: w,
+            eigenvalue: *lam,
+            tau_s: (lam.arg() - PI).rem_euclid(TAU) / w,
+        });
+    }
+    crossings.sort_by(|a, b| a.tau_s.total_cmp(&b.tau_s));
+    // ω → ∞: L → D.
+    let (tau_s, freq_rad_s) = if feedthrough_radius > 1.0 {
+        (Some(0.0), Some(f64::INFINITY))
+    } else {
+        match crossings.first() {
+            Some(c) => (Some(c.tau_s), Some(c.omega_rad_s)),
+            None => (None, None),
+        }
+    };
+    DelayMargin {
+        tau_s,
+        freq_rad_s,
+        crossings,
+        max_abs_eigenvalue: max_abs.max(feedthrough_radius),
+    }
+}
+
 /// A loop sampled on a grid, with its evaluators.
 struct Sampled {
     ev: FreqEvaluator,
@@ -412,67 +481,17 @@ impl Sampled {
         self.ev.eval(C64::new(0.0, w)).ok()
     }
 
-    /// h(ω) = Π(|λᵢ|² − 1) (NaN where L is not finite).
-    fn h_of(l: Option<&CMatrix>) -> f64 {
-        match l.and_then(eigenvalues) {
-            Some(lams) => lams.iter().map(|x| x.norm_sqr() - 1.0).product(),
-            None => f64::NAN,
-        }
-    }
-
     fn common_delay(&self) -> DelayMargin {
-        let mut max_abs = 0.0f64;
-        let vals: Vec<f64> = self
-            .l
-            .iter()
-            .map(|l| {
-                if let Some(lams) = l.as_ref().and_then(eigenvalues) {
-                    for x in &lams {
-                        max_abs = max_abs.max(x.norm());
-                    }
-                }
-                Self::h_of(l.as_ref())
-            })
-            .collect();
-        let h = |w: f64| Self::h_of(self.at(w).as_ref());
-        let mut crossings = Vec::new();
-        for w in sign_roots(&self.omega, &vals, &h) {
-            let Some(lams) = self.at(w).as_ref().and_then(eigenvalues) else {
-                continue;
-            };
-            let Some(lam) = lams
-                .iter()
-                .min_by(|a, b| (a.norm() - 1.0).abs().total_cmp(&(b.norm() - 1.0).abs()))
-            else {
-                continue;
-            };
-            max_abs = max_abs.max(lam.norm());
-            crossings.push(UnitCrossing {
-                omega_rad_s: w,
-                eigenvalue: *lam,
-                tau_s: (lam.arg() - PI).rem_euclid(TAU) / w,
-            });
-        }
-        crossings.sort_by(|a, b| a.tau_s.total_cmp(&b.tau_s));
-        // ω → ∞: L → D.
         let d = super::linalg::to_complex(self.ev.feedthrough());
         let rho_d = eigenvalues(&d)
             .map(|v| v.iter().map(|x| x.norm()).fold(0.0, f64::max))
             .unwrap_or(0.0);
-        let (tau_s, freq_rad_s) = if rho_d > 1.0 {
-            (Some(0.0), Some(f64::INFINITY))
-        } else {
-            match crossings.first() {
-                Some(c) => (Some(c.tau_s), Some(c.omega_rad_s)),
-                None => (None, None),
-            }
-        };
-        DelayMargin {
-            tau_s,
-            freq_rad_s,
-            crossings,
-            max_abs_eigenvalue: max_abs.max(rho_d),
-        }
+        common_delay_of(
+            &self.omega,
+            |k| self.l[k].as_ref().and_then(eigenvalues),
+            |w| self.at(w).as_ref().and_then(eigenvalues),
+            rho_d,
+        )
     }
 
     /// Boundary points of the (τ₁, τ₂) stability region at one frequency (two-input loop).
