@@ -14,6 +14,7 @@
 
 use aeroservo::app::export::{snapshot_ui, SnapshotOptions};
 use aeroservo::app::fonts::SANS_ONLY;
+use aeroservo::app::map_view::{snapshot_figure, MapFigure, MapQuantity};
 use aeroservo::app::state::with_studio_ranges;
 use aeroservo::app::views::ViewKind;
 use aeroservo::app::worker::{compute, Computed};
@@ -128,7 +129,24 @@ fn layout_problems(harness: &Harness<'_, impl Sized>, screen: Rect) -> Vec<Strin
 }
 
 fn view_snapshots(kind: ViewKind) {
-    let c = std::sync::Arc::new(paper());
+    let mut c = paper();
+    if kind == ViewKind::Map {
+        // A small grid keeps the debug-build test short (the snapshot command uses 40²).
+        let fig = snapshot_figure(
+            &Model::elastic_transport(),
+            &c.studio.inputs,
+            MapQuantity::TauMax,
+            16,
+        )
+        .expect("design map");
+        c.map = Some(std::sync::Arc::new(fig));
+    }
+    view_snapshots_of(kind, std::sync::Arc::new(c), "", true);
+}
+
+/// The snapshots of one view of `c` at every size, with and without Presentation mode;
+/// `suffix` names the PNGs, stored (1024-point layouts only) when `store`.
+fn view_snapshots_of(kind: ViewKind, c: std::sync::Arc<Computed>, suffix: &str, store: bool) {
     let mut all = Vec::new();
     let mut results = SnapshotResults::new();
     for (w, h) in SIZES {
@@ -163,7 +181,7 @@ fn view_snapshots(kind: ViewKind) {
             };
             let screen = Rect::from_min_size(Pos2::ZERO, egui::vec2(w, h_shown));
             let name = format!(
-                "view_{}_{}x{}{}",
+                "view_{}{suffix}_{}x{}{}",
                 kind.name(),
                 w as u32,
                 h as u32,
@@ -174,7 +192,7 @@ fn view_snapshots(kind: ViewKind) {
             }
             // PNGs of the 1024-point layouts only (the 1920 ones are checked, not stored), and
             // not of the long presentation-mode Tables.
-            if w < 1500.0 && !(kind == ViewKind::Tables && presentation) {
+            if store && w < 1500.0 && !(kind == ViewKind::Tables && presentation) {
                 harness.snapshot(&name);
                 results.extend(harness.take_snapshot_results());
             }
@@ -212,6 +230,35 @@ fn snapshot_tables() {
 #[test]
 fn snapshot_steps() {
     view_snapshots(ViewKind::Steps);
+}
+
+#[test]
+fn snapshot_map() {
+    view_snapshots(ViewKind::Map);
+}
+
+/// Every other map quantity (its colour bar, ticks and legend entries) passes the layout
+/// checks too (PNG stored for the exact delay margin only).
+#[test]
+fn map_quantities_pass_the_layout_checks() {
+    let base = paper();
+    let model = Model::elastic_transport();
+    let fig =
+        snapshot_figure(&model, &base.studio.inputs, MapQuantity::TauMax, 12).expect("design map");
+    for q in MapQuantity::ALL {
+        if q == MapQuantity::TauMax {
+            continue;
+        }
+        let mut c = base.clone();
+        c.map = Some(std::sync::Arc::new(MapFigure::new(fig.map.clone(), q)));
+        let store = q == MapQuantity::DelayMargin;
+        view_snapshots_of(
+            ViewKind::Map,
+            std::sync::Arc::new(c),
+            &format!("_{}", q.name()),
+            store,
+        );
+    }
 }
 
 #[test]

@@ -34,7 +34,7 @@ fn snapshot_all_views_have_size_and_content() {
         "snapshot failed: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    for name in ["rlocus", "bode", "robustness", "tables", "steps"] {
+    for name in ["rlocus", "bode", "robustness", "tables", "steps", "map"] {
         let path = out.join(format!("{name}.png"));
         let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let img = RgbaImage::decode_png(&bytes).expect("valid PNG");
@@ -109,6 +109,7 @@ fn snapshot_svg_of_every_view() {
         ("robustness", &["σ", "rad/s"][..]),
         ("tables", &["τ"][..]),
         ("steps", &["s"][..]),
+        ("map", &["k22", "k11", "τ_max (s)", "unstable"][..]),
     ] {
         let path = out.join(format!("{name}.svg"));
         let text =
@@ -139,9 +140,9 @@ fn snapshot_svg_of_every_view() {
             .count();
         // Dense solid curves are bands (one polygon each), dashed ones line segments.
         let segments = doc.descendants().filter(|n| n.has_tag_name("line")).count();
-        // Tables has text and cell backgrounds only.
+        // Tables has text and cell backgrounds only; the map is an image with ticks.
         assert!(
-            name == "tables" || (curves >= 2 && segments > 10),
+            name == "tables" || name == "map" || (curves >= 2 && segments > 10),
             "{name}.svg: {curves} curves, {segments} segments"
         );
     }
@@ -161,5 +162,90 @@ fn snapshot_svg_of_every_view() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("unknown image format"), "{err}");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// `--view map`: the design map (computed synchronously, k22 × k11 around the design) as PNG
+/// of the requested size with real content, and as SVG (parsed by roxmltree) with the heat map
+/// embedded as a PNG `<image>`, the colour bar's name and unit, the legend entries and round
+/// gain ticks as `<text>`; `--quantity` picks the quantity and an unknown one exits 2.
+#[test]
+fn snapshot_map_png_and_svg() {
+    let out = tmpdir("map");
+    std::fs::create_dir_all(&out).expect("tmp");
+    let png = out.join("map.png");
+    let o = bin()
+        .args([
+            "snapshot", "--view", "map", "--width", "800", "--height", "600", "--out",
+        ])
+        .arg(&png)
+        .output()
+        .expect("run the binary");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = RgbaImage::decode_png(&std::fs::read(&png).expect("map.png")).expect("PNG");
+    assert_eq!((img.width, img.height), (800, 600));
+    assert!(
+        img.distinct_colors() > 20,
+        "{} colours",
+        img.distinct_colors()
+    );
+    let svg = out.join("map.svg");
+    let o = bin()
+        .args([
+            "snapshot",
+            "--view",
+            "map",
+            "--quantity",
+            "delay_margin",
+            "--width",
+            "1024",
+            "--height",
+            "768",
+            "--out",
+        ])
+        .arg(&svg)
+        .output()
+        .expect("run the binary");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&svg).expect("map.svg");
+    let doc = roxmltree::Document::parse(&text).expect("well-formed SVG");
+    let texts: Vec<&str> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .filter_map(|n| n.text())
+        .collect();
+    for w in [
+        "delay margin (s)",
+        "unbounded",
+        "unstable",
+        "k22 [rad/(rad/s)]",
+        "k11 [rad/(rad/s)]",
+        "0.1",
+        "−0.1",
+    ] {
+        assert!(texts.contains(&w), "map.svg has no text {w:?}: {texts:?}");
+    }
+    // Round gain ticks only (no 0.051…).
+    for t in &texts {
+        if let Ok(v) = t.replace('−', "-").parse::<f64>() {
+            let r = (v * 100.0).round() / 100.0;
+            assert!((v - r).abs() < 1e-12, "unround tick {t}");
+        }
+    }
+    let image = doc
+        .descendants()
+        .find(|n| n.has_tag_name("image"))
+        .expect("the heat map as <image>");
+    assert!(image
+        .attribute("href")
+        .is_some_and(|h| h.starts_with("data:image/png;base64,")));
+    let o = bin()
+        .args(["snapshot", "--view", "map", "--quantity", "phase", "--out"])
+        .arg(out.join("x.png"))
+        .output()
+        .expect("run the binary");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--quantity"), "{err}");
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -125,12 +125,23 @@ pub fn render_svg(kind: ViewKind, c: &Computed, opts: &SnapshotOptions) -> Strin
     let shapes =
         crate::snapshot::svg::layout_shapes(&ctx, w, h, |ui| snapshot_ui(ui, kind, c, opts));
     let bg = ctx.global_style().visuals.panel_fill;
-    crate::snapshot::svg::to_svg(
-        &shapes,
-        w,
-        h,
-        bg,
-        Some(super::fonts::SANS_TTF),
-        &std::collections::HashMap::new(),
-    )
+    // The map's heat-map image, embedded as PNG.
+    let mut images = std::collections::HashMap::new();
+    if let (ViewKind::Map, Some(fig)) = (kind, &c.map) {
+        let tex = super::map_view::figure_texture(&ctx, fig);
+        let img = super::map_view::map_image(fig);
+        let rgba = RgbaImage {
+            width: img.size[0] as u32,
+            height: img.size[1] as u32,
+            pixels: img.pixels.iter().flat_map(|p| p.to_array()).collect(),
+        };
+        if let Ok(png) = rgba.encode_png() {
+            let uri = format!(
+                "data:image/png;base64,{}",
+                crate::snapshot::svg::base64(&png)
+            );
+            images.insert(tex.id(), uri);
+        }
+    }
+    crate::snapshot::svg::to_svg(&shapes, w, h, bg, Some(super::fonts::SANS_TTF), &images)
 }

@@ -119,6 +119,11 @@ impl StudioApp {
         &mut self.state
     }
 
+    /// The Map tab's view (its computed figure).
+    pub fn map_view(&self) -> &map_view::MapView {
+        &self.map
+    }
+
     /// Draws the whole app into `ui` (what [`eframe::App::ui`] calls; tests call it directly).
     pub fn show(&mut self, ui: &mut egui::Ui) {
         if self.theme_applied != Some(self.state.view.presentation) {
@@ -148,7 +153,14 @@ impl StudioApp {
             match self.state.view.tab {
                 Tab::Map => {
                     let model = self.state.model.clone();
-                    self.map.ui(ui, &model, &mut self.state.inputs);
+                    #[cfg(target_arch = "wasm32")]
+                    let top_left = ui.cursor().min;
+                    self.map.ui(ui, &model, &mut self.state.inputs, &style);
+                    #[cfg(target_arch = "wasm32")]
+                    {
+                        self.view_rect =
+                            Some(egui::Rect::from_min_max(top_left, ui.min_rect().max));
+                    }
                 }
                 tab => match (&self.state.computed, tab_view(tab)) {
                     (Some(c), Some(kind)) => {
@@ -411,11 +423,27 @@ impl StudioApp {
         self.report_save(r);
     }
 
+    /// What an export of `kind` draws: the last computation, with the Map tab's figure for
+    /// the map (`None`, with a note, while it is still being computed).
+    fn export_source(&mut self, kind: ViewKind) -> Option<std::sync::Arc<worker::Computed>> {
+        let mut c = self.state.computed.clone()?;
+        if kind == ViewKind::Map {
+            match self.map.figure() {
+                Some(f) => std::sync::Arc::make_mut(&mut c).map = Some(f),
+                None => {
+                    self.state.info = Some("the design map is still being computed".into());
+                    return None;
+                }
+            }
+        }
+        Some(c)
+    }
+
     fn export_csv(&mut self, kind: ViewKind) {
-        let Some(c) = &self.state.computed else {
+        let Some(c) = self.export_source(kind) else {
             return;
         };
-        let csv = views::view_csv(kind, c, self.state.view.tau_s);
+        let csv = views::view_csv(kind, &c, self.state.view.tau_s);
         let r = platform::save_file(&format!("{}.csv", kind.name()), csv.into_bytes());
         self.report_save(r);
     }
@@ -424,7 +452,7 @@ impl StudioApp {
     /// milliseconds, so on the UI thread).
     #[cfg(not(target_arch = "wasm32"))]
     fn export_svg(&mut self, kind: ViewKind) {
-        let Some(c) = &self.state.computed else {
+        let Some(c) = self.export_source(kind) else {
             return;
         };
         let opts = export::SnapshotOptions {
@@ -432,7 +460,7 @@ impl StudioApp {
             presentation: self.state.view.presentation,
             ..Default::default()
         };
-        let svg = export::render_svg(kind, c, &opts);
+        let svg = export::render_svg(kind, &c, &opts);
         let r = platform::save_file(&format!("{}.svg", kind.name()), svg.into_bytes());
         self.report_save(r);
     }
@@ -440,7 +468,7 @@ impl StudioApp {
     /// Renders the view offscreen (as `aeroservo snapshot` does) on a helper thread.
     #[cfg(not(target_arch = "wasm32"))]
     fn export_png(&mut self, ctx: &egui::Context, kind: ViewKind) {
-        let Some(c) = self.state.computed.clone() else {
+        let Some(c) = self.export_source(kind) else {
             return;
         };
         let (tx, rx) = std::sync::mpsc::channel();
@@ -504,7 +532,7 @@ fn tab_view(tab: Tab) -> Option<ViewKind> {
         Tab::Robustness => Some(ViewKind::Robustness),
         Tab::Tables => Some(ViewKind::Tables),
         Tab::Steps => Some(ViewKind::Steps),
-        Tab::Map => None,
+        Tab::Map => Some(ViewKind::Map),
     }
 }
 

@@ -18,6 +18,9 @@ pub struct Computed {
     pub studio: Studio,
     /// The text report (Tables 2–3, modes, ψ, τ_max, Eqs. 33/37/38/42 beside the paper).
     pub report_text: String,
+    /// The design map drawn by [`crate::app::views::ViewKind::Map`] (not computed here: the
+    /// Map tab computes its own, `snapshot --view map` one synchronously).
+    pub map: Option<Arc<crate::app::map_view::MapFigure>>,
 }
 
 /// One computation request.
@@ -62,6 +65,7 @@ pub fn compute_with(
         Ok(Computed {
             studio,
             report_text,
+            map: None,
         })
     };
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| work(pipeline))) {

@@ -12,7 +12,7 @@ use clap::{Args, ValueEnum};
 
 use super::design_flags::DesignFlags;
 use super::output::{check_output_file, terminal_safe};
-use crate::app::map_view::{heat_map, map_texture};
+use crate::app::map_view::{heat_map, MapFigure, MapQuantity};
 use crate::core::design::map::{
     sweep_cpu_with_plant, DesignMap, MapAxis, MapDesign, MapError, MapProgress, MapSpec,
 };
@@ -283,7 +283,8 @@ fn sweep_cpu_reporting(
 
 fn render_png(map: &DesignMap) -> anyhow::Result<RgbaImage> {
     let mut r = OffscreenRenderer::new().context("rendering the PNG needs a GPU adapter")?;
-    let texture = map_texture(r.context(), map);
+    let fig = MapFigure::new(std::sync::Arc::new(map.clone()), MapQuantity::TauMax);
+    let style = crate::app::state::ViewStyle::new(false);
     let s = &map.spec;
     let title = match s.design {
         MapDesign::Classical => {
@@ -308,7 +309,7 @@ fn render_png(map: &DesignMap) -> anyhow::Result<RgbaImage> {
             s.n_freq, s.omega_range_rad_s.0, s.omega_range_rad_s.1
         ));
         let size = ui.available_size();
-        heat_map(ui, map, &texture, None, size);
+        heat_map(ui, &fig, None, size, &style);
     })?;
     Ok(img)
 }

@@ -1,7 +1,9 @@
-//! `aeroservo snapshot --view rlocus|bode|robustness|tables|steps|all --out PATH`: renders the
-//! app's views headlessly (offscreen egui-wgpu; works on lavapipe with no GPU) into PNG, or
+//! `aeroservo snapshot --view rlocus|bode|robustness|tables|steps|map|all --out PATH`: renders
+//! the app's views headlessly (offscreen egui-wgpu; works on lavapipe with no GPU) into PNG, or
 //! into SVG ([`crate::snapshot::svg`], no GPU at all) when `--out` ends in `.svg` (`--format
-//! svg` with `--view all`); any other extension is refused.
+//! svg` with `--view all`); any other extension is refused. The Map view's design map (k22 ×
+//! k11 around the design, [`crate::app::map_view::SNAPSHOT_GRID`]² points) is computed
+//! synchronously on the CPU path; `--quantity` picks what it shows.
 
 use std::path::PathBuf;
 
@@ -11,6 +13,7 @@ use clap::Args;
 use super::design_flags::DesignFlags;
 use super::output::{check_output_file, check_output_folder, terminal_safe};
 use crate::app::export::{render_svg, render_view, SnapshotOptions};
+use crate::app::map_view::{snapshot_figure, MapQuantity, SNAPSHOT_GRID};
 use crate::app::views::ViewKind;
 use crate::app::worker::compute;
 use crate::snapshot::render::OffscreenRenderer;
@@ -18,7 +21,7 @@ use crate::snapshot::render::OffscreenRenderer;
 /// Arguments of `aeroservo snapshot`.
 #[derive(Args, Debug, Default)]
 pub struct SnapshotArgs {
-    /// View: rlocus, bode, robustness, tables, steps, or all (one PNG per view into --out).
+    /// View: rlocus, bode, robustness, tables, steps, map, or all (one PNG per view into --out).
     #[arg(long)]
     pub view: String,
     /// Output file, PNG or SVG by its extension (or the folder with --view all).
@@ -42,6 +45,10 @@ pub struct SnapshotArgs {
     /// Presentation mode (light background, large fonts, thick lines).
     #[arg(long)]
     pub presentation: bool,
+    /// What the map view shows: tau_max, delay_margin, sigma_min, zeta_sp, zeta_f1 or
+    /// stability.
+    #[arg(long, default_value = "tau_max")]
+    pub quantity: String,
     /// Model and design parameters.
     #[command(flatten)]
     pub design: DesignFlags,
@@ -58,10 +65,17 @@ pub fn run(a: &SnapshotArgs) -> anyhow::Result<()> {
         match ViewKind::from_name(&a.view) {
             Some(v) => vec![v],
             None => bail!(
-                "unknown --view {}: expected rlocus, bode, robustness, tables, steps or all",
+                "unknown --view {}: expected rlocus, bode, robustness, tables, steps, map or all",
                 terminal_safe(&format!("{:?}", a.view))
             ),
         }
+    };
+    let Some(quantity) = MapQuantity::from_name(&a.quantity) else {
+        bail!(
+            "unknown --quantity {}: expected one of {}",
+            terminal_safe(&format!("{:?}", a.quantity)),
+            MapQuantity::ALL.map(|q| q.name()).join(", ")
+        );
     };
     for (flag, v) in [("--width", a.width), ("--height", a.height)] {
         if !(1..=8192).contains(&v) {
@@ -140,8 +154,13 @@ pub fn run(a: &SnapshotArgs) -> anyhow::Result<()> {
     let (model, inputs) = a.design.load()?;
     let inputs = crate::app::state::with_studio_ranges(inputs);
     let t0 = std::time::Instant::now();
-    let computed = compute(&model, &inputs)
+    let mut computed = compute(&model, &inputs)
         .map_err(|e| anyhow::anyhow!("design for {} failed: {e}", a.design.given()))?;
+    if targets.iter().any(|(k, _)| *k == ViewKind::Map) {
+        let fig = snapshot_figure(&model, &inputs, quantity, SNAPSHOT_GRID)
+            .map_err(|e| anyhow::anyhow!("design map for {} failed: {e}", a.design.given()))?;
+        computed.map = Some(std::sync::Arc::new(fig));
+    }
     let compute_ms = t0.elapsed().as_secs_f64() * 1e3;
     let opts = SnapshotOptions {
         width: a.width as u32,

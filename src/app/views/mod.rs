@@ -25,19 +25,22 @@ pub enum ViewKind {
     Tables,
     /// Step responses.
     Steps,
+    /// The design-space map ([`crate::app::map_view`]; drawn from `Computed::map`).
+    Map,
 }
 
 impl ViewKind {
     /// All views, in snapshot order.
-    pub const ALL: [ViewKind; 5] = [
+    pub const ALL: [ViewKind; 6] = [
         ViewKind::RootLoci,
         ViewKind::Bode,
         ViewKind::Robustness,
         ViewKind::Tables,
         ViewKind::Steps,
+        ViewKind::Map,
     ];
 
-    /// The file stem (`rlocus`, `bode`, `robustness`, `tables`, `steps`).
+    /// The file stem (`rlocus`, `bode`, `robustness`, `tables`, `steps`, `map`).
     pub fn name(self) -> &'static str {
         match self {
             ViewKind::RootLoci => "rlocus",
@@ -45,6 +48,7 @@ impl ViewKind {
             ViewKind::Robustness => "robustness",
             ViewKind::Tables => "tables",
             ViewKind::Steps => "steps",
+            ViewKind::Map => "map",
         }
     }
 
@@ -68,6 +72,9 @@ pub fn view_ui(
         ViewKind::Robustness => robustness::robustness_ui(ui, &c.studio, tau_s, style),
         ViewKind::Tables => tables::tables_ui(ui, c, *tau_s, style),
         ViewKind::Steps => steps::steps_ui(ui, &c.studio, style),
+        ViewKind::Map => {
+            crate::app::map_view::figure_ui(ui, c.map.as_deref(), &c.studio.inputs, style)
+        }
     }
 }
 
@@ -79,6 +86,7 @@ pub fn view_csv(kind: ViewKind, c: &crate::app::worker::Computed, tau_s: f64) ->
         ViewKind::Robustness => robustness::robustness_csv(&c.studio, tau_s),
         ViewKind::Tables => tables::tables_csv(&c.studio),
         ViewKind::Steps => steps::steps_csv(&c.studio),
+        ViewKind::Map => c.map.as_ref().map_or(String::new(), |f| f.map.to_csv()),
     }
 }
 
