@@ -304,6 +304,16 @@ fn layout_check_catches_overlap_and_clipping() {
 
 #[test]
 fn snapshot_app_window() {
+    app_window_snapshots(false);
+}
+
+/// The window on the Map tab (its controls row, the map computed in the background).
+#[test]
+fn snapshot_app_window_map() {
+    app_window_snapshots(true);
+}
+
+fn app_window_snapshots(map_tab: bool) {
     let mut all = Vec::new();
     let mut results = SnapshotResults::new();
     for (w, h) in SIZES {
@@ -320,16 +330,28 @@ fn snapshot_app_window() {
             );
             app.state_mut().view.show_timing = false;
             app.state_mut().view.presentation = presentation;
+            if map_tab {
+                app.state_mut().view.tab = aeroservo::app::state::Tab::Map;
+            }
             let mut harness = Harness::builder()
                 .with_size(egui::vec2(w, h))
                 .with_pixels_per_point(0.5)
                 .wgpu()
                 .build_ui_state(|ui, app: &mut StudioApp| app.show(ui), app);
             harness.run_steps(8);
+            for _ in 0..3000 {
+                if !map_tab || harness.state().map_view().figure().is_some() {
+                    break;
+                }
+                std::thread::sleep(std::time::Duration::from_millis(5));
+                harness.step();
+            }
+            harness.run_steps(2);
             assert!(harness.state().state().computed.is_some());
             assert!(harness.state().state().error.is_none());
             let name = format!(
-                "app_window_{}x{}{}",
+                "app_window{}_{}x{}{}",
+                if map_tab { "_map" } else { "" },
                 w as u32,
                 h as u32,
                 if presentation { "_presentation" } else { "" }

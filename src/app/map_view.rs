@@ -42,6 +42,9 @@ pub const STABLE: Color32 = Color32::from_rgb(33, 145, 140);
 /// Colour of points without the quantity (no such mode pair; no delay margin on this path).
 pub const NO_DATA: Color32 = Color32::from_rgb(128, 128, 128);
 
+/// Top of the σ_min colour range (see [`MapFigure::range`]).
+pub const SIGMA_TOP: f64 = 2.0;
+
 /// Grid size of the map `aeroservo snapshot --view map` computes (per axis).
 pub const SNAPSHOT_GRID: usize = 40;
 
@@ -225,7 +228,9 @@ impl MapFigure {
         })
     }
 
-    /// `(min, max)` of the finite values, if any.
+    /// `(min, max)` of the finite values, if any: the colour map's range. For σ_min the top
+    /// is at most 2 (σ_min ≥ 2: the σ bound allows any delay), so that the range that matters
+    /// is not squeezed by the large values near zero gain; larger values take the top colour.
     pub fn range(&self) -> Option<(f64, f64)> {
         let mut r: Option<(f64, f64)> = None;
         for p in &self.map.points {
@@ -233,7 +238,12 @@ impl MapFigure {
                 r = Some(r.map_or((v, v), |(a, b)| (a.min(v), b.max(v))));
             }
         }
-        r
+        match (self.quantity, r) {
+            (MapQuantity::SigmaMin, Some((lo, hi))) if lo < SIGMA_TOP && hi > SIGMA_TOP => {
+                Some((lo, SIGMA_TOP))
+            }
+            _ => r,
+        }
     }
 
     /// Which special cells occur: (unbounded, missing).
@@ -470,9 +480,9 @@ pub fn heat_map(
             .iter()
             .map(|(_, l)| galley(l, &tick_font).size().x)
             .fold(0.0f32, f32::max);
-        axis_ticks(xa, f64::from((w + 2.0 * line_h) / plot_guess_w))
+        axis_ticks(xa, f64::from((w + 4.0 * line_h) / plot_guess_w))
     };
-    let yt = axis_ticks(ya, f64::from(2.5 * tick_h / plot_guess_h));
+    let yt = axis_ticks(ya, f64::from(4.0 * tick_h / plot_guess_h));
     let y_label_w = yt
         .iter()
         .map(|(_, l)| galley(l, &tick_font).size().x)
@@ -580,7 +590,7 @@ pub fn heat_map(
         let bar = Rect::from_min_max(
             Pos2::new(
                 col_left,
-                y + if above.is_empty() { 0.0 } else { 0.25 * line_h },
+                y + if above.is_empty() { 0.0 } else { 0.5 * line_h },
             ),
             Pos2::new(
                 col_left + bar_w,
@@ -592,20 +602,28 @@ pub fn heat_map(
             for k in 0..steps {
                 let t0 = k as f32 / steps as f32;
                 let t1 = (k + 1) as f32 / steps as f32;
+                // Slices overlap by half a point: no seams between them in the SVG.
+                let top = (bar.bottom() - t1 * bar.height() - 0.5).max(bar.top());
                 let r = Rect::from_min_max(
-                    Pos2::new(bar.left(), bar.bottom() - t1 * bar.height()),
+                    Pos2::new(bar.left(), top),
                     Pos2::new(bar.right(), bar.bottom() - t0 * bar.height()),
                 );
                 painter.rect_filled(r, 0.0, colour(f64::from(t0 + t1) * 0.5));
             }
             painter.rect_stroke(bar, 0.0, axis_stroke, egui::StrokeKind::Outside);
             let span = hi - lo;
-            let ticks = if span > 0.0 {
-                let n = f64::from((bar.height() / (2.5 * tick_h)).max(1.0));
+            let mut ticks = if span > 0.0 {
+                let n = f64::from((bar.height() / (3.0 * tick_h)).max(1.0));
                 round_ticks(lo, hi, span / n)
             } else {
                 vec![(lo, num(lo))]
             };
+            // σ_min above the top of the range takes the top colour: say so at the top tick.
+            if q == MapQuantity::SigmaMin && hi == SIGMA_TOP {
+                if let Some(last) = ticks.last_mut().filter(|t| t.0 == SIGMA_TOP) {
+                    last.1 = format!("≥ {}", num(SIGMA_TOP));
+                }
+            }
             for (v, label) in ticks {
                 let t = if span > 0.0 { (v - lo) / span } else { 0.5 };
                 let yy = bar.bottom() - t as f32 * bar.height();
@@ -997,8 +1015,10 @@ impl MapView {
         style: &ViewStyle,
     ) -> bool {
         let ctx = ui.ctx().clone();
-        ui.horizontal(|ui| {
-            let label = ui.label("Plane:");
+        // The panel's width before anything is drawn (a row that overflows would widen it).
+        let width = ui.available_width();
+        ui.horizontal_wrapped(|ui| {
+            let label = ui.add(egui::Label::new("Plane:").extend());
             egui::ComboBox::from_id_salt("map-plane")
                 .selected_text(self.plane.label())
                 .show_ui(ui, |ui| {
@@ -1008,7 +1028,7 @@ impl MapView {
                 })
                 .response
                 .labelled_by(label.id);
-            let label = ui.label("Grid:");
+            let label = ui.add(egui::Label::new("Grid:").extend());
             egui::ComboBox::from_id_salt("map-res")
                 .selected_text(format!("{0}×{0}", self.resolution))
                 .show_ui(ui, |ui| {
@@ -1023,7 +1043,7 @@ impl MapView {
                     "sweep the design panel's root-locus ranges instead of the paper's \
                      (k22 0…0.2, kcf −3…0, k11 −0.2…0)",
                 );
-            let label = ui.label("Show:");
+            let label = ui.add(egui::Label::new("Show:").extend());
             egui::ComboBox::from_id_salt("map-quantity")
                 .selected_text(self.quantity.menu_label())
                 .show_ui(ui, |ui| {
@@ -1060,7 +1080,7 @@ impl MapView {
         if let Some(fig) = &self.figure {
             let (gx, gy) = (fig.map.spec.x.gain, fig.map.spec.y.gain);
             let marker = Some(marker_of(fig, inputs));
-            let size = ui.available_size().max(Vec2::new(360.0, 260.0));
+            let size = Vec2::new(width, ui.available_height()).max(Vec2::new(200.0, 160.0));
             if let Some((x, y)) = heat_map(ui, fig, marker, size, style).clicked {
                 if current(inputs, gx) != x || current(inputs, gy) != y {
                     set(inputs, gx, x);
