@@ -375,7 +375,7 @@ fn with_gain_unit(g: MapGain, v: f64) -> String {
 /// of the span apart (linear), or decades (log; every second one when crowded).
 pub fn axis_ticks(axis: &MapAxis, min_frac: f64) -> Vec<(f64, String)> {
     let (lo, hi) = (axis.from.min(axis.to), axis.from.max(axis.to));
-    if !(hi > lo) {
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
         return vec![(lo, num(lo))];
     }
     if axis.gain.is_log() {
