@@ -364,6 +364,7 @@ fn cli_writes_png_and_csv() {
         .arg("--csv")
         .arg(&csv)
         .arg("--cpu")
+        .args(["--quantity", "delay_margin"])
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -380,7 +381,22 @@ fn cli_writes_png_and_csv() {
         lines.next().unwrap(),
         "k22,k11,tau_max_s,sigma_min,sigma_min_freq_rad_s,stable,zeta_sp,wn_sp,zeta_f1,wn_f1,delay_margin_s,delay_margin_freq_rad_s"
     );
-    assert_eq!(lines.count(), 9 * 7);
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 9 * 7);
+    // Some points have a bounded exact delay margin (column 11), and it is never below the
+    // σ bound τ_max (column 3) where both are bounded.
+    let mut bounded = 0;
+    for r in &rows {
+        let c: Vec<&str> = r.split(',').collect();
+        if let (Ok(t), Ok(d)) = (c[2].parse::<f64>(), c[10].parse::<f64>()) {
+            assert!(
+                t <= d * (1.0 + 1e-9),
+                "σ bound {t} above the exact margin {d}: {r}"
+            );
+            bounded += 1;
+        }
+    }
+    assert!(bounded > 5, "{bounded} points with both margins bounded");
     let bytes = std::fs::read(&png).unwrap();
     assert_eq!(&bytes[1..4], b"PNG");
     let _ = std::fs::remove_dir_all(&dir);

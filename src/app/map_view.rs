@@ -687,7 +687,21 @@ pub fn heat_map(
         egui::StrokeKind::Outside,
     );
     if let Some(p) = map.at(ix, iy) {
-        let cell_text = |q: MapQuantity| q.format(q.cell(p, map.has_delay_margin));
+        // σ_min and the dampings are shown for unstable points too (the colour says
+        // "unstable"; the readout keeps the number, e.g. a negative ζ).
+        let cell_text = |q: MapQuantity| {
+            let raw = match q {
+                MapQuantity::SigmaMin => p.sigma_min,
+                MapQuantity::ZetaSp => p.zeta_sp,
+                MapQuantity::ZetaF1 => p.zeta_f1,
+                _ => f64::NAN,
+            };
+            if !p.stable && raw.is_finite() {
+                q.format(Cell::Value(raw))
+            } else {
+                q.format(q.cell(p, map.has_delay_margin))
+            }
+        };
         let mut lines = vec![
             format!(
                 "{} = {}, {} = {}",

@@ -60,6 +60,10 @@ pub struct MapArgs {
     /// CSV to write (one row per grid point).
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// What the PNG shows: tau_max, delay_margin, sigma_min, zeta_sp, zeta_f1 or stability
+    /// (the CSV has every quantity).
+    #[arg(long, default_value = "tau_max")]
+    pub quantity: String,
     /// Skip the PNG (timing runs).
     #[arg(long)]
     pub no_png: bool,
@@ -106,6 +110,13 @@ pub fn run(a: &MapArgs) -> anyhow::Result<()> {
     if let Some(csv) = &a.csv {
         check_output_file("--csv", csv, "csv")?;
     }
+    let Some(quantity) = MapQuantity::from_name(&a.quantity) else {
+        bail!(
+            "unknown --quantity {}: expected one of {}",
+            terminal_safe(&format!("{:?}", a.quantity)),
+            MapQuantity::ALL.map(|q| q.name()).join(", ")
+        );
+    };
     let (model, inputs) = a.design.load()?;
     let design = match a.design_choice {
         MapDesignArg::Classical => MapDesign::Classical,
@@ -228,7 +239,7 @@ pub fn run(a: &MapArgs) -> anyhow::Result<()> {
     }
     // Render before writing anything, so that a rendering failure leaves no partial output.
     let png = match (&a.out, a.no_png) {
-        (Some(out), false) => Some((out, render_png(&map)?)),
+        (Some(out), false) => Some((out, render_png(&map, quantity)?)),
         _ => None,
     };
     if let Some(csv) = &a.csv {
@@ -281,9 +292,9 @@ fn sweep_cpu_reporting(
     Ok(result?)
 }
 
-fn render_png(map: &DesignMap) -> anyhow::Result<RgbaImage> {
+fn render_png(map: &DesignMap, quantity: MapQuantity) -> anyhow::Result<RgbaImage> {
     let mut r = OffscreenRenderer::new().context("rendering the PNG needs a GPU adapter")?;
-    let fig = MapFigure::new(std::sync::Arc::new(map.clone()), MapQuantity::TauMax);
+    let fig = MapFigure::new(std::sync::Arc::new(map.clone()), quantity);
     let style = crate::app::state::ViewStyle::new(false);
     let s = &map.spec;
     let title = match s.design {
@@ -296,11 +307,14 @@ fn render_png(map: &DesignMap) -> anyhow::Result<RgbaImage> {
                 .chain([format!("p = {}", g.p)])
                 .collect();
             format!(
-                "Classical design: allowable delay τ_max ({})",
+                "Classical design: {} ({})",
+                quantity.menu_label(),
                 fixed.join(", ")
             )
         }
-        MapDesign::ModelFollowing => "Model following with LTR: allowable delay τ_max".to_string(),
+        MapDesign::ModelFollowing => {
+            format!("Model following with LTR: {}", quantity.menu_label())
+        }
     };
     let img = r.render(960, 700, 1.0, |ui| {
         ui.heading(title.as_str());
