@@ -131,6 +131,9 @@ pub fn run(a: &MapArgs) -> anyhow::Result<()> {
     let x = MapAxis::parse(xs).with_context(|| format!("--x {}", terminal_safe(xs)))?;
     let y = MapAxis::parse(ys).with_context(|| format!("--y {}", terminal_safe(ys)))?;
     let mut spec = MapSpec::new(design, x, y);
+    // The exact delay margin (about half of a CPU point's time, and CPU work on the GPU path)
+    // only where it is written: the CSV or a PNG of it.
+    spec.delay_margin = a.csv.is_some() || (quantity == MapQuantity::DelayMargin && !a.no_png);
     spec.fixed_classical = inputs.classical;
     spec.fixed_mf = inputs.mf;
     if let Some(n) = a.freqs {

@@ -917,8 +917,9 @@ impl GpuMapper {
             x_values: xs,
             y_values: ys,
             points,
-            // Completed on the CPU in `touch_up` (f64, on the precomputed G(jω) table).
-            has_delay_margin: true,
+            // Completed on the CPU in `touch_up` (f64, on the precomputed G(jω) table) when
+            // the spec asks for it.
+            has_delay_margin: spec.delay_margin,
         })
     }
 }

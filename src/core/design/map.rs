@@ -38,11 +38,13 @@
 //! sign changes (and near misses) of `h(ω) = Π(|λᵢ|² − 1)` bisected in ln ω — the method and
 //! the code of [`crate::core::lti::margins`] ([`crate::core::lti::margins::common_delay_of`]).
 //! Classical: `L = K·G` from the `G(jω)` table and [`ClassicalMapData::eval`]; model
-//! following: `L = K(jω)·G(jω)` with the LTR compensator, evaluated as for σ. The GPU
-//! shaders (f32) do not compute it: the classical GPU map gets it in `f64` on the CPU in its
-//! touch-up pass (it needs only the precomputed `G(jω)` table, a few percent of a CPU map);
-//! the model-following GPU map leaves it out ([`DesignMap::has_delay_margin`] false), since
-//! it would need a CPU sweep of the compensator per point — the CPU path, the app's, has it.
+//! following: `L = K(jω)·G(jω)` with the LTR compensator, evaluated as for σ. It is about
+//! half of a classical point's CPU time (dev profile, 597 frequencies: 0.13 of 0.29 ms), so
+//! [`MapSpec::delay_margin`] can turn it off. The GPU shaders (f32) do not compute it: the
+//! classical GPU map gets it in `f64` on the CPU in its touch-up pass when the spec asks (it
+//! needs only the precomputed `G(jω)` table); the model-following GPU map leaves it out
+//! ([`DesignMap::has_delay_margin`] false), since it would need a CPU sweep of the compensator
+//! per point. The CPU path, the app's, has it.
 //!
 //! The CPU path runs in `f64` on all cores with rayon natively, serially on wasm32.
 
@@ -296,6 +298,10 @@ pub struct MapSpec {
     pub n_freq: usize,
     /// Frequency range (rad/s).
     pub omega_range_rad_s: (f64, f64),
+    /// Compute the exact common-delay margin per point (default true). The CPU paths and the
+    /// classical GPU path (in its f64 touch-up) honour it; the model-following GPU path never
+    /// computes it. Off, the map costs about half as much CPU time per point.
+    pub delay_margin: bool,
 }
 
 impl MapSpec {
@@ -309,6 +315,7 @@ impl MapSpec {
             fixed_mf: Default::default(),
             n_freq: DEFAULT_N_FREQ,
             omega_range_rad_s: (0.01, 100.0),
+            delay_margin: true,
         }
     }
 
@@ -839,6 +846,8 @@ pub struct ClassicalMapData {
     /// D_fb (the closed loop is A − B(I + K·D_fb)⁻¹K·C_fb).
     d: DMatrix<f64>,
     hess: FreqEvaluator,
+    /// [`MapSpec::delay_margin`].
+    with_delay: bool,
 }
 
 fn to4(m: &CMatrix) -> [C64; 4] {
@@ -898,6 +907,7 @@ impl ClassicalMapData {
             c: gsys.c.clone(),
             d: gsys.d.clone(),
             hess,
+            with_delay: spec.delay_margin,
         })
     }
 
@@ -953,11 +963,13 @@ impl ClassicalMapData {
     /// `mp` (e.g. from the GPU) improved at the point's unresolved light closed-loop modes
     /// ([`light_mode_minima`], in `f64`).
     /// The GPU path has no delay margin: it is added here, in `f64`
-    /// ([`ClassicalMapData::delay_margin`]).
+    /// ([`ClassicalMapData::delay_margin`]), when the spec asks for it.
     pub fn touch_up(&self, gains: &ClassicalGains, mp: MapPoint) -> Result<MapPoint, MapError> {
         let poles = self.closed_loop_poles(gains)?;
         let mut out = touch_up_point(&self.omega, &poles, mp, |w| self.sigma_at(gains, w));
-        (out.delay_margin_s, out.delay_margin_freq_rad_s) = self.delay_margin(gains, mp.stable);
+        if self.with_delay {
+            (out.delay_margin_s, out.delay_margin_freq_rad_s) = self.delay_margin(gains, mp.stable);
+        }
         Ok(out)
     }
 
@@ -995,7 +1007,9 @@ impl ClassicalMapData {
             .collect();
         let sig_at = |w: f64| self.sigma_at(gains, w);
         let mut p = summarise(&self.omega, &sigma, sig_at, &poles, stable);
-        (p.delay_margin_s, p.delay_margin_freq_rad_s) = self.delay_margin(gains, stable);
+        if self.with_delay {
+            (p.delay_margin_s, p.delay_margin_freq_rad_s) = self.delay_margin(gains, stable);
+        }
         Ok(p)
     }
 }
@@ -1169,7 +1183,7 @@ pub fn sweep_cpu_with_plant(
         x_values: xs,
         y_values: ys,
         points,
-        has_delay_margin: true,
+        has_delay_margin: spec.delay_margin,
     })
 }
 
@@ -1219,6 +1233,8 @@ pub struct MfMapData {
     /// Whether ρ is the x axis (else q is).
     pub rho_is_x: bool,
     gev: FreqEvaluator,
+    /// [`MapSpec::delay_margin`].
+    with_delay: bool,
 }
 
 impl MfMapData {
@@ -1318,6 +1334,7 @@ impl MfMapData {
             q,
             rho_is_x,
             gev,
+            with_delay: spec.delay_margin,
         })
     }
 
@@ -1382,7 +1399,9 @@ impl MfMapData {
         for (w, g) in self.omega.iter().zip(&self.g) {
             let k = kev.eval(C64::new(0.0, *w))?;
             sigma.push(sig(&k, g));
-            loops.push(to4(&(k * CMatrix::from_row_slice(2, 2, g))));
+            if self.with_delay {
+                loops.push(to4(&(k * CMatrix::from_row_slice(2, 2, g))));
+            }
         }
         let sig_at = |w: f64| {
             let s = C64::new(0.0, w);
@@ -1393,7 +1412,7 @@ impl MfMapData {
         };
         let stable = self.stable(ir, iq);
         let mut p = summarise(&self.omega, &sigma, sig_at, &r.poles, stable);
-        if stable {
+        if stable && self.with_delay {
             // The compensator is strictly proper (no D), so L(j∞) = 0.
             let l_at = |w: f64| {
                 let s = C64::new(0.0, w);
