@@ -31,11 +31,13 @@ pub enum ViewKind {
     Margins,
     /// Step responses with a true delay at the plant input (the Steps tab's Delay page).
     Delay,
+    /// The design-space map ([`crate::app::map_view`]; drawn from `Computed::map`).
+    Map,
 }
 
 impl ViewKind {
     /// All views, in snapshot order.
-    pub const ALL: [ViewKind; 7] = [
+    pub const ALL: [ViewKind; 8] = [
         ViewKind::RootLoci,
         ViewKind::Bode,
         ViewKind::Robustness,
@@ -43,9 +45,11 @@ impl ViewKind {
         ViewKind::Steps,
         ViewKind::Margins,
         ViewKind::Delay,
+        ViewKind::Map,
     ];
 
-    /// The file stem (`rlocus`, `bode`, `robustness`, `tables`, `steps`, `margins`, `delay`).
+    /// The file stem (`rlocus`, `bode`, `robustness`, `tables`, `steps`, `margins`, `delay`,
+    /// `map`).
     pub fn name(self) -> &'static str {
         match self {
             ViewKind::RootLoci => "rlocus",
@@ -55,6 +59,7 @@ impl ViewKind {
             ViewKind::Steps => "steps",
             ViewKind::Margins => "margins",
             ViewKind::Delay => "delay",
+            ViewKind::Map => "map",
         }
     }
 
@@ -86,6 +91,9 @@ pub fn view_ui(
         ViewKind::Steps => steps::steps_ui(ui, &c.studio, style),
         ViewKind::Margins => margins::margins_ui(ui, &c.studio, style),
         ViewKind::Delay => delay::delay_ui(ui, &c.studio, style),
+        ViewKind::Map => {
+            crate::app::map_view::figure_ui(ui, c.map.as_deref(), &c.studio.inputs, style)
+        }
     }
 }
 
@@ -99,6 +107,7 @@ pub fn view_csv(kind: ViewKind, c: &crate::app::worker::Computed, tau_s: f64) ->
         ViewKind::Steps => steps::steps_csv(&c.studio),
         ViewKind::Margins => margins::margins_csv(&c.studio),
         ViewKind::Delay => delay::delay_csv(&c.studio),
+        ViewKind::Map => c.map.as_ref().map_or(String::new(), |f| f.map.to_csv()),
     }
 }
 
