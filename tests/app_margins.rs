@@ -1,6 +1,7 @@
 //! The Margins tab, the Steps tab's Delayed-loop page and the Robustness view's exact-margin
 //! button, driven in the app under egui_kittest (issue #14): the views show the pipeline's
-//! margins, and one click sets the envelope's τ to the exact delay margin.
+//! margins, and one click sets the envelope's τ to the exact delay margin; and the design
+//! panel hides and shows (issue #12).
 
 use egui_kittest::kittest::Queryable;
 
@@ -61,4 +62,14 @@ fn margins_tab_delay_page_and_exact_margin_button() {
         .expect("bounded margin");
     assert_eq!(st.view.tau_s, exact);
     assert!((exact - 0.3038).abs() < 5e-4, "{exact}");
+
+    // The design panel can be hidden (the view gets the whole window) and shown again.
+    assert!(h.query_by_label("Paper values (classical)").is_some());
+    h.get_by_label("Design panel").click();
+    h.run();
+    assert!(!h.state().state().view.design_panel);
+    assert!(h.query_by_label("Paper values (classical)").is_none());
+    h.get_by_label("Design panel").click();
+    h.run();
+    assert!(h.query_by_label("Paper values (classical)").is_some());
 }

@@ -138,14 +138,16 @@ impl StudioApp {
         egui::Panel::top("tabs").show(ui, |ui| self.top_bar(ui));
         egui::Panel::bottom("status").show(ui, |ui| self.status_line(ui));
         let mut actions = Vec::new();
-        egui::Panel::left("design")
-            .resizable(true)
-            .default_size(300.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
-                    actions = design_ui(ui, &mut self.state);
+        if self.state.view.design_panel {
+            egui::Panel::left("design")
+                .resizable(true)
+                .default_size(300.0)
+                .show(ui, |ui| {
+                    egui::ScrollArea::vertical().show(ui, |ui| {
+                        actions = design_ui(ui, &mut self.state);
+                    });
                 });
-            });
+        }
         egui::CentralPanel::default().show(ui, |ui| {
             if let Some(e) = self.state.error.clone() {
                 error_banner(ui, &e, &mut self.state.error);
@@ -219,6 +221,8 @@ impl StudioApp {
                 ui.selectable_value(&mut self.state.view.tab, t, t.title());
             }
             ui.separator();
+            ui.toggle_value(&mut self.state.view.design_panel, "Design panel")
+                .on_hover_text("hide the design panel to give the view the whole window");
             ui.toggle_value(&mut self.state.view.presentation, "Presentation mode")
                 .on_hover_text("large fonts, thick lines, light high-contrast theme");
             if let Some(kind) = tab_view(&self.state.view) {

@@ -221,6 +221,8 @@ pub struct ViewState {
     pub show_timing: bool,
     /// The Steps tab shows the delayed loop (else the pilot-input responses).
     pub steps_delay: bool,
+    /// The design panel is shown (hidden: the view gets the whole window).
+    pub design_panel: bool,
 }
 
 impl Default for ViewState {
@@ -231,6 +233,7 @@ impl Default for ViewState {
             tau_s: 0.05,
             show_timing: true,
             steps_delay: false,
+            design_panel: true,
         }
     }
 }
