@@ -32,7 +32,7 @@ fn margins_tab_delay_page_and_exact_margin_button() {
     h.run();
     assert!(h.state().state().view.steps_delay);
     h.get_by_label("Classical design");
-    h.get_by_label("4 × σ bound 1.086 s · decays, −0.461/s");
+    h.get_by_label("4 × σ bound 1.086 s · stable");
 
     // A design with a bounded exact margin (issue #14's example): the Robustness view offers
     // "τ = exact margin", which sets the envelope's τ to it.

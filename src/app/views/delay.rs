@@ -2,8 +2,9 @@
 //! first feedback output (the pitch rate q for the paper's aircraft) to a unit pilot step δ,
 //! with a true delay at the plant input at τ = 0, the σ-bound τ_max, the exact delay margin
 //! and 1.05× it ([`crate::core::design::delay`]), one panel per design. Each legend entry
-//! says whether that loop decays or grows, from the growth rate of the delay system; the y
-//! range fits the responses that do not grow, so a diverging one runs off the plot.
+//! says whether that loop is stable (from the margins) and, beyond the exact margin, how fast
+//! it grows (the growth rate of the delay system); the y range fits the responses that do not
+//! grow, so a diverging one runs off the plot.
 
 use egui_plot::{Line, Plot};
 
@@ -54,20 +55,20 @@ fn case_color(case: DelayCase, design: egui::Color32, style: &ViewStyle) -> (egu
 /// entry fits half a 1024-point window in Presentation mode).
 fn case_label(st: &DelayedStep) -> String {
     let rate = |g: f64| crate::app::format::num_digits(g, 3);
-    let what = match st.growth_rate_per_s {
-        // At the margin itself the sampled loop is marginal up to the discretization.
-        Some(_) if st.case == DelayCase::ExactMargin => " · marginal".to_string(),
-        Some(g) if g > 1e-9 => format!(" · grows, +{}/s", rate(g)),
-        Some(g) if g < -1e-9 => format!(" · decays, −{}/s", rate(-g)),
-        Some(_) => " · marginal".to_string(),
-        None => String::new(),
-    };
-    let case = match st.case {
+    let (case, what) = match st.case {
         DelayCase::None => return "no delay".to_string(),
-        DelayCase::SigmaBound => "σ bound",
-        DelayCase::ExactMargin => "exact margin",
-        DelayCase::BeyondMargin => "1.05 × margin",
-        DelayCase::BeyondBound => "4 × σ bound",
+        // Stable: the σ bound guarantees it.
+        DelayCase::SigmaBound => ("σ bound", " · stable (guaranteed)".to_string()),
+        DelayCase::ExactMargin => ("exact margin", " · marginal".to_string()),
+        DelayCase::BeyondMargin => (
+            "1.05 × margin",
+            match st.growth_rate_per_s {
+                Some(g) => format!(" · grows, +{}/s", rate(g)),
+                None => " · unstable".to_string(),
+            },
+        ),
+        // Stable: no delay destabilises the loop.
+        DelayCase::BeyondBound => ("4 × σ bound", " · stable".to_string()),
     };
     format!("{case} {} s{what}", num(st.tau_s))
 }
@@ -155,10 +156,10 @@ fn panel_ui(
             ))
         })
         .collect();
-    // y range from the responses that do not grow.
+    // y range from the responses that do not grow (all but the one beyond the margin).
     let (mut lo, mut hi) = (0.0f64, 0.0f64);
     for ((_, pts, _), st) in curves.iter().zip(&p.steps.steps) {
-        if st.growth_rate_per_s.is_some_and(|g| g > 1e-9) {
+        if st.case == DelayCase::BeyondMargin {
             continue;
         }
         for q in pts {

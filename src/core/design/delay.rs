@@ -8,8 +8,11 @@
 //!
 //! When no delay destabilises the loop (the exact margin is unbounded) the responses are
 //! taken at τ = 0, the σ bound and 4× the σ bound, which then shows that the bound is only
-//! sufficient. The horizon is long enough for the fastest-growing response to grow e⁴-fold
-//! (from its growth rate), 10–60 s.
+//! sufficient. Whether each loop is stable is known from the margins (below the exact margin
+//! it is); the growth rate of the delay system is computed for the response beyond the margin
+//! only (it sets the horizon: long enough to grow e⁴-fold, 10–60 s), since an eigenvalue solve
+//! of the delay line's companion matrix per case would cost the paper's slider update tens of
+//! milliseconds. The tests check the others' growth rates against the margins.
 //!
 //! The loops (u = plant input before the delay line):
 //! * classical: `u = −K y_fb + P δ` ([`ClassicalGains::k_matrix`], [`ClassicalGains::prefilter`]);
@@ -89,9 +92,9 @@ pub struct DelayedStep {
     pub tau_s: f64,
     /// The response of every output to a unit command step.
     pub response: StepResponse,
-    /// Growth rate of the delayed loop (1/s; > 0 unstable), `None` when not computed
-    /// (τ = 0: the undelayed closed loop, or the companion matrix larger than
-    /// [`MAX_GROWTH_ORDER`]).
+    /// Growth rate of the delayed loop (1/s; > 0 unstable): computed for
+    /// [`DelayCase::BeyondMargin`] only (module docs), when its companion matrix is at most
+    /// [`MAX_GROWTH_ORDER`]; `None` otherwise.
     pub growth_rate_per_s: Option<f64>,
 }
 
@@ -165,7 +168,7 @@ pub fn ltr_delayed_loop(
 }
 
 /// The growth rate when its companion matrix is small enough ([`MAX_GROWTH_ORDER`]).
-fn growth(dl: &DelayedLoop, tau_s: f64) -> CoreResult<Option<f64>> {
+pub fn growth(dl: &DelayedLoop, tau_s: f64) -> CoreResult<Option<f64>> {
     if tau_s <= 0.0 {
         return Ok(None);
     }
@@ -211,7 +214,10 @@ pub fn delay_steps(
     cases.sort_by(|a, b| a.1.total_cmp(&b.1));
     let rates = cases
         .iter()
-        .map(|(_, t)| growth(dl, *t))
+        .map(|(case, t)| match case {
+            DelayCase::BeyondMargin => growth(dl, *t),
+            _ => Ok(None),
+        })
         .collect::<CoreResult<Vec<_>>>()?;
     let fastest = rates.iter().flatten().fold(0.0f64, |a, r| a.max(*r));
     let (lo, hi) = DELAY_HORIZON_S;
@@ -271,9 +277,10 @@ mod tests {
         let c = classical_delayed_loop(&s.plant, &model, &s.inputs.classical).expect("classical");
         let r = c.step(0.0, tf, dt).expect("step");
         assert!(max_diff(&r, &s.steps.classical) < 1e-9);
-        for (d, steps) in [
-            (&s.classical_delay, &s.steps.classical),
-            (&s.mf_delay, &s.steps.model_following),
+        let cl = classical_delayed_loop(&s.plant, &model, &s.inputs.classical).expect("loop");
+        for (d, steps, dl) in [
+            (&s.classical_delay, &s.steps.classical, Some(&cl)),
+            (&s.mf_delay, &s.steps.model_following, None),
         ] {
             let first = &d.steps[0];
             assert_eq!(first.case, DelayCase::None);
@@ -299,9 +306,14 @@ mod tests {
                     DelayCase::BeyondBound
                 ]
             );
+            // Below the (unbounded) exact margin the delay system decays (its growth rate is
+            // computed here only: the pipeline does not need it).
             for st in &d.steps[1..] {
-                let g = st.growth_rate_per_s.expect("rate");
-                assert!(g < 0.0, "{:?} at {} s: growth {g}", st.case, st.tau_s);
+                assert_eq!(st.growth_rate_per_s, None);
+                if let Some(dl) = dl {
+                    let g = growth(dl, st.tau_s).expect("rate").expect("small");
+                    assert!(g < 0.0, "{:?} at {} s: growth {g}", st.case, st.tau_s);
+                }
             }
         }
     }
@@ -333,7 +345,9 @@ mod tests {
         let beyond = &d.steps[3];
         let g = beyond.growth_rate_per_s.expect("rate");
         assert!(g > 0.0, "1.05× margin: growth {g}");
-        assert!(d.steps[1].growth_rate_per_s.expect("rate") < 0.0);
+        let dl = classical_delayed_loop(&s.plant, &model, &s.inputs.classical).expect("loop");
+        let at_bound = growth(&dl, d.steps[1].tau_s).expect("rate").expect("small");
+        assert!(at_bound < 0.0, "σ bound: growth {at_bound}");
         let horizon = *beyond.response.time_s.last().expect("samples");
         assert!(horizon * g >= 4.0 - 1e-9 || horizon >= DELAY_HORIZON_S.1 - 1e-9);
     }
