@@ -109,19 +109,28 @@ impl Workload {
     }
 }
 
-/// The inputs of slider update `i` of a session: one slider moves per update, in turn k22, kcf,
-/// k11, p, ρ, q_ltr ([`SLIDERS`], slider `i % 6`), alternately 2 % above and back to its base
-/// value.
+/// The inputs of slider update `i` of a session: update `i` moves exactly one slider from the
+/// inputs of update `i − 1`, in turn k22, kcf, k11, p, ρ, q_ltr ([`SLIDERS`], slider `i % 6`),
+/// each slider alternately to 2 % above its base value and back (so the per-slider times
+/// charge each slider with its own stages only; update 0 is `base` itself).
 pub fn slider_inputs(base: &DesignInputs, i: usize) -> DesignInputs {
     let mut inp = *base;
-    let f = if (i / 6).is_multiple_of(2) { 1.02 } else { 1.0 };
-    match i % 6 {
-        0 => inp.classical.k22 *= f,
-        1 => inp.classical.kcf *= f,
-        2 => inp.classical.k11 *= f,
-        3 => inp.classical.p *= f,
-        4 => inp.mf.rho *= f,
-        _ => inp.mf.ltr_q *= f,
+    // Slider k has moved ⌊(i − k)/6⌋ + 1 times in updates 1..=i (k = 0 counts from update 6):
+    // an odd count leaves it 2 % above its base.
+    for k in 0..SLIDERS.len() {
+        let moves = (1..=i).filter(|j| j % 6 == k).count();
+        if moves % 2 == 0 {
+            continue;
+        }
+        let f = 1.02;
+        match k {
+            0 => inp.classical.k22 *= f,
+            1 => inp.classical.kcf *= f,
+            2 => inp.classical.k11 *= f,
+            3 => inp.classical.p *= f,
+            4 => inp.mf.rho *= f,
+            _ => inp.mf.ltr_q *= f,
+        }
     }
     inp
 }
@@ -396,6 +405,30 @@ mod tests {
                 "slider update {i}"
             );
             assert_eq!(got.bode, fresh.bode, "slider update {i}");
+        }
+    }
+
+    #[test]
+    fn each_slider_update_moves_one_slider() {
+        let base = Workload::paper().inputs;
+        assert_eq!(slider_inputs(&base, 0), base);
+        let key = |d: &DesignInputs| {
+            [
+                d.classical.k22,
+                d.classical.kcf,
+                d.classical.k11,
+                d.classical.p,
+                d.mf.rho,
+                d.mf.ltr_q,
+            ]
+        };
+        for i in 1..30 {
+            let (a, b) = (
+                key(&slider_inputs(&base, i - 1)),
+                key(&slider_inputs(&base, i)),
+            );
+            let moved: Vec<usize> = (0..6).filter(|k| a[*k] != b[*k]).collect();
+            assert_eq!(moved, [i % 6], "update {i}");
         }
     }
 
