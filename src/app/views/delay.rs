@@ -172,6 +172,7 @@ fn panel_ui(
         .iter()
         .filter_map(|c| c.1.last().map(|q| q[0]))
         .fold(0.0f64, f64::max);
+    let (t0, t1) = super::time_bounds(t_end);
     let unit = s.model.output_unit(out).to_string();
     let hover: Vec<(String, Vec<[f64; 2]>)> =
         curves.iter().map(|c| (c.0.clone(), c.1.clone())).collect();
@@ -182,7 +183,7 @@ fn panel_ui(
         .height((h - used).max(80.0))
         .x_axis_label("t (s)")
         .y_axis_label(format!("{unit} per unit δ"))
-        .default_x_bounds(0.0, t_end.max(1.0))
+        .default_x_bounds(t0, t1)
         .default_y_bounds(lo - pad, hi + pad)
         .x_grid_spacer(round_grid(super::x_tick_px(ui), false))
         .y_grid_spacer(round_grid(tick_px(ui, 2.2), false))

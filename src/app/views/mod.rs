@@ -334,6 +334,18 @@ pub fn log_omega_plot<'a>(id: &str, width: f32, height: f32) -> Plot<'a> {
             })])
 }
 
+/// The plotted range of a time axis over `[0, t_end_s]`: 8 % of the span either side, so that
+/// the tick labels at 0 and at the end clear [`x_ticks`]'s 6 % edge rule (a narrow Steps panel
+/// otherwise showed only the middle label).
+pub fn time_bounds(t_end_s: f64) -> (f64, f64) {
+    let t = if t_end_s.is_finite() && t_end_s > 0.0 {
+        t_end_s
+    } else {
+        1.0
+    };
+    (-0.08 * t, 1.08 * t)
+}
+
 /// Splits the available area into `cols × rows` cells (width, height of one cell).
 pub fn cell_size(ui: &egui::Ui, cols: usize, rows: usize) -> (f32, f32) {
     let avail = ui.available_size();

@@ -70,6 +70,7 @@ pub fn steps_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
         .floor()
         .max(80.0);
     let h = (avail.y - table_h).max(120.0);
+    let (t0, t1) = super::time_bounds(s.steps.classical.time_s.last().copied().unwrap_or(1.0));
     let y_px = tick_px(ui, 2.2);
     let x_px = super::x_tick_px(ui);
     ui.horizontal_top(|ui| {
@@ -93,6 +94,7 @@ pub fn steps_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
                 .height((h - title_h).max(60.0))
                 .x_axis_label("t (s)")
                 .y_axis_label(format!("{unit} per unit input"))
+                .default_x_bounds(t0, t1)
                 .x_grid_spacer(round_grid(x_px, false))
                 .y_grid_spacer(round_grid(y_px, false))
                 .x_axis_formatter(super::x_ticks)
