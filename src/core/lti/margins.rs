@@ -31,7 +31,8 @@
 //!   bands where a solution exists only between grid points are found by minimising
 //!   `|k| − 2|c|` at its grid local minima.
 //! * **Loop-at-a-time margins** of input channel i with the other loops closed:
-//!   `Lᵢ = Lᵢᵢ − Lᵢₒ(I + Lₒₒ)⁻¹Lₒᵢ` in state-space form ([`loop_at_channel`]); gain margins from the
+//!   `Lᵢ = Lᵢᵢ − Lᵢₒ(I + Lₒₒ)⁻¹Lₒᵢ`, from the MIMO loop's samples (its state-space form is
+//!   [`loop_at_channel`], the tests' reference); gain margins from the
 //!   phase crossovers (`Im Lᵢ = 0`, `Re Lᵢ < 0`, ω = 0 included; low: the largest destabilising
 //!   gain below 1, high: the smallest above 1), the phase margin of least |PM| at the gain
 //!   crossovers, and the delay margin (the common-delay margin of the SISO loop); the conventions
@@ -55,7 +56,6 @@
 //!   discrete system from the eigenvalues of its companion matrix.
 
 use std::f64::consts::{PI, TAU};
-
 use std::sync::Arc;
 
 use nalgebra::{DMatrix, DVector};
@@ -262,7 +262,8 @@ pub fn loop_margins(
 }
 
 /// The SISO loop seen at input channel `i` of `l` with every other channel closed by unity
-/// negative feedback: with `E = (I + D_oo)⁻¹`,
+/// negative feedback, as a state space (the margins take it from the MIMO loop's samples
+/// instead, `reduce_to_channel`; this form is their test reference): with `E = (I + D_oo)⁻¹`,
 /// `A − B_o E C_o`, `B_i − B_o E D_oi`, `C_i − D_io E C_o`, `D_ii − D_io E D_oi`.
 pub fn loop_at_channel(l: &StateSpace, i: usize) -> CoreResult<StateSpace> {
     let m = l.n_inputs();
@@ -1137,6 +1138,37 @@ impl DelayedLoop {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The channel loops the margins use (from the MIMO loop's samples) equal the state-space
+    /// channel loops evaluated directly, on a 2×2 loop with cross-coupling and feedthrough.
+    #[test]
+    fn sampled_channels_equal_the_state_space_channel_loops() {
+        let l = StateSpace::new(
+            DMatrix::from_row_slice(3, 3, &[-1.0, 2.0, 0.0, -2.0, -0.5, 0.3, 0.0, 0.4, -3.0]),
+            DMatrix::from_row_slice(3, 2, &[1.0, 0.2, 0.0, 1.0, 0.5, -0.7]),
+            DMatrix::from_row_slice(2, 3, &[0.8, -0.3, 0.1, 0.2, 1.1, -0.4]),
+            Some(DMatrix::from_row_slice(2, 2, &[0.1, 0.05, -0.2, 0.3])),
+        )
+        .unwrap();
+        let w: Vec<f64> = (0..60)
+            .map(|i| 10f64.powf(-2.0 + i as f64 / 15.0))
+            .collect();
+        let sl = Sampled::new(&l, &w);
+        for i in 0..2 {
+            let reference = FreqEvaluator::new_sweep(&loop_at_channel(&l, i).unwrap());
+            let ch = sl.channel(i);
+            for (k, &wk) in w.iter().enumerate() {
+                let want = reference.eval(C64::new(0.0, wk)).unwrap()[(0, 0)];
+                let got = ch.l[k].as_ref().unwrap()[(0, 0)];
+                assert!(
+                    (got - want).norm() <= 1e-12 * (1.0 + want.norm()),
+                    "channel {i} at {wk} rad/s: {got} vs {want}"
+                );
+                let at = ch.at(wk).unwrap()[(0, 0)];
+                assert!((at - want).norm() <= 1e-12 * (1.0 + want.norm()));
+            }
+        }
+    }
 
     fn siso(a: f64, b: f64, c: f64, d: f64) -> StateSpace {
         StateSpace::new(
