@@ -18,9 +18,6 @@ use crate::core::design::delay::{DelayCase, DelaySteps, DelayedStep};
 use crate::core::design::pipeline::Studio;
 use crate::core::lti::margins::LoopMargins;
 
-/// Narrowest panel (points) drawn beside its neighbour; narrower ones stack.
-pub const MIN_PANEL_WIDTH: f32 = 420.0;
-
 struct Panel<'a> {
     id: &'static str,
     title: &'static str,
@@ -101,7 +98,7 @@ pub fn delay_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
         ))
         .strong(),
     );
-    super::panel_cells(ui, MIN_PANEL_WIDTH, &panels, |ui, p, w, h| {
+    super::panel_cells(ui, super::MIN_PANEL_WIDTH, &panels, |ui, p, w, h| {
         panel_ui(ui, s, p, out, w, h, style)
     });
 }

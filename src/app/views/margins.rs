@@ -25,9 +25,6 @@ use crate::core::design::pipeline::Studio;
 use crate::core::lti::margins::{ChannelMargins, DiskMargin, LoopMargins};
 use crate::core::lti::robustness::Robustness;
 
-/// Narrowest plot (points) drawn beside its neighbour; narrower ones stack.
-pub const MIN_PLOT_WIDTH: f32 = 420.0;
-
 /// One loop of the view.
 struct LoopRow<'a> {
     name: &'static str,
@@ -212,7 +209,7 @@ pub fn margins_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
         16.0 * row
     };
     let gap = ui.spacing().item_spacing.x;
-    let side = (full_w - gap) / 2.0 >= MIN_PLOT_WIDTH;
+    let side = (full_w - gap) / 2.0 >= super::MIN_PANEL_WIDTH;
     let w = if side {
         ((full_w - gap) / 2.0).floor()
     } else {

@@ -126,6 +126,10 @@ pub fn marked_range(marked: impl IntoIterator<Item = f64>) -> (f64, f64) {
     (lo, hi)
 }
 
+/// Narrowest panel (points) of a two-design view drawn beside its neighbour; narrower ones
+/// stack ([`two_panels`]).
+pub const MIN_PANEL_WIDTH: f32 = 420.0;
+
 /// Panels of a two-design view: side by side when each gets at least `min_width` points,
 /// stacked otherwise; returns (side by side, cell width, cell height).
 pub fn two_panels(ui: &egui::Ui, min_width: f32) -> (bool, f32, f32) {

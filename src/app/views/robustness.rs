@@ -4,7 +4,7 @@
 //! first crossing of the envelope with σ_min ([`first_crossing`], linear interpolation in
 //! log ω between the sweep's samples) is marked and named. One click sets τ to either
 //! design's τ_max. The two panels sit side by side when each gets at least
-//! [`MIN_PANEL_WIDTH`] points and stack otherwise.
+//! [`super::MIN_PANEL_WIDTH`] points and stack otherwise.
 
 use egui_plot::{Line, PlotPoint, Points, Text, VLine};
 
@@ -38,9 +38,6 @@ pub fn exact_margin_text(m: Option<&LoopMargins>) -> String {
         },
     }
 }
-
-/// Narrowest panel (points) drawn beside its neighbour; narrower ones stack.
-pub const MIN_PANEL_WIDTH: f32 = 420.0;
 
 struct Panel<'a> {
     id: &'static str,
@@ -160,7 +157,7 @@ pub fn robustness_ui(ui: &mut egui::Ui, s: &Studio, tau_s: &mut f64, style: &Vie
          per-channel, loop-at-a-time and disk margins).",
     );
     let tau = *tau_s;
-    super::panel_cells(ui, MIN_PANEL_WIDTH, &panels, |ui, p, w, h| {
+    super::panel_cells(ui, super::MIN_PANEL_WIDTH, &panels, |ui, p, w, h| {
         panel_ui(ui, p, tau, w, h, style)
     });
 }
