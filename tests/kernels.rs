@@ -370,3 +370,57 @@ fn modal_form_of_a_96_state_model() {
     }
     assert!(worst <= 1e-10, "modal vs Hessenberg {worst:e}");
 }
+
+/// The 96-state LTR loop `K(s)G(s)` (192 states, Kalman gains ≈ 2e6) evaluates block by block
+/// (the whole's modal form is refused: 4e-8 off at 0.08 rad/s) and matches 40-digit values.
+///
+/// Reference: mpmath 1.3 at 40 digits, `C_k(sI − A_k)⁻¹B_k · C_fb(sI − A)⁻¹B` by LU solves of
+/// the two blocks, from the matrices of `aeroservo export --model
+/// tests/models/elastic_transport_96.toml --design model-following --format npz` (the default
+/// ρ and q); entries column-major.
+#[test]
+fn ltr_loop_of_the_96_state_model_evaluates_block_by_block() {
+    use aeroservo::core::design::model_following::{ltr, mf_loop, MfProblem};
+    use aeroservo::core::design::plant::PlantAnalysis;
+    let m = model("elastic_transport_96");
+    let plant = PlantAnalysis::new(&m).unwrap();
+    let params = DesignInputs::default().mf;
+    let pr = MfProblem::new(&plant, &m.followed_plant().c, &params).unwrap();
+    let lqr = pr.solve(params.rho).unwrap();
+    let lp = mf_loop(&plant, &m.outputs, &pr, &lqr).unwrap();
+    let l = ltr(&plant, &lp.kx, params.ltr_q, params.cancel_tol).unwrap();
+    let ltr_loop = plant.g.series(&l.compensator.ss).unwrap();
+    assert_eq!(ltr_loop.n_states(), 192);
+    let ev = FreqEvaluator::new_sweep(&ltr_loop);
+    assert_eq!(ev.form(), "cascade");
+    let cases: [(f64, [C64; 4]); 2] = [
+        (
+            7.999405298454171e-2,
+            [
+                C64::new(-0.11413227840951866, 0.008141599507648664),
+                C64::new(-0.03772180547205492, -0.003753969461642094),
+                C64::new(0.08161925326672005, -0.00310940562573772),
+                C64::new(-0.0022580659470587336, 0.0032722949762866585),
+            ],
+        ),
+        (
+            1.2732112561127094,
+            [
+                C64::new(-0.005163591066550872, 0.042705410728936674),
+                C64::new(-0.1233247507882857, 0.010384378000988896),
+                C64::new(0.012821789556274981, -0.00201434140130361),
+                C64::new(0.05116312233528948, 0.015008658296398856),
+            ],
+        ),
+    ];
+    for (w, want) in cases {
+        let got = ev.eval(C64::new(0.0, w)).unwrap();
+        let scale = want.iter().fold(0.0f64, |a, v| a.max(v.norm()));
+        let err = got
+            .iter()
+            .zip(want.iter())
+            .fold(0.0f64, |a, (x, y)| a.max((x - y).norm()))
+            / scale;
+        assert!(err <= 1e-10, "ω = {w}: {err:e}");
+    }
+}

@@ -81,7 +81,8 @@ pub struct LoopEvaluator {
     t_ev: Option<FreqEvaluator>,
     m: usize,
     /// σ is sampled from L (falling back to T at poles of L) because the closed-loop
-    /// realization is much stiffer than the loop's ([`STIFF_RATIO`]).
+    /// realization is much stiffer than the loop's ([`STIFF_RATIO`]), or because T evaluates
+    /// only by Hessenberg solves where L has a fast form (no certificate either way).
     via_loop: bool,
 }
 
@@ -106,11 +107,18 @@ impl LoopEvaluator {
             .as_ref()
             .is_some_and(|t| loop_ss.n_states() > 0 && t.a.norm() > STIFF_RATIO * a_l);
         let t_ev = t.map(|t| FreqEvaluator::new_sweep_cond(&t, CERT_MAX_COND));
-        // σ comes from T where it exists: L then needs no modal form of its own.
-        let ev = if t_ev.is_some() && !via_loop {
-            FreqEvaluator::new(loop_ss)
+        let t_fast = t_ev.as_ref().is_some_and(FreqEvaluator::is_fast);
+        // σ comes from T where it exists and evaluates fast: L then needs no modal form of
+        // its own. Where T has only the O(n²) Hessenberg solve but L a fast form (the
+        // 96-state LTR loop: T's modal form misses MODAL_TOL, L = K·G splits into its two
+        // blocks), σ comes from L: nothing is lost, a sweep is certified only from T's modal
+        // form, and the sweep costs O(n) per frequency instead of O(n²).
+        let (ev, via_loop) = if t_ev.is_some() && !via_loop && t_fast {
+            (FreqEvaluator::new(loop_ss), false)
         } else {
-            FreqEvaluator::new_sweep(loop_ss)
+            let ev = FreqEvaluator::new_sweep(loop_ss);
+            let slow_t = t_ev.is_some() && !t_fast && ev.is_fast();
+            (ev, via_loop || slow_t)
         };
         LoopEvaluator {
             ev,
@@ -121,7 +129,8 @@ impl LoopEvaluator {
     }
 
     /// Whether σ is sampled from the loop's realization (a closed-loop realization much
-    /// stiffer than the loop's, see [`STIFF_RATIO`]); such a sweep is not certified.
+    /// stiffer than the loop's, see [`STIFF_RATIO`], or one without a fast evaluation where
+    /// the loop has one); such a sweep is not certified.
     pub fn samples_from_loop(&self) -> bool {
         self.via_loop
     }
