@@ -55,6 +55,7 @@
 //!   linear control (O(Δt²)). [`DelayedLoop::growth_rate`] gives the growth rate of that
 //!   discrete system from the eigenvalues of its companion matrix.
 
+use std::borrow::Cow;
 use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
 
@@ -302,17 +303,39 @@ pub fn loop_at_channel(l: &StateSpace, i: usize) -> CoreResult<StateSpace> {
     )
 }
 
+/// The eigenvalues of one loop sample: inline up to two (the per-sample path of the margins
+/// allocates nothing for the 1- and 2-input loops), on the heap beyond.
+enum Eigs {
+    /// `n ≤ 2` values.
+    Inline([C64; 2], usize),
+    /// More than two.
+    Heap(Vec<C64>),
+}
+
+impl AsRef<[C64]> for Eigs {
+    fn as_ref(&self) -> &[C64] {
+        match self {
+            Eigs::Inline(v, n) => &v[..*n],
+            Eigs::Heap(v) => v,
+        }
+    }
+}
+
 /// Eigenvalues of a small complex matrix (closed form up to 2×2, complex Schur beyond).
-fn eigenvalues(l: &CMatrix) -> Option<Vec<C64>> {
+fn eigenvalues(l: &CMatrix) -> Option<Eigs> {
+    let zero = C64::new(0.0, 0.0);
     match l.nrows() {
-        0 => Some(Vec::new()),
-        1 => Some(vec![l[(0, 0)]]),
-        2 => Some(eigenvalues_2x2([l[(0, 0)], l[(0, 1)], l[(1, 0)], l[(1, 1)]]).to_vec()),
+        0 => Some(Eigs::Inline([zero; 2], 0)),
+        1 => Some(Eigs::Inline([l[(0, 0)], zero], 1)),
+        2 => Some(Eigs::Inline(
+            eigenvalues_2x2([l[(0, 0)], l[(0, 1)], l[(1, 0)], l[(1, 1)]]),
+            2,
+        )),
         _ => l
             .clone()
             .schur()
             .eigenvalues()
-            .map(|v| v.iter().copied().collect()),
+            .map(|v| Eigs::Heap(v.iter().copied().collect())),
     }
 }
 
@@ -380,6 +403,12 @@ fn reduce_to_channel(l: &CMatrix, i: usize) -> Option<CMatrix> {
     if m == 1 {
         return Some(l.clone());
     }
+    if m == 2 {
+        // L_i = L_ii − L_io L_oi / (1 + L_oo), no temporaries.
+        let o = usize::from(i == 0);
+        let v = l[(i, i)] - l[(i, o)] * l[(o, i)] / (l[(o, o)] + 1.0);
+        return v.is_finite().then(|| CMatrix::from_element(1, 1, v));
+    }
     let others: Vec<usize> = (0..m).filter(|&j| j != i).collect();
     let o = others.len();
     let mut e = CMatrix::from_fn(o, o, |a, b| l[(others[a], others[b])]);
@@ -402,8 +431,12 @@ pub fn eigenvalues_2x2(l: [C64; 4]) -> [C64; 2] {
     let disc = (half_tr * half_tr - det).sqrt();
     let l1 = half_tr + disc;
     let l2 = half_tr - disc;
-    let big = if l1.norm() >= l2.norm() { l1 } else { l2 };
-    let small = if big.norm() > 0.0 {
+    let big = if l1.norm_sqr() >= l2.norm_sqr() {
+        l1
+    } else {
+        l2
+    };
+    let small = if big.re != 0.0 || big.im != 0.0 {
         det / big
     } else {
         C64::new(0.0, 0.0)
@@ -427,18 +460,20 @@ pub fn common_delay_of<E: AsRef<[C64]>>(
         Some(lams) => lams.as_ref().iter().map(|x| x.norm_sqr() - 1.0).product(),
         None => f64::NAN,
     };
-    let mut max_abs = 0.0f64;
+    // max |λ|² on the grid (no hypot per sample).
+    let mut max_abs_sqr = 0.0f64;
     let vals: Vec<f64> = (0..omega.len())
         .map(|k| {
             let e = eig_grid(k);
             if let Some(lams) = &e {
                 for x in lams.as_ref() {
-                    max_abs = max_abs.max(x.norm());
+                    max_abs_sqr = max_abs_sqr.max(x.norm_sqr());
                 }
             }
             h_of(e.as_ref())
         })
         .collect();
+    let mut max_abs = max_abs_sqr.sqrt();
     let h = |w: f64| h_of(eig_at(w).as_ref());
     let mut crossings = Vec::new();
     for w in sign_roots(omega, &vals, &h) {
@@ -487,29 +522,38 @@ struct Sampled {
     t_ev: Option<Arc<FreqEvaluator>>,
     /// `Some(i)`: this is channel i of the MIMO loop `ev`.
     channel: Option<usize>,
-    omega: Vec<f64>,
+    omega: Arc<Vec<f64>>,
     /// L(jω) on the grid (`None` where the evaluation failed: a pole on the axis).
-    l: Vec<Option<CMatrix>>,
+    l: Arc<Vec<Option<CMatrix>>>,
     /// The MIMO loop's L(jω) on the grid.
     full: Arc<Vec<Option<CMatrix>>>,
-    m: usize,
+    /// The MIMO loop's S = (I + L)⁻¹ on the grid where the samples give it safely
+    /// ([`Sampled::sensitivity_from`]), computed once for the loop and its channels.
+    full_s: Arc<Vec<Option<CMatrix>>>,
 }
 
 impl Sampled {
     fn new(loop_ss: &StateSpace, omega: &[f64]) -> Self {
         let ev = FreqEvaluator::new_sweep(loop_ss);
-        let l: Vec<Option<CMatrix>> = omega
-            .iter()
-            .map(|&w| ev.eval(C64::new(0.0, w)).ok())
-            .collect();
+        let full: Arc<Vec<Option<CMatrix>>> = Arc::new(
+            omega
+                .iter()
+                .map(|&w| ev.eval(C64::new(0.0, w)).ok())
+                .collect(),
+        );
+        let full_s = Arc::new(
+            full.iter()
+                .map(|l| l.as_ref().and_then(Self::sensitivity_from))
+                .collect(),
+        );
         Sampled {
             t_ev: complementary(loop_ss).map(|t| Arc::new(FreqEvaluator::new_sweep(&t))),
             ev: Arc::new(ev),
             channel: None,
-            omega: omega.to_vec(),
-            full: Arc::new(l.clone()),
-            l,
-            m: loop_ss.n_inputs(),
+            omega: Arc::new(omega.to_vec()),
+            l: full.clone(),
+            full,
+            full_s,
         }
     }
 
@@ -520,13 +564,14 @@ impl Sampled {
             t_ev: self.t_ev.clone(),
             channel: Some(i),
             omega: self.omega.clone(),
-            l: self
-                .full
-                .iter()
-                .map(|l| l.as_ref().and_then(|l| reduce_to_channel(l, i)))
-                .collect(),
+            l: Arc::new(
+                self.full
+                    .iter()
+                    .map(|l| l.as_ref().and_then(|l| reduce_to_channel(l, i)))
+                    .collect(),
+            ),
             full: self.full.clone(),
-            m: 1,
+            full_s: self.full_s.clone(),
         }
     }
 
@@ -552,7 +597,7 @@ impl Sampled {
             .feedthrough()
             .as_ref()
             .and_then(eigenvalues)
-            .map(|v| v.iter().map(|x| x.norm()).fold(0.0, f64::max))
+            .map(|v| v.as_ref().iter().map(|x| x.norm()).fold(0.0, f64::max))
             .unwrap_or(0.0);
         common_delay_of(
             &self.omega,
@@ -609,11 +654,11 @@ impl Sampled {
         };
         // Samples: the grid (its sampled L) plus the bands found between grid points
         // (evaluated).
-        let mut samples: Vec<(f64, Option<CMatrix>)> = self
+        let mut samples: Vec<(f64, Option<Cow<'_, CMatrix>>)> = self
             .omega
             .iter()
             .copied()
-            .zip(self.l.iter().cloned())
+            .zip(self.l.iter().map(|l| l.as_ref().map(Cow::Borrowed)))
             .collect();
         let g: Vec<f64> = self
             .l
@@ -627,7 +672,7 @@ impl Sampled {
                 let (w_min, g_min) =
                     brent_log(&gf, self.omega[k - 1], self.omega[k], v, self.omega[k + 1]);
                 if g_min <= 0.0 {
-                    samples.push((w_min, self.at(w_min)));
+                    samples.push((w_min, self.at(w_min).map(Cow::Owned)));
                 }
             }
         }
@@ -699,19 +744,22 @@ impl Sampled {
         }
     }
 
-    /// This loop's sensitivity from the MIMO loop's: the whole matrix, or for channel i
-    /// its diagonal entry (`1/(1 + L_i)` is the Schur complement's inverse, `[(I + L)⁻¹]_ii`).
-    fn select_sensitivity(&self, s: CMatrix) -> CMatrix {
-        match self.channel {
-            None => s,
-            Some(i) => CMatrix::from_element(1, 1, s[(i, i)]),
-        }
-    }
-
     /// The MIMO loop's S = (I + L)⁻¹ from a sampled L when L is finite and I + L is not near
-    /// singular (|det| > 1e-8 relative), else `None` (the realization of T is used).
+    /// singular (|det| > 1e-8 relative), else `None` (the realization of T is used). Closed
+    /// form for 2×2 (the per-sample path allocates one matrix).
     fn sensitivity_from(l: &CMatrix) -> Option<CMatrix> {
         let m = l.nrows();
+        let one = C64::new(1.0, 0.0);
+        if m == 2 {
+            let (a, b, c, d) = (l[(0, 0)] + one, l[(0, 1)], l[(1, 0)], l[(1, 1)] + one);
+            let scale = 1.0 + a.norm_sqr() + b.norm_sqr() + c.norm_sqr() + d.norm_sqr();
+            let det = a * d - b * c;
+            if !scale.is_finite() || det.norm() <= 1e-8 * scale {
+                return None;
+            }
+            let s = CMatrix::from_row_slice(2, 2, &[d / det, -b / det, -c / det, a / det]);
+            return s.iter().all(|x| x.is_finite()).then_some(s);
+        }
         let e = CMatrix::identity(m, m) + l;
         let scale = 1.0 + e.iter().map(|x| x.norm_sqr()).sum::<f64>();
         if !scale.is_finite() || e.determinant().norm() <= 1e-8 * scale.powf(0.5 * m as f64) {
@@ -720,56 +768,75 @@ impl Sampled {
         e.try_inverse().filter(|s| s.iter().all(|x| x.is_finite()))
     }
 
-    /// S(jω) = I − T(jω) (or (I + L)⁻¹ when the loop is not well posed); ω = ∞ allowed.
+    /// The MIMO loop's S(jω): `(I + L)⁻¹` from L where that is safe
+    /// ([`Sampled::sensitivity_from`], as on the grid), else `I − T(jω)` (or `(I + L)⁻¹` when
+    /// the loop is not well posed); ω = ∞ allowed. (L first: the loop's evaluator is the fast
+    /// one, a modal form or a [`Cascade`](super::statespace) of the series connection, where
+    /// T's realization of the same order often has only the O(n²) Hessenberg solve: the
+    /// 96-state LTR loop's refinements spent ≈ 2 s there.)
     fn sensitivity(&self, w: f64) -> Option<CMatrix> {
         let full_m = self.ev.feedthrough().nrows();
         let eye = CMatrix::identity(full_m, full_m);
-        let s = if w.is_infinite() {
+        if w.is_infinite() {
             let d = super::linalg::to_complex(self.ev.feedthrough());
-            (eye + d).try_inverse()
-        } else {
-            match &self.t_ev {
-                Some(t) => t.eval(C64::new(0.0, w)).ok().map(|t| eye - t),
-                None => self
-                    .ev
-                    .eval(C64::new(0.0, w))
-                    .ok()
-                    .and_then(|l| (eye + l).try_inverse()),
-            }
-        }?;
-        Some(self.select_sensitivity(s))
+            return (eye + d).try_inverse();
+        }
+        if let Some(s) = self
+            .ev
+            .eval(C64::new(0.0, w))
+            .ok()
+            .as_ref()
+            .and_then(Self::sensitivity_from)
+        {
+            return Some(s);
+        }
+        match &self.t_ev {
+            Some(t) => t.eval(C64::new(0.0, w)).ok().map(|t| eye - t),
+            None => self
+                .ev
+                .eval(C64::new(0.0, w))
+                .ok()
+                .and_then(|l| (eye + l).try_inverse()),
+        }
     }
 
     /// α(ω) = 1/μ(S − I/2) (μ: closed form for m ≤ 2, σ̄ beyond).
     fn alpha_at(&self, w: f64) -> f64 {
-        Self::alpha_of(self.sensitivity(w), self.m)
+        self.alpha_of(self.sensitivity(w).as_ref())
     }
 
     /// α on grid point `k`: from the sampled L where it gives S safely, else as
     /// [`Sampled::alpha_at`].
     fn alpha_on_grid(&self, k: usize) -> f64 {
-        match self.full[k].as_ref().and_then(Self::sensitivity_from) {
-            Some(s) => Self::alpha_of(Some(self.select_sensitivity(s)), self.m),
+        match &self.full_s[k] {
+            Some(s) => self.alpha_of(Some(s)),
             None => self.alpha_at(self.omega[k]),
         }
     }
 
-    /// α = 1/μ(S − I/2) of a sensitivity (0 without one: a closed-loop pole on the axis).
-    fn alpha_of(s: Option<CMatrix>, m: usize) -> f64 {
-        match s {
-            Some(mut s) => {
+    /// α = 1/μ(S − I/2) of this loop from the MIMO loop's sensitivity `s` (for channel i
+    /// its diagonal entry: `1/(1 + L_i)` is the Schur complement's inverse, `[(I + L)⁻¹]_ii`);
+    /// 0 without one (a closed-loop pole on the axis: no margin).
+    fn alpha_of(&self, s: Option<&CMatrix>) -> f64 {
+        let Some(s) = s else {
+            return 0.0;
+        };
+        let half = C64::new(0.5, 0.0);
+        let mu = match (self.channel, s.nrows()) {
+            (Some(i), _) => (s[(i, i)] - half).norm(),
+            (None, 2) => mu_2x2([s[(0, 0)] - half, s[(0, 1)], s[(1, 0)], s[(1, 1)] - half]),
+            (None, m) => {
+                let mut s = s.clone();
                 for i in 0..m {
-                    s[(i, i)] -= C64::new(0.5, 0.0);
+                    s[(i, i)] -= half;
                 }
-                let mu = mu_upper(&s);
-                if mu > 0.0 {
-                    1.0 / mu
-                } else {
-                    f64::INFINITY
-                }
+                mu_upper(&s)
             }
-            // A closed-loop pole on the axis: no margin.
-            None => 0.0,
+        };
+        if mu > 0.0 {
+            1.0 / mu
+        } else {
+            f64::INFINITY
         }
     }
 
@@ -849,15 +916,18 @@ pub fn mu_upper(mm: &CMatrix) -> f64 {
     match mm.nrows() {
         0 => 0.0,
         1 => mm[(0, 0)].norm(),
-        2 => {
-            let (a, b, c, d) = (mm[(0, 0)], mm[(0, 1)], mm[(1, 0)], mm[(1, 1)]);
-            let f = a.norm_sqr() + d.norm_sqr() + 2.0 * b.norm() * c.norm();
-            let det = (a * d - b * c).norm();
-            let disc = (f * f - 4.0 * det * det).max(0.0).sqrt();
-            (0.5 * (f + disc)).sqrt()
-        }
+        2 => mu_2x2([mm[(0, 0)], mm[(0, 1)], mm[(1, 0)], mm[(1, 1)]]),
         _ => super::linalg::sigma_max(mm),
     }
+}
+
+/// μ of the 2×2 `[[a, b], [c, d]]` (row-major) for two complex scalar blocks, in closed form
+/// (module doc): `μ² = (F + √(F² − 4|det M|²))/2`, `F = |a|² + |d|² + 2|b||c|`.
+fn mu_2x2([a, b, c, d]: [C64; 4]) -> f64 {
+    let f = a.norm_sqr() + d.norm_sqr() + 2.0 * (b.norm_sqr() * c.norm_sqr()).sqrt();
+    let det_sqr = (a * d - b * c).norm_sqr();
+    let disc = (f * f - 4.0 * det_sqr).max(0.0).sqrt();
+    (0.5 * (f + disc)).sqrt()
 }
 
 /// The closed loop with a delay line at the plant input:
