@@ -57,7 +57,7 @@
 
 use std::borrow::Cow;
 use std::f64::consts::{PI, TAU};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use nalgebra::{DMatrix, DVector};
 
@@ -512,14 +512,30 @@ pub fn common_delay_of<E: AsRef<[C64]>>(
     }
 }
 
+/// A realization whose evaluator is built when first needed.
+struct LazyEvaluator {
+    sys: Option<StateSpace>,
+    ev: OnceLock<FreqEvaluator>,
+}
+
+impl LazyEvaluator {
+    fn get(&self) -> Option<&FreqEvaluator> {
+        let sys = self.sys.as_ref()?;
+        Some(self.ev.get_or_init(|| FreqEvaluator::new(sys)))
+    }
+}
+
 /// A loop sampled on a grid, with its evaluators: the MIMO loop, or one channel of it with
 /// the other channels closed, computed from the MIMO loop's values (so a channel costs no
 /// evaluation of the state space of its own: at 96 plant states the LTR loop has 192, and
 /// the evaluations are the cost).
 struct Sampled {
     ev: Arc<FreqEvaluator>,
-    /// `T = L(I + L)⁻¹` of the MIMO loop (closed-loop realization), when it is well posed.
-    t_ev: Option<Arc<FreqEvaluator>>,
+    /// `T = L(I + L)⁻¹` of the MIMO loop (closed-loop realization), when it is well posed;
+    /// its evaluator (Hessenberg only) is built on first use: S comes from L except where
+    /// I + L is near singular, so most loops never need it (at 192 states it costs an O(n³)
+    /// reduction).
+    t_ev: Arc<LazyEvaluator>,
     /// `Some(i)`: this is channel i of the MIMO loop `ev`.
     channel: Option<usize>,
     omega: Arc<Vec<f64>>,
@@ -547,7 +563,10 @@ impl Sampled {
                 .collect(),
         );
         Sampled {
-            t_ev: complementary(loop_ss).map(|t| Arc::new(FreqEvaluator::new_sweep(&t))),
+            t_ev: Arc::new(LazyEvaluator {
+                sys: complementary(loop_ss),
+                ev: OnceLock::new(),
+            }),
             ev: Arc::new(ev),
             channel: None,
             omega: Arc::new(omega.to_vec()),
@@ -790,7 +809,7 @@ impl Sampled {
         {
             return Some(s);
         }
-        match &self.t_ev {
+        match self.t_ev.get() {
             Some(t) => t.eval(C64::new(0.0, w)).ok().map(|t| eye - t),
             None => self
                 .ev
