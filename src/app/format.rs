@@ -104,9 +104,90 @@ pub fn signal_name(name: &str) -> String {
     }
 }
 
+/// A line of plain report text as the Tables view shows it: signal and Greek names spelt in
+/// ASCII as their symbols (`alpha/elevator` → `α/δE`, `tau_max` → `τ_max`) and the ASCII
+/// hyphen-minus of a negative number or a difference as the minus sign (`-0.034` → `−0.034`,
+/// `s - 0.02` → `s − 0.02`). Hyphens inside words stay.
+pub fn pretty_text(line: &str) -> String {
+    let chars: Vec<char> = line.chars().collect();
+    let mut out = String::with_capacity(line.len() + 8);
+    let mut word = String::new();
+    for (i, &c) in chars.iter().enumerate() {
+        if c.is_ascii_alphanumeric() || c == '_' {
+            word.push(c);
+            continue;
+        }
+        let after_word = !word.is_empty();
+        out.push_str(&pretty_word(&word));
+        word.clear();
+        let next = chars.get(i + 1).copied();
+        let before = if i > 0 {
+            chars.get(i - 1).copied()
+        } else {
+            None
+        };
+        let minus = c == '-'
+            && !after_word
+            && (next.is_some_and(|n| n.is_ascii_digit() || n == '.' || n == ' ')
+                && before.is_none_or(|b| !b.is_alphanumeric()));
+        out.push(if minus { '−' } else { c });
+    }
+    out.push_str(&pretty_word(&word));
+    out
+}
+
+/// One word of [`pretty_text`].
+fn pretty_word(w: &str) -> String {
+    const GREEK: [(&str, &str); 9] = [
+        ("alpha", "α"),
+        ("tau", "τ"),
+        ("omega", "ω"),
+        ("sigma", "σ"),
+        ("zeta", "ζ"),
+        ("rho", "ρ"),
+        ("psi", "ψ"),
+        ("theta", "θ"),
+        ("delta", "δ"),
+    ];
+    match w {
+        "alpha" | "q_cockpit" | "theta" | "delta" | "elevator" | "canard" | "delta_e"
+        | "delta_c" => return signal_name(w),
+        _ => {}
+    }
+    let (head, tail) = w.split_once('_').map_or((w, None), |(h, t)| (h, Some(t)));
+    match GREEK.iter().find(|(name, _)| *name == head) {
+        Some((_, g)) => match tail {
+            Some(t) => format!("{g}_{t}"),
+            None => (*g).to_string(),
+        },
+        None => w.to_string(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn report_text_gets_symbols_and_minus_signs() {
+        assert_eq!(
+            pretty_text("      alpha/elevator = -0.034021 (s - 0.019416 ± j4.8903)"),
+            "      α/δE = −0.034021 (s − 0.019416 ± j4.8903)"
+        );
+        assert_eq!(
+            pretty_text("transmission zeros [alpha, q] = -15.875, 20.089"),
+            "transmission zeros [α, q] = −15.875, 20.089"
+        );
+        assert_eq!(
+            pretty_text("tau_max = 0.5 s, q_cockpit"),
+            "τ_max = 0.5 s, q′"
+        );
+        assert_eq!(
+            pretty_text("loop-at-a-time, 1e-5, x-1"),
+            "loop-at-a-time, 1e-5, x-1"
+        );
+        assert_eq!(pretty_text("alphabet taupe"), "alphabet taupe");
+    }
 
     #[test]
     fn significant_digits_and_notation() {

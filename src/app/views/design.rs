@@ -235,7 +235,7 @@ pub fn design_ui(ui: &mut egui::Ui, state: &mut AppState) -> Vec<DesignAction> {
             .text("phase-loss τ (s)")
             .clamping(egui::SliderClamping::Never),
     )
-    .on_hover_text("delay of the envelope |e^(−jωτ) − 1| on the σ_min plots");
+    .on_hover_text("delay of the envelope |exp(−jωτ) − 1| on the σ_min plots");
     if !(state.view.tau_s.is_finite() && state.view.tau_s >= 0.0) {
         state.view.tau_s = 0.0;
     }

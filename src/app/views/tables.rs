@@ -1,9 +1,10 @@
 //! Tables: Table 2 (open loop) and Table 3 (both closed loops) in ZPK form, modes (ωn, ζ),
 //! ψG, ψK, τ_max, the Eq. 33/42 forms and the Eq. 37–38 terms, each beside the paper's
-//! printed value (the report text of the same computation).
+//! printed value (the report text of the same computation, its ASCII names shown as symbols:
+//! [`pretty_text`]).
 
 use super::csv_num;
-use crate::app::format::num;
+use crate::app::format::{num, pretty_text};
 use crate::app::state::ViewStyle;
 use crate::app::worker::Computed;
 use crate::core::design::pipeline::Studio;
@@ -145,11 +146,11 @@ fn report_tables(ui: &mut egui::Ui, text: &str) {
                 for r in rows.drain(..) {
                     match r {
                         ReportLine::Row(v, p) => {
-                            ui.add(egui::Label::new(v).wrap());
-                            ui.add(egui::Label::new(format!("paper: {p}")).wrap());
+                            ui.add(egui::Label::new(pretty_text(v)).wrap());
+                            ui.add(egui::Label::new(format!("paper: {}", pretty_text(p))).wrap());
                         }
                         ReportLine::Text(v) | ReportLine::Heading(v) => {
-                            ui.add(egui::Label::new(v).wrap());
+                            ui.add(egui::Label::new(pretty_text(v)).wrap());
                             ui.label("");
                         }
                     }
@@ -163,7 +164,7 @@ fn report_tables(ui: &mut egui::Ui, text: &str) {
             ReportLine::Heading(h) => {
                 flush(ui, &mut section, &mut k);
                 ui.add_space(4.0);
-                ui.strong(h);
+                ui.strong(pretty_text(h));
             }
             ReportLine::Text("") => {}
             other => section.push(other),
