@@ -28,7 +28,6 @@ pub mod fileio;
 pub mod gpu;
 pub mod interchange;
 pub mod report;
-#[cfg(not(target_arch = "wasm32"))]
 pub mod snapshot;
 
 #[cfg(not(target_arch = "wasm32"))]

@@ -1,12 +1,14 @@
-//! The app's Export PNG (native): a view drawn by the same `*_ui` function as in the window,
-//! with a one-line caption, rendered offscreen through [`OffscreenRenderer`] into PNG.
-//! `aeroservo snapshot` loops over the views with [`render_view`]. (The browser crops a
-//! screenshot of the window instead, `view_png.rs`.)
+//! The app's exports of a view (or of one plot of it, [`SnapshotOptions::focus`]): drawn by
+//! the same `*_ui` function as in the window, with a one-line caption. PNG (native only) is
+//! rendered offscreen through `OffscreenRenderer`; `aeroservo snapshot` loops over the views
+//! with `render_view` (the browser crops a screenshot of the window instead, `view_png.rs`).
+//! SVG ([`render_svg`]) needs no renderer, so the browser build has it too.
 
 use super::format::num;
 use super::state::{apply_theme, ViewStyle};
-use super::views::{view_ui, ViewKind};
+use super::views::{view_ui, PlotId, ViewKind};
 use super::worker::Computed;
+#[cfg(not(target_arch = "wasm32"))]
 use crate::snapshot::render::{OffscreenRenderer, RenderError, RgbaImage};
 
 /// Size, scale and view settings of a snapshot.
@@ -22,6 +24,8 @@ pub struct SnapshotOptions {
     pub tau_s: f64,
     /// Presentation mode (light, large, thick).
     pub presentation: bool,
+    /// One plot of the view alone, filling the image (`None`: the whole view).
+    pub focus: Option<PlotId>,
 }
 
 impl Default for SnapshotOptions {
@@ -32,18 +36,31 @@ impl Default for SnapshotOptions {
             pixels_per_point: 1.0,
             tau_s: 0.05,
             presentation: false,
+            focus: None,
         }
     }
 }
 
-/// Draws a view with a one-line caption (what the snapshot and the app's PNG export show).
+impl SnapshotOptions {
+    /// Whether the export is as tall as its content ([`ViewKind::is_tall`], unless one plot
+    /// alone is exported).
+    pub fn tall(&self, kind: ViewKind) -> bool {
+        kind.is_tall() && self.focus.is_none()
+    }
+}
+
+/// Draws a view (or its plot `opts.focus` alone) with a one-line caption (what the snapshot
+/// and the app's PNG export show).
 pub fn snapshot_ui(ui: &mut egui::Ui, kind: ViewKind, c: &Computed, opts: &SnapshotOptions) {
     let s = &c.studio;
     let g = &s.inputs.classical;
+    let what = match opts.focus {
+        Some(f) if f.view == kind => format!("{} plot {}", kind.name(), f.index + 1),
+        _ => kind.name().to_string(),
+    };
     ui.label(
         egui::RichText::new(format!(
-            "aeroservo · {} · {} · k22 = {}, kcf = {}, k11 = {}, p = {} · ρ = {}",
-            kind.name(),
+            "aeroservo · {what} · {} · k22 = {}, kcf = {}, k11 = {}, p = {} · ρ = {}",
             s.model.name,
             num(g.k22),
             num(g.kcf),
@@ -54,14 +71,19 @@ pub fn snapshot_ui(ui: &mut egui::Ui, kind: ViewKind, c: &Computed, opts: &Snaps
         .small(),
     );
     let mut tau_s = opts.tau_s;
-    view_ui(ui, kind, c, &mut tau_s, &ViewStyle::new(opts.presentation));
+    let style = ViewStyle {
+        focus: opts.focus,
+        ..ViewStyle::new(opts.presentation)
+    };
+    view_ui(ui, kind, c, &mut tau_s, &style);
 }
 
-/// Renders one view with an existing renderer (tall views, [`ViewKind::is_tall`]: as tall as
+/// Renders one view with an existing renderer (native) (tall views, [`ViewKind::is_tall`]: as tall as
 /// their content, at least `opts.height`).
 ///
 /// # Errors
 /// The renderer's errors (bad size, GPU failure).
+#[cfg(not(target_arch = "wasm32"))]
 pub fn render_view(
     renderer: &mut OffscreenRenderer,
     kind: ViewKind,
@@ -69,7 +91,7 @@ pub fn render_view(
     opts: &SnapshotOptions,
 ) -> Result<RgbaImage, RenderError> {
     apply_theme(renderer.context(), opts.presentation);
-    if !kind.is_tall() {
+    if !opts.tall(kind) {
         return renderer.render(opts.width, opts.height, opts.pixels_per_point, |ui| {
             snapshot_ui(ui, kind, c, opts)
         });
@@ -89,10 +111,11 @@ pub fn render_view(
     })
 }
 
-/// Renders one view with a fresh renderer and encodes it as PNG.
+/// Renders one view with a fresh renderer and encodes it as PNG (native).
 ///
 /// # Errors
 /// No GPU adapter, a bad size, or an encoding failure.
+#[cfg(not(target_arch = "wasm32"))]
 pub fn render_png(
     kind: ViewKind,
     c: &Computed,
@@ -114,7 +137,7 @@ pub fn render_svg(kind: ViewKind, c: &Computed, opts: &SnapshotOptions) -> Strin
     };
     let w = opts.width as f32 / ppp;
     let mut h = opts.height as f32 / ppp;
-    if kind.is_tall() {
+    if opts.tall(kind) {
         let mut bottom = 0.0f32;
         let _ = crate::snapshot::svg::layout_shapes(&ctx, w, h, |ui| {
             snapshot_ui(ui, kind, c, opts);
@@ -130,12 +153,7 @@ pub fn render_svg(kind: ViewKind, c: &Computed, opts: &SnapshotOptions) -> Strin
     if let (ViewKind::Map, Some(fig)) = (kind, &c.map) {
         let tex = super::map_view::figure_texture(&ctx, fig);
         let img = super::map_view::map_image(fig);
-        let rgba = RgbaImage {
-            width: img.size[0] as u32,
-            height: img.size[1] as u32,
-            pixels: img.pixels.iter().flat_map(|p| p.to_array()).collect(),
-        };
-        if let Ok(png) = rgba.encode_png() {
+        if let Ok(png) = rgba_png(&img) {
             let uri = format!(
                 "data:image/png;base64,{}",
                 crate::snapshot::svg::base64(&png)
@@ -144,4 +162,22 @@ pub fn render_svg(kind: ViewKind, c: &Computed, opts: &SnapshotOptions) -> Strin
         }
     }
     crate::snapshot::svg::to_svg(&shapes, w, h, bg, Some(super::fonts::SANS_TTF), &images)
+}
+
+/// An image as 8-bit RGBA PNG (the map's cells, embedded in the SVG; the `png` crate, so the
+/// browser build has it too).
+fn rgba_png(img: &egui::ColorImage) -> Result<Vec<u8>, String> {
+    let [w, h] = img.size;
+    let rgba: Vec<u8> = img.pixels.iter().flat_map(|p| p.to_array()).collect();
+    let mut out = Vec::new();
+    {
+        let mut encoder = png::Encoder::new(&mut out, w as u32, h as u32);
+        encoder.set_color(png::ColorType::Rgba);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+        let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
+        writer.write_image_data(&rgba).map_err(|e| e.to_string())?;
+        writer.finish().map_err(|e| e.to_string())?;
+    }
+    Ok(out)
 }

@@ -496,6 +496,12 @@ pub fn heat_map(
     if plot.width() < 20.0 || plot.height() < 20.0 {
         return out;
     }
+    crate::app::views::report_plot(
+        ui.ctx(),
+        crate::app::views::PlotId::new(crate::app::views::ViewKind::Map, 0),
+        "map",
+        plot,
+    );
     let texture = figure_texture(ui.ctx(), fig);
     painter.image(
         texture.id(),
@@ -1031,43 +1037,53 @@ impl MapView {
         let ctx = ui.ctx().clone();
         // The panel's width before anything is drawn (a row that overflows would widen it).
         let width = ui.available_width();
-        ui.horizontal_wrapped(|ui| {
-            let label = ui.add(egui::Label::new("Plane:").extend());
-            egui::ComboBox::from_id_salt("map-plane")
-                .selected_text(self.plane.label())
-                .show_ui(ui, |ui| {
-                    for p in MapPlane::ALL {
-                        ui.selectable_value(&mut self.plane, p, p.label());
-                    }
-                })
-                .response
-                .labelled_by(label.id);
-            let label = ui.add(egui::Label::new("Grid:").extend());
-            egui::ComboBox::from_id_salt("map-res")
-                .selected_text(format!("{0}×{0}", self.resolution))
-                .show_ui(ui, |ui| {
-                    for n in [16usize, 32, 64, 128] {
-                        ui.selectable_value(&mut self.resolution, n, format!("{n}×{n}"));
-                    }
-                })
-                .response
-                .labelled_by(label.id);
-            ui.checkbox(&mut self.locus_ranges, "root-locus ranges")
-                .on_hover_text(
-                    "sweep the design panel's root-locus ranges instead of the paper's \
-                     (k22 0…0.2, kcf −3…0, k11 −0.2…0)",
+        // Maximised: the map alone (the window's header has Restore and the exports).
+        let maximised =
+            crate::app::views::focused(style, crate::app::views::ViewKind::Map).is_some();
+        if !maximised {
+            ui.horizontal_wrapped(|ui| {
+                crate::app::views::maximise_button(
+                    ui,
+                    crate::app::views::PlotId::new(crate::app::views::ViewKind::Map, 0),
+                    style,
                 );
-            let label = ui.add(egui::Label::new("Show:").extend());
-            egui::ComboBox::from_id_salt("map-quantity")
-                .selected_text(self.quantity.menu_label())
-                .show_ui(ui, |ui| {
-                    for q in MapQuantity::ALL {
-                        ui.selectable_value(&mut self.quantity, q, q.menu_label());
-                    }
-                })
-                .response
-                .labelled_by(label.id);
-        });
+                let label = ui.add(egui::Label::new("Plane:").extend());
+                egui::ComboBox::from_id_salt("map-plane")
+                    .selected_text(self.plane.label())
+                    .show_ui(ui, |ui| {
+                        for p in MapPlane::ALL {
+                            ui.selectable_value(&mut self.plane, p, p.label());
+                        }
+                    })
+                    .response
+                    .labelled_by(label.id);
+                let label = ui.add(egui::Label::new("Grid:").extend());
+                egui::ComboBox::from_id_salt("map-res")
+                    .selected_text(format!("{0}×{0}", self.resolution))
+                    .show_ui(ui, |ui| {
+                        for n in [16usize, 32, 64, 128] {
+                            ui.selectable_value(&mut self.resolution, n, format!("{n}×{n}"));
+                        }
+                    })
+                    .response
+                    .labelled_by(label.id);
+                ui.checkbox(&mut self.locus_ranges, "root-locus ranges")
+                    .on_hover_text(
+                        "sweep the design panel's root-locus ranges instead of the paper's \
+                     (k22 0…0.2, kcf −3…0, k11 −0.2…0)",
+                    );
+                let label = ui.add(egui::Label::new("Show:").extend());
+                egui::ComboBox::from_id_salt("map-quantity")
+                    .selected_text(self.quantity.menu_label())
+                    .show_ui(ui, |ui| {
+                        for q in MapQuantity::ALL {
+                            ui.selectable_value(&mut self.quantity, q, q.menu_label());
+                        }
+                    })
+                    .response
+                    .labelled_by(label.id);
+            });
+        }
         if let Some(f) = &self.figure {
             if f.quantity != self.quantity {
                 self.figure = Some(Arc::new(MapFigure::new(f.map.clone(), self.quantity)));

@@ -4,7 +4,6 @@
 //! the last good computation (made off the UI thread by [`worker`]), view settings and the
 //! error banner. Each view lives in [`views`] and only draws what was computed.
 
-#[cfg(not(target_arch = "wasm32"))]
 pub mod export;
 pub mod fonts;
 pub mod format;
@@ -133,7 +132,28 @@ impl StudioApp {
         self.state.poll();
         self.poll_files();
         self.open_dropped(ui.ctx());
-        let style = ViewStyle::new(self.state.view.presentation);
+        // A maximised plot belongs to the shown view; Escape restores every plot.
+        let shown_view = tab_view(&self.state.view);
+        if self
+            .state
+            .view
+            .maximised
+            .is_some_and(|m| Some(m.view) != shown_view)
+        {
+            self.state.view.maximised = None;
+        }
+        if self.state.view.maximised.is_some()
+            && ui
+                .ctx()
+                .input_mut(|i| i.consume_key(egui::Modifiers::NONE, egui::Key::Escape))
+        {
+            self.state.view.maximised = None;
+        }
+        let style = ViewStyle {
+            focus: self.state.view.maximised,
+            controls: true,
+            ..ViewStyle::new(self.state.view.presentation)
+        };
 
         egui::Panel::top("tabs").show(ui, |ui| self.top_bar(ui));
         egui::Panel::bottom("status").show(ui, |ui| self.status_line(ui));
@@ -151,6 +171,9 @@ impl StudioApp {
         egui::CentralPanel::default().show(ui, |ui| {
             if let Some(e) = self.state.error.clone() {
                 error_banner(ui, &e, &mut self.state.error);
+            }
+            if let Some(id) = self.state.view.maximised {
+                self.maximised_bar(ui, id);
             }
             match self.state.view.tab {
                 Tab::Map => {
@@ -179,7 +202,7 @@ impl StudioApp {
                         }
                         #[cfg(target_arch = "wasm32")]
                         let top_left = ui.cursor().min;
-                        if kind.is_tall() {
+                        if kind.is_tall() && self.state.view.maximised.is_none() {
                             // Taller than the window: scroll (the export is sized to it).
                             egui::ScrollArea::vertical()
                                 .auto_shrink([false, false])
@@ -202,6 +225,9 @@ impl StudioApp {
                 },
             }
         });
+        if let Some(request) = views::take_focus_request(ui.ctx()) {
+            self.state.view.maximised = request;
+        }
         for a in actions {
             self.act(a);
         }
@@ -227,15 +253,14 @@ impl StudioApp {
                 .on_hover_text("large fonts, thick lines, light high-contrast theme");
             if let Some(kind) = tab_view(&self.state.view) {
                 if ui.button("Export PNG").clicked() {
-                    self.export_png(ui.ctx(), kind);
+                    self.export_png(ui.ctx(), kind, None);
                 }
-                #[cfg(not(target_arch = "wasm32"))]
                 if ui
                     .button("Export SVG")
                     .on_hover_text("vector figure of this view, for papers and slides")
                     .clicked()
                 {
-                    self.export_svg(kind);
+                    self.export_svg(ui.ctx(), kind, None);
                 }
                 if ui.button("Export CSV").clicked() {
                     self.export_csv(kind);
@@ -260,6 +285,47 @@ impl StudioApp {
                  (as `aeroservo export`)",
             );
         });
+    }
+
+    /// The row above a maximised plot: the way back and the plot's own exports.
+    fn maximised_bar(&mut self, ui: &mut egui::Ui, id: views::PlotId) {
+        ui.horizontal_wrapped(|ui| {
+            if ui
+                .button("Show all plots (Esc)")
+                .on_hover_text("leave the maximised plot")
+                .clicked()
+            {
+                self.state.view.maximised = None;
+            }
+            ui.separator();
+            ui.label("Export this plot:");
+            if ui
+                .button("PNG")
+                .on_hover_text("this plot alone, as the snapshot draws it")
+                .clicked()
+            {
+                self.export_png(ui.ctx(), id.view, Some(id));
+            }
+            if ui
+                .button("SVG")
+                .on_hover_text("this plot alone, as a vector figure")
+                .clicked()
+            {
+                self.export_svg(ui.ctx(), id.view, Some(id));
+            }
+        });
+    }
+
+    /// The file stem of an export of `kind`, or of its plot `focus` alone (the name the view
+    /// reported for it, e.g. `rlocus_k22`).
+    fn export_stem(ctx: &egui::Context, kind: ViewKind, focus: Option<views::PlotId>) -> String {
+        match focus {
+            None => kind.name().to_string(),
+            Some(id) => views::drawn_plots(ctx)
+                .into_iter()
+                .find(|p| p.id == id)
+                .map_or_else(|| format!("{}_{}", kind.name(), id.index + 1), |p| p.name),
+        }
     }
 
     fn status_line(&self, ui: &mut egui::Ui) {
@@ -462,42 +528,45 @@ impl StudioApp {
         self.report_save(r);
     }
 
-    /// The view as SVG ([`export::render_svg`]: egui layout only, no renderer; tens of
-    /// milliseconds, so on the UI thread).
-    #[cfg(not(target_arch = "wasm32"))]
-    fn export_svg(&mut self, kind: ViewKind) {
+    /// The view (or its plot `focus` alone) as SVG ([`export::render_svg`]: egui layout only,
+    /// no renderer; tens of milliseconds, so on the UI thread), natively and in the browser.
+    fn export_svg(&mut self, ctx: &egui::Context, kind: ViewKind, focus: Option<views::PlotId>) {
         let Some(c) = self.export_source(kind) else {
             return;
         };
         let opts = export::SnapshotOptions {
             tau_s: self.state.view.tau_s,
             presentation: self.state.view.presentation,
+            focus,
             ..Default::default()
         };
         let svg = export::render_svg(kind, &c, &opts);
-        let r = platform::save_file(&format!("{}.svg", kind.name()), svg.into_bytes());
+        let stem = Self::export_stem(ctx, kind, focus);
+        let r = platform::save_file(&format!("{stem}.svg"), svg.into_bytes());
         self.report_save(r);
     }
 
     /// Renders the view offscreen (as `aeroservo snapshot` does) on a helper thread.
     #[cfg(not(target_arch = "wasm32"))]
-    fn export_png(&mut self, ctx: &egui::Context, kind: ViewKind) {
+    fn export_png(&mut self, ctx: &egui::Context, kind: ViewKind, focus: Option<views::PlotId>) {
         let Some(c) = self.export_source(kind) else {
             return;
         };
         let (tx, rx) = std::sync::mpsc::channel();
         let tau = self.state.view.tau_s;
         let presentation = self.state.view.presentation;
+        let stem = Self::export_stem(ctx, kind, focus);
         let ctx = ctx.clone();
-        self.state.info = Some(format!("rendering {}.png…", kind.name()));
+        self.state.info = Some(format!("rendering {stem}.png…"));
         std::thread::spawn(move || {
             let opts = export::SnapshotOptions {
                 tau_s: tau,
                 presentation,
+                focus,
                 ..Default::default()
             };
             let r = export::render_png(kind, &c, &opts)
-                .map(|bytes| (format!("{}.png", kind.name()), bytes))
+                .map(|bytes| (format!("{stem}.png"), bytes))
                 .map_err(|e| format!("PNG export failed: {e}"));
             let _ = tx.send(r);
             ctx.request_repaint();
@@ -507,19 +576,21 @@ impl StudioApp {
 
     /// In the browser (no offscreen renderer): asks eframe for a screenshot of the next frame
     /// and crops it to the view's rectangle of the last frame; [`Self::poll_files`] downloads it.
+    /// A maximised plot (`focus`) is what the view shows, so the crop holds it alone.
     #[cfg(target_arch = "wasm32")]
-    fn export_png(&mut self, ctx: &egui::Context, kind: ViewKind) {
+    fn export_png(&mut self, ctx: &egui::Context, kind: ViewKind, focus: Option<views::PlotId>) {
         let Some(rect) = self.view_rect else {
             return;
         };
         let (tx, rx) = std::sync::mpsc::channel();
         let pixels_per_point = ctx.pixels_per_point();
         let repaint = ctx.clone();
-        self.state.info = Some(format!("rendering {}.png…", kind.name()));
+        let stem = Self::export_stem(ctx, kind, focus);
+        self.state.info = Some(format!("rendering {stem}.png…"));
         ctx.send_viewport_cmd(egui::ViewportCommand::Screenshot(
             egui::ScreenshotCallback::new(move |image| {
                 let r = view_png::crop_to_png(&image, rect, pixels_per_point)
-                    .map(|bytes| (format!("{}.png", kind.name()), bytes));
+                    .map(|bytes| (format!("{stem}.png"), bytes));
                 let _ = tx.send(r);
                 repaint.request_repaint();
             }),

@@ -5,6 +5,7 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
+use super::views::PlotId;
 use super::worker::{Computed, Done, Job, Worker};
 use crate::core::design::classical::{ClassicalGains, LocusRanges};
 use crate::core::design::inputs::{DesignInputs, InputField};
@@ -67,6 +68,10 @@ pub struct ViewStyle {
     pub marker_radius: f32,
     /// Presentation mode (light, high contrast, large).
     pub presentation: bool,
+    /// The plot shown alone, filling the view (the view draws only that plot).
+    pub focus: Option<PlotId>,
+    /// Draw the window's controls on the plots (Maximise/Restore); exports leave them out.
+    pub controls: bool,
 }
 
 impl ViewStyle {
@@ -77,12 +82,16 @@ impl ViewStyle {
                 line_width: 3.5,
                 marker_radius: 7.0,
                 presentation,
+                focus: None,
+                controls: false,
             }
         } else {
             ViewStyle {
                 line_width: 1.5,
                 marker_radius: 4.5,
                 presentation,
+                focus: None,
+                controls: false,
             }
         }
     }
@@ -123,7 +132,7 @@ impl ViewStyle {
         }
     }
 
-    /// Colour of the phase-loss envelope |e^(−jωτ) − 1|.
+    /// Colour of the phase-loss envelope |exp(−jωτ) − 1|.
     pub fn envelope_color(&self) -> egui::Color32 {
         if self.presentation {
             egui::Color32::from_rgb(130, 0, 160)
@@ -215,7 +224,7 @@ pub struct ViewState {
     pub tab: Tab,
     /// Presentation mode.
     pub presentation: bool,
-    /// Delay of the phase-loss envelope |e^(−jωτ) − 1| (s).
+    /// Delay of the phase-loss envelope |exp(−jωτ) − 1| (s).
     pub tau_s: f64,
     /// Show the recompute time in the status line (off for reproducible test images).
     pub show_timing: bool,
@@ -223,6 +232,8 @@ pub struct ViewState {
     pub steps_delay: bool,
     /// The design panel is shown (hidden: the view gets the whole window).
     pub design_panel: bool,
+    /// The maximised plot (shown alone in the central area; Restore or Escape goes back).
+    pub maximised: Option<PlotId>,
 }
 
 impl Default for ViewState {
@@ -234,6 +245,7 @@ impl Default for ViewState {
             show_timing: true,
             steps_delay: false,
             design_panel: true,
+            maximised: None,
         }
     }
 }

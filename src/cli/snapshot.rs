@@ -169,6 +169,7 @@ pub fn run(a: &SnapshotArgs) -> anyhow::Result<()> {
         pixels_per_point: a.scale,
         tau_s: a.tau,
         presentation: a.presentation,
+        focus: None,
     };
     if format == "svg" {
         eprintln!("computed the design in {compute_ms:.1} ms; writing SVG (no GPU needed)");

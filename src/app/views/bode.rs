@@ -6,7 +6,7 @@
 use egui_plot::Line;
 
 use super::legend::line_legend_ui;
-use super::{cell_size, csv_num, finite_points, log_omega_plot, round_grid, tick_px};
+use super::{cell_size, csv_num, finite_points, log_omega_plot, PlotId, ViewKind};
 use crate::app::format::{num, signal_name};
 use crate::app::state::ViewStyle;
 use crate::core::design::pipeline::Studio;
@@ -36,7 +36,8 @@ fn series<'a>(
 }
 
 /// Draws magnitude (top row) and phase (bottom row) for each output (columns), each panel
-/// titled, with one legend above them all.
+/// titled, with one legend above them all; with a maximised panel ([`ViewStyle::focus`],
+/// plot `row × outputs + output`) that one alone.
 pub fn bode_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
     let n = s.model.outputs.len().max(1);
     let sets = series(s, style);
@@ -45,78 +46,106 @@ pub fn bode_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
         sets.iter().map(|(name, _, color)| (*name, *color)),
         style.line_width,
     );
+    if let Some(k) = super::focused(style, ViewKind::Bode).filter(|k| *k < 2 * n) {
+        let (w, h) = cell_size(ui, 1, 1);
+        bode_panel(ui, s, &sets, k / n, k % n, w, h, style);
+        return;
+    }
     let (w, h) = cell_size(ui, n, 2);
-    let title_h =
-        1.4 * ui.text_style_height(&egui::TextStyle::Body) + 2.0 * ui.spacing().item_spacing.y;
-    let y_px = tick_px(ui, 2.2);
     for row in 0..2 {
         ui.horizontal_top(|ui| {
-            for (i, out) in s.model.outputs.iter().enumerate() {
-                let unit = s.model.output_unit(i);
-                let out = signal_name(out);
-                let (id, title, ylabel, y_unit) = if row == 0 {
-                    (
-                        format!("bode_mag_{i}"),
-                        format!("|{out}| magnitude"),
-                        format!("dB re 1 {unit}"),
-                        "dB",
-                    )
-                } else {
-                    (
-                        format!("bode_phase_{i}"),
-                        format!("{out} phase"),
-                        "deg".to_string(),
-                        "°",
-                    )
-                };
-                let curves: Vec<(String, Vec<[f64; 2]>)> = sets
-                    .iter()
-                    .filter_map(|(name, set, _)| {
-                        let fr = set.get(i)?;
-                        Some((
-                            (*name).to_string(),
-                            finite_points(fr.omega_rad_s.iter().enumerate().map(|(k, w)| {
-                                let y = if row == 0 {
-                                    fr.magnitude_db.get(k).copied().unwrap_or(f64::NAN)
-                                } else {
-                                    fr.phase_rad.get(k).map_or(f64::NAN, |p| p.to_degrees())
-                                };
-                                (w.log10(), y)
-                            })),
-                        ))
-                    })
-                    .collect();
-                let hover = curves.clone();
-                let plot = log_omega_plot(&id, w, (h - title_h).max(60.0))
-                    .y_axis_label(ylabel)
-                    .y_grid_spacer(round_grid(y_px, row == 1))
-                    .y_axis_formatter(super::y_ticks)
-                    .allow_scroll(false)
-                    .link_axis(egui::Id::unique("bode_x"), [true, false])
-                    .link_cursor(egui::Id::unique("bode_x"), [true, false])
-                    .label_formatter(move |pos| {
-                        hover_readout(
-                            &hover,
-                            pos,
-                            |x| format!("ω = {} rad/s", num(10f64.powf(x))),
-                            y_unit,
-                        )
-                    });
-                ui.allocate_ui(egui::vec2(w, h), |ui| {
-                    ui.set_width(w);
-                    ui.vertical(|ui| {
-                        ui.label(egui::RichText::new(title).strong());
-                        ui.add_space(0.4 * ui.text_style_height(&egui::TextStyle::Body));
-                        plot.show(ui, |pu| {
-                            for ((name, pts), (_, _, color)) in curves.into_iter().zip(&sets) {
-                                pu.line(Line::new(name, pts).color(*color).width(style.line_width));
-                            }
-                        });
-                    });
-                });
+            for i in 0..s.model.outputs.len() {
+                bode_panel(ui, s, &sets, row, i, w, h, style);
             }
         });
     }
+}
+
+/// One titled panel (magnitude for `row` 0, phase for 1) of output `i` in a `w × h` cell.
+#[allow(clippy::too_many_arguments)]
+fn bode_panel(
+    ui: &mut egui::Ui,
+    s: &Studio,
+    sets: &[(&'static str, &[FrequencyResponse], egui::Color32)],
+    row: usize,
+    i: usize,
+    w: f32,
+    h: f32,
+    style: &ViewStyle,
+) {
+    let n = s.model.outputs.len().max(1);
+    let title_h =
+        1.4 * ui.text_style_height(&egui::TextStyle::Body) + 2.0 * ui.spacing().item_spacing.y;
+    let raw = s.model.outputs.get(i).map_or("y", |o| o.as_str());
+    let unit = s.model.output_unit(i);
+    let out = signal_name(raw);
+    let (id, title, ylabel, y_unit) = if row == 0 {
+        (
+            format!("bode_mag_{i}"),
+            format!("|{out}| magnitude"),
+            format!("dB re 1 {unit}"),
+            "dB",
+        )
+    } else {
+        (
+            format!("bode_phase_{i}"),
+            format!("{out} phase"),
+            "deg".to_string(),
+            "°",
+        )
+    };
+    let name = format!(
+        "bode_{}_{}",
+        if row == 0 { "mag" } else { "phase" },
+        super::file_stem(raw)
+    );
+    let curves: Vec<(String, Vec<[f64; 2]>)> = sets
+        .iter()
+        .filter_map(|(name, set, _)| {
+            let fr = set.get(i)?;
+            Some((
+                (*name).to_string(),
+                finite_points(fr.omega_rad_s.iter().enumerate().map(|(k, w)| {
+                    let y = if row == 0 {
+                        fr.magnitude_db.get(k).copied().unwrap_or(f64::NAN)
+                    } else {
+                        fr.phase_rad.get(k).map_or(f64::NAN, |p| p.to_degrees())
+                    };
+                    (w.log10(), y)
+                })),
+            ))
+        })
+        .collect();
+    let hover = curves.clone();
+    let plot = log_omega_plot(&id, w, (h - title_h).max(60.0))
+        .y_axis_label(ylabel)
+        .y_grid_spacer(super::y_grid(ui, row == 1))
+        .y_axis_formatter(super::y_ticks)
+        .allow_scroll(false)
+        .link_axis(egui::Id::unique("bode_x"), [true, false])
+        .link_cursor(egui::Id::unique("bode_x"), [true, false])
+        .label_formatter(move |pos| {
+            hover_readout(
+                &hover,
+                pos,
+                |x| format!("ω = {} rad/s", num(10f64.powf(x))),
+                y_unit,
+            )
+        });
+    let plot_id = PlotId::new(ViewKind::Bode, row * n + i);
+    ui.allocate_ui(egui::vec2(w, h), |ui| {
+        ui.set_width(w);
+        ui.vertical(|ui| {
+            super::panel_title(ui, plot_id, &title, style);
+            ui.add_space(0.4 * ui.text_style_height(&egui::TextStyle::Body));
+            let shown = plot.show(ui, |pu| {
+                for ((name, pts), (_, _, color)) in curves.into_iter().zip(sets) {
+                    pu.line(Line::new(name, pts).color(*color).width(style.line_width));
+                }
+            });
+            super::report_plot(ui.ctx(), plot_id, &name, shown.response.rect);
+        });
+    });
 }
 
 /// The hover text of a plot with named curves: the hovered curve's point, or else the

@@ -11,7 +11,7 @@ use egui_plot::{Line, Plot};
 use super::bode::hover_readout;
 use super::legend::{legend_ui, Dash, Entry, Swatch};
 use super::robustness::{exact_margin_text, margins_of};
-use super::{csv_num, finite_points, round_grid, tick_px};
+use super::{csv_num, finite_points, PlotId, ViewKind};
 use crate::app::format::{num, signal_name};
 use crate::app::state::ViewStyle;
 use crate::core::design::delay::{DelayCase, DelaySteps, DelayedStep};
@@ -98,22 +98,30 @@ pub fn delay_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
         ))
         .strong(),
     );
-    super::panel_cells(ui, super::MIN_PANEL_WIDTH, &panels, |ui, p, w, h| {
-        panel_ui(ui, s, p, out, w, h, style)
-    });
+    let focus = super::focused(style, ViewKind::Delay);
+    super::panel_cells(
+        ui,
+        super::MIN_PANEL_WIDTH,
+        &panels,
+        focus,
+        |ui, i, p, w, h| panel_ui(ui, s, p, i, out, w, h, style),
+    );
 }
 
+#[allow(clippy::too_many_arguments)]
 fn panel_ui(
     ui: &mut egui::Ui,
     s: &Studio,
     p: &Panel<'_>,
+    index: usize,
     out: usize,
     w: f32,
     h: f32,
     style: &ViewStyle,
 ) {
     let top = ui.cursor().min.y;
-    ui.label(egui::RichText::new(p.title).strong());
+    let id = PlotId::new(ViewKind::Delay, index);
+    super::panel_title(ui, id, p.title, style);
     let bound = p
         .steps
         .sigma_bound_s
@@ -175,15 +183,15 @@ fn panel_ui(
         curves.iter().map(|c| (c.0.clone(), c.1.clone())).collect();
     let hover_unit = unit.clone();
     let used = ui.cursor().min.y - top;
-    Plot::new(p.id)
+    let shown = Plot::new(p.id)
         .width(w)
         .height((h - used).max(80.0))
         .x_axis_label("t (s)")
         .y_axis_label(format!("{unit} per unit δ"))
         .default_x_bounds(t0, t1)
         .default_y_bounds(lo - pad, hi + pad)
-        .x_grid_spacer(round_grid(super::x_tick_px(ui), false))
-        .y_grid_spacer(round_grid(tick_px(ui, 2.2), false))
+        .x_grid_spacer(super::x_grid(ui))
+        .y_grid_spacer(super::y_grid(ui, false))
         .x_axis_formatter(super::x_ticks)
         .y_axis_formatter(super::y_ticks)
         .allow_scroll(false)
@@ -201,6 +209,7 @@ fn panel_ui(
                 );
             }
         });
+    super::report_plot(ui.ctx(), id, p.id, shown.response.rect);
 }
 
 /// CSV: `design,case,tau_s,growth_rate_per_s,t_s` and one column per output.

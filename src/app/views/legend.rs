@@ -130,7 +130,13 @@ pub fn line_legend_ui<'a>(
 
 /// Draws the entries in rows that wrap between entries (never inside one).
 pub fn legend_ui(ui: &mut egui::Ui, entries: &[Entry]) {
+    legend_row(ui, entries, |_| {});
+}
+
+/// [`legend_ui`] after `lead` (buttons, say) in the same wrapping row.
+pub fn legend_row(ui: &mut egui::Ui, entries: &[Entry], lead: impl FnOnce(&mut egui::Ui)) {
     ui.horizontal_wrapped(|ui| {
+        lead(ui);
         let h = ui.text_style_height(&egui::TextStyle::Body);
         let gap = ui.spacing().item_spacing.x;
         let right = ui.max_rect().right();
@@ -143,7 +149,7 @@ pub fn legend_ui(ui: &mut egui::Ui, entries: &[Entry]) {
             );
             let width = 2.2 * h + gap + galley.size().x;
             // Space between entries only inside a row: a trailing space would widen the ui.
-            if k > 0 {
+            if k > 0 || ui.cursor().min.x > ui.max_rect().left() + 0.5 {
                 if ui.cursor().min.x + 0.6 * h + gap + width > right {
                     ui.end_row();
                 } else {

@@ -18,7 +18,7 @@ use egui_plot::{Line, Plot, PlotPoint, Points, Text};
 
 use super::legend::{legend_ui, Dash, Entry, Swatch};
 use super::robustness::margins_of;
-use super::{csv_num, finite_points, log_omega_plot, round_grid, tick_px};
+use super::{csv_num, finite_points, log_omega_plot, PlotId, ViewKind};
 use crate::app::format::{num, signal_name};
 use crate::app::state::ViewStyle;
 use crate::core::design::pipeline::Studio;
@@ -109,6 +109,21 @@ fn disk_text(d: &DiskMargin) -> String {
 /// Draws the two tables and the two plots.
 pub fn margins_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
     let rows = loops(s, style);
+    if let Some(i) = super::focused(style, ViewKind::Margins).filter(|i| *i < 2) {
+        // The maximised plot alone, in the whole area.
+        let (w, h) = super::cell_size(ui, 1, 1);
+        ui.allocate_ui(egui::vec2(w, h), |ui| {
+            ui.set_width(w);
+            ui.vertical(|ui| {
+                if i == 0 {
+                    disk_plot(ui, &rows, w, h, style);
+                } else {
+                    delay_plane_plot(ui, s, &rows, w, h, style);
+                }
+            });
+        });
+        return;
+    }
     // The width of the view (the grids below may widen the ui).
     let full_w = ui.available_width();
     ui.label(egui::RichText::new("Margins at the plant input, beyond the σ bound").strong());
@@ -274,7 +289,8 @@ fn channel_row(ui: &mut egui::Ui, s: &Studio, r: &LoopRow<'_>, c: &ChannelMargin
 
 /// The multiloop disk margin α(ω) of every stable loop, its minimum marked.
 fn disk_plot(ui: &mut egui::Ui, rows: &[LoopRow<'_>], w: f32, h: f32, style: &ViewStyle) {
-    ui.label(egui::RichText::new("Multiloop disk margin α(ω)").strong());
+    let id = PlotId::new(ViewKind::Margins, 0);
+    super::panel_title(ui, id, "Multiloop disk margin α(ω)", style);
     let entries: Vec<Entry> = rows
         .iter()
         .filter(|r| r.margins.is_some())
@@ -320,11 +336,11 @@ fn disk_plot(ui: &mut egui::Ui, rows: &[LoopRow<'_>], w: f32, h: f32, style: &Vi
     let used = ui.min_rect().height();
     let hover: Vec<(String, Vec<[f64; 2]>)> =
         curves.iter().map(|c| (c.0.clone(), c.1.clone())).collect();
-    log_omega_plot("disk_alpha", w, (h - used).max(100.0))
+    let shown = log_omega_plot("disk_alpha", w, (h - used).max(100.0))
         .y_axis_label("disk margin α")
         .default_x_bounds(lo.log10(), hi.log10())
         .default_y_bounds(0.0, top)
-        .y_grid_spacer(round_grid(tick_px(ui, 2.2), false))
+        .y_grid_spacer(super::y_grid(ui, false))
         .y_axis_formatter(super::y_ticks)
         .allow_scroll(false)
         .label_formatter(move |pos| {
@@ -361,6 +377,7 @@ fn disk_plot(ui: &mut egui::Ui, rows: &[LoopRow<'_>], w: f32, h: f32, style: &Vi
                 }
             }
         });
+    super::report_plot(ui.ctx(), id, "margins_disk_alpha", shown.response.rect);
 }
 
 /// The (τ₁, τ₂) plane: the stability boundary of each stable two-input loop and the square
@@ -373,7 +390,8 @@ fn delay_plane_plot(
     h: f32,
     style: &ViewStyle,
 ) {
-    ui.label(egui::RichText::new("Independent delays: stability boundary").strong());
+    let id = PlotId::new(ViewKind::Margins, 1);
+    super::panel_title(ui, id, "Independent delays: stability boundary", style);
     let bounded: Vec<f64> = rows
         .iter()
         .filter_map(|r| r.margins?.independent.as_ref()?.tau_s)
@@ -412,17 +430,15 @@ fn delay_plane_plot(
             .map_or_else(|| format!("input {}", i + 1), |n| signal_name(n))
     };
     let used = ui.min_rect().height();
-    let px = tick_px(ui, 2.2);
-    let xpx = super::x_tick_px(ui);
-    Plot::new("delay_plane")
+    let shown = Plot::new("delay_plane")
         .width(w)
         .height((h - used).max(100.0))
         .x_axis_label(format!("τ₁ at {} (s)", name(0)))
         .y_axis_label(format!("τ₂ at {} (s)", name(1)))
         .default_x_bounds(0.0, limit)
         .default_y_bounds(0.0, limit)
-        .x_grid_spacer(round_grid(xpx, false))
-        .y_grid_spacer(round_grid(px, false))
+        .x_grid_spacer(super::x_grid(ui))
+        .y_grid_spacer(super::y_grid(ui, false))
         .x_axis_formatter(super::x_ticks)
         .y_axis_formatter(super::y_ticks)
         .allow_scroll(false)
@@ -482,6 +498,7 @@ fn delay_plane_plot(
                 );
             }
         });
+    super::report_plot(ui.ctx(), id, "margins_delay_plane", shown.response.rect);
 }
 
 /// CSV, long form `loop,quantity,x,y`: the scalar margins (`x` the value, `y` its frequency

@@ -15,7 +15,7 @@ pub mod tables;
 use egui_plot::{GridInput, GridMark, Plot};
 
 /// The views that can be exported and snapshotted.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ViewKind {
     /// Root loci.
     RootLoci,
@@ -73,6 +73,117 @@ impl ViewKind {
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|v| v.name() == name)
     }
+}
+
+/// One plot of a view: what "Maximise" shows alone and "Export this plot" writes. `index`
+/// numbers the view's plots in drawing order (root loci: k22, kcf, k11, ρ; Bode: the
+/// magnitudes, then the phases; Steps: one per output; Robustness and Delay: classical,
+/// model following; Margins: disk margin, delay plane; Map: the map).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct PlotId {
+    /// The view the plot belongs to.
+    pub view: ViewKind,
+    /// The plot's number within its view.
+    pub index: usize,
+}
+
+impl PlotId {
+    /// Plot `index` of `view`.
+    pub const fn new(view: ViewKind, index: usize) -> Self {
+        PlotId { view, index }
+    }
+}
+
+/// A plot as drawn: its id, a file-name stem (`rlocus_k22`, `bode_mag_alpha`, …) and the
+/// screen rectangle of its frame (the data area, without the axes' labels).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DrawnPlot {
+    /// Which plot.
+    pub id: PlotId,
+    /// File-name stem of its single-plot export.
+    pub name: String,
+    /// The frame (points).
+    pub frame: egui::Rect,
+}
+
+fn drawn_plots_id() -> egui::Id {
+    egui::Id::unique("aeroservo-drawn-plots")
+}
+
+fn focus_request_id() -> egui::Id {
+    egui::Id::unique("aeroservo-focus-request")
+}
+
+/// Records that `id` was drawn with its frame at `frame` in the current pass (the views call
+/// it for each plot; [`drawn_plots`] reads the list).
+pub fn report_plot(ctx: &egui::Context, id: PlotId, name: &str, frame: egui::Rect) {
+    let pass = ctx.cumulative_pass_nr();
+    ctx.data_mut(|d| {
+        let slot = d.get_temp_mut_or_default::<(u64, Vec<DrawnPlot>)>(drawn_plots_id());
+        if slot.0 != pass {
+            *slot = (pass, Vec::new());
+        }
+        slot.1.retain(|p| p.id != id);
+        slot.1.push(DrawnPlot {
+            id,
+            name: name.to_string(),
+            frame,
+        });
+    });
+}
+
+/// The plots of the latest pass that drew any ([`report_plot`]), in drawing order.
+pub fn drawn_plots(ctx: &egui::Context) -> Vec<DrawnPlot> {
+    ctx.data(|d| d.get_temp::<(u64, Vec<DrawnPlot>)>(drawn_plots_id()))
+        .map(|(_, v)| v)
+        .unwrap_or_default()
+}
+
+/// Takes the Maximise/Restore request of the last click, if any: `Some(Some(id))` to show
+/// `id` alone, `Some(None)` to restore every plot.
+pub fn take_focus_request(ctx: &egui::Context) -> Option<Option<PlotId>> {
+    ctx.data_mut(|d| d.remove_temp::<Option<PlotId>>(focus_request_id()))
+}
+
+/// The Maximise button of plot `id` (Restore when it is the maximised one); only where
+/// `style.controls` (the window, not the exports). A click is read by [`take_focus_request`].
+pub fn maximise_button(ui: &mut egui::Ui, id: PlotId, style: &crate::app::state::ViewStyle) {
+    if !style.controls {
+        return;
+    }
+    let focused = style.focus == Some(id);
+    let (text, hint) = if focused {
+        ("Restore", "show every plot of this view again (Esc)")
+    } else {
+        (
+            "Maximise",
+            "show this plot alone, filling the view (Esc or Restore goes back)",
+        )
+    };
+    if ui.small_button(text).on_hover_text(hint).clicked() {
+        let request = if focused { None } else { Some(id) };
+        ui.ctx()
+            .data_mut(|d| d.insert_temp(focus_request_id(), request));
+    }
+}
+
+/// A plot panel's title row: [`maximise_button`], then the title in bold (truncated to the
+/// row).
+pub fn panel_title(
+    ui: &mut egui::Ui,
+    id: PlotId,
+    title: &str,
+    style: &crate::app::state::ViewStyle,
+) {
+    ui.horizontal(|ui| {
+        maximise_button(ui, id, style);
+        ui.add(egui::Label::new(egui::RichText::new(title).strong()).truncate());
+    });
+}
+
+/// The index of the plot of `view` shown alone, if one is maximised.
+pub fn focused(style: &crate::app::state::ViewStyle, view: ViewKind) -> Option<usize> {
+    style.focus.filter(|f| f.view == view).map(|f| f.index)
 }
 
 /// Draws a view; the robustness view's "τ = τ_max" buttons set `tau_s`.
@@ -143,30 +254,40 @@ pub fn two_panels(ui: &egui::Ui, min_width: f32) -> (bool, f32, f32) {
     (side, w, h)
 }
 
-/// Draws `panels` (side by side or stacked, see [`two_panels`]), each by `draw(ui, panel,
-/// width, height)` in its own cell.
+/// Draws `panels` (side by side or stacked, see [`two_panels`]), each by `draw(ui, index,
+/// panel, width, height)` in its own cell; with `focus` (a maximised panel's index) that
+/// panel alone, in the whole area.
 pub fn panel_cells<T>(
     ui: &mut egui::Ui,
     min_width: f32,
     panels: &[T],
-    mut draw: impl FnMut(&mut egui::Ui, &T, f32, f32),
+    focus: Option<usize>,
+    mut draw: impl FnMut(&mut egui::Ui, usize, &T, f32, f32),
 ) {
-    let (side, w, h) = two_panels(ui, min_width);
-    let mut cell = |ui: &mut egui::Ui, p: &T| {
+    if let Some((i, p)) = focus.and_then(|i| Some((i, panels.get(i)?))) {
+        let (w, h) = cell_size(ui, 1, 1);
         ui.allocate_ui(egui::vec2(w, h), |ui| {
             ui.set_width(w);
-            ui.vertical(|ui| draw(ui, p, w, h));
+            ui.vertical(|ui| draw(ui, i, p, w, h));
+        });
+        return;
+    }
+    let (side, w, h) = two_panels(ui, min_width);
+    let mut cell = |ui: &mut egui::Ui, i: usize, p: &T| {
+        ui.allocate_ui(egui::vec2(w, h), |ui| {
+            ui.set_width(w);
+            ui.vertical(|ui| draw(ui, i, p, w, h));
         });
     };
     if side {
         ui.horizontal_top(|ui| {
-            for p in panels {
-                cell(ui, p);
+            for (i, p) in panels.iter().enumerate() {
+                cell(ui, i, p);
             }
         });
     } else {
-        for p in panels {
-            cell(ui, p);
+        for (i, p) in panels.iter().enumerate() {
+            cell(ui, i, p);
         }
     }
 }
@@ -213,6 +334,18 @@ pub const STEPS_DEG: [f64; 10] = [1.0, 2.0, 5.0, 10.0, 15.0, 30.0, 45.0, 90.0, 1
 /// strength (egui_plot fades labels closer than its label spacing; these never are): the
 /// major marks every `nice_step`, minor marks at a fifth of it.
 pub fn round_grid(min_px: f32, degrees: bool) -> impl Fn(GridInput) -> Vec<GridMark> {
+    round_grid_floor(min_px, min_px, degrees)
+}
+
+/// [`round_grid`] that steps down to closer ticks (the next smaller round step, as long as
+/// its marks stay at least `floor_px` points apart) while fewer than two major marks lie in
+/// the labelled part of the axis (inside [`edge_safe`]'s 6 % margins): a short axis otherwise
+/// kept a single label ("0" on the Im axis of a small root locus in Presentation mode).
+pub fn round_grid_floor(
+    min_px: f32,
+    floor_px: f32,
+    degrees: bool,
+) -> impl Fn(GridInput) -> Vec<GridMark> {
     move |input: GridInput| {
         let (lo, hi) = input.bounds;
         // egui_plot's base step is the data span of its minimum grid spacing (8 points).
@@ -221,7 +354,7 @@ pub fn round_grid(min_px: f32, degrees: bool) -> impl Fn(GridInput) -> Vec<GridM
             return Vec::new();
         }
         let min_step = per_px * f64::from(min_px);
-        let step = if degrees && min_step <= 360.0 {
+        let mut step = if degrees && min_step <= 360.0 {
             STEPS_DEG
                 .into_iter()
                 .find(|s| *s >= min_step)
@@ -229,6 +362,19 @@ pub fn round_grid(min_px: f32, degrees: bool) -> impl Fn(GridInput) -> Vec<GridM
         } else {
             nice_step(min_step, &STEPS_125)
         };
+        let m = 0.06 * (hi - lo);
+        let labelled = |step: f64| {
+            let k0 = ((lo + m) / step).ceil();
+            let k1 = ((hi - m) / step).floor();
+            k1 - k0 + 1.0
+        };
+        while labelled(step) < 2.0 {
+            let smaller = smaller_step(step, degrees);
+            if smaller / per_px < f64::from(floor_px) {
+                break;
+            }
+            step = smaller;
+        }
         let minor = step / 5.0;
         let mut marks = Vec::new();
         let k0 = (lo / minor).ceil() as i64;
@@ -247,6 +393,50 @@ pub fn round_grid(min_px: f32, degrees: bool) -> impl Fn(GridInput) -> Vec<GridM
         marks
     }
 }
+
+/// The round step below `step`: 1 → 0.5, 2 → 1, 5 → 2 (× 10^k), or the previous of
+/// [`STEPS_DEG`] for degrees.
+pub fn smaller_step(step: f64, degrees: bool) -> f64 {
+    if degrees && step > 1.0 && step <= 360.0 {
+        if let Some(s) = STEPS_DEG
+            .into_iter()
+            .rev()
+            .find(|s| *s < step * (1.0 - 1e-9))
+        {
+            return s;
+        }
+    }
+    let mag = 10f64.powf(step.log10().floor());
+    let m = step / mag;
+    if m < 1.5 {
+        0.5 * mag
+    } else if m < 3.5 {
+        mag
+    } else {
+        2.0 * mag
+    }
+}
+
+/// The y-axis grid of the views: round ticks 2.2 text rows apart, down to 1.4 rows (at least
+/// the 30 points from which egui_plot paints y labels fully opaque) when needed for two
+/// labels ([`round_grid_floor`]).
+pub fn y_grid(ui: &egui::Ui, degrees: bool) -> impl Fn(GridInput) -> Vec<GridMark> {
+    round_grid_floor(
+        tick_px(ui, 2.2),
+        tick_px(ui, 1.4).max(Y_LABEL_OPAQUE_PX),
+        degrees,
+    )
+}
+
+/// The x-axis grid of the views' linear x axes: [`x_tick_px`] apart, never closer than
+/// [`X_LABEL_OPAQUE_PX`].
+pub fn x_grid(ui: &egui::Ui) -> impl Fn(GridInput) -> Vec<GridMark> {
+    round_grid_floor(x_tick_px(ui), X_LABEL_OPAQUE_PX, false)
+}
+
+/// Spacing (points) from which egui_plot paints y tick labels fully opaque (its `AxisHints`
+/// `label_spacing` for Y, egui_plot 0.38: dropped below 20, faded up to 30).
+pub const Y_LABEL_OPAQUE_PX: f32 = 30.0;
 
 /// A tick label, or nothing for a mark within `margin` (a fraction of the span) of either
 /// end of the axis: such labels would stick out of the plot (clipped at the panel's edge)
@@ -404,6 +594,14 @@ pub fn interpolate(pts: &[[f64; 2]], x: f64) -> Option<f64> {
         0.0
     };
     Some(a[1] + t * (b[1] - a[1]))
+}
+
+/// `name` as a file-name stem: ASCII letters and digits kept, anything else as `_`
+/// (`q′` → `q_`).
+pub fn file_stem(name: &str) -> String {
+    name.chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect()
 }
 
 /// Formats a number for CSV.

@@ -2,6 +2,9 @@
 //! zeros ○, the branches, the closed-loop poles at the current value as large markers, and
 //! damping-ratio rays and ωn circles; equal axis scale, hover readout of gain, pole, ζ, ωn.
 //!
+//! One legend above the four names the series (branches, poles, zeros, closed-loop poles); each
+//! plot's own line gives its current value, and "Maximise" shows one locus alone.
+//!
 //! Each plot opens fitted ([`fit_bounds`]) to the region where the open-loop poles, the zeros
 //! (for ρ: the branch ends, the stable mirror images of the followed zeros, Kalman's
 //! asymptotic result for the LQR as ρ → 0) and the current closed-loop poles lie; dragging
@@ -10,8 +13,8 @@
 
 use egui_plot::{Line, LineStyle, MarkerShape, Plot, PlotPoint, Points, Text};
 
-use super::legend::{legend_ui, Dash, Entry, Swatch};
-use super::{cell_size, csv_num, round_grid, tick_px};
+use super::legend::{legend_row, legend_ui, Dash, Entry, Swatch};
+use super::{cell_size, csv_num, PlotId, ViewKind};
 use crate::app::format::{complex, num};
 use crate::app::state::ViewStyle;
 use crate::core::design::pipeline::Studio;
@@ -71,25 +74,25 @@ pub fn loci(s: &Studio) -> [LocusData<'_>; 4] {
     [
         LocusData::gain_locus(
             "rlocus_k22",
-            "q′ → δC loop: locus vs k22 (Fig. 4)",
+            "Locus vs k22 (Fig. 4), q′ → δC loop",
             "k22",
             &c.locus_k22,
         ),
         LocusData::gain_locus(
             "rlocus_kcf",
-            "crossfeed: locus vs kcf (Fig. 5)",
+            "Locus vs kcf (Fig. 5), crossfeed",
             "kcf",
             &c.locus_kcf,
         ),
         LocusData::gain_locus(
             "rlocus_k11",
-            "q → δE loop: locus vs k11 (Fig. 6)",
+            "Locus vs k11 (Fig. 6), q → δE loop",
             "k11",
             &c.locus_k11,
         ),
         LocusData {
             id: "rlocus_rho",
-            title: "model following: locus vs ρ (Fig. 8)".into(),
+            title: "Locus vs ρ (Fig. 8), model following".into(),
             parameter: "ρ",
             values: &mf.rho_locus.values,
             branches: &mf.rho_locus.branches,
@@ -193,18 +196,29 @@ fn fit_id(id: &str) -> egui::Id {
     egui::Id::unique(("rlocus-fit", id))
 }
 
-/// Draws the four loci in a 2 × 2 grid, each with its title, legend and Fit button.
+/// Draws the four loci in a 2 × 2 grid under one shared legend of the series, each with its
+/// title, Fit button and current value; with a maximised locus ([`ViewStyle::focus`]) that
+/// one alone, filling the area.
 pub fn rlocus_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
     let all = loci(s);
+    legend_ui(ui, &shared_legend(style));
+    ui.add_space(0.3 * ui.text_style_height(&egui::TextStyle::Body));
+    if let Some(i) = super::focused(style, ViewKind::RootLoci) {
+        if let Some(l) = all.get(i) {
+            let (w, h) = cell_size(ui, 1, 1);
+            ui.vertical(|ui| locus_cell(ui, l, i, w, h, style));
+            return;
+        }
+    }
     let (w, h) = cell_size(ui, 2, 2);
-    let mut it = all.iter();
+    let mut it = all.iter().enumerate();
     for _ in 0..2 {
         ui.horizontal_top(|ui| {
             for _ in 0..2 {
-                if let Some(l) = it.next() {
+                if let Some((i, l)) = it.next() {
                     ui.allocate_ui(egui::vec2(w, h), |ui| {
                         ui.set_width(w);
-                        ui.vertical(|ui| locus_cell(ui, l, w, h, style));
+                        ui.vertical(|ui| locus_cell(ui, l, i, w, h, style));
                     });
                 }
             }
@@ -212,10 +226,20 @@ pub fn rlocus_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
     }
 }
 
-/// One locus with its title, Fit button and legend above the plot, in a `w × h` cell.
-pub fn locus_cell(ui: &mut egui::Ui, l: &LocusData<'_>, w: f32, h: f32, style: &ViewStyle) {
+/// One locus (plot `index` of the view) in a `w × h` cell: its title, then a row with the
+/// Maximise and Fit buttons and its current value, then the plot.
+pub fn locus_cell(
+    ui: &mut egui::Ui,
+    l: &LocusData<'_>,
+    index: usize,
+    w: f32,
+    h: f32,
+    style: &ViewStyle,
+) {
     let top = ui.cursor().min.y;
-    ui.horizontal(|ui| {
+    ui.add(egui::Label::new(egui::RichText::new(&l.title).strong()).truncate());
+    legend_row(ui, &legend_entries(l, style), |ui| {
+        super::maximise_button(ui, PlotId::new(ViewKind::RootLoci, index), style);
         if ui
             .small_button("Fit")
             .on_hover_text(
@@ -226,22 +250,22 @@ pub fn locus_cell(ui: &mut egui::Ui, l: &LocusData<'_>, w: f32, h: f32, style: &
         {
             ui.ctx().data_mut(|d| d.insert_temp(fit_id(l.id), true));
         }
-        ui.add(egui::Label::new(egui::RichText::new(&l.title).strong()).truncate());
     });
-    legend_ui(ui, &legend_entries(l, style));
-    ui.add_space(0.6 * ui.text_style_height(&egui::TextStyle::Body));
+    ui.add_space(0.4 * ui.text_style_height(&egui::TextStyle::Body));
     let used = ui.cursor().min.y - top;
-    locus_plot(ui, l, w, (h - used).max(60.0), style);
+    let frame = locus_plot(ui, l, w, (h - used).max(60.0), style);
+    super::report_plot(
+        ui.ctx(),
+        PlotId::new(ViewKind::RootLoci, index),
+        l.id,
+        frame,
+    );
 }
 
-/// The legend of a locus plot: each series with its own marker or line.
-pub fn legend_entries(l: &LocusData<'_>, style: &ViewStyle) -> Vec<Entry> {
-    let zeros = if l.mirror_zeros {
-        "zeros (mirrored: branch ends)"
-    } else {
-        "zeros"
-    };
-    let mut e = vec![
+/// The legend of the series every locus plot has, drawn once above the four: each with its
+/// own marker or line.
+pub fn shared_legend(style: &ViewStyle) -> Vec<Entry> {
+    vec![
         Entry::new(
             Swatch::Line {
                 color: style.classical_color(),
@@ -251,12 +275,24 @@ pub fn legend_entries(l: &LocusData<'_>, style: &ViewStyle) -> Vec<Entry> {
             "branches",
         ),
         Entry::new(Swatch::Cross(style.open_loop_color()), "open-loop poles"),
-        Entry::new(Swatch::Circle(style.open_loop_color()), zeros),
+        Entry::new(
+            Swatch::Circle(style.open_loop_color()),
+            "zeros (for ρ mirrored: the branch ends)",
+        ),
         Entry::new(
             Swatch::Square(style.mf_color()),
-            format!("{} = {}", l.parameter, num(l.current_value)),
+            "closed-loop poles at the current value",
         ),
-    ];
+    ]
+}
+
+/// The per-locus legend line: the current value (its closed-loop poles' marker) and the
+/// closed-loop poles off view, if any.
+pub fn legend_entries(l: &LocusData<'_>, style: &ViewStyle) -> Vec<Entry> {
+    let mut e = vec![Entry::new(
+        Swatch::Square(style.mf_color()),
+        format!("{} = {}", l.parameter, num(l.current_value)),
+    )];
     let far = off_view(l);
     if !far.is_empty() {
         let list: Vec<String> = far
@@ -323,14 +359,14 @@ fn nearest_value(l: &LocusData<'_>, at: C64) -> Option<(f64, C64)> {
     best.map(|(_, v, p)| (v, p))
 }
 
-/// One locus plot.
+/// One locus plot; returns its frame (screen rectangle of the data area).
 pub fn locus_plot(
     ui: &mut egui::Ui,
     l: &LocusData<'_>,
     width: f32,
     height: f32,
     style: &ViewStyle,
-) {
+) -> egui::Rect {
     let guide = style.guide_color();
     let label_color = style.guide_label_color();
     let lw = style.line_width;
@@ -354,8 +390,8 @@ pub fn locus_plot(
         .allow_boxed_zoom(false)
         .x_axis_label("Re s (1/s)")
         .y_axis_label("Im s (rad/s)")
-        .x_grid_spacer(round_grid(super::x_tick_px(ui), false))
-        .y_grid_spacer(round_grid(tick_px(ui, 2.2), false))
+        .x_grid_spacer(super::x_grid(ui))
+        .y_grid_spacer(super::y_grid(ui, false))
         .x_axis_formatter(super::x_ticks)
         .y_axis_formatter(super::y_ticks)
         .label_formatter(move |pos| {
@@ -385,7 +421,7 @@ pub fn locus_plot(
         plot = plot.reset();
     }
     let font_h = ui.text_style_height(&egui::TextStyle::Body);
-    plot.show(ui, |pu| {
+    let shown = plot.show(ui, |pu| {
         let b = pu.plot_bounds();
         let (bx0, bx1) = (b.min()[0], b.max()[0]);
         let (by0, by1) = (b.min()[1], b.max()[1]);
@@ -498,6 +534,7 @@ pub fn locus_plot(
             .color(marker_color),
         );
     });
+    shown.response.rect
 }
 
 /// CSV: `locus,value,branch,re,im` for every branch point, then the current poles.

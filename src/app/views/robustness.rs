@@ -1,5 +1,5 @@
 //! Robustness (Figs. 11–12): σ_min[I + (KG)⁻¹] against log ω for both designs, the Eq. 30
-//! analytical approximation (dashed, its own colour), the phase-loss envelope |e^(−jωτ) − 1|
+//! analytical approximation (dashed, its own colour), the phase-loss envelope |exp(−jωτ) − 1|
 //! at the current τ, τ_max with its binding frequency, and the verdict: when τ > τ_max the
 //! first crossing of the envelope with σ_min ([`first_crossing`], linear interpolation in
 //! log ω between the sweep's samples) is marked and named. One click sets τ to either
@@ -9,7 +9,7 @@
 use egui_plot::{Line, PlotPoint, Points, Text, VLine};
 
 use super::legend::{legend_ui, Dash, Entry, Swatch};
-use super::{csv_num, finite_points, log_omega_plot};
+use super::{csv_num, finite_points, log_omega_plot, PlotId, ViewKind};
 use crate::app::format::{num, num_digits};
 use crate::app::state::ViewStyle;
 use crate::core::design::analytic::SigmaApprox;
@@ -51,7 +51,7 @@ struct Panel<'a> {
     margins: Option<&'a LoopMargins>,
 }
 
-/// The first frequency where the envelope |e^(−jωτ) − 1| reaches σ_min on the samples
+/// The first frequency where the envelope |exp(−jωτ) − 1| reaches σ_min on the samples
 /// `(ω, σ)` (ascending ω): where `envelope − σ` turns from negative to non-negative, linearly
 /// interpolated in log ω. `None` when it never does.
 pub fn first_crossing(omega_rad_s: &[f64], sigma: &[f64], tau_s: f64) -> Option<f64> {
@@ -151,21 +151,35 @@ pub fn robustness_ui(ui: &mut egui::Ui, s: &Studio, tau_s: &mut f64, style: &Vie
         .weak(),
     )
     .on_hover_text(
-        "σ_min[I + (KG)⁻¹] > |e^(−jωτ) − 1| at every ω guarantees stability for every complex \
+        "σ_min[I + (KG)⁻¹] > |exp(−jωτ) − 1| at every ω guarantees stability for every complex \
          perturbation of that size, of which a delay τ is one; the exact delay margin is the \
          smallest delay that destabilises the loop (the Margins view has it with the \
          per-channel, loop-at-a-time and disk margins).",
     );
     let tau = *tau_s;
-    super::panel_cells(ui, super::MIN_PANEL_WIDTH, &panels, |ui, p, w, h| {
-        panel_ui(ui, p, tau, w, h, style)
-    });
+    let focus = super::focused(style, ViewKind::Robustness);
+    super::panel_cells(
+        ui,
+        super::MIN_PANEL_WIDTH,
+        &panels,
+        focus,
+        |ui, i, p, w, h| panel_ui(ui, p, i, tau, w, h, style),
+    );
 }
 
 /// Title, numbers, verdict, legend and plot of one design in a `w × h` cell.
-fn panel_ui(ui: &mut egui::Ui, p: &Panel<'_>, tau_s: f64, w: f32, h: f32, style: &ViewStyle) {
+fn panel_ui(
+    ui: &mut egui::Ui,
+    p: &Panel<'_>,
+    index: usize,
+    tau_s: f64,
+    w: f32,
+    h: f32,
+    style: &ViewStyle,
+) {
     let top = ui.cursor().min.y;
-    ui.label(egui::RichText::new(p.title).strong());
+    let id = PlotId::new(ViewKind::Robustness, index);
+    super::panel_title(ui, id, p.title, style);
     let tau_text = match (p.rob.tau_max_s, p.rob.tau_max_freq_rad_s) {
         (Some(t), Some(f)) => format!("τ_max = {} s (binding at {} rad/s)", num(t), num(f)),
         _ => "τ_max: no delay bound (σ_min ≥ 2 or unstable)".to_string(),
@@ -191,7 +205,8 @@ fn panel_ui(ui: &mut egui::Ui, p: &Panel<'_>, tau_s: f64, w: f32, h: f32, style:
     legend_ui(ui, &legend_entries(p, tau_s, style));
     ui.add_space(0.6 * ui.text_style_height(&egui::TextStyle::Body));
     let used = ui.cursor().min.y - top;
-    sigma_plot(ui, p, tau_s, crossing, w, (h - used).max(80.0), style);
+    let frame = sigma_plot(ui, p, tau_s, crossing, w, (h - used).max(80.0), style);
+    super::report_plot(ui.ctx(), id, p.id, frame);
 }
 
 /// The crossing of the envelope at `tau_s` with σ_min, when τ exceeds τ_max.
@@ -249,7 +264,7 @@ fn legend_entries(p: &Panel<'_>, tau_s: f64, style: &ViewStyle) -> Vec<Entry> {
     ));
     e.push(Entry::new(
         line(style.envelope_color(), style.line_width, Dash::Solid),
-        format!("|e^(−jωτ) − 1|, τ = {} s", num(tau_s)),
+        format!("|exp(−jωτ) − 1|, τ = {} s", num(tau_s)),
     ));
     if let Some(t) = p.rob.tau_max_s {
         e.push(Entry::new(
@@ -277,7 +292,7 @@ fn sigma_plot(
     w: f32,
     h: f32,
     style: &ViewStyle,
-) {
+) -> egui::Rect {
     let (w_lo, w_hi) = plot_range(p.rob);
     let shown = move |w: &f64| *w >= w_lo && *w <= w_hi;
     let line = |r: &Robustness| {
@@ -316,6 +331,7 @@ fn sigma_plot(
         .default_x_bounds(w_lo.log10(), w_hi.log10())
         .default_y_bounds(0.0, top)
         .allow_scroll(false)
+        .y_grid_spacer(super::y_grid(ui, false))
         .y_axis_formatter(super::y_ticks);
     let hover_curves: Vec<(String, Vec<[f64; 2]>)> = {
         let mut v = vec![("σ_min".to_string(), exact.clone())];
@@ -353,7 +369,7 @@ fn sigma_plot(
             num(v)
         ))
     });
-    plot.show(ui, |pu| {
+    let shown = plot.show(ui, |pu| {
         if let Some((_, e)) = &extra {
             pu.line(
                 Line::new("state feedback", e.clone())
@@ -409,6 +425,7 @@ fn sigma_plot(
             );
         }
     });
+    shown.response.rect
 }
 
 /// CSV: `design,omega_rad_s,sigma_min,eq30_approx,envelope_tau`.

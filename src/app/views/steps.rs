@@ -7,7 +7,7 @@ use egui_plot::{Line, Plot};
 
 use super::bode::hover_readout;
 use super::legend::line_legend_ui;
-use super::{csv_num, finite_points, round_grid, tick_px};
+use super::{csv_num, finite_points, PlotId, ViewKind};
 use crate::app::format::{num, signal_name};
 use crate::app::state::ViewStyle;
 use crate::core::design::pipeline::Studio;
@@ -63,59 +63,22 @@ pub fn steps_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
     let row_h = ui.text_style_height(&egui::TextStyle::Body) + 2.0 * ui.spacing().item_spacing.y;
     let table_h = row_h * (1.0 + (sets.len() * n) as f32) + ui.spacing().item_spacing.y * 4.0;
     let avail = ui.available_size();
-    let title_h =
-        1.4 * ui.text_style_height(&egui::TextStyle::Body) + 2.0 * ui.spacing().item_spacing.y;
     let gap = ui.spacing().item_spacing.x;
+    let focus = super::focused(style, ViewKind::Steps).filter(|i| *i < s.model.outputs.len());
+    if let Some(i) = focus {
+        // The maximised panel alone: the whole area, no table.
+        let w = avail.x.floor().max(80.0);
+        let h = avail.y.floor().max(120.0);
+        step_panel(ui, s, &sets, i, w, h, style);
+        return;
+    }
     let w = ((avail.x - gap * (n as f32 - 1.0)) / n as f32)
         .floor()
         .max(80.0);
     let h = (avail.y - table_h).max(120.0);
-    let (t0, t1) = super::time_bounds(s.steps.classical.time_s.last().copied().unwrap_or(1.0));
-    let y_px = tick_px(ui, 2.2);
-    let x_px = super::x_tick_px(ui);
     ui.horizontal_top(|ui| {
-        for (i, out) in s.model.outputs.iter().enumerate() {
-            let unit = s.model.output_unit(i).to_string();
-            let out = signal_name(out);
-            let curves: Vec<(String, Vec<[f64; 2]>)> = sets
-                .iter()
-                .filter_map(|(name, sr, _, _)| {
-                    let y = sr.outputs.get(i)?;
-                    Some((
-                        (*name).to_string(),
-                        finite_points(sr.time_s.iter().copied().zip(y.iter().copied())),
-                    ))
-                })
-                .collect();
-            let hover = curves.clone();
-            let hover_unit = unit.clone();
-            let plot = Plot::new(format!("step_{i}"))
-                .width(w)
-                .height((h - title_h).max(60.0))
-                .x_axis_label("t (s)")
-                .y_axis_label(format!("{unit} per unit input"))
-                .default_x_bounds(t0, t1)
-                .x_grid_spacer(round_grid(x_px, false))
-                .y_grid_spacer(round_grid(y_px, false))
-                .x_axis_formatter(super::x_ticks)
-                .y_axis_formatter(super::y_ticks)
-                .allow_scroll(false)
-                .link_axis(egui::Id::unique("steps_x"), [true, false])
-                .label_formatter(move |pos| {
-                    hover_readout(&hover, pos, |x| format!("t = {} s", num(x)), &hover_unit)
-                });
-            ui.allocate_ui(egui::vec2(w, h), |ui| {
-                ui.set_width(w);
-                ui.vertical(|ui| {
-                    ui.label(egui::RichText::new(format!("{out} step response")).strong());
-                    ui.add_space(0.4 * ui.text_style_height(&egui::TextStyle::Body));
-                    plot.show(ui, |pu| {
-                        for ((name, pts), (_, _, _, color)) in curves.into_iter().zip(&sets) {
-                            pu.line(Line::new(name, pts).color(*color).width(style.line_width));
-                        }
-                    });
-                });
-            });
+        for i in 0..s.model.outputs.len() {
+            step_panel(ui, s, &sets, i, w, h, style);
         }
     });
     egui::Grid::new("step_info")
@@ -159,6 +122,66 @@ pub fn steps_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
                 }
             }
         });
+}
+
+/// The titled step-response panel of output `i` (plot `i` of the view) in a `w × h` cell.
+fn step_panel(
+    ui: &mut egui::Ui,
+    s: &Studio,
+    sets: &[(&'static str, &StepResponse, &StateSpace, egui::Color32)],
+    i: usize,
+    w: f32,
+    h: f32,
+    style: &ViewStyle,
+) {
+    let title_h =
+        1.4 * ui.text_style_height(&egui::TextStyle::Body) + 2.0 * ui.spacing().item_spacing.y;
+    let (t0, t1) = super::time_bounds(s.steps.classical.time_s.last().copied().unwrap_or(1.0));
+    let raw = s.model.outputs.get(i).map_or("y", |o| o.as_str());
+    let unit = s.model.output_unit(i).to_string();
+    let out = signal_name(raw);
+    let curves: Vec<(String, Vec<[f64; 2]>)> = sets
+        .iter()
+        .filter_map(|(name, sr, _, _)| {
+            let y = sr.outputs.get(i)?;
+            Some((
+                (*name).to_string(),
+                finite_points(sr.time_s.iter().copied().zip(y.iter().copied())),
+            ))
+        })
+        .collect();
+    let hover = curves.clone();
+    let hover_unit = unit.clone();
+    let plot = Plot::new(format!("step_{i}"))
+        .width(w)
+        .height((h - title_h).max(60.0))
+        .x_axis_label("t (s)")
+        .y_axis_label(format!("{unit} per unit input"))
+        .default_x_bounds(t0, t1)
+        .x_grid_spacer(super::x_grid(ui))
+        .y_grid_spacer(super::y_grid(ui, false))
+        .x_axis_formatter(super::x_ticks)
+        .y_axis_formatter(super::y_ticks)
+        .allow_scroll(false)
+        .link_axis(egui::Id::unique("steps_x"), [true, false])
+        .label_formatter(move |pos| {
+            hover_readout(&hover, pos, |x| format!("t = {} s", num(x)), &hover_unit)
+        });
+    let id = PlotId::new(ViewKind::Steps, i);
+    ui.allocate_ui(egui::vec2(w, h), |ui| {
+        ui.set_width(w);
+        ui.vertical(|ui| {
+            super::panel_title(ui, id, &format!("{out} step response"), style);
+            ui.add_space(0.4 * ui.text_style_height(&egui::TextStyle::Body));
+            let shown = plot.show(ui, |pu| {
+                for ((name, pts), (_, _, _, color)) in curves.into_iter().zip(sets) {
+                    pu.line(Line::new(name, pts).color(*color).width(style.line_width));
+                }
+            });
+            let name = format!("steps_{}", super::file_stem(raw));
+            super::report_plot(ui.ctx(), id, &name, shown.response.rect);
+        });
+    });
 }
 
 /// CSV: `t_s` and one column per response and output.
