@@ -100,7 +100,9 @@ fn export_design_menu_svg_button_and_dropped_model() {
     h.get_by_label("Export SVG").click();
     h.run();
     let svg = std::fs::read_to_string(dir.join("map.svg")).expect("map.svg");
-    assert!(svg.contains("<image") && svg.contains(">τ_max (s)</text>"));
+    assert!(
+        svg.contains(r#"<g shape-rendering="crispEdges">"#) && svg.contains(">τ_max (s)</text>")
+    );
     h.get_by_label("Export PNG").click();
     for _ in 0..2000 {
         h.step();

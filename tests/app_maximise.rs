@@ -185,7 +185,8 @@ fn every_plot_maximises_restores_and_exports_alone() {
     h.get_by_label("SVG").click();
     h.run();
     let svg = std::fs::read_to_string(dir.join("map.svg")).expect("map.svg");
-    assert!(svg.contains("<image") && svg.contains("image-rendering"));
+    assert!(svg.contains(r#"<g shape-rendering="crispEdges">"#));
+    assert!(!svg.contains(">Plane:</text>"), "the map alone");
 
     // Switching tabs leaves the maximised plot.
     tab(&mut h, "Bode");

@@ -178,7 +178,8 @@ fn snapshot_svg_of_every_view() {
 
 /// `--view map`: the design map (computed synchronously, k22 × k11 around the design) as PNG
 /// of the requested size with real content, and as SVG (parsed by roxmltree) with the heat map
-/// embedded as a PNG `<image>`, the colour bar's name and unit, the legend entries and round
+/// as sharp cells (rectangles drawn without anti-aliasing, no `<image>` for a viewer to
+/// smooth), the colour bar's name and unit, the legend entries and round
 /// gain ticks as `<text>`; `--quantity` picks the quantity and an unknown one exits 2.
 #[test]
 fn snapshot_map_png_and_svg() {
@@ -243,13 +244,50 @@ fn snapshot_map_png_and_svg() {
             assert!((v - r).abs() < 1e-12, "unround tick {t}");
         }
     }
-    let image = doc
+    // The heat map as sharp cells (no <image>, which viewers smooth): a group drawn without
+    // anti-aliasing holding at least one rectangle per row of the 40 × 40 grid, in at least
+    // ten colours, covering one rectangle without gaps.
+    assert!(
+        doc.descendants().all(|n| !n.has_tag_name("image")),
+        "no <image>"
+    );
+    let cells = doc
         .descendants()
-        .find(|n| n.has_tag_name("image"))
-        .expect("the heat map as <image>");
-    assert!(image
-        .attribute("href")
-        .is_some_and(|h| h.starts_with("data:image/png;base64,")));
+        .find(|n| n.has_tag_name("g") && n.attribute("shape-rendering") == Some("crispEdges"))
+        .expect("the heat map's cells");
+    let rects: Vec<[f64; 4]> = cells
+        .children()
+        .filter(|n| n.has_tag_name("rect"))
+        .map(|n| {
+            ["x", "y", "width", "height"].map(|a| {
+                n.attribute(a)
+                    .and_then(|v| v.parse::<f64>().ok())
+                    .expect("rect geometry")
+            })
+        })
+        .collect();
+    assert!(rects.len() >= 40, "{} cell runs", rects.len());
+    let fills: std::collections::HashSet<&str> = cells
+        .children()
+        .filter_map(|n| n.attribute("fill"))
+        .collect();
+    assert!(fills.len() >= 10, "{} colours", fills.len());
+    let (x0, y0) = rects
+        .iter()
+        .fold((f64::INFINITY, f64::INFINITY), |(x, y), r| {
+            (x.min(r[0]), y.min(r[1]))
+        });
+    let (x1, y1) = rects
+        .iter()
+        .fold((f64::NEG_INFINITY, f64::NEG_INFINITY), |(x, y), r| {
+            (x.max(r[0] + r[2]), y.max(r[1] + r[3]))
+        });
+    let area: f64 = rects.iter().map(|r| r[2] * r[3]).sum();
+    assert!(
+        (area - (x1 - x0) * (y1 - y0)).abs() < 1e-3 * area,
+        "the cells tile the map: {area} vs {}",
+        (x1 - x0) * (y1 - y0)
+    );
     let o = bin()
         .args(["snapshot", "--view", "map", "--quantity", "phase", "--out"])
         .arg(out.join("x.png"))

@@ -148,36 +148,11 @@ pub fn render_svg(kind: ViewKind, c: &Computed, opts: &SnapshotOptions) -> Strin
     let shapes =
         crate::snapshot::svg::layout_shapes(&ctx, w, h, |ui| snapshot_ui(ui, kind, c, opts));
     let bg = ctx.global_style().visuals.panel_fill;
-    // The map's heat-map image, embedded as PNG.
+    // The map's cells (drawn as sharp rectangles).
     let mut images = std::collections::HashMap::new();
     if let (ViewKind::Map, Some(fig)) = (kind, &c.map) {
         let tex = super::map_view::figure_texture(&ctx, fig);
-        let img = super::map_view::map_image(fig);
-        if let Ok(png) = rgba_png(&img) {
-            let uri = format!(
-                "data:image/png;base64,{}",
-                crate::snapshot::svg::base64(&png)
-            );
-            images.insert(tex.id(), uri);
-        }
+        images.insert(tex.id(), super::map_view::map_image(fig));
     }
     crate::snapshot::svg::to_svg(&shapes, w, h, bg, Some(super::fonts::SANS_TTF), &images)
-}
-
-/// An image as 8-bit RGBA PNG (the map's cells, embedded in the SVG; the `png` crate, so the
-/// browser build has it too).
-fn rgba_png(img: &egui::ColorImage) -> Result<Vec<u8>, String> {
-    let [w, h] = img.size;
-    let rgba: Vec<u8> = img.pixels.iter().flat_map(|p| p.to_array()).collect();
-    let mut out = Vec::new();
-    {
-        let mut encoder = png::Encoder::new(&mut out, w as u32, h as u32);
-        encoder.set_color(png::ColorType::Rgba);
-        encoder.set_depth(png::BitDepth::Eight);
-        encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-        let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
-        writer.write_image_data(&rgba).map_err(|e| e.to_string())?;
-        writer.finish().map_err(|e| e.to_string())?;
-    }
-    Ok(out)
 }

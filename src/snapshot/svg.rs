@@ -5,8 +5,10 @@
 //! and `<text>` per laid-out row (rotated rows keep their angle), each group clipped to its
 //! egui clip rectangle. The caller's font (the app's bundled DejaVu Sans subset) is embedded as
 //! a data-URI `@font-face`, so the SVG looks the same on a machine without it. Textured
-//! meshes (the design map's heat-map image) are embedded as PNG `<image>`s when their
-//! texture is one the caller provides; other meshes become their triangles.
+//! meshes (the design map's heat-map image) whose texture the caller provides become one
+//! rectangle per run of equal texels, drawn without anti-aliasing, so no viewer smooths the
+//! map's cells (an embedded `<image>` with `image-rendering` set was still smoothed by
+//! librsvg 2.54); other meshes become their triangles.
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
@@ -149,7 +151,7 @@ fn text(out: &mut String, t: &TextShape) {
 }
 
 /// Writes the shapes of one clip group.
-fn shape(out: &mut String, s: &Shape, images: &HashMap<egui::TextureId, String>) {
+fn shape(out: &mut String, s: &Shape, images: &HashMap<egui::TextureId, egui::ColorImage>) {
     match s {
         Shape::Noop | Shape::Callback(_) => {}
         Shape::Vec(v) => {
@@ -280,17 +282,9 @@ fn band(out: &mut String, b: &egui::epaint::BandShape) {
     );
 }
 
-fn mesh(out: &mut String, m: &Mesh, images: &HashMap<egui::TextureId, String>) {
-    if let Some(uri) = images.get(&m.texture_id) {
-        let r = Rect::from_points(&m.vertices.iter().map(|v| v.pos).collect::<Vec<_>>());
-        let _ = writeln!(
-            out,
-            r#"<image x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}" preserveAspectRatio="none" style="image-rendering:pixelated" href="{uri}"/>"#,
-            r.min.x,
-            r.min.y,
-            r.width(),
-            r.height()
-        );
+fn mesh(out: &mut String, m: &Mesh, images: &HashMap<egui::TextureId, egui::ColorImage>) {
+    if let Some(img) = images.get(&m.texture_id) {
+        image_cells(out, m, img);
         return;
     }
     if m.texture_id != egui::TextureId::default() {
@@ -310,6 +304,51 @@ fn mesh(out: &mut String, m: &Mesh, images: &HashMap<egui::TextureId, String>) {
             );
         }
     }
+}
+
+/// A textured mesh whose texture is `img` (the map's cells, one texel each) as one `<rect>`
+/// per run of equal texels along a row, in a group drawn without anti-aliasing
+/// (`shape-rendering="crispEdges"`): sharp squares in every viewer, where an embedded
+/// `<image>` was smoothed by librsvg 2.54 whatever `image-rendering` asked (browsers honour
+/// `pixelated`; other viewers vary). The mesh's bounding box and UV range say where the
+/// texels go.
+fn image_cells(out: &mut String, m: &Mesh, img: &egui::ColorImage) {
+    let [w, h] = img.size;
+    if w == 0 || h == 0 || m.vertices.is_empty() {
+        return;
+    }
+    let r = Rect::from_points(&m.vertices.iter().map(|v| v.pos).collect::<Vec<_>>());
+    let uv = Rect::from_points(&m.vertices.iter().map(|v| v.uv).collect::<Vec<_>>());
+    let texel = |t: f32, n: usize| ((t * n as f32).round().max(0.0) as usize).min(n);
+    let (x0, x1) = (texel(uv.min.x, w), texel(uv.max.x, w));
+    let (y0, y1) = (texel(uv.min.y, h), texel(uv.max.y, h));
+    if x1 <= x0 || y1 <= y0 {
+        return;
+    }
+    let cw = r.width() / (x1 - x0) as f32;
+    let ch = r.height() / (y1 - y0) as f32;
+    let _ = writeln!(out, r#"<g shape-rendering="crispEdges">"#);
+    for y in y0..y1 {
+        let mut x = x0;
+        while x < x1 {
+            let c = img.pixels[y * w + x];
+            let mut end = x + 1;
+            while end < x1 && img.pixels[y * w + end] == c {
+                end += 1;
+            }
+            let _ = writeln!(
+                out,
+                r#"<rect x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}"{}/>"#,
+                r.min.x + (x - x0) as f32 * cw,
+                r.min.y + (y - y0) as f32 * ch,
+                (end - x) as f32 * cw,
+                ch,
+                fill_attr(c)
+            );
+            x = end;
+        }
+    }
+    out.push_str("</g>\n");
 }
 
 /// Base64 (standard alphabet, padded).
@@ -332,14 +371,14 @@ pub fn base64(bytes: &[u8]) -> String {
 }
 
 /// The SVG document of `shapes` on a `width_pt × height_pt` canvas filled with `background`;
-/// `images` maps texture ids to data URIs for textured meshes.
+/// `images` maps texture ids to their texels for textured meshes (drawn as cells).
 pub fn to_svg(
     shapes: &[ClippedShape],
     width_pt: f32,
     height_pt: f32,
     background: Color32,
     font_ttf: Option<&[u8]>,
-    images: &HashMap<egui::TextureId, String>,
+    images: &HashMap<egui::TextureId, egui::ColorImage>,
 ) -> String {
     let mut out = String::new();
     let style = font_ttf.map_or(String::new(), |ttf| {
@@ -442,5 +481,40 @@ mod tests {
         assert!(svg.contains(r##"<circle cx="20.00" cy="20.00" r="3.00" fill="#0000ff""##));
         assert!(svg.contains(r#"<clipPath id="c0">"#));
         assert!(svg.trim_end().ends_with("</svg>"));
+    }
+
+    #[test]
+    fn textured_meshes_become_sharp_cells() {
+        // A 3 × 2 texture: a run of two equal texels on the top row, three single ones below,
+        // drawn over (10, 20)–(40, 40): cells 10 × 10.
+        let (a, b, c) = (Color32::RED, Color32::BLUE, Color32::from_rgb(0, 200, 0));
+        let img = egui::ColorImage::new([3, 2], vec![a, a, b, c, b, a]);
+        let tex = egui::TextureId::User(7);
+        let mut mesh = Mesh::with_texture(tex);
+        mesh.add_rect_with_uv(
+            Rect::from_min_max(egui::pos2(10.0, 20.0), egui::pos2(40.0, 40.0)),
+            Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
+            Color32::WHITE,
+        );
+        let shapes = vec![ClippedShape::new(Rect::EVERYTHING, Shape::mesh(mesh))];
+        let images = HashMap::from([(tex, img)]);
+        let svg = to_svg(&shapes, 100.0, 100.0, Color32::WHITE, None, &images);
+        assert!(!svg.contains("<image"), "{svg}");
+        assert!(svg.contains(r#"<g shape-rendering="crispEdges">"#), "{svg}");
+        for cell in [
+            r##"<rect x="10.00" y="20.00" width="20.00" height="10.00" fill="#ff0000"/>"##,
+            r##"<rect x="30.00" y="20.00" width="10.00" height="10.00" fill="#0000ff"/>"##,
+            r##"<rect x="10.00" y="30.00" width="10.00" height="10.00" fill="#00c800"/>"##,
+            r##"<rect x="20.00" y="30.00" width="10.00" height="10.00" fill="#0000ff"/>"##,
+            r##"<rect x="30.00" y="30.00" width="10.00" height="10.00" fill="#ff0000"/>"##,
+        ] {
+            assert!(svg.contains(cell), "{cell} in {svg}");
+        }
+        let group = svg
+            .split(r#"<g shape-rendering="crispEdges">"#)
+            .nth(1)
+            .and_then(|g| g.split("</g>").next())
+            .unwrap_or_default();
+        assert_eq!(group.matches("<rect ").count(), 5, "{svg}");
     }
 }
