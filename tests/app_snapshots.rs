@@ -1,13 +1,16 @@
-//! egui_kittest snapshots of every view, at 1024×768 and 1920×1080 points, with and without
-//! Presentation mode, and of the whole app window; each frame is also checked for legible
-//! text from egui's own layout (the shapes of the frame's output):
+//! egui_kittest snapshots of every view, at 1024×768, 1280×720, 1920×1080 and 3840×2160
+//! points, with and without Presentation mode, and of the whole app window; each frame is also
+//! checked for legible text from egui's own layout (the shapes of the frame's output):
 //!
 //! - no text shape overlaps another (their rectangles, shrunk by half a point, are disjoint);
 //! - every text shape lies inside its clip rectangle and the screen (nothing is cut off);
 //! - every character drawn is in the bundled DejaVu Sans (`app::fonts::SANS_ONLY`), so no
-//!   glyph falls back to egui's fonts or to a replacement box.
+//!   glyph falls back to egui's fonts or to a replacement box, and no text uses an ASCII
+//!   stand-in for notation (`^`, Greek letters spelt out);
+//! - every axis of every plot (the frames the views report, `app::views::drawn_plots`) shows
+//!   at least two numeric tick labels: below the frame for x, left of it for y.
 //!
-//! The PNGs (of the 1024-point layouts; the 1920 ones are checked but not stored) are
+//! The PNGs (of the 1024-point layouts; the other sizes are checked but not stored) are
 //! (and not of the presentation-mode tall views, Tables 2 600 points tall) rendered at half a pixel per point to keep them small (the layout is the one at full
 //! scale; text is rasterised smaller). Refresh with
 //! `UPDATE_SNAPSHOTS=1 cargo test --test app_snapshots`.
@@ -16,7 +19,9 @@ use aeroservo::app::export::{snapshot_ui, SnapshotOptions};
 use aeroservo::app::fonts::SANS_ONLY;
 use aeroservo::app::map_view::{snapshot_figure, MapFigure, MapQuantity};
 use aeroservo::app::state::with_studio_ranges;
-use aeroservo::app::views::ViewKind;
+use aeroservo::app::views::{
+    drawn_plots, report_plot, x_grid, x_ticks, y_grid, y_ticks, PlotId, ViewKind,
+};
 use aeroservo::app::worker::{compute, Computed};
 use aeroservo::app::{AppOptions, StudioApp};
 use aeroservo::core::design::model::Model;
@@ -25,7 +30,12 @@ use egui::epaint::{ClippedShape, Shape};
 use egui::{FontFamily, FontId, Pos2, Rect};
 use egui_kittest::{Harness, SnapshotResults};
 
-const SIZES: [(f32, f32); 2] = [(1024.0, 768.0), (1920.0, 1080.0)];
+const SIZES: [(f32, f32); 4] = [
+    (1024.0, 768.0),
+    (1280.0, 720.0),
+    (1920.0, 1080.0),
+    (3840.0, 2160.0),
+];
 
 fn paper() -> Computed {
     compute(
@@ -41,6 +51,8 @@ struct TextBox {
     text: String,
     rect: Rect,
     clip: Rect,
+    /// Opacity of its colour (egui_plot fades tick labels that are close together).
+    alpha: u8,
 }
 
 fn collect(shape: &Shape, clip: Rect, out: &mut Vec<TextBox>) {
@@ -72,7 +84,21 @@ fn collect(shape: &Shape, clip: Rect, out: &mut Vec<TextBox>) {
                 .collect();
                 Rect::from_points(&pts)
             };
-            out.push(TextBox { text, rect, clip });
+            let color = t
+                .galley
+                .job
+                .sections
+                .first()
+                .map(|s| s.format.color)
+                .filter(|c| *c != egui::Color32::PLACEHOLDER)
+                .unwrap_or(t.fallback_color);
+            let alpha = (f32::from(color.a()) * t.opacity_factor) as u8;
+            out.push(TextBox {
+                text,
+                rect,
+                clip,
+                alpha,
+            });
         }
         _ => {}
     }
@@ -86,29 +112,131 @@ fn text_boxes(shapes: &[ClippedShape]) -> Vec<TextBox> {
     out
 }
 
-/// The layout checks of the module documentation; returns the problems found.
+/// Greek letters spelt out in ASCII, which the views print as glyphs instead.
+const STAND_INS: [&str; 10] = [
+    "alpha", "tau", "omega", "sigma", "zeta", "rho", "delta", "psi", "theta", "lambda",
+];
+
+/// The layout checks with no scrolled area.
 fn layout_problems(harness: &Harness<'_, impl Sized>, screen: Rect) -> Vec<String> {
+    layout_problems_scrolled(harness, screen, &[])
+}
+
+/// The viewport of the design panel's scroll area: the clip rectangle of its "Model:" label.
+fn design_panel_viewport(harness: &Harness<'_, impl Sized>) -> Vec<Rect> {
+    text_boxes(&harness.output().shapes)
+        .into_iter()
+        .filter(|b| b.text == "Model:")
+        .map(|b| b.clip)
+        .collect()
+}
+
+/// A tick label: a number as the views print them (digits, sign, decimal point, superscript
+/// exponents, `×`, a unit sign such as `°`, `≥`).
+fn is_tick_label(t: &str) -> bool {
+    let t = t.trim();
+    !t.is_empty()
+        && t.chars()
+            .any(|c| c.is_ascii_digit() || "⁰¹²³⁴⁵⁶⁷⁸⁹".contains(c))
+        && t.chars()
+            .all(|c| c.is_ascii_digit() || "⁰¹²³⁴⁵⁶⁷⁸⁹⁻.−-+×e°%≥ ".contains(c))
+}
+
+/// The distinct tick labels of each axis of the plot with frame `f`: `(x, y)`, counting only
+/// labels painted at least half opaque. An x label
+/// is centred within the frame's width and starts just below it; a y label is centred within
+/// its height and ends just left of it.
+fn axis_ticks(boxes: &[TextBox], f: Rect) -> (Vec<String>, Vec<String>) {
+    let (mut xs, mut ys) = (Vec::new(), Vec::new());
+    for b in boxes
+        .iter()
+        .filter(|b| is_tick_label(&b.text) && b.alpha >= 128)
+    {
+        let c = b.rect.center();
+        let h = b.rect.height();
+        if c.x >= f.left() - 1.0
+            && c.x <= f.right() + 1.0
+            && b.rect.top() >= f.bottom() - 1.0
+            && b.rect.top() <= f.bottom() + 0.8 * h + 4.0
+            && !xs.contains(&b.text)
+        {
+            xs.push(b.text.clone());
+        }
+        if c.y >= f.top() - 1.0
+            && c.y <= f.bottom() + 1.0
+            && b.rect.right() <= f.left() + 1.0
+            && b.rect.right() >= f.left() - 0.8 * h - 8.0
+            && !ys.contains(&b.text)
+        {
+            ys.push(b.text.clone());
+        }
+    }
+    (xs, ys)
+}
+
+/// Every plot the views reported in the last pass has at least two tick labels on each axis.
+fn tick_problems(harness: &Harness<'_, impl Sized>) -> Vec<String> {
     let boxes = text_boxes(&harness.output().shapes);
     let mut problems = Vec::new();
+    for p in drawn_plots(&harness.ctx) {
+        let (xs, ys) = axis_ticks(&boxes, p.frame);
+        if xs.len() < 2 {
+            problems.push(format!("{}: x axis ticks {xs:?} (fewer than 2)", p.name));
+        }
+        if ys.len() < 2 {
+            problems.push(format!("{}: y axis ticks {ys:?} (fewer than 2)", p.name));
+        }
+    }
+    problems
+}
+
+/// The layout checks of the module documentation; returns the problems found. Text whose
+/// clip rectangle is one of `scrolled` (the viewport of a vertical scroll area, such as the
+/// design panel's) may run past the viewport's top and bottom: it scrolls into view.
+fn layout_problems_scrolled(
+    harness: &Harness<'_, impl Sized>,
+    screen: Rect,
+    scrolled: &[Rect],
+) -> Vec<String> {
+    let boxes = text_boxes(&harness.output().shapes);
+    let mut problems = tick_problems(harness);
     assert!(boxes.len() > 10, "too few text shapes: {}", boxes.len());
     for b in &boxes {
         let inner = b.rect.shrink(0.5);
         let bounds = b.clip.intersect(screen);
-        if !bounds.contains_rect(inner) {
+        let cut = if scrolled.contains(&b.clip) {
+            !(bounds.x_range().contains(inner.left()) && bounds.x_range().contains(inner.right()))
+        } else {
+            !bounds.contains_rect(inner)
+        };
+        if cut {
             problems.push(format!(
                 "clipped: {:?} at {:?} (clip {:?})",
                 b.text, b.rect, b.clip
             ));
         }
     }
+    // What shows of each text: its rectangle within its clip.
+    let shown = |b: &TextBox| b.rect.intersect(b.clip).shrink(0.5);
     for (i, a) in boxes.iter().enumerate() {
         for b in &boxes[i + 1..] {
-            if a.rect.shrink(0.5).intersects(b.rect.shrink(0.5)) {
+            if shown(a).is_positive() && shown(b).is_positive() && shown(a).intersects(shown(b)) {
                 problems.push(format!(
                     "overlap: {:?} at {:?} and {:?} at {:?}",
                     a.text, a.rect, b.text, b.rect
                 ));
             }
+        }
+    }
+    // No ASCII stand-ins for mathematical notation ("^" for a superscript, Greek letters
+    // spelt out).
+    for b in &boxes {
+        let spelt = b
+            .text
+            .split(|c: char| !c.is_ascii_alphanumeric())
+            .find(|w| STAND_INS.contains(&w.to_ascii_lowercase().as_str()));
+        if b.text.contains('^') || spelt.is_some() {
+            problems.push(format!("ASCII stand-in: {:?}", b.text));
         }
     }
     let font = FontId::new(14.0, FontFamily::Name(SANS_ONLY.into()));
@@ -190,9 +318,9 @@ fn view_snapshots_of(kind: ViewKind, c: std::sync::Arc<Computed>, suffix: &str, 
             for p in layout_problems(&harness, screen) {
                 all.push(format!("{name}: {p}"));
             }
-            // PNGs of the 1024-point layouts only (the 1920 ones are checked, not stored), and
+            // PNGs of the 1024-point layouts only (the others are checked, not stored), and
             // not of the long presentation-mode tall views (Tables, Margins).
-            if store && w < 1500.0 && !(kind.is_tall() && presentation) {
+            if store && w < 1100.0 && !(kind.is_tall() && presentation) {
                 harness.snapshot(&name);
                 results.extend(harness.take_snapshot_results());
             }
@@ -289,6 +417,7 @@ fn layout_check_catches_overlap_and_clipping() {
                     egui::Color32::WHITE,
                 );
             }
+            ui.label("|e^(-j omega tau) - 1|");
             for k in 0..12 {
                 ui.label(format!("label {k} ζ ω σ τ δ ψ ′ ⁻¹ → ○"));
             }
@@ -308,6 +437,64 @@ fn layout_check_catches_overlap_and_clipping() {
     );
     assert!(
         !problems.iter().any(|p| p.starts_with("not in")),
+        "{problems:?}"
+    );
+    assert!(
+        problems
+            .iter()
+            .any(|p| p.starts_with("ASCII stand-in") && p.contains("omega")),
+        "{problems:?}"
+    );
+}
+
+#[test]
+fn tick_check_catches_an_axis_without_labels() {
+    // Two plots reported to the check: one with the views' ticks, one whose tick
+    // formatters print nothing on either axis (what Presentation mode once did to the Im axis).
+    let mut harness = Harness::builder()
+        .with_size(egui::vec2(800.0, 400.0))
+        .build_ui(|ui| {
+            aeroservo::app::state::apply_theme(ui.ctx(), false);
+            ui.horizontal(|ui| {
+                for (k, blank) in [(0usize, false), (1, true)] {
+                    let mut plot = egui_plot::Plot::new(("tick-check", k))
+                        .width(380.0)
+                        .height(300.0)
+                        .default_x_bounds(-0.8, 10.8)
+                        .default_y_bounds(0.0, 5.0)
+                        .x_grid_spacer(x_grid(ui))
+                        .y_grid_spacer(y_grid(ui, false))
+                        .x_axis_formatter(x_ticks)
+                        .y_axis_formatter(y_ticks);
+                    if blank {
+                        plot = plot
+                            .x_axis_formatter(|_, _| String::new())
+                            .y_axis_formatter(|_, _| String::new());
+                    }
+                    let r = plot.show(ui, |pu| {
+                        pu.line(egui_plot::Line::new("", vec![[0.0, 0.0], [10.0, 5.0]]));
+                    });
+                    report_plot(
+                        ui.ctx(),
+                        PlotId::new(ViewKind::Bode, k),
+                        &format!("plot{k}"),
+                        r.response.rect,
+                    );
+                }
+            });
+        });
+    harness.run_steps(3);
+    let problems = tick_problems(&harness);
+    assert!(
+        !problems.iter().any(|p| p.starts_with("plot0")),
+        "{problems:?}"
+    );
+    assert!(
+        problems.iter().any(|p| p.starts_with("plot1: x axis")),
+        "{problems:?}"
+    );
+    assert!(
+        problems.iter().any(|p| p.starts_with("plot1: y axis")),
         "{problems:?}"
     );
 }
@@ -367,11 +554,13 @@ fn app_window_snapshots(map_tab: bool) {
                 if presentation { "_presentation" } else { "" }
             );
             let screen = Rect::from_min_size(Pos2::ZERO, egui::vec2(w, h));
-            for p in layout_problems(&harness, screen) {
+            let scrolled = design_panel_viewport(&harness);
+            assert_eq!(scrolled.len(), 1, "the design panel's viewport");
+            for p in layout_problems_scrolled(&harness, screen, &scrolled) {
                 all.push(format!("{name}: {p}"));
             }
-            // PNGs of the 1024-point layouts only (the 1920 ones are checked, not stored).
-            if w < 1500.0 {
+            // PNGs of the 1024-point layouts only (the others are checked, not stored).
+            if w < 1100.0 {
                 harness.snapshot(&name);
                 results.extend(harness.take_snapshot_results());
             }
