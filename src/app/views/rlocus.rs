@@ -227,7 +227,7 @@ pub fn rlocus_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
 }
 
 /// One locus (plot `index` of the view) in a `w × h` cell: its title, then a row with the
-/// Maximise and Fit buttons and its current value, then the plot.
+/// Maximise and Fit buttons (in the window only) and its current value, then the plot.
 pub fn locus_cell(
     ui: &mut egui::Ui,
     l: &LocusData<'_>,
@@ -240,13 +240,14 @@ pub fn locus_cell(
     ui.add(egui::Label::new(egui::RichText::new(&l.title).strong()).truncate());
     legend_row(ui, &legend_entries(l, style), |ui| {
         super::maximise_button(ui, PlotId::new(ViewKind::RootLoci, index), style);
-        if ui
-            .small_button("Fit")
-            .on_hover_text(
-                "fit to the poles, zeros and current closed-loop poles \
-                 (double click does the same; drag pans, Ctrl + wheel zooms)",
-            )
-            .clicked()
+        if style.controls
+            && ui
+                .small_button("Fit")
+                .on_hover_text(
+                    "fit to the poles, zeros and current closed-loop poles \
+                     (double click does the same; drag pans, Ctrl + wheel zooms)",
+                )
+                .clicked()
         {
             ui.ctx().data_mut(|d| d.insert_temp(fit_id(l.id), true));
         }
