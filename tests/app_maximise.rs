@@ -52,7 +52,7 @@ fn maximise_each(
     let area = bounds(&all);
     let buttons = h.get_all_by_label("Maximise").count();
     assert_eq!(buttons, count, "{view:?}: one Maximise button per plot");
-    for k in 0..count {
+    for (k, drawn) in all.iter().enumerate() {
         h.get_all_by_label("Maximise")
             .nth(k)
             .expect("Maximise button")
@@ -68,7 +68,7 @@ fn maximise_each(
         );
         assert_eq!(shown[0].id, id);
         let f = shown[0].frame;
-        let before = all[k].frame;
+        let before = drawn.frame;
         assert!(
             f.width() >= 0.8 * area.width() && f.height() >= 0.6 * area.height(),
             "{view:?} {k}: frame {f:?} does not fill the area {area:?}"

@@ -16,6 +16,8 @@
 //     changed;
 //  6. clicks "Export PNG" on the root-locus view and checks the download: rlocus.png, a PNG
 //     that decodes to a non-blank image (saved as OUT_DIR/download-rlocus.png);
+//     then clicks "Export SVG" and checks the download: rlocus.svg, an SVG document with the
+//     loci's titles as text and their curves (saved as OUT_DIR/download-rlocus.svg);
 //  7. opens the model menu, clicks "Load model file…", uploads assets/models/elastic_transport_derivatives.toml
 //     through the file chooser and checks that the status line names that model and that the
 //     view changed;
@@ -357,6 +359,7 @@ async function run(context, origin) {
   check(d.fraction > 0.002 && d.changed > 150, 'the root-locus view changed');
 
   await exportPng(page, canvasBox);
+  await exportSvg(page, canvasBox);
   await loadModelFile(page, canvasBox, region);
 
   finish(requests, foreign, consoleLines, pageErrors);
@@ -421,6 +424,31 @@ async function exportPng(page, canvasBox) {
     'the PNG is the view, cropped from the canvas');
   check(s.distinct >= 16 && s.nonBackground > 0.02 && s.saturated >= 100,
     'the downloaded PNG is not blank (plot colours in it)');
+}
+
+/// "Export SVG" on the root-locus view: a download of rlocus.svg, the same vector drawing as
+/// the native export (XML with the embedded font, the loci's titles as text, curves).
+async function exportSvg(page, canvasBox) {
+  const button = await findWidget(page, /^Export SVG$/, 'Button');
+  if (!check(Boolean(button), 'found the "Export SVG" button')) return;
+  const downloading = page.waitForEvent('download', { timeout: 30000 });
+  await clickWidget(page, canvasBox, button);
+  let download;
+  try {
+    download = await downloading;
+  } catch (e) {
+    check(false, `"Export SVG" started a download (${String(e).split('\n')[0]})`);
+    return;
+  }
+  const name = download.suggestedFilename();
+  const file = path.join(OUT_DIR, 'download-rlocus.svg');
+  await download.saveAs(file);
+  const text = fs.readFileSync(file, 'utf8');
+  check(name === 'rlocus.svg', `"Export SVG" downloaded rlocus.svg (got ${JSON.stringify(name)}, ${text.length} bytes)`);
+  check(text.startsWith('<?xml') && text.trimEnd().endsWith('</svg>') && text.includes('@font-face'),
+    'the download is an SVG document with its font');
+  check(/<text[^>]*>Locus vs k22/.test(text) && /<(polyline|polygon)/.test(text),
+    'the SVG has the loci (titles as text, curves)');
 }
 
 /// Waits for a widget as `findWidget` does, then until its rectangle is the same in two reads
