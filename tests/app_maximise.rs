@@ -5,7 +5,7 @@
 //! back; "Export this plot" writes that plot alone as SVG and PNG. Native saving goes into the
 //! working directory, so this test binary runs alone in a temporary folder.
 
-use aeroservo::app::views::{drawn_plots, DrawnPlot, PlotId, ViewKind};
+use aeroservo::app::views::{drawn_plots, plot_count, DrawnPlot, PlotId, ViewKind};
 use egui::Rect;
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
@@ -48,6 +48,8 @@ fn maximise_each(
 ) {
     let all = plots(h);
     assert_eq!(all.len(), count, "{view:?}: {all:?}");
+    let c = h.state().state().computed.clone().expect("computed");
+    assert_eq!(plot_count(view, &c), count, "{view:?}: views::plot_count");
     assert!(all.iter().all(|p| p.id.view == view), "{all:?}");
     let area = bounds(&all);
     let buttons = h.get_all_by_label("Maximise").count();

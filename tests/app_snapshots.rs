@@ -67,7 +67,17 @@ fn collect(shape: &Shape, clip: Rect, out: &mut Vec<TextBox>) {
             if text.trim().is_empty() {
                 return;
             }
-            let r = t.galley.rect.translate(t.pos.to_vec2());
+            // The rows' own rectangles: a label in a wrapping row starts its galley at the
+            // row's left edge (its "leading space"), which is not text.
+            let r = t
+                .galley
+                .rows
+                .iter()
+                .filter(|r| !r.row.glyphs.is_empty())
+                .map(|r| r.rect_without_leading_space())
+                .reduce(|a, b| a.union(b))
+                .unwrap_or(t.galley.rect)
+                .translate(t.pos.to_vec2());
             // Rotated text (egui_plot's y-axis label): the rotated rectangle's bounds.
             let rect = if t.angle == 0.0 {
                 r
@@ -508,6 +518,64 @@ fn snapshot_app_window() {
 #[test]
 fn snapshot_app_window_map() {
     app_window_snapshots(true);
+}
+
+/// The window with a maximised plot (the ρ locus): the layout checks at every size, and
+/// the PNG at 1024×768 in Presentation mode.
+#[test]
+fn snapshot_app_window_maximised() {
+    let mut all = Vec::new();
+    let mut results = SnapshotResults::new();
+    for (w, h) in SIZES {
+        for presentation in [false, true] {
+            let mut app = StudioApp::with_design(
+                Model::elastic_transport(),
+                "elastic_transport.toml".into(),
+                with_studio_ranges(DesignInputs::default()),
+                AppOptions {
+                    background: false,
+                    persist: false,
+                },
+                None,
+            );
+            app.state_mut().view.show_timing = false;
+            app.state_mut().view.presentation = presentation;
+            app.state_mut().view.maximised = Some(PlotId::new(ViewKind::RootLoci, 3));
+            let mut harness = Harness::builder()
+                .with_size(egui::vec2(w, h))
+                .with_pixels_per_point(0.5)
+                .wgpu()
+                .build_ui_state(|ui, app: &mut StudioApp| app.show(ui), app);
+            harness.run_steps(8);
+            assert_eq!(
+                drawn_plots(&harness.ctx).len(),
+                1,
+                "only the maximised plot"
+            );
+            let name = format!(
+                "app_window_maximised_{}x{}{}",
+                w as u32,
+                h as u32,
+                if presentation { "_presentation" } else { "" }
+            );
+            let screen = Rect::from_min_size(Pos2::ZERO, egui::vec2(w, h));
+            let scrolled = design_panel_viewport(&harness);
+            for p in layout_problems_scrolled(&harness, screen, &scrolled) {
+                all.push(format!("{name}: {p}"));
+            }
+            if w < 1100.0 && presentation {
+                harness.snapshot(&name);
+                results.extend(harness.take_snapshot_results());
+            }
+        }
+    }
+    assert!(
+        all.is_empty(),
+        "{} problems:\n{}",
+        all.len(),
+        all.join("\n")
+    );
+    results.unwrap();
 }
 
 fn app_window_snapshots(map_tab: bool) {

@@ -298,3 +298,63 @@ fn snapshot_map_png_and_svg() {
     assert!(err.contains("--quantity"), "{err}");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// `--plot N`: the view's N-th plot alone (as the app's "Export this plot"): the SVG of the
+/// k11 locus has its title and none of the others', the margins' delay plane is not as tall
+/// as the whole (tall) view, and a plot number the view lacks exits 2 with the valid range.
+#[test]
+fn snapshot_one_plot() {
+    let out = tmpdir("plot");
+    std::fs::create_dir_all(&out).expect("tmp");
+    let svg = out.join("k11.svg");
+    let o = bin()
+        .args(["snapshot", "--view", "rlocus", "--plot", "3", "--out"])
+        .arg(&svg)
+        .output()
+        .expect("run the binary");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&svg).expect("k11.svg");
+    assert!(text.contains(">Locus vs k11 (Fig. 6), q → δE loop</text>"));
+    for other in ["Fig. 4", "Fig. 5", "Fig. 8"] {
+        assert!(!text.contains(other), "{other} in the k11 plot's SVG");
+    }
+    let png = out.join("plane.png");
+    let o = bin()
+        .args([
+            "snapshot", "--view", "margins", "--plot", "2", "--width", "640", "--height", "400",
+            "--out",
+        ])
+        .arg(&png)
+        .output()
+        .expect("run the binary");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = RgbaImage::decode_png(&std::fs::read(&png).expect("plane.png")).expect("PNG");
+    assert_eq!(
+        (img.width, img.height),
+        (640, 400),
+        "one plot, not the tall view"
+    );
+    assert!(!img.is_blank());
+    for (view, n, says) in [
+        ("rlocus", "5", "plots 1 to 4"),
+        ("bode", "0", "plots 1 to 6"),
+        ("tables", "1", "no plots"),
+        ("map", "2", "one plot"),
+    ] {
+        let o = bin()
+            .args(["snapshot", "--view", view, "--plot", n, "--out"])
+            .arg(out.join("x.svg"))
+            .output()
+            .expect("run the binary");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{view} {n}: {err}");
+        assert!(err.contains(says), "{view} {n}: {err}");
+    }
+    let o = bin()
+        .args(["snapshot", "--view", "all", "--plot", "1", "--out"])
+        .arg(out.join("all"))
+        .output()
+        .expect("run the binary");
+    assert_eq!(o.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&out);
+}

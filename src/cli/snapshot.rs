@@ -3,7 +3,8 @@
 //! into SVG ([`crate::snapshot::svg`], no GPU at all) when `--out` ends in `.svg` (`--format
 //! svg` with `--view all`); any other extension is refused. The Map view's design map (k22 ×
 //! k11 around the design, [`crate::app::map_view::SNAPSHOT_GRID`]² points) is computed
-//! synchronously on the CPU path; `--quantity` picks what it shows.
+//! synchronously on the CPU path; `--quantity` picks what it shows. `--plot N` draws the
+//! view's N-th plot alone (as the app's "Export this plot").
 
 use std::path::PathBuf;
 
@@ -14,7 +15,7 @@ use super::design_flags::DesignFlags;
 use super::output::{check_output_file, check_output_folder, terminal_safe};
 use crate::app::export::{render_svg, render_view, SnapshotOptions};
 use crate::app::map_view::{snapshot_figure, MapQuantity, SNAPSHOT_GRID};
-use crate::app::views::ViewKind;
+use crate::app::views::{plot_count, PlotId, ViewKind};
 use crate::app::worker::compute;
 use crate::snapshot::render::OffscreenRenderer;
 
@@ -50,6 +51,11 @@ pub struct SnapshotArgs {
     /// stability.
     #[arg(long, default_value = "tau_max")]
     pub quantity: String,
+    /// One plot of the view alone, filling the image (1 = the first: the k22, kcf, k11 and
+    /// ρ loci; Bode's magnitudes, then its phases; one per output in steps; classical, then
+    /// model following in robustness and delay; disk margin, then delay plane in margins).
+    #[arg(long)]
+    pub plot: Option<usize>,
     /// Model and design parameters.
     #[command(flatten)]
     pub design: DesignFlags,
@@ -163,13 +169,35 @@ pub fn run(a: &SnapshotArgs) -> anyhow::Result<()> {
         computed.map = Some(std::sync::Arc::new(fig));
     }
     let compute_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let focus = match a.plot {
+        None => None,
+        Some(_) if a.view == "all" => {
+            bail!("--plot picks one plot of one view: give --view too, not all")
+        }
+        Some(n) => {
+            let kind = views[0];
+            let count = plot_count(kind, &computed);
+            if n == 0 || n > count {
+                bail!(
+                    "--plot {n}: the {} view has {}",
+                    kind.name(),
+                    match count {
+                        0 => "no plots".to_string(),
+                        1 => "one plot (--plot 1)".to_string(),
+                        c => format!("plots 1 to {c}"),
+                    }
+                );
+            }
+            Some(PlotId::new(kind, n - 1))
+        }
+    };
     let opts = SnapshotOptions {
         width: a.width as u32,
         height: a.height as u32,
         pixels_per_point: a.scale,
         tau_s: a.tau,
         presentation: a.presentation,
-        focus: None,
+        focus,
     };
     if format == "svg" {
         eprintln!("computed the design in {compute_ms:.1} ms; writing SVG (no GPU needed)");

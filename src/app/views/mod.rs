@@ -114,6 +114,21 @@ fn focus_request_id() -> egui::Id {
     egui::Id::unique("aeroservo-focus-request")
 }
 
+/// How many plots view `kind` of `c` draws (what [`PlotId::index`] numbers): 4 root loci, a
+/// magnitude and a phase per output, one step response per output, 2 for Robustness, Delay
+/// and Margins, 1 map, none in Tables.
+pub fn plot_count(kind: ViewKind, c: &crate::app::worker::Computed) -> usize {
+    let outputs = c.studio.model.outputs.len();
+    match kind {
+        ViewKind::RootLoci => 4,
+        ViewKind::Bode => 2 * outputs,
+        ViewKind::Steps => outputs,
+        ViewKind::Robustness | ViewKind::Delay | ViewKind::Margins => 2,
+        ViewKind::Map => 1,
+        ViewKind::Tables => 0,
+    }
+}
+
 /// Records that `id` was drawn with its frame at `frame` in the current pass (the views call
 /// it for each plot; [`drawn_plots`] reads the list).
 pub fn report_plot(ctx: &egui::Context, id: PlotId, name: &str, frame: egui::Rect) {
