@@ -300,7 +300,8 @@ fn snapshot_map_png_and_svg() {
 }
 
 /// `--plot N`: the view's N-th plot alone (as the app's "Export this plot"): the SVG of the
-/// k11 locus has its title and none of the others', the margins' delay plane is not as tall
+/// k11 locus has its title and none of the others', Robustness's first plot has its panel
+/// without the window's τ buttons, the margins' delay plane is not as tall
 /// as the whole (tall) view, and a plot number the view lacks exits 2 with the valid range.
 #[test]
 fn snapshot_one_plot() {
@@ -318,6 +319,20 @@ fn snapshot_one_plot() {
     for other in ["Fig. 4", "Fig. 5", "Fig. 8"] {
         assert!(!text.contains(other), "{other} in the k11 plot's SVG");
     }
+    // Robustness's first plot: its panel, without the window's τ buttons or the other design.
+    let svg = out.join("fig11.svg");
+    let o = bin()
+        .args(["snapshot", "--view", "robustness", "--plot", "1", "--out"])
+        .arg(&svg)
+        .output()
+        .expect("run the binary");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&svg).expect("fig11.svg");
+    assert!(text.contains(">Classical design (Fig. 11)</text>"));
+    assert!(
+        !text.contains("Fig. 12") && !text.contains("τ = τ_max ("),
+        "one panel only"
+    );
     let png = out.join("plane.png");
     let o = bin()
         .args([

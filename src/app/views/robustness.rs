@@ -115,9 +115,26 @@ pub fn robustness_ui(ui: &mut egui::Ui, s: &Studio, tau_s: &mut f64, style: &Vie
             margins: margins_of(&s.design.margins.ltr),
         },
     ];
+    let focus = super::focused(style, ViewKind::Robustness);
+    // A maximised plot exported alone: the plot's panel only (the τ buttons are the window's).
+    if focus.is_none() || style.controls {
+        header_ui(ui, &panels, tau_s);
+    }
+    let tau = *tau_s;
+    super::panel_cells(
+        ui,
+        super::MIN_PANEL_WIDTH,
+        &panels,
+        focus,
+        |ui, i, p, w, h| panel_ui(ui, p, i, tau, w, h, style),
+    );
+}
+
+/// The τ readout and buttons above the panels, and the note on what τ_max guarantees.
+fn header_ui(ui: &mut egui::Ui, panels: &[Panel<'_>], tau_s: &mut f64) {
     ui.horizontal_wrapped(|ui| {
         ui.label(format!("phase-loss τ = {} s", num(*tau_s)));
-        for p in &panels {
+        for p in panels {
             if let Some(t) = p.rob.tau_max_s {
                 if ui
                     .button(format!("τ = τ_max ({})", p.short))
@@ -128,7 +145,7 @@ pub fn robustness_ui(ui: &mut egui::Ui, s: &Studio, tau_s: &mut f64, style: &Vie
                 }
             }
         }
-        for p in &panels {
+        for p in panels {
             if let Some(t) = p.margins.and_then(|m| m.delay.tau_s) {
                 if ui
                     .button(format!("τ = exact margin ({})", p.short))
@@ -155,15 +172,6 @@ pub fn robustness_ui(ui: &mut egui::Ui, s: &Studio, tau_s: &mut f64, style: &Vie
          perturbation of that size, of which a delay τ is one; the exact delay margin is the \
          smallest delay that destabilises the loop (the Margins view has it with the \
          per-channel, loop-at-a-time and disk margins).",
-    );
-    let tau = *tau_s;
-    let focus = super::focused(style, ViewKind::Robustness);
-    super::panel_cells(
-        ui,
-        super::MIN_PANEL_WIDTH,
-        &panels,
-        focus,
-        |ui, i, p, w, h| panel_ui(ui, p, i, tau, w, h, style),
     );
 }
 
