@@ -178,7 +178,8 @@ fn snapshot_svg_of_every_view() {
 
 /// `--view map`: the design map (computed synchronously, k22 × k11 around the design) as PNG
 /// of the requested size with real content, and as SVG (parsed by roxmltree) with the heat map
-/// embedded as a PNG `<image>`, the colour bar's name and unit, the legend entries and round
+/// as sharp cells (rectangles drawn without anti-aliasing, no `<image>` for a viewer to
+/// smooth), the colour bar's name and unit, the legend entries and round
 /// gain ticks as `<text>`; `--quantity` picks the quantity and an unknown one exits 2.
 #[test]
 fn snapshot_map_png_and_svg() {
@@ -243,13 +244,50 @@ fn snapshot_map_png_and_svg() {
             assert!((v - r).abs() < 1e-12, "unround tick {t}");
         }
     }
-    let image = doc
+    // The heat map as sharp cells (no <image>, which viewers smooth): a group drawn without
+    // anti-aliasing holding at least one rectangle per row of the 40 × 40 grid, in at least
+    // ten colours, covering one rectangle without gaps.
+    assert!(
+        doc.descendants().all(|n| !n.has_tag_name("image")),
+        "no <image>"
+    );
+    let cells = doc
         .descendants()
-        .find(|n| n.has_tag_name("image"))
-        .expect("the heat map as <image>");
-    assert!(image
-        .attribute("href")
-        .is_some_and(|h| h.starts_with("data:image/png;base64,")));
+        .find(|n| n.has_tag_name("g") && n.attribute("shape-rendering") == Some("crispEdges"))
+        .expect("the heat map's cells");
+    let rects: Vec<[f64; 4]> = cells
+        .children()
+        .filter(|n| n.has_tag_name("rect"))
+        .map(|n| {
+            ["x", "y", "width", "height"].map(|a| {
+                n.attribute(a)
+                    .and_then(|v| v.parse::<f64>().ok())
+                    .expect("rect geometry")
+            })
+        })
+        .collect();
+    assert!(rects.len() >= 40, "{} cell runs", rects.len());
+    let fills: std::collections::HashSet<&str> = cells
+        .children()
+        .filter_map(|n| n.attribute("fill"))
+        .collect();
+    assert!(fills.len() >= 10, "{} colours", fills.len());
+    let (x0, y0) = rects
+        .iter()
+        .fold((f64::INFINITY, f64::INFINITY), |(x, y), r| {
+            (x.min(r[0]), y.min(r[1]))
+        });
+    let (x1, y1) = rects
+        .iter()
+        .fold((f64::NEG_INFINITY, f64::NEG_INFINITY), |(x, y), r| {
+            (x.max(r[0] + r[2]), y.max(r[1] + r[3]))
+        });
+    let area: f64 = rects.iter().map(|r| r[2] * r[3]).sum();
+    assert!(
+        (area - (x1 - x0) * (y1 - y0)).abs() < 1e-3 * area,
+        "the cells tile the map: {area} vs {}",
+        (x1 - x0) * (y1 - y0)
+    );
     let o = bin()
         .args(["snapshot", "--view", "map", "--quantity", "phase", "--out"])
         .arg(out.join("x.png"))
@@ -258,5 +296,80 @@ fn snapshot_map_png_and_svg() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("--quantity"), "{err}");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// `--plot N`: the view's N-th plot alone (as the app's "Export this plot"): the SVG of the
+/// k11 locus has its title and none of the others', Robustness's first plot has its panel
+/// without the window's τ buttons, the margins' delay plane is not as tall
+/// as the whole (tall) view, and a plot number the view lacks exits 2 with the valid range.
+#[test]
+fn snapshot_one_plot() {
+    let out = tmpdir("plot");
+    std::fs::create_dir_all(&out).expect("tmp");
+    let svg = out.join("k11.svg");
+    let o = bin()
+        .args(["snapshot", "--view", "rlocus", "--plot", "3", "--out"])
+        .arg(&svg)
+        .output()
+        .expect("run the binary");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&svg).expect("k11.svg");
+    assert!(text.contains(">Locus vs k11 (Fig. 6), q → δE loop</text>"));
+    for other in ["Fig. 4", "Fig. 5", "Fig. 8"] {
+        assert!(!text.contains(other), "{other} in the k11 plot's SVG");
+    }
+    // Robustness's first plot: its panel, without the window's τ buttons or the other design.
+    let svg = out.join("fig11.svg");
+    let o = bin()
+        .args(["snapshot", "--view", "robustness", "--plot", "1", "--out"])
+        .arg(&svg)
+        .output()
+        .expect("run the binary");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&svg).expect("fig11.svg");
+    assert!(text.contains(">Classical design (Fig. 11)</text>"));
+    assert!(
+        !text.contains("Fig. 12") && !text.contains("τ = τ_max ("),
+        "one panel only"
+    );
+    let png = out.join("plane.png");
+    let o = bin()
+        .args([
+            "snapshot", "--view", "margins", "--plot", "2", "--width", "640", "--height", "400",
+            "--out",
+        ])
+        .arg(&png)
+        .output()
+        .expect("run the binary");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = RgbaImage::decode_png(&std::fs::read(&png).expect("plane.png")).expect("PNG");
+    assert_eq!(
+        (img.width, img.height),
+        (640, 400),
+        "one plot, not the tall view"
+    );
+    assert!(!img.is_blank());
+    for (view, n, says) in [
+        ("rlocus", "5", "plots 1 to 4"),
+        ("bode", "0", "plots 1 to 6"),
+        ("tables", "1", "no plots"),
+        ("map", "2", "one plot"),
+    ] {
+        let o = bin()
+            .args(["snapshot", "--view", view, "--plot", n, "--out"])
+            .arg(out.join("x.svg"))
+            .output()
+            .expect("run the binary");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{view} {n}: {err}");
+        assert!(err.contains(says), "{view} {n}: {err}");
+    }
+    let o = bin()
+        .args(["snapshot", "--view", "all", "--plot", "1", "--out"])
+        .arg(out.join("all"))
+        .output()
+        .expect("run the binary");
+    assert_eq!(o.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&out);
 }
