@@ -4,7 +4,12 @@
 //!   computed once (Laub, *IEEE TAC* 26, 1981): each frequency then costs one O(n²) shifted
 //!   Hessenberg solve per input; for sweeps, the modal form `C·V·(sI − Λ)⁻¹·V⁻¹·B + D` from the
 //!   eigen-decomposition ([`super::eigen`], O(n³) once) at O(n·p·m) per frequency, accepted
-//!   only where it reproduces the Hessenberg evaluation to [`MODAL_TOL`];
+//!   only where it reproduces the Hessenberg evaluation to [`MODAL_TOL`]; where it does not
+//!   and `A` is block lower triangular (a series connection such as the loop K(s)G(s)), the
+//!   two diagonal blocks are evaluated separately, each in its own modal form, coupled
+//!   through a low-rank factor of the off-diagonal block (`Cascade`: the exact inverse of a
+//!   block-triangular matrix; more accurate than any factorization of the whole, which loses
+//!   the zero block to rounding);
 //! * per-channel transfer functions in ZPK form: zeros from [`super::zeros`], poles = eig(A),
 //!   gain from one evaluation at a point away from all roots;
 //! * the transmission-zero polynomial ψ(s) = det(sI − A)·det G(s) of a square system.
