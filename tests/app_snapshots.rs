@@ -520,6 +520,23 @@ fn snapshot_app_window_map() {
     app_window_snapshots(true);
 }
 
+/// The app on the paper's model, computed in the foreground, without the timing readout.
+fn paper_app(presentation: bool) -> StudioApp {
+    let mut app = StudioApp::with_design(
+        Model::elastic_transport(),
+        "elastic_transport.toml".into(),
+        with_studio_ranges(DesignInputs::default()),
+        AppOptions {
+            background: false,
+            persist: false,
+        },
+        None,
+    );
+    app.state_mut().view.show_timing = false;
+    app.state_mut().view.presentation = presentation;
+    app
+}
+
 /// The window with a maximised plot (the ρ locus): the layout checks at every size, and
 /// the PNG at 1024×768 in Presentation mode.
 #[test]
@@ -528,18 +545,7 @@ fn snapshot_app_window_maximised() {
     let mut results = SnapshotResults::new();
     for (w, h) in SIZES {
         for presentation in [false, true] {
-            let mut app = StudioApp::with_design(
-                Model::elastic_transport(),
-                "elastic_transport.toml".into(),
-                with_studio_ranges(DesignInputs::default()),
-                AppOptions {
-                    background: false,
-                    persist: false,
-                },
-                None,
-            );
-            app.state_mut().view.show_timing = false;
-            app.state_mut().view.presentation = presentation;
+            let mut app = paper_app(presentation);
             app.state_mut().view.maximised = Some(PlotId::new(ViewKind::RootLoci, 3));
             let mut harness = Harness::builder()
                 .with_size(egui::vec2(w, h))
@@ -583,18 +589,7 @@ fn app_window_snapshots(map_tab: bool) {
     let mut results = SnapshotResults::new();
     for (w, h) in SIZES {
         for presentation in [false, true] {
-            let mut app = StudioApp::with_design(
-                Model::elastic_transport(),
-                "elastic_transport.toml".into(),
-                with_studio_ranges(DesignInputs::default()),
-                AppOptions {
-                    background: false,
-                    persist: false,
-                },
-                None,
-            );
-            app.state_mut().view.show_timing = false;
-            app.state_mut().view.presentation = presentation;
+            let mut app = paper_app(presentation);
             if map_tab {
                 app.state_mut().view.tab = aeroservo::app::state::Tab::Map;
             }
