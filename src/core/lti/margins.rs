@@ -794,28 +794,26 @@ impl Sampled {
     /// T's realization of the same order often has only the O(n²) Hessenberg solve: the
     /// 96-state LTR loop's refinements spent ≈ 2 s there.)
     fn sensitivity(&self, w: f64) -> Option<CMatrix> {
-        let full_m = self.ev.feedthrough().nrows();
-        let eye = CMatrix::identity(full_m, full_m);
         if w.is_infinite() {
+            let full_m = self.ev.feedthrough().nrows();
             let d = super::linalg::to_complex(self.ev.feedthrough());
-            return (eye + d).try_inverse();
+            return (CMatrix::identity(full_m, full_m) + d).try_inverse();
         }
-        if let Some(s) = self
-            .ev
-            .eval(C64::new(0.0, w))
-            .ok()
-            .as_ref()
-            .and_then(Self::sensitivity_from)
-        {
+        let l = self.ev.eval(C64::new(0.0, w)).ok();
+        self.sensitivity_given(w, l.as_ref())
+    }
+
+    /// [`Sampled::sensitivity`] at a finite ω where L(jω) = `l` is known (`None`: its
+    /// evaluation failed), so a grid point is not evaluated again.
+    fn sensitivity_given(&self, w: f64, l: Option<&CMatrix>) -> Option<CMatrix> {
+        if let Some(s) = l.and_then(Self::sensitivity_from) {
             return Some(s);
         }
+        let full_m = self.ev.feedthrough().nrows();
+        let eye = CMatrix::identity(full_m, full_m);
         match self.t_ev.get() {
             Some(t) => t.eval(C64::new(0.0, w)).ok().map(|t| eye - t),
-            None => self
-                .ev
-                .eval(C64::new(0.0, w))
-                .ok()
-                .and_then(|l| (eye + l).try_inverse()),
+            None => l.and_then(|l| (eye + l).try_inverse()),
         }
     }
 
@@ -825,11 +823,14 @@ impl Sampled {
     }
 
     /// α on grid point `k`: from the sampled L where it gives S safely, else as
-    /// [`Sampled::alpha_at`].
+    /// [`Sampled::alpha_at`] (from the same sample, not a new evaluation).
     fn alpha_on_grid(&self, k: usize) -> f64 {
         match &self.full_s[k] {
             Some(s) => self.alpha_of(Some(s)),
-            None => self.alpha_at(self.omega[k]),
+            None => self.alpha_of(
+                self.sensitivity_given(self.omega[k], self.full[k].as_ref())
+                    .as_ref(),
+            ),
         }
     }
 

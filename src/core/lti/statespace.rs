@@ -384,9 +384,7 @@ impl Cascade {
         let first = FreqEvaluator::new_sweep_tol(&first, max_cond, CASCADE_BLOCK_TOL);
         let second = FreqEvaluator::new_sweep_tol(&second, max_cond, CASCADE_BLOCK_TOL);
         // Only worth it when both blocks evaluate in O(n) (a modal form, or a split of their own).
-        let fast = |e: &FreqEvaluator| e.modal.is_some() || e.cascade.is_some();
-
-        (fast(&first) && fast(&second)).then_some(Cascade { first, second, r })
+        (first.is_fast() && second.is_fast()).then_some(Cascade { first, second, r })
     }
 
     /// `G(s) − D` into `out` (p×m); an error at a pole of either block.
@@ -564,7 +562,8 @@ impl FreqEvaluator {
         Ok(out)
     }
 
-    /// `G(s)` into `out` (p×m), reusing `work` (no allocation after the first call).
+    /// `G(s)` into `out` (p×m), reusing `work` (no allocation after the first call, except
+    /// through a [`Cascade`], whose two blocks' values are two small matrices per call).
     pub fn eval_into(&self, s: C64, out: &mut CMatrix, work: &mut Vec<C64>) -> CoreResult<()> {
         if let Some(md) = &self.modal {
             if self.eval_modal(md, s, out) {
@@ -890,13 +889,7 @@ mod modal_tests {
         let mut worst = 0.0f64;
         for &w in omega {
             let s = C64::new(0.0, w);
-            let (a, b) = (ev.eval(s).unwrap(), hess.eval(s).unwrap());
-            let scale = b.iter().fold(0.0f64, |m, v| m.max(v.norm()));
-            let err = a
-                .iter()
-                .zip(b.iter())
-                .fold(0.0f64, |m, (x, y)| m.max((x - y).norm()));
-            worst = worst.max(err / scale);
+            worst = worst.max(rel_err(&ev.eval(s).unwrap(), &hess.eval(s).unwrap()));
         }
         (ev.is_modal(), worst)
     }
@@ -990,6 +983,7 @@ mod modal_tests {
         super::super::linalg::to_complex(&sys.c) * x + super::super::linalg::to_complex(&sys.d)
     }
 
+    /// max|a − b| / max|b| (norm-wise relative).
     fn rel_err(a: &CMatrix, b: &CMatrix) -> f64 {
         let scale = b.iter().fold(0.0f64, |m, v| m.max(v.norm()));
         a.iter()
