@@ -29,6 +29,7 @@ use std::time::{Duration, Instant};
 use aeroservo::cli::design_flags::{DesignFlags, Written};
 use aeroservo::core::design::model::Model;
 use aeroservo::core::design::pipeline::{run, DesignInputs, Studio};
+use aeroservo::core::lti::linalg::singular_values_complex;
 use nalgebra::{Complex, DMatrix};
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
@@ -389,21 +390,23 @@ fn sigma_direct(l: &aeroservo::core::lti::statespace::StateSpace, w: f64) -> Opt
     let c = |x: &DMatrix<f64>| x.map(|v| Complex::new(v, 0.0));
     let jw = Complex::new(0.0, w);
     let sia = DMatrix::<Complex<f64>>::identity(n, n) * jw - c(&l.a);
-    let sv = sia.clone().singular_values();
-    let (smax, smin) = (sv.max(), sv.min());
+    // faer's SVD (nalgebra's loses small singular values, see core::lti::linalg).
+    let sv = singular_values_complex(&sia).ok()?;
+    let (smax, smin) = (sv[0], sv[sv.len() - 1]);
     if !(smin > 0.0 && smax / smin < 1e8) {
         return None;
     }
     let x = sia.lu().solve(&c(&l.b))?;
     let lw = c(&l.c) * x + c(&l.d);
     let ipl = DMatrix::<Complex<f64>>::identity(m, m) + &lw;
-    let sv = ipl.clone().singular_values();
-    if !(sv.min() > 0.0 && sv.max() / sv.min() < 1e8) {
+    let sv = singular_values_complex(&ipl).ok()?;
+    let (smax, smin) = (sv[0], sv[sv.len() - 1]);
+    if !(smin > 0.0 && smax / smin < 1e8) {
         return None;
     }
     // I + L⁻¹ = L⁻¹(I + L)  ⇒  σ_min = 1/σ_max[(I + L)⁻¹ L].
     let t = ipl.lu().solve(&lw)?;
-    let smax_t = t.singular_values().max();
+    let smax_t = singular_values_complex(&t).ok()?[0];
     Some(if smax_t == 0.0 {
         f64::INFINITY
     } else {

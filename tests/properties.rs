@@ -4,7 +4,7 @@
 //! det(I + KG)·det(sI − A) (φ_cl); root-locus points solve den + k·num = 0; polynomial roots
 //! reproduce the polynomial.
 
-use aeroservo::core::lti::linalg::{eig, to_complex, C64};
+use aeroservo::core::lti::linalg::{eig, singular_values_real, to_complex, C64};
 use aeroservo::core::lti::poly::Poly;
 use aeroservo::core::lti::rlocus::root_locus;
 use aeroservo::core::lti::statespace::{det, FreqEvaluator, StateSpace};
@@ -33,9 +33,9 @@ proptest! {
     #[test]
     fn zeros_drop_the_rosenbrock_rank(sys in system()) {
         let cb = &sys.c * &sys.b;
-        let sv = cb.clone().singular_values();
+        let sv = singular_values_real(&cb).unwrap();
         // generic case: CB well conditioned ⇒ exactly n − m finite zeros
-        prop_assume!(sv.min() > 1e-3 * sv.max().max(1e-12));
+        prop_assume!(sv[sv.len() - 1] > 1e-3 * sv[0].max(1e-12));
         let z = transmission_zeros(&sys.a, &sys.b, &sys.c, &sys.d).unwrap();
         prop_assert_eq!(z.len(), sys.n_states() - sys.n_inputs());
         for zi in &z {

@@ -1492,8 +1492,8 @@ mod tests {
             C64::new(0.2, 0.7),
         ];
         let mm = CMatrix::from_row_slice(2, 2, &m);
-        let sv = mm.singular_values();
-        assert!((sigma_max_2x2(m) - sv.max()).abs() < 1e-12 * sv.max());
+        let sv = crate::core::lti::linalg::singular_values_complex(&mm).unwrap();
+        assert!((sigma_max_2x2(m) - sv[0]).abs() < 1e-12 * sv[0]);
     }
 
     #[test]

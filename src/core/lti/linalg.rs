@@ -3,12 +3,18 @@
 //! * eigenvalues of a real matrix: [`eig`], a thin wrapper of [`super::eigen`] (balancing,
 //!   then faer's multishift real Schur QR);
 //! * complex linear solves by partial-pivoting LU;
-//! * 2×2 complex singular values in closed form (eigenvalues of the 2×2 Hermitian `MᴴM`).
+//! * 2×2 complex singular values in closed form (eigenvalues of the 2×2 Hermitian `MᴴM`);
+//! * the singular value decomposition of larger matrices by faer ([`svd_real`],
+//!   [`singular_values_real`], [`singular_values_complex`]). nalgebra's SVD is not used: its
+//!   bidiagonal QR with the tolerance `ε` returned the two smallest singular values of a 12×6
+//!   least-squares matrix 8 % off (nalgebra issue #1172, PR #1590 open), which sent a Riccati
+//!   solve to a non-stabilizing solution (`riccati::tests::
+//!   care_on_a_five_unstable_mode_single_input_draw`).
 //!
 //! Eigenvalues are returned sorted by imaginary part descending within a conjugate pair and
 //! by magnitude overall (see [`sort_roots`]), and complex pairs are made exactly conjugate.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 
 use crate::core::error::{numerical, CoreResult};
 
@@ -119,19 +125,113 @@ pub fn sigma_max(m: &CMatrix) -> f64 {
     match (m.nrows(), m.ncols()) {
         (1, 1) => m[(0, 0)].norm(),
         (2, 2) => svd2(m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]).0,
-        _ => m
-            .clone()
-            .singular_values()
-            .iter()
-            .copied()
-            .fold(0.0, f64::max),
+        _ => match singular_values_complex(m) {
+            Ok(sv) => sv.first().copied().unwrap_or(0.0),
+            Err(_) => f64::NAN,
+        },
     }
 }
 
-/// Smallest singular value of a real matrix (SVD).
+/// Smallest singular value of a real matrix (faer's SVD); `NaN` when the SVD fails.
 pub fn sigma_min_real(m: &DMatrix<f64>) -> f64 {
-    let sv: DVector<f64> = m.clone().singular_values();
-    sv.iter().copied().fold(f64::INFINITY, f64::min)
+    match singular_values_real(m) {
+        Ok(sv) => sv.last().copied().unwrap_or(f64::INFINITY),
+        Err(_) => f64::NAN,
+    }
+}
+
+/// Thin singular value decomposition `M = U·diag(s)·Vᵀ` of a real `r×c` matrix: `U` is
+/// `r×k`, `V` is `c×k` with `k = min(r, c)`, `s` non-increasing.
+#[derive(Clone, Debug)]
+pub struct RealSvd {
+    /// Left singular vectors (columns), `r×k`.
+    pub u: DMatrix<f64>,
+    /// Singular values, non-increasing.
+    pub s: Vec<f64>,
+    /// Right singular vectors (columns), `c×k`.
+    pub v: DMatrix<f64>,
+}
+
+impl RealSvd {
+    /// Minimum-norm least-squares solution of `M·X = rhs`, singular values at or below
+    /// `cutoff` treated as zero.
+    pub fn solve(&self, rhs: &DMatrix<f64>, cutoff: f64) -> DMatrix<f64> {
+        let mut utb = self.u.transpose() * rhs;
+        for (i, &si) in self.s.iter().enumerate() {
+            let inv = if si > cutoff { 1.0 / si } else { 0.0 };
+            utb.row_mut(i).scale_mut(inv);
+        }
+        &self.v * utb
+    }
+}
+
+fn svd_failed(rows: usize, cols: usize) -> crate::core::error::CoreError {
+    numerical(
+        "singular value decomposition (faer)",
+        format!("did not converge on a {rows}×{cols} matrix"),
+    )
+}
+
+/// Thin SVD of a real matrix by faer (see the [module docs](self) for why not nalgebra's).
+pub fn svd_real(m: &DMatrix<f64>) -> CoreResult<RealSvd> {
+    let (r, c) = m.shape();
+    let k = r.min(c);
+    if k == 0 {
+        return Ok(RealSvd {
+            u: DMatrix::zeros(r, 0),
+            s: Vec::new(),
+            v: DMatrix::zeros(c, 0),
+        });
+    }
+    if !m.iter().all(|v| v.is_finite()) {
+        return Err(numerical(
+            "singular value decomposition (faer)",
+            "the matrix has a NaN or infinite entry",
+        ));
+    }
+    let svd = faer::MatRef::from_column_major_slice(m.as_slice(), r, c)
+        .thin_svd()
+        .map_err(|_| svd_failed(r, c))?;
+    let (fu, fs, fv) = (svd.U(), svd.S().column_vector(), svd.V());
+    Ok(RealSvd {
+        u: DMatrix::from_fn(r, k, |i, j| fu[(i, j)]),
+        s: (0..k).map(|i| fs[i]).collect(),
+        v: DMatrix::from_fn(c, k, |i, j| fv[(i, j)]),
+    })
+}
+
+/// Singular values of a real matrix, non-increasing (faer).
+pub fn singular_values_real(m: &DMatrix<f64>) -> CoreResult<Vec<f64>> {
+    let (r, c) = m.shape();
+    if r.min(c) == 0 {
+        return Ok(Vec::new());
+    }
+    if !m.iter().all(|v| v.is_finite()) {
+        return Err(numerical(
+            "singular value decomposition (faer)",
+            "the matrix has a NaN or infinite entry",
+        ));
+    }
+    faer::MatRef::from_column_major_slice(m.as_slice(), r, c)
+        .singular_values()
+        .map_err(|_| svd_failed(r, c))
+}
+
+/// Singular values of a complex matrix, non-increasing (faer).
+pub fn singular_values_complex(m: &CMatrix) -> CoreResult<Vec<f64>> {
+    let (r, c) = m.shape();
+    if r.min(c) == 0 {
+        return Ok(Vec::new());
+    }
+    if !m.iter().all(|v| v.re.is_finite() && v.im.is_finite()) {
+        return Err(numerical(
+            "singular value decomposition (faer)",
+            "the matrix has a NaN or infinite entry",
+        ));
+    }
+    faer::MatRef::from_column_major_slice(m.as_slice(), r, c)
+        .singular_values()
+        .map_err(|_| svd_failed(r, c))
 }
 
 /// Frobenius norm helper that also works on empty matrices.
@@ -166,9 +266,67 @@ mod tests {
             ],
         );
         let (smax, smin) = svd2(m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]);
-        let sv = m.clone().singular_values();
-        let (gmax, gmin) = (sv.max(), sv.min());
+        let sv = singular_values_complex(&m).unwrap();
+        let (gmax, gmin) = (sv[0], sv[1]);
         assert!((smax - gmax).abs() < 1e-12 * gmax);
         assert!((smin - gmin).abs() < 1e-12 * gmax);
+    }
+
+    /// `U·diag(s)·Vᵀ` with orthogonal `U`, `V` (QR of fixed pseudo-random matrices) and
+    /// singular values spread over ten decades: each must come back to a relative accuracy
+    /// of `ε·s₁/sᵢ` (the SVD's backward error), and `solve` must give the least-squares
+    /// solution.
+    #[test]
+    fn svd_recovers_singular_values_over_ten_decades() {
+        let (r, c) = (12, 6);
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let u = DMatrix::from_fn(r, r, |_, _| rnd()).qr().q();
+        let v = DMatrix::from_fn(c, c, |_, _| rnd()).qr().q();
+        let s_true = [1.0, 0.3, 1e-2, 1e-4, 1e-7, 1e-10];
+        let mut sig = DMatrix::zeros(r, c);
+        for (i, &s) in s_true.iter().enumerate() {
+            sig[(i, i)] = s;
+        }
+        let m = &u * sig * v.transpose();
+        let svd = svd_real(&m).unwrap();
+        let sv = singular_values_real(&m).unwrap();
+        for (i, &s) in s_true.iter().enumerate() {
+            let tol = 50.0 * f64::EPSILON / s;
+            assert!((svd.s[i] - s).abs() <= tol * s, "σ{i} {} vs {s}", svd.s[i]);
+            assert!((sv[i] - s).abs() <= tol * s, "σ{i} {} vs {s}", sv[i]);
+        }
+        let rebuilt = &svd.u
+            * DMatrix::from_diagonal(&nalgebra::DVector::from_vec(svd.s.clone()))
+            * svd.v.transpose();
+        assert!((rebuilt - &m).norm() < 1e-14);
+        // Least squares (on a well-conditioned M): the residual is orthogonal to M's range.
+        let mut sig2 = DMatrix::zeros(r, c);
+        for i in 0..c {
+            sig2[(i, i)] = 1.0 / (1.0 + i as f64);
+        }
+        let m2 = &u * sig2 * v.transpose();
+        let rhs = DMatrix::from_fn(r, 2, |_, _| rnd());
+        let x = svd_real(&m2).unwrap().solve(&rhs, 0.0);
+        let normal = m2.transpose() * (&m2 * &x - &rhs);
+        assert!(
+            normal.norm() < 1e-12,
+            "normal equations {:e}",
+            normal.norm()
+        );
+        let cm = m.map(|x| C64::new(x, 0.0));
+        let svc = singular_values_complex(&cm).unwrap();
+        for (i, &s) in s_true.iter().enumerate() {
+            assert!((svc[i] - s).abs() <= 50.0 * f64::EPSILON, "complex σ{i}");
+        }
+        assert!(svd_real(&DMatrix::from_element(2, 2, f64::NAN)).is_err());
+        assert!(singular_values_real(&DMatrix::zeros(0, 3))
+            .unwrap()
+            .is_empty());
     }
 }

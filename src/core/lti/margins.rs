@@ -331,9 +331,11 @@ fn eigenvalues(l: &CMatrix) -> Option<Eigs> {
             eigenvalues_2x2([l[(0, 0)], l[(0, 1)], l[(1, 0)], l[(1, 1)]]),
             2,
         )),
-        _ => l
+        // nalgebra's complex Schur with a sweep limit (`schur()` iterates without one and can
+        // cycle forever); `None` (no convergence) makes the sample NaN, never a hang.
+        n => l
             .clone()
-            .schur()
+            .try_schur(f64::EPSILON, super::schur::MAX_SWEEPS_FACTOR * n.max(10))?
             .eigenvalues()
             .map(|v| Eigs::Heap(v.iter().copied().collect())),
     }

@@ -80,8 +80,9 @@
 
 use std::borrow::Cow;
 
-use nalgebra::{Cholesky, DMatrix, SymmetricEigen, SVD};
+use nalgebra::{Cholesky, DMatrix, SymmetricEigen};
 
+use super::linalg::svd_real;
 use super::lyapunov::Lyapunov;
 
 /// Complex number type used for poles.
@@ -634,25 +635,18 @@ fn care_cold(p: &Prepared) -> Result<CareSolution, RiccatiError> {
         lhs[(j + n, j)] += 1.0;
         rhs[(j, j)] -= 1.0;
     }
-    let svd = SVD::try_new(lhs, true, true, f64::EPSILON, 0).ok_or(RiccatiError::NotConverged {
+    let svd = svd_real(&lhs).map_err(|_| RiccatiError::NotConverged {
         method: "SVD (least-squares for X)",
         iterations: 0,
         residual: f64::NAN,
     })?;
-    let sv = &svd.singular_values;
-    let smax = sv.iter().copied().fold(0.0_f64, f64::max);
-    let smin = sv.iter().copied().fold(f64::INFINITY, f64::min);
+    let smax = svd.s.first().copied().unwrap_or(0.0);
+    let smin = svd.s.last().copied().unwrap_or(0.0);
     let rcond = if smax > 0.0 { smin / smax } else { 0.0 };
     if rcond.is_nan() || rcond <= GRAPH_RCOND {
         return Err(diagnose_hamiltonian(&h).unwrap_or(RiccatiError::NotStabilizable { rcond }));
     }
-    let mut x = svd
-        .solve(&rhs, 0.0)
-        .map_err(|_| RiccatiError::NotConverged {
-            method: "SVD (least-squares for X)",
-            iterations: 0,
-            residual: f64::NAN,
-        })?;
+    let mut x = svd.solve(&rhs, 0.0);
     x *= scale;
     symmetrize(&mut x);
     if !all_finite(&x) {
@@ -1286,6 +1280,121 @@ mod tests {
         }
     }
 
+    /// A draw CI's proptest found (kalman_is_dual_of_care, 2026-12-17): five unstable modes
+    /// and one input, ‖X‖ ≈ 1.4e5, the graph basis `[W12; W22 + I]` of the sign function has
+    /// rcond 1.2e-5. nalgebra's SVD (with ε tolerance) returned its two smallest singular values
+    /// 8 % off, X came out 12 % off and Newton–Kleinman, started from it, left the stabilizing
+    /// solution. The least-squares step now uses faer's SVD.
+    /// Reference: scipy 1.17.1 `solve_continuous_are(A.T, b, Q, R)`, closed-loop poles.
+    #[test]
+    fn care_on_a_five_unstable_mode_single_input_draw() {
+        let a_cm = [
+            1.5384290068267654,
+            -0.11363645198284707,
+            -0.6664993627039986,
+            1.1250257662729506,
+            0.8085299230109839,
+            1.5790281319141628,
+            -1.4187458704567175,
+            -1.8008456959410781,
+            0.5757008804987955,
+            1.7017749446335435,
+            -1.7509761934968708,
+            -1.8295116213224252,
+            0.21345018247926847,
+            1.4031644476897105,
+            0.381493004797716,
+            0.0,
+            -1.8767534376416737,
+            -1.690954028505983,
+            -0.20747448715601424,
+            0.43806245702847,
+            -0.8541270985075987,
+            1.5741378342409935,
+            1.5967657980755736,
+            -1.6952261288496273,
+            -0.4775896096736139,
+            -1.2729853664542603,
+            1.551123056587495,
+            -1.8724900856129836,
+            0.45180785714678817,
+            -0.6736083292344432,
+            -0.3929967747728415,
+            -1.1357622052579597,
+            1.920094822813727,
+            -0.5959247311198679,
+            -1.0874850568557837,
+            1.2906517051440438,
+        ];
+        let b_cm = [
+            0.33005196976329537,
+            -0.05300307296602606,
+            1.9042386304536707,
+            0.3308093608348909,
+            0.9092479710551181,
+            0.7267348193595383,
+        ];
+        let q_cm = [
+            0.8940653063395735,
+            0.436840321486799,
+            0.9477719285333578,
+            -0.2243639229136764,
+            0.028412359030775013,
+            0.840909934033265,
+            0.436840321486799,
+            3.3401411050224064,
+            0.3818104077119667,
+            -0.6353662018083935,
+            -0.45973799676444377,
+            -0.53189782443226,
+            0.9477719285333578,
+            0.3818104077119667,
+            3.227012205132162,
+            1.1273720205720288,
+            -1.1737964953441073,
+            0.7847742142907217,
+            -0.2243639229136764,
+            -0.6353662018083935,
+            1.1273720205720288,
+            2.6926241199797527,
+            -0.22816401541310108,
+            -0.02559770418452817,
+            0.028412359030775013,
+            -0.45973799676444377,
+            -1.1737964953441073,
+            -0.22816401541310108,
+            2.368126044528025,
+            0.24055349605528653,
+            0.840909934033265,
+            -0.53189782443226,
+            0.7847742142907217,
+            -0.02559770418452817,
+            0.24055349605528653,
+            2.23251297363718,
+        ];
+
+        let a = DMatrix::from_column_slice(6, 6, &a_cm).transpose();
+        let b = DMatrix::from_column_slice(6, 1, &b_cm);
+        let q = DMatrix::from_column_slice(6, 6, &q_cm);
+        let r = DMatrix::from_element(1, 1, 2.278256675297409);
+        let sol = care(&a, &b, &q, &r, None).unwrap();
+        let poles = [
+            (-3.1868086246594403, 0.0),
+            (-2.3029926983336955, -2.1233977091333314),
+            (-2.3029926983336955, 2.1233977091333314),
+            (-1.5795489448368105, 0.0),
+            (-1.4200101025330443, -1.7963707272390617),
+            (-1.4200101025330443, 1.7963707272390617),
+        ];
+        assert_poles(&sol.closed_loop_poles, &poles, 1e-8, "care (scipy)");
+        let x_norm_scipy = 143650.2554953041;
+        assert!(
+            (sol.x.norm() - x_norm_scipy).abs() < 1e-8 * x_norm_scipy,
+            "‖X‖ {:e}",
+            sol.x.norm()
+        );
+    }
+
     struct CareCase {
         name: &'static str,
         /// Where the reference comes from.
@@ -1838,13 +1947,27 @@ mod tests {
         }
     }
 
+    /// Eigenvalues by nalgebra's real Schur with a sweep limit (`complex_eigenvalues()` has
+    /// none and cycled for minutes on one random draw in a 60 000-case run); a NaN when it does
+    /// not converge, which fails any `re < 0` check and makes `pbh_margin` reject the draw.
+    fn bounded_eigenvalues(a: &DMatrix<f64>) -> Vec<Complex64> {
+        match nalgebra::Schur::try_new(a.clone(), f64::EPSILON, 3000) {
+            Some(s) => s.complex_eigenvalues().iter().copied().collect(),
+            None => vec![Complex64::new(f64::NAN, f64::NAN)],
+        }
+    }
+
     /// Stabilizability margin: min over eigenvalues λ of A with Re λ ≥ −0.2 of
     /// σ_min([A − λI, B]) (PBH test; zero iff a mode near the axis or unstable
     /// is uncontrollable).
     fn pbh_margin(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
         let n = a.nrows();
         let mut margin = f64::INFINITY;
-        for lam in a.complex_eigenvalues().iter().filter(|l| l.re >= -0.2) {
+        let eigs = bounded_eigenvalues(a);
+        if eigs.iter().any(|l| l.re.is_nan()) {
+            return 0.0;
+        }
+        for lam in eigs.iter().filter(|l| l.re >= -0.2) {
             let m = DMatrix::from_fn(n, n + b.ncols(), |i, j| {
                 if j < n {
                     Complex64::new(a[(i, j)], 0.0)
@@ -1857,7 +1980,8 @@ mod tests {
                     Complex64::new(b[(i, j - n)], 0.0)
                 }
             });
-            margin = margin.min(m.singular_values().min());
+            let sv = super::super::linalg::singular_values_complex(&m).unwrap();
+            margin = margin.min(sv.last().copied().unwrap_or(0.0));
         }
         margin
     }
@@ -1894,7 +2018,7 @@ mod tests {
 
     proptest! {
         #![proptest_config(ProptestConfig {
-            cases: 64,
+            cases: 256,
             failure_persistence: None,
             ..ProptestConfig::default()
         })]
@@ -1913,7 +2037,7 @@ mod tests {
             prop_assert!(min_eig >= -1e-10 * sol.x.norm(), "min eig {:e}", min_eig);
             prop_assert!(sol.closed_loop_poles.iter().all(|p| p.re < 0.0));
             let cl = &a - &b * &sol.gain;
-            prop_assert!(cl.complex_eigenvalues().iter().all(|p| p.re < 0.0));
+            prop_assert!(bounded_eigenvalues(&cl).iter().all(|p| p.re < 0.0));
             // Gain formula.
             let nn = nx.clone().unwrap_or_else(|| DMatrix::zeros(b.nrows(), b.ncols()));
             let k = r.clone().cholesky().unwrap().solve(&(b.transpose() * &sol.x + nn.transpose()));
@@ -1951,16 +2075,16 @@ mod tests {
         #[test]
         fn eigenvalues_random((a, _b, _q, _r, _nx) in random_problem()) {
             let ours = eigenvalues(&a).map_err(|e| TestCaseError::fail(e.to_string()))?;
-            let theirs = a.complex_eigenvalues();
             // Each of ours is an eigenvalue: σ_min(A − λI) small.
             for o in &ours {
                 let shifted = a.map(|v| Complex64::new(v, 0.0)) - DMatrix::<Complex64>::identity(a.nrows(), a.nrows()) * *o;
-                let smin = shifted.singular_values().min();
+                let smin = *super::super::linalg::singular_values_complex(&shifted).unwrap().last().unwrap();
                 prop_assert!(smin < 1e-9 * a.norm().max(1.0), "{} not an eigenvalue (σmin {:e})", o, smin);
             }
             let sum_ours: Complex64 = ours.iter().sum();
-            let sum_theirs: Complex64 = theirs.iter().sum();
-            prop_assert!((sum_ours - sum_theirs).norm() < 1e-10 * a.norm().max(1.0));
+            // …and together they are all of them: their sum is the trace.
+            let trace = Complex64::new(a.trace(), 0.0);
+            prop_assert!((sum_ours - trace).norm() < 1e-10 * a.norm().max(1.0));
         }
     }
 }

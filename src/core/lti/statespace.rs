@@ -16,7 +16,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::linalg::{eig, CMatrix, C64};
+use super::linalg::{eig, svd_real, CMatrix, C64};
 use super::poly::{Poly, Zpk};
 use super::zeros::transmission_zeros;
 use crate::core::error::{numerical, CoreError, CoreResult};
@@ -351,21 +351,16 @@ impl Cascade {
         let a11 = sys.a.view((0, 0), (k, k)).into_owned();
         let a22 = sys.a.view((k, k), (n - k, n - k)).into_owned();
         let a21 = sys.a.view((k, 0), (n - k, k)).into_owned();
-        let svd = a21.clone().svd(true, true);
-        let (u, vt) = (svd.u?, svd.v_t?);
-        let s1 = svd.singular_values.iter().copied().fold(0.0f64, f64::max);
+        let svd = svd_real(&a21).ok()?;
+        let s1 = svd.s.first().copied().unwrap_or(0.0);
         let tol = (n as f64) * f64::EPSILON * s1;
-        let keep: Vec<usize> = (0..svd.singular_values.len())
-            .filter(|&i| svd.singular_values[i] > tol)
-            .collect();
-        let r = keep.len();
+        // Singular values are non-increasing: keep the leading r.
+        let r = svd.s.iter().filter(|&&s| s > tol).count();
         if r > CASCADE_MAX_RANK {
             return None;
         }
-        let u_r = DMatrix::from_fn(n - k, r, |i, q| {
-            u[(i, keep[q])] * svd.singular_values[keep[q]]
-        });
-        let vt_r = DMatrix::from_fn(r, k, |q, j| vt[(keep[q], j)]);
+        let u_r = DMatrix::from_fn(n - k, r, |i, q| svd.u[(i, q)] * svd.s[q]);
+        let vt_r = DMatrix::from_fn(r, k, |q, j| svd.v[(j, q)]);
         // The factorization reproduces the coupling (an SVD that did not converge would not).
         if (&u_r * &vt_r - &a21).amax() > 1e-10 * a21.amax() {
             return None;

@@ -33,7 +33,9 @@
 
 use nalgebra::DMatrix;
 
-use super::linalg::{clean_conjugates, eig, fro, sort_roots, C64};
+use super::linalg::{
+    clean_conjugates, eig, fro, singular_values_complex, sort_roots, svd_real, C64,
+};
 use crate::core::error::{numerical, CoreError, CoreResult};
 
 /// Relative tolerance of the rank decisions: singular values below
@@ -47,20 +49,15 @@ fn range_basis(m: &DMatrix<f64>, tol: f64) -> (DMatrix<f64>, usize) {
     if r == 0 || m.ncols() == 0 {
         return (DMatrix::identity(r, r), 0);
     }
-    let svd = m.clone().svd(true, false);
-    let Some(u) = svd.u else {
+    let Ok(svd) = svd_real(m) else {
         return (DMatrix::identity(r, r), 0);
     };
-    let mut idx: Vec<usize> = (0..svd.singular_values.len()).collect();
-    idx.sort_by(|&i, &j| svd.singular_values[j].total_cmp(&svd.singular_values[i]));
-    let k = idx
-        .iter()
-        .filter(|&&i| svd.singular_values[i] > tol)
-        .count();
+    // Singular values are non-increasing: the first k columns of U span the range.
+    let k = svd.s.iter().filter(|&&s| s > tol).count();
     if k == 0 {
         return (DMatrix::identity(r, r), 0);
     }
-    let uk = DMatrix::from_fn(r, k, |i, j| u[(i, idx[j])]);
+    let uk = svd.u.columns(0, k).into_owned();
     // Complete to a full orthogonal basis with the Householder QR of U_k.
     let qr = uk.qr();
     let mut q = DMatrix::<f64>::identity(r, r);
@@ -284,7 +281,8 @@ fn qz_eigenvalues(mut e: DMatrix<f64>, mut f: DMatrix<f64>) -> Option<Vec<C64>> 
 }
 
 /// Smallest singular value of the Rosenbrock matrix `[zI − A, −B; C, D]` at `z`, relative to
-/// its largest: ≈ 0 exactly when `z` is a transmission zero (used to verify zeros).
+/// its largest: ≈ 0 exactly when `z` is a transmission zero (used to verify zeros); `NaN`
+/// when the SVD fails (a zero is then not confirmed).
 pub fn rosenbrock_rank_drop(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
@@ -311,7 +309,9 @@ pub fn rosenbrock_rank_drop(
             r[(n + i, n + j)] = C64::new(d[(i, j)], 0.0);
         }
     }
-    let sv = r.singular_values();
+    let Ok(sv) = singular_values_complex(&r) else {
+        return f64::NAN;
+    };
     let (mx, mn) = sv
         .iter()
         .fold((0.0f64, f64::INFINITY), |(a, b), &v| (a.max(v), b.min(v)));
