@@ -78,8 +78,20 @@ pub fn snapshot_ui(ui: &mut egui::Ui, kind: ViewKind, c: &Computed, opts: &Snaps
     view_ui(ui, kind, c, &mut tau_s, &style);
 }
 
-/// Renders one view with an existing renderer (native) (tall views, [`ViewKind::is_tall`]: as tall as
-/// their content, at least `opts.height`).
+/// Tallest offscreen render of a tall view; taller ones are rendered in tiles of this height
+/// and stitched (a 96-state model's Tables are 13 633 px tall at 1280 px wide: one render
+/// held the 70 MB image three times over — texture, read-back buffer, image — and peaked at
+/// 381 MB).
+#[cfg(not(target_arch = "wasm32"))]
+pub const TILE_PX: u32 = 2048;
+
+/// Rows each tile after the first renders above its own and drops (see
+/// [`render_view_tiled`]).
+#[cfg(not(target_arch = "wasm32"))]
+const TILE_OVERLAP_PX: u32 = 32;
+
+/// Renders one view with an existing renderer (native) (tall views, [`ViewKind::is_tall`]: as
+/// tall as their content, at least `opts.height`, in tiles of [`TILE_PX`]).
 ///
 /// # Errors
 /// The renderer's errors (bad size, GPU failure).
@@ -90,10 +102,35 @@ pub fn render_view(
     c: &Computed,
     opts: &SnapshotOptions,
 ) -> Result<RgbaImage, RenderError> {
+    render_view_tiled(renderer, kind, c, opts, TILE_PX)
+}
+
+/// [`render_view`] with tiles of `tile_px` rows (the Tables view only, see the code): each
+/// tile lays out the whole view at its full height, shifted up by the tile's offset (a whole
+/// number of pixels) and clipped to the tile, so the stitched image is the one a single
+/// render would give.
+///
+/// # Errors
+/// The renderer's errors (bad size, GPU failure); a zero `tile_px`.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn render_view_tiled(
+    renderer: &mut OffscreenRenderer,
+    kind: ViewKind,
+    c: &Computed,
+    opts: &SnapshotOptions,
+    tile_px: u32,
+) -> Result<RgbaImage, RenderError> {
     apply_theme(renderer.context(), opts.presentation);
     if !opts.tall(kind) {
         return renderer.render(opts.width, opts.height, opts.pixels_per_point, |ui| {
             snapshot_ui(ui, kind, c, opts)
+        });
+    }
+    if tile_px == 0 {
+        return Err(RenderError::InvalidSize {
+            width: opts.width,
+            height: 0,
+            max: 0,
         });
     }
     // As tall as the content (at least the requested height), so every row shows.
@@ -102,12 +139,49 @@ pub fn render_view(
         snapshot_ui(ui, kind, c, opts);
         bottom = ui.min_rect().bottom();
     })?;
-    let needed = ((bottom + 12.0) * opts.pixels_per_point).ceil() as u32;
+    let ppp = opts.pixels_per_point;
+    let needed = ((bottom + 12.0) * ppp).ceil() as u32;
     if needed <= opts.height {
         return Ok(first);
     }
-    renderer.render(opts.width, needed, opts.pixels_per_point, |ui| {
-        snapshot_ui(ui, kind, c, opts)
+    drop(first);
+    // Only text views are tiled: a plot keeps per-frame memory (bounds, axis widths) that a
+    // tile where it is off screen disturbs, and the Margins view's plots shifted by 4 px
+    // across a seam (tests::tiles_stitch_to_the_single_render).
+    if needed <= tile_px || kind != ViewKind::Tables {
+        return renderer.render(opts.width, needed, ppp, |ui| snapshot_ui(ui, kind, c, opts));
+    }
+    let full_h_pt = needed as f32 / ppp;
+    let row_bytes = opts.width as usize * 4;
+    let mut pixels = Vec::with_capacity(row_bytes * needed as usize);
+    let mut y0 = 0u32;
+    while y0 < needed {
+        let h = tile_px.min(needed - y0);
+        // Each tile after the first starts TILE_OVERLAP_PX higher and drops those rows: egui
+        // leaves the top few rows of a frame unpainted where a text line crosses them.
+        let overlap = TILE_OVERLAP_PX.min(y0);
+        let start = y0 - overlap;
+        let rows = h + overlap;
+        let shift = start as f32 / ppp;
+        let tile = renderer.render(opts.width, rows, ppp, |ui| {
+            // The panel's rect in a full-height render, moved up by the tile's offset.
+            let r = ui.max_rect();
+            let bottom_margin = rows as f32 / ppp - r.max.y;
+            let rect = egui::Rect::from_min_max(
+                egui::pos2(r.min.x, r.min.y - shift),
+                egui::pos2(r.max.x, full_h_pt - bottom_margin - shift),
+            );
+            ui.scope_builder(egui::UiBuilder::new().max_rect(rect), |ui| {
+                snapshot_ui(ui, kind, c, opts)
+            });
+        })?;
+        pixels.extend_from_slice(&tile.pixels[overlap as usize * row_bytes..]);
+        y0 += h;
+    }
+    Ok(RgbaImage {
+        width: opts.width,
+        height: needed,
+        pixels,
     })
 }
 
@@ -155,4 +229,55 @@ pub fn render_svg(kind: ViewKind, c: &Computed, opts: &SnapshotOptions) -> Strin
         images.insert(tex.id(), super::map_view::map_image(fig));
     }
     crate::snapshot::svg::to_svg(&shapes, w, h, bg, Some(super::fonts::SANS_TTF), &images)
+}
+
+#[cfg(all(test, not(target_arch = "wasm32")))]
+mod tests {
+    use super::*;
+    use crate::core::design::inputs::DesignInputs;
+    use crate::core::design::model::Model;
+
+    /// The Tables view rendered in 250-row tiles is the single render, stitched: same size,
+    /// and no pixel differs by more than anti-aliasing rounding (the seams included). Margins
+    /// (plots) is never tiled: it comes out as one render.
+    #[test]
+    fn tiles_stitch_to_the_single_render() {
+        let c = crate::app::worker::compute(&Model::elastic_transport(), &DesignInputs::default())
+            .expect("paper design");
+        let mut r = OffscreenRenderer::new().expect("renderer");
+        let opts = SnapshotOptions {
+            height: 400,
+            ..SnapshotOptions::default()
+        };
+        for kind in [ViewKind::Tables, ViewKind::Margins] {
+            // Margins is rendered whole whatever the tile size (its plots are not tiled).
+            let one = render_view_tiled(&mut r, kind, &c, &opts, u32::MAX).unwrap();
+            let tiled = render_view_tiled(&mut r, kind, &c, &opts, 250).unwrap();
+            assert!(
+                one.height > 3 * 250,
+                "{kind:?} is {} px tall: no seams tested",
+                one.height
+            );
+            assert_eq!(
+                (one.width, one.height),
+                (tiled.width, tiled.height),
+                "{kind:?}"
+            );
+            let mut off = 0usize;
+            for (a, b) in one.pixels.chunks(4).zip(tiled.pixels.chunks(4)) {
+                let d: i32 = a
+                    .iter()
+                    .zip(b)
+                    .map(|(&x, &y)| (i32::from(x) - i32::from(y)).abs())
+                    .sum();
+                assert!(d <= 32, "{kind:?}: a pixel differs by {d}");
+                off += usize::from(d > 0);
+            }
+            assert!(
+                off * 1000 < one.pixels.len() / 4,
+                "{kind:?}: {off} pixels differ"
+            );
+        }
+        assert!(render_view_tiled(&mut r, ViewKind::Tables, &c, &opts, 0).is_err());
+    }
 }

@@ -627,3 +627,130 @@ pub fn csv_num(v: f64) -> String {
         String::new()
     }
 }
+
+/// Cohen–Sutherland outcode of `p` against `r`: one bit per side it lies beyond.
+fn outcode(p: egui::Pos2, r: egui::Rect) -> u8 {
+    u8::from(p.x < r.left())
+        | u8::from(p.x > r.right()) << 1
+        | u8::from(p.y < r.top()) << 2
+        | u8::from(p.y > r.bottom()) << 3
+}
+
+/// The points of a polyline that draw it to within `tol_px` screen pixels in `frame`: what
+/// the root loci hand to egui_plot, whose tessellated vertices (4 per point, anti-aliased)
+/// are what the software renderers spend their time and memory on (a 96-state model's four
+/// loci: ≈ 800 000 points).
+///
+/// Inside `frame` (grown by 16 px) a point is dropped while it lies within `tol_px` of the
+/// last kept one (radial-distance simplification: the drawn line then departs from the
+/// data by less than `tol_px`). Outside, points are dropped while the run since the last kept
+/// point and the next point all lie beyond one common side of the frame: that run, and the
+/// chord that replaces it, stay in that half-plane and never show. The first and last points
+/// are always kept. `to_screen` maps a data point to screen pixels (the plot's transform).
+pub fn screen_decimated(
+    pts: &[[f64; 2]],
+    to_screen: impl Fn([f64; 2]) -> egui::Pos2,
+    frame: egui::Rect,
+    tol_px: f32,
+) -> Vec<[f64; 2]> {
+    if pts.len() <= 2 {
+        return pts.to_vec();
+    }
+    let r = frame.expand(16.0);
+    let tol2 = tol_px * tol_px;
+    let screen: Vec<egui::Pos2> = pts.iter().map(|&p| to_screen(p)).collect();
+    let codes: Vec<u8> = screen.iter().map(|&s| outcode(s, r)).collect();
+    let mut out = Vec::with_capacity(pts.len().min(4096));
+    out.push(pts[0]);
+    let (mut last, mut run) = (screen[0], codes[0]);
+    for i in 1..pts.len() - 1 {
+        let off = run & codes[i] & codes[i + 1];
+        let drop = if off != 0 {
+            true
+        } else {
+            codes[i] == 0 && codes[i + 1] == 0 && run == 0 && (screen[i] - last).length_sq() < tol2
+        };
+        if drop {
+            run &= codes[i];
+        } else {
+            out.push(pts[i]);
+            last = screen[i];
+            run = codes[i];
+        }
+    }
+    out.push(pts[pts.len() - 1]);
+    out
+}
+
+#[cfg(test)]
+mod decimation_tests {
+    use super::screen_decimated;
+    use egui::{pos2, Rect};
+
+    /// Distance from `p` to the segment `a`–`b`.
+    fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let l2 = dx * dx + dy * dy;
+        let t = if l2 > 0.0 {
+            (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        ((p[0] - a[0] - t * dx).powi(2) + (p[1] - a[1] - t * dy).powi(2)).sqrt()
+    }
+
+    /// Every visible original point lies within the tolerance of the decimated polyline, the
+    /// off-screen parts collapse, and the end points stay.
+    #[test]
+    fn keeps_the_visible_shape_and_drops_the_rest() {
+        // A spiral through and far beyond a 400×300 frame at 1 px per data unit, 20 000 points.
+        let frame = Rect::from_min_max(pos2(0.0, 0.0), pos2(400.0, 300.0));
+        let to_screen = |p: [f64; 2]| pos2(p[0] as f32 + 200.0, 150.0 - p[1] as f32);
+        let pts: Vec<[f64; 2]> = (0..20_000)
+            .map(|i| {
+                let t = i as f64 * 0.002;
+                let r = 5.0 + 40.0 * t;
+                [r * (3.0 * t).cos(), r * (3.0 * t).sin()]
+            })
+            .collect();
+        let tol = 0.5;
+        let d = screen_decimated(&pts, to_screen, frame, tol);
+        assert!(
+            d.len() < pts.len() / 5,
+            "{} of {} points kept",
+            d.len(),
+            pts.len()
+        );
+        assert_eq!(d.first(), pts.first());
+        assert_eq!(d.last(), pts.last());
+        let inside = |p: [f64; 2]| frame.contains(to_screen(p));
+        for &p in pts.iter().filter(|&&p| inside(p)) {
+            let best = d
+                .windows(2)
+                .map(|w| seg_dist(p, w[0], w[1]))
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                best <= f64::from(tol) + 1e-9,
+                "point {p:?} is {best} px off the drawn line"
+            );
+        }
+        // No drawn segment crosses the frame unless the data did near it: every segment that
+        // touches the frame has an end point within the grown frame.
+        let grown = frame.expand(16.0);
+        for w in d.windows(2) {
+            let (a, b) = (to_screen(w[0]), to_screen(w[1]));
+            let mid = a + (b - a) * 0.5;
+            if frame.contains(mid) {
+                assert!(
+                    grown.contains(a) || grown.contains(b),
+                    "segment {a:?}–{b:?} invented"
+                );
+            }
+        }
+        // Short polylines come back as they are.
+        assert_eq!(
+            screen_decimated(&pts[..2], to_screen, frame, tol),
+            pts[..2].to_vec()
+        );
+    }
+}

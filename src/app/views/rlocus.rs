@@ -487,7 +487,11 @@ pub fn locus_plot(
                     .allow_hover(false),
             );
         }
-        // Branches, split where they go to infinity.
+        // Branches, split where they go to infinity, decimated to a third of a point on
+        // screen (a 96-state model's loci hold ≈ 800 000 points).
+        let frame = *pu.transform().frame();
+        let transform = *pu.transform();
+        let to_screen = |p: [f64; 2]| transform.position_from_point(&PlotPoint::new(p[0], p[1]));
         for b in l.branches {
             let mut seg: Vec<[f64; 2]> = Vec::new();
             for p in b
@@ -497,11 +501,9 @@ pub fn locus_plot(
                 if p.re.is_finite() && p.im.is_finite() {
                     seg.push([p.re, p.im]);
                 } else if !seg.is_empty() {
-                    pu.line(
-                        Line::new("branches", std::mem::take(&mut seg))
-                            .color(branch_color)
-                            .width(lw),
-                    );
+                    let drawn = super::screen_decimated(&seg, to_screen, frame, 0.33);
+                    seg.clear();
+                    pu.line(Line::new("branches", drawn).color(branch_color).width(lw));
                 }
             }
         }
