@@ -63,9 +63,9 @@ use crate::core::lti::linalg::{eig, CMatrix, C64};
 use crate::core::lti::margins::{common_delay_of, eigenvalues_2x2};
 use crate::core::lti::poly::damping;
 use crate::core::lti::riccati::kalman;
-use crate::core::lti::robustness::refined_min;
 pub use crate::core::lti::robustness::tau_bound;
 use crate::core::lti::robustness::{brent_log, search_range};
+use crate::core::lti::robustness::{refined_min, sigma_min_2x2};
 use crate::core::lti::statespace::{FreqEvaluator, StateSpace};
 
 /// Default number of frequencies of a map sweep (the benchmark size).
@@ -570,37 +570,6 @@ impl MapProgress {
 // Loop numerics shared by both designs (and mirrored by the shaders)
 // ---------------------------------------------------------------------------
 
-/// σ_max of the 2×2 complex matrix `[[a, b], [c, d]]`: √λ_max(MMᴴ) with
-/// λ_max = (p + t)/2 + hypot((p − t)/2, |r|), after scaling by the largest modulus.
-pub fn sigma_max_2x2(m: [C64; 4]) -> f64 {
-    let s = m
-        .iter()
-        .fold(0.0f64, |acc, z| acc.max(z.re.abs()).max(z.im.abs()));
-    if s == 0.0 || !s.is_finite() {
-        return s;
-    }
-    let [a, b, c, d] = m.map(|z| z / s);
-    let p = a.norm_sqr() + b.norm_sqr();
-    let t = c.norm_sqr() + d.norm_sqr();
-    let r = a * c.conj() + b * d.conj();
-    let lam = 0.5 * (p + t) + (0.5 * (p - t)).hypot(r.norm());
-    s * lam.sqrt()
-}
-
-/// σ_min[I + L⁻¹] = |1 + tr L + det L| / σ_max[L + det(L)·I] for a 2×2 loop `l` (row-major)
-/// with determinant `det_l` (∞ where the loop vanishes).
-pub fn sigma_from_parts(l: [C64; 4], det_l: C64) -> f64 {
-    let one = C64::new(1.0, 0.0);
-    let det_ipl = one + l[0] + l[3] + det_l;
-    let n = [l[0] + det_l, l[1], l[2], l[3] + det_l];
-    let smax = sigma_max_2x2(n);
-    if smax == 0.0 {
-        f64::INFINITY
-    } else {
-        det_ipl.norm() / smax
-    }
-}
-
 /// Indices of the best grid local minima of `vals` (finite, within [`REFINE_WITHIN`] of the
 /// smallest, at most [`MAX_REFINE`], best first).
 pub fn best_local_minima(vals: &[f64]) -> Vec<usize> {
@@ -1027,7 +996,7 @@ fn classical_loop_2x2(gains: &ClassicalGains, g: &[C64; 4]) -> [C64; 4] {
 
 /// σ_min[I + L⁻¹] of the classical loop `L = K·G` from `G(jω)` and `det G(jω)`.
 fn classical_sigma(gains: &ClassicalGains, g: &[C64; 4], dg: C64) -> f64 {
-    sigma_from_parts(classical_loop_2x2(gains, g), dg * gains.k11 * gains.k22)
+    sigma_min_2x2(classical_loop_2x2(gains, g), dg * gains.k11 * gains.k22)
 }
 
 /// `mp` with its minima improved by [`light_mode_minima`] at `poles` (τ only for a stable
@@ -1373,7 +1342,7 @@ impl MfMapData {
             match (kev.eval(s), self.gev.eval(s)) {
                 (Ok(k), Ok(g)) => {
                     let l = to4(&(k * g));
-                    sigma_from_parts(l, det4(&l))
+                    sigma_min_2x2(l, det4(&l))
                 }
                 _ => f64::INFINITY,
             }
@@ -1392,7 +1361,7 @@ impl MfMapData {
         let sig = |k: &CMatrix, g: &[C64; 4]| -> f64 {
             let gm = CMatrix::from_row_slice(2, 2, g);
             let l = to4(&(k * gm));
-            sigma_from_parts(l, det4(&l))
+            sigma_min_2x2(l, det4(&l))
         };
         let mut sigma = Vec::with_capacity(self.omega.len());
         let mut loops = Vec::with_capacity(self.omega.len());
@@ -1481,19 +1450,6 @@ mod tests {
         ] {
             assert!(MapAxis::parse(bad).is_err(), "{bad}");
         }
-    }
-
-    #[test]
-    fn sigma_max_matches_general_svd() {
-        let m = [
-            C64::new(1.0, 2.0),
-            C64::new(-0.5, 0.1),
-            C64::new(3.0, -1.0),
-            C64::new(0.2, 0.7),
-        ];
-        let mm = CMatrix::from_row_slice(2, 2, &m);
-        let sv = crate::core::lti::linalg::singular_values_complex(&mm).unwrap();
-        assert!((sigma_max_2x2(m) - sv[0]).abs() < 1e-12 * sv[0]);
     }
 
     #[test]

@@ -3,7 +3,8 @@
 //! * eigenvalues of a real matrix: [`eig`], a thin wrapper of [`super::eigen`] (balancing,
 //!   then faer's multishift real Schur QR);
 //! * complex linear solves by partial-pivoting LU;
-//! * 2×2 complex singular values in closed form (eigenvalues of the 2×2 Hermitian `MᴴM`);
+//! * 2×2 complex singular values in closed form ([`sigma_max_2x2`]: the largest eigenvalue of
+//!   the 2×2 Hermitian `MMᴴ`, scaled; [`svd2`]);
 //! * the singular value decomposition of larger matrices by faer ([`svd_real`],
 //!   [`singular_values_real`], [`singular_values_complex`]). nalgebra's SVD is not used: its
 //!   bidiagonal QR with the tolerance `ε` returned the two smallest singular values of a 12×6
@@ -101,11 +102,33 @@ pub fn to_complex(a: &DMatrix<f64>) -> CMatrix {
     a.map(|v| C64::new(v, 0.0))
 }
 
+/// σ_max of the 2×2 complex matrix `[[m₀, m₁], [m₂, m₃]]` (row-major): √λ_max(MMᴴ) with
+/// `λ_max = (p + t)/2 + √((p − t)²/4 + |r|²)`, `p, t` the squared row norms and `r` the row
+/// inner product, after scaling by the largest modulus (no difference of nearly equal squares,
+/// no overflow). The one closed-form 2×2 singular value of the crate: [`svd2`], [`sigma_max`],
+/// the robustness and margin sweeps and the design maps call it; its `f32` twin is
+/// `sigma_max2` in `shaders/map_common.wgsl`.
+pub fn sigma_max_2x2(m: [C64; 4]) -> f64 {
+    let s = m
+        .iter()
+        .fold(0.0f64, |acc, z| acc.max(z.re.abs()).max(z.im.abs()));
+    if s == 0.0 || !s.is_finite() {
+        return s;
+    }
+    let [a, b, c, d] = m.map(|z| z / s);
+    let p = a.norm_sqr() + b.norm_sqr();
+    let t = c.norm_sqr() + d.norm_sqr();
+    let r = a * c.conj() + b * d.conj();
+    // Entries are ≤ 1 after the scaling, so the squares cannot overflow (and hypot, which
+    // guards against that, costs several times a square root).
+    let lam = 0.5 * (p + t) + (0.25 * (p - t) * (p - t) + r.norm_sqr()).sqrt();
+    s * lam.sqrt()
+}
+
 /// Singular values (σ_max, σ_min) of a 2×2 complex matrix `[[a, b], [c, d]]`, in closed form:
-/// σ² are the eigenvalues of MᴴM, whose trace is ‖M‖_F² and determinant |det M|².
-/// σ_min is computed as |det M| / σ_max to avoid cancellation.
+/// σ_max by [`sigma_max_2x2`], σ_min as |det M| / σ_max (no cancellation).
 pub fn svd2(a: C64, b: C64, c: C64, d: C64) -> (f64, f64) {
-    let f2 = a.norm_sqr() + b.norm_sqr() + c.norm_sqr() + d.norm_sqr();
+    let smax = sigma_max_2x2([a, b, c, d]);
     let det = a * d - b * c;
     // |det| without `hypot` where |det|² is a normal number.
     let det2 = det.norm_sqr();
@@ -114,8 +137,6 @@ pub fn svd2(a: C64, b: C64, c: C64, d: C64) -> (f64, f64) {
     } else {
         det.norm()
     };
-    let disc = (f2 * f2 - 4.0 * det * det).max(0.0).sqrt();
-    let smax = (0.5 * (f2 + disc)).sqrt();
     let smin = if smax > 0.0 { det / smax } else { 0.0 };
     (smax, smin)
 }
@@ -270,6 +291,12 @@ mod tests {
         let (gmax, gmin) = (sv[0], sv[1]);
         assert!((smax - gmax).abs() < 1e-12 * gmax);
         assert!((smin - gmin).abs() < 1e-12 * gmax);
+        // No overflow or underflow of the squares at extreme scales.
+        for scale in [1e-200, 1e200] {
+            let big = m.map(|z| z * scale);
+            let s = sigma_max_2x2([big[(0, 0)], big[(0, 1)], big[(1, 0)], big[(1, 1)]]);
+            assert!((s / scale - gmax).abs() < 1e-12 * gmax, "{scale}: {s}");
+        }
     }
 
     /// `U·diag(s)·Vᵀ` with orthogonal `U`, `V` (QR of fixed pseudo-random matrices) and

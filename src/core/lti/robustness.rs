@@ -16,7 +16,7 @@ use crate::core::error::CoreResult;
 use std::cell::RefCell;
 
 use super::linalg::eig;
-use super::linalg::{sigma_max, svd2, CMatrix, C64};
+use super::linalg::{sigma_max, sigma_max_2x2, svd2, CMatrix, C64};
 use super::statespace::{FreqEvaluator, StateSpace};
 use nalgebra::DMatrix;
 
@@ -226,60 +226,47 @@ pub fn sigma_from_complementary(t: &CMatrix, m: usize) -> f64 {
     }
 }
 
-/// σ_max of the 2×2 complex matrix `[[a, b], [c, d]]`: √λ_max(MMᴴ) with
-/// λ_max = (p + t)/2 + √((p − t)²/4 + |r|²), after scaling by the largest modulus (no
-/// difference of nearly equal squares).
-pub fn sigma_max_2x2(m: [C64; 4]) -> f64 {
-    let s = m
-        .iter()
-        .fold(0.0f64, |acc, z| acc.max(z.re.abs()).max(z.im.abs()));
-    if s == 0.0 || !s.is_finite() {
-        return s;
-    }
-    let [a, b, c, d] = m.map(|z| z / s);
-    let p = a.norm_sqr() + b.norm_sqr();
-    let t = c.norm_sqr() + d.norm_sqr();
-    let r = a * c.conj() + b * d.conj();
-    // Entries are ≤ 1 after the scaling, so the squares cannot overflow (and hypot, which
-    // guards against that, costs several times a square root).
-    let lam = 0.5 * (p + t) + (0.25 * (p - t) * (p - t) + r.norm_sqr()).sqrt();
-    s * lam.sqrt()
-}
-
 thread_local! {
     /// Scratch of [`LoopEvaluator::sigma`]: the loop matrix and the Hessenberg solve buffer.
     static SCRATCH: RefCell<(CMatrix, Vec<C64>)> = RefCell::new((CMatrix::zeros(0, 0), Vec::new()));
 }
 
+/// σ_min[I + L⁻¹] of a 2×2 loop `l` (row-major) with determinant `det_l`, in closed form
+/// without a division by det L: `I + L⁻¹ = (adj L + det L·I)/det L` and
+/// `det(adj L + det L·I) = det L·(1 + tr L + det L)`, so
+/// `σ_min[I + L⁻¹] = |1 + tr L + det L| / σ_max[L + det L·I]` (the singular values of
+/// `adj L + det L·I` are those of `L + det L·I`; σ_max by [`sigma_max_2x2`]). 0 where `I + L`
+/// is singular (a closed-loop pole on the jω axis), +∞ where `L + det L·I` vanishes, NaN when
+/// the squares are out of range (entries beyond ≈ 1e154; [`sigma_from_loop`] then scales).
+/// The one 2×2 kernel of σ_min: the `report` sweep ([`sigma_from_loop`]) and the design maps
+/// (which pass `det L = k11·k22·det G` from a precomputed `det G`) call it; its `f32` twin is
+/// in `shaders/map_classical.wgsl` and `shaders/map_mf.wgsl`.
+pub fn sigma_min_2x2(l: [C64; 4], det_l: C64) -> f64 {
+    let one = C64::new(1.0, 0.0);
+    let det_ipl = one + l[0] + l[3] + det_l;
+    if det_ipl.re == 0.0 && det_ipl.im == 0.0 {
+        return 0.0;
+    }
+    let smax = sigma_max_2x2([l[0] + det_l, l[1], l[2], l[3] + det_l]);
+    if smax == 0.0 {
+        f64::INFINITY
+    } else {
+        det_ipl.norm() / smax
+    }
+}
+
 /// σ_min[I + L⁻¹] from L at one frequency (`+∞` where L(I + L)⁻¹ vanishes).
 ///
-/// For 2×2 loops in closed form without a division by det L:
-/// `I + L⁻¹ = (adj L + det L·I)/det L` and `det(adj L + det L·I) = det L·(1 + tr L + det L)`, so
-/// `σ_min[I + L⁻¹] = |1 + tr L + det L| / σ_max[adj L + det L·I]` (the singular values of
-/// `adj L + det L·I` are those of `L + det L·I`), with σ_max of the 2×2 in closed form. Other
-/// sizes: `1/σ_max[L(I + L)⁻¹]` by LU and SVD.
+/// For 2×2 loops in closed form ([`sigma_min_2x2`]), at extreme magnitudes (squares out of
+/// range) through `T = L(I + L)⁻¹`, which scales. Other sizes: `1/σ_max[L(I + L)⁻¹]` by LU and
+/// SVD.
 pub fn sigma_from_loop(l: &CMatrix, m: usize) -> f64 {
     let one = C64::new(1.0, 0.0);
     if m == 2 {
         let (a, b, c, d) = (l[(0, 0)], l[(0, 1)], l[(1, 0)], l[(1, 1)]);
-        let det = a * d - b * c;
-        let num = one + a + d + det; // det(I + L)
-        let (n11, n22) = (a + det, d + det);
-        let f2 = n11.norm_sqr() + n22.norm_sqr() + b.norm_sqr() + c.norm_sqr();
-        // |det N| = |det L|·|det(I + L)|.
-        let num2 = num.norm_sqr();
-        if num2 == 0.0 {
-            return 0.0; // I + L singular: a closed-loop pole on the jω axis
-        }
-        let det_n2 = det.norm_sqr() * num2;
-        let disc = (f2 * f2 - 4.0 * det_n2).max(0.0).sqrt();
-        let smax = (0.5 * (f2 + disc)).sqrt();
-        if num2.is_normal() && num2 < 1e300 && f2.is_finite() && f2 < 1e150 {
-            return if smax == 0.0 {
-                f64::INFINITY
-            } else {
-                num2.sqrt() / smax
-            };
+        let s = sigma_min_2x2([a, b, c, d], a * d - b * c);
+        if !s.is_nan() {
+            return s;
         }
         // Extreme magnitudes (squares out of range): the two-step form, which scales.
         let r = (a + one) * (d + one) - b * c;
@@ -1094,6 +1081,34 @@ mod tests {
             let want = (C64::new(1.0, 0.0) + C64::new(1.0, w) / k).norm();
             assert!((ev.sigma(w).unwrap() - want).abs() < 1e-12);
         }
+    }
+
+    /// The closed-form 2×2 σ_min[I + L⁻¹] against 1/σ_max[L(I + L)⁻¹] by LU and faer's SVD,
+    /// from small to large magnitudes (squares near the top of the range).
+    #[test]
+    fn sigma_min_2x2_matches_general_svd() {
+        let base = [
+            C64::new(1.0, 2.0),
+            C64::new(-0.5, 0.1),
+            C64::new(3.0, -1.0),
+            C64::new(0.2, 0.7),
+        ];
+        for scale in [1e-3, 1.0, 1e3, 1e150] {
+            let l = CMatrix::from_row_slice(2, 2, &base.map(|z| z * scale));
+            let t = &l * (CMatrix::identity(2, 2) + &l).lu().try_inverse().unwrap();
+            let sv = super::super::linalg::singular_values_complex(&t).unwrap();
+            let want = 1.0 / sv[0];
+            let got = sigma_from_loop(&l, 2);
+            assert!(
+                (got - want).abs() < 1e-12 * want,
+                "{scale}: {got} vs {want}"
+            );
+        }
+        // I + L singular: 0; L = 0: ∞.
+        let minus_i = [-1.0, 0.0, 0.0, -1.0].map(|v| C64::new(v, 0.0));
+        assert_eq!(sigma_min_2x2(minus_i, C64::new(1.0, 0.0)), 0.0);
+        let zero = [C64::new(0.0, 0.0); 4];
+        assert_eq!(sigma_min_2x2(zero, zero[0]), f64::INFINITY);
     }
 
     #[test]
