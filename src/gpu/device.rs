@@ -125,6 +125,19 @@ fn summary(info: &wgpu::AdapterInfo) -> String {
     )
 }
 
+/// Pops a validation error scope (pushed with `push_error_scope(ErrorFilter::Validation)`):
+/// the one place the crate turns wgpu's validation errors into [`GpuError::Validation`] (the
+/// map kernels, the offscreen renderer).
+///
+/// # Errors
+/// [`GpuError::Validation`] with wgpu's message when the scope caught an error.
+pub fn pop_validation(scope: wgpu::ErrorScopeGuard) -> Result<(), GpuError> {
+    match pollster::block_on(scope.pop()) {
+        Some(err) => Err(GpuError::Validation(err.to_string())),
+        None => Ok(()),
+    }
+}
+
 /// Waits (at most `timeout`) for `submission`, maps the first `size` bytes of the mappable
 /// `buffer` (all of it when `None`), hands them to `read` and unmaps: the one GPU read-back of
 /// the crate (the map kernels' results, the offscreen renderer's pixels).

@@ -52,7 +52,7 @@ use std::time::Duration;
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
-use super::device::{read_mapped, GpuContext, GpuError};
+use super::device::{pop_validation, read_mapped, GpuContext, GpuError};
 use crate::core::design::map::{
     finish_point, ClassicalMapData, DesignMap, MapDesign, MapError, MapGain, MapPoint, MapSpec,
     MfMapData,
@@ -441,13 +441,6 @@ fn read_back<T: Pod>(
         GPU_TIMEOUT,
         |bytes| bytemuck::pod_collect_to_vec(bytes),
     )?)
-}
-
-fn pop_validation(scope: wgpu::ErrorScopeGuard) -> Result<(), GpuMapError> {
-    match pollster::block_on(scope.pop()) {
-        Some(err) => Err(GpuError::Validation(err.to_string()).into()),
-        None => Ok(()),
-    }
 }
 
 impl Pipeline {

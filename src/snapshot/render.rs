@@ -13,7 +13,7 @@ use std::collections::HashSet;
 use std::path::Path;
 use std::time::Duration;
 
-use crate::gpu::device::{read_mapped, GpuContext, GpuError};
+use crate::gpu::device::{pop_validation, read_mapped, GpuContext, GpuError};
 
 /// Texture format rendered into: gamma-space RGBA, 8 bits per channel.
 ///
@@ -494,9 +494,7 @@ impl OffscreenRenderer {
         );
 
         let submission = queue.submit(user_buffers.into_iter().chain([encoder.finish()]));
-        if let Some(err) = pollster::block_on(scope.pop()) {
-            return Err(GpuError::Validation(err.to_string()).into());
-        }
+        pop_validation(scope)?;
 
         let pixels = read_mapped(device, &readback, None, submission, GPU_TIMEOUT, |mapped| {
             let mut pixels = Vec::with_capacity(unpadded_row * height as usize);
