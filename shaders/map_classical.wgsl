@@ -11,7 +11,8 @@
 // from its modal form D + Σ R_k/(s − λ_k) and det G = g·Π(s−z)/Π(s−λ).
 // Closed-loop poles: roots of d + k11·n11 + kcf·k11·n12 + k22·n22 + k11·k22·ψ_G by the
 // Durand–Kerner (Weierstrass) iteration.
-// Mirrors src/core/map.rs (the f64 CPU twin) and src/gpu/map.rs (the Pod structs).
+// Mirrors src/core/design/map/classical.rs (the f64 CPU twin) and src/gpu/map.rs (the Pod
+// structs).
 
 struct Params {
     nx: u32,

@@ -3,7 +3,8 @@
 // src/gpu/map.rs prepends it to map_classical.wgsl and map_mf.wgsl (concat!), so each
 // pipeline still compiles from one self-contained source. Loop-free on purpose (lavapipe
 // counts every loop back-edge of an invocation against one budget, see src/gpu/map.rs).
-// Mirrors the f64 helpers of src/core/map.rs and src/core/robustness.rs.
+// Mirrors the f64 helpers of src/core/design/map/common.rs, src/core/lti/linalg.rs
+// (sigma_max_2x2) and src/core/lti/robustness.rs (sigma_min_2x2, tau_bound).
 
 const BIG: f32 = 3.0e38;
 const N_CAND: u32 = 3u;

@@ -38,7 +38,8 @@
 // all well under the budget. The host takes the best of the three refined candidates per
 // objective. Closed-loop
 // stability and the modes (state-feedback ∪ observer poles) stay on the CPU.
-// Mirrors src/core/map.rs (MfMapData, the f64 CPU twin) and src/gpu/map.rs (the Pod structs).
+// Mirrors src/core/design/map/model_following.rs (MfMapData, the f64 CPU twin) and
+// src/gpu/map.rs (the Pod structs).
 
 struct Params {
     nx: u32,
