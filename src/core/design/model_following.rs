@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use super::analytic::{sigma_approximation, SigmaApprox};
 use super::classical::{closed_loop_channels, hurwitz, loop_robustness, SweepOptions};
+use super::inputs::InputField;
 use super::plant::{modes, ChannelTf, Mode, PlantAnalysis};
 use super::symmetric_locus::{ModalRhoLocus, SymmetricLocus};
 use crate::core::error::{CoreError, CoreResult};
@@ -539,7 +540,7 @@ pub fn ltr_state_space(
 ) -> CoreResult<(StateSpace, DMatrix<f64>, Vec<C64>)> {
     if !(q.is_finite() && q >= 0.0) {
         return Err(CoreError::InvalidParameter {
-            name: "--ltr-q".into(),
+            name: InputField::LtrQ.name().into(),
             value: q.to_string(),
             reason: "the recovery gain q must be a non-negative finite number".into(),
         });

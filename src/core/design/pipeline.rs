@@ -1090,6 +1090,15 @@ mod tests {
             })
         ));
         assert!(!e.to_string().contains("--"), "{e}");
+        // The LTR stage's own check (behind validate) names q_ltr, not a flag.
+        let plant = PlantAnalysis::new(&Model::elastic_transport()).expect("plant");
+        let kx = nalgebra::DMatrix::zeros(2, plant.sys.n_states());
+        let e =
+            super::super::model_following::ltr_state_space(&plant, &kx, -1.0).expect_err("q < 0");
+        assert!(
+            e.to_string().contains("q_ltr") && !e.to_string().contains("--"),
+            "{e}"
+        );
     }
 
     #[test]
