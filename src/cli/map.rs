@@ -76,10 +76,10 @@ pub struct MapArgs {
     pub gpu: bool,
 }
 
-/// Most grid points (`--x` COUNT × `--y` COUNT) a map accepts: 2048 × 2048. The CPU path
-/// takes ≈ 1–2 µs per point and frequency per core, so the largest map at 512 frequencies is a
-/// matter of minutes on two cores; the GPU path falls back to the CPU when its storage
-/// buffers cannot hold the grid.
+/// Most grid points (`--x` COUNT × `--y` COUNT) a map accepts: 2048 × 2048. The CPU path's
+/// time grows with points × frequencies (the README's Performance section has measured
+/// times), so the largest map at 512 frequencies takes minutes; the GPU path falls back to the
+/// CPU when its storage buffers cannot hold the grid.
 pub const MAX_GRID_POINTS: usize = 2048 * 2048;
 
 /// CPU maps of more points than this print their progress on stderr.

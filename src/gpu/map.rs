@@ -39,8 +39,8 @@
 //! these counts. Maps whose σ table would exceed 64 MiB run in batches of points. On lavapipe
 //! the path agrees with the CPU path: τ_max within 1e-3 relative (measured ≤ 6e-7 over the
 //! test grids, 7e-7 over the CLI's default 64×64 grid), identical stability flags. On
-//! lavapipe it is slower than the CPU path (64×64 points: ~1.5–2.3 s against ~0.5–0.7 s on two
-//! cores), so the CLI runs it only with `--gpu`.
+//! lavapipe it is slower than the CPU path (the README's Performance section has the
+//! measurements), so the CLI runs it only with `--gpu`.
 //!
 //! Both pipelines share the loop-free helpers of `shaders/map_common.wgsl` (complex
 //! arithmetic, the 2×2 singular value, asin, the τ bound, the candidate list), prepended to

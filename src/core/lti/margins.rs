@@ -793,8 +793,8 @@ impl Sampled {
     /// ([`Sampled::sensitivity_from`], as on the grid), else `I − T(jω)` (or `(I + L)⁻¹` when
     /// the loop is not well posed); ω = ∞ allowed. (L first: the loop's evaluator is the fast
     /// one, a modal form or a [`Cascade`](super::statespace) of the series connection, where
-    /// T's realization of the same order often has only the O(n²) Hessenberg solve: the
-    /// 96-state LTR loop's refinements spent ≈ 2 s there.)
+    /// T's realization of the same order often has only the O(n²) Hessenberg solve: that
+    /// solve dominated the 96-state LTR loop's refinements.)
     fn sensitivity(&self, w: f64) -> Option<CMatrix> {
         if w.is_infinite() {
             let full_m = self.ev.feedthrough().nrows();
