@@ -409,6 +409,9 @@ struct Modal {
     /// Per eigenvalue `λₖ`, the spectral norm of its rank-one residue,
     /// `‖Rₖ‖₂ = ‖(CV)ₖ‖₂·‖(V⁻¹B)ₖ‖₂` (for derivative bounds, [`FreqEvaluator::modal_residues`]).
     residue_norms: Vec<(C64, f64)>,
+    /// Per eigenvalue `λₖ` (in the order of `lambda`), its residue `Rₖ` (p·m entries,
+    /// column-major), pairs not folded ([`FreqEvaluator::modal_form`]).
+    residues: Vec<C64>,
     terms: Vec<ModalTerm>,
     /// Per term, p·m coefficients: `Rₖ` for a single pole, `P + jQ` for a pair.
     coef: Vec<C64>,
@@ -523,6 +526,16 @@ impl FreqEvaluator {
     /// the modal form is in use (it reproduced the Hessenberg evaluation to [`MODAL_TOL`]).
     pub fn modal_residues(&self) -> Option<&[(C64, f64)]> {
         self.modal.as_ref().map(|md| md.residue_norms.as_slice())
+    }
+
+    /// The modal form `G(s) = D + Σₖ Rₖ/(s − λₖ)` in use, as `(λ, R)`: the eigenvalues and,
+    /// per eigenvalue in the same order, its p×m residue `Rₖ = (CV)ₖ(V⁻¹B)ₖ` (column-major,
+    /// `p·m` entries per eigenvalue; conjugate pairs not folded). `None` without a modal form.
+    /// For consumers that need the residues themselves (the design maps' `f32` GPU upload).
+    pub fn modal_form(&self) -> Option<(&[C64], &[C64])> {
+        self.modal
+            .as_ref()
+            .map(|md| (md.lambda.as_slice(), md.residues.as_slice()))
     }
 
     /// The feedthrough D.
@@ -794,6 +807,7 @@ impl Modal {
                 (lambda[k], (c2 * b2).sqrt())
             })
             .collect();
+        let residues = (0..n).flat_map(residue).collect();
         let mut terms = Vec::with_capacity(n);
         let mut coef = Vec::with_capacity(n * p * m);
         let mut k = 0;
@@ -817,6 +831,7 @@ impl Modal {
         Some(Modal {
             lambda,
             residue_norms,
+            residues,
             terms,
             coef,
         })
@@ -909,6 +924,30 @@ mod modal_tests {
             let (modal, e) = worst(sys, &omega);
             assert!(modal, "modal form rejected on a 4-state system");
             assert!(e <= 1e-12, "modal vs Hessenberg {e:e}");
+        }
+    }
+
+    /// The unfolded residues of [`FreqEvaluator::modal_form`] rebuild the folded evaluation.
+    #[test]
+    fn modal_form_residues_rebuild_the_evaluation() {
+        let studio = run(&Model::elastic_transport(), &DesignInputs::default()).unwrap();
+        let g = &studio.plant.g;
+        let ev = FreqEvaluator::new_sweep(g);
+        let (lam, res) = ev.modal_form().expect("modal form of the paper's G");
+        let (p, m) = (g.n_outputs(), g.n_inputs());
+        assert_eq!((lam.len(), res.len()), (g.n_states(), g.n_states() * p * m));
+        for w in [0.05, 1.4, 6.0, 40.0] {
+            let s = C64::new(0.0, w);
+            let mut sum = super::super::linalg::to_complex(&g.d);
+            for (k, l) in lam.iter().enumerate() {
+                for j in 0..m {
+                    for i in 0..p {
+                        sum[(i, j)] += res[k * p * m + j * p + i] / (s - l);
+                    }
+                }
+            }
+            let e = rel_err(&sum, &ev.eval(s).unwrap());
+            assert!(e <= 1e-12, "{w}: {e:e}");
         }
     }
 

@@ -13,9 +13,9 @@
 //! `A − BKC_fb` (balanced real Schur, [`crate::core::lti::linalg::eig`]).
 //!
 //! For the refinement between grid points `G` comes from its modal (partial-fraction) form
-//! `G(s) = D + Σ R_k/(s − λ_k)` ([`ModalForm`], residues `R_k = N(λ_k)/d′(λ_k)` from the
-//! plant's transfer-function numerators), and `det G = ψ_G/d` in product form; the same data
-//! feed the GPU path.
+//! `G(s) = D + Σ R_k/(s − λ_k)` ([`ModalForm`]: the state-space modal form of
+//! [`crate::core::lti::statespace`], one eigen-decomposition, laid out per pole), and
+//! `det G = ψ_G/d` in product form; the same data feed the GPU path.
 
 use nalgebra::DMatrix;
 
@@ -29,9 +29,15 @@ use crate::core::lti::statespace::FreqEvaluator;
 
 /// Modal (partial-fraction) form of the 2×2 feedback plant:
 /// `G(s) = D + Σ_k R_k/(s − λ_k)` and `det G(s) = g_ψ·Π(s − z_i)/Π(s − λ_k)`.
+///
+/// Not a second modal form: the poles and residues are those of
+/// [`FreqEvaluator::modal_form`] (the eigen-decomposition and the residues `(CV)ₖ(V⁻¹B)ₖ` exist
+/// once, in [`crate::core::lti::statespace`]). This is their layout for the GPU upload, which
+/// needs every residue per pole as a row-major 2×2 (the evaluator folds conjugate pairs into
+/// real-coefficient terms, column-major) and `det G` in product form from ψ_G's zeros.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModalForm {
-    /// Poles λ_k (eigenvalues of A).
+    /// Poles λ_k (eigenvalues of A, as the state-space modal form orders them).
     pub poles: Vec<C64>,
     /// Residues R_k (row-major 2×2: measurement × input).
     pub residues: Vec<[C64; 4]>,
@@ -263,38 +269,32 @@ fn classical_sigma(gains: &ClassicalGains, g: &[C64; 4], dg: C64) -> f64 {
     sigma_min_2x2(classical_loop_2x2(gains, g), dg * gains.k11 * gains.k22)
 }
 
-/// The modal form of the feedback plant, checked against the Hessenberg evaluation.
+/// Largest condition number of the eigenvector basis accepted for the map's modal form (as
+/// the robustness certificate's: the form is still accepted only where it reproduces the
+/// Hessenberg evaluation, [`crate::core::lti::statespace::MODAL_TOL`]).
+const MAP_MODAL_MAX_COND: f64 = crate::core::lti::robustness::CERT_MAX_COND;
+
+/// The modal form of the feedback plant, built from the state-space modal form
+/// ([`FreqEvaluator::modal_form`]: one eigen-decomposition, residues `(CV)ₖ(V⁻¹B)ₖ`; `None`
+/// where that is refused) re-laid out per pole for the GPU upload, with `det G` in product
+/// form from the plant's transmission zeros, and checked against the Hessenberg table `g`,
+/// `det_g` at every 16th grid frequency.
 pub(super) fn modal_form(
     plant: &PlantAnalysis,
     omega: &[f64],
     g: &[[C64; 4]],
     det_g: &[C64],
 ) -> Option<ModalForm> {
-    let poles = plant.poles.clone();
-    let n = poles.len();
-    let scale = poles.iter().fold(1.0f64, |m, p| m.max(p.norm()));
-    let mut residues = Vec::with_capacity(n);
-    for (k, &p) in poles.iter().enumerate() {
-        let mut dprime = C64::new(1.0, 0.0);
-        for (j, &q) in poles.iter().enumerate() {
-            if j != k {
-                if (p - q).norm() < 1e-6 * scale {
-                    return None;
-                }
-                dprime *= p - q;
-            }
-        }
-        let r = [
-            plant.n[0][0].eval(p) / dprime,
-            plant.n[0][1].eval(p) / dprime,
-            plant.n[1][0].eval(p) / dprime,
-            plant.n[1][1].eval(p) / dprime,
-        ];
-        residues.push(r);
-    }
+    let ev = FreqEvaluator::new_sweep_cond(&plant.g, MAP_MODAL_MAX_COND);
+    let (poles, res) = ev.modal_form()?;
+    // p = m = 2, column-major [R₀₀, R₁₀, R₀₁, R₁₁] → row-major.
+    let residues = res
+        .chunks_exact(4)
+        .map(|r| [r[0], r[2], r[1], r[3]])
+        .collect();
     let dm = &plant.g.d;
     let form = ModalForm {
-        poles,
+        poles: poles.to_vec(),
         residues,
         d: [dm[(0, 0)], dm[(0, 1)], dm[(1, 0)], dm[(1, 1)]],
         psi_gain: plant.psi_g.gain,
