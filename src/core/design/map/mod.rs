@@ -63,8 +63,8 @@ pub enum MapError {
     #[error("invalid map setting {what}: {reason}")]
     InvalidSpec {
         /// What is wrong, in neutral words: the axis (`k22:0:1:0`, `k22`), a setting (`axes`,
-        /// `frequencies`) or a design input's name (`q_ltr`); the CLI and the app put their
-        /// own words (a flag, a field) on it.
+        /// `frequencies`) or a design input's name (`q_ltr`); the CLI names its flag for it
+        /// (`cli/map.rs`).
         what: String,
         /// Why.
         reason: String,
