@@ -39,8 +39,8 @@
 //! these counts. Maps whose σ table would exceed 64 MiB run in batches of points. On lavapipe
 //! the path agrees with the CPU path: τ_max within 1e-3 relative (measured ≤ 6e-7 over the
 //! test grids, 7e-7 over the CLI's default 64×64 grid), identical stability flags. On
-//! lavapipe it is slower than the CPU path (64×64 points: ~1.5–2.3 s against ~0.5–0.7 s on two
-//! cores), so the CLI runs it only with `--gpu`.
+//! lavapipe it is slower than the CPU path (the README's Performance section has the
+//! measurements), so the CLI runs it only with `--gpu`.
 //!
 //! Both pipelines share the loop-free helpers of `shaders/map_common.wgsl` (complex
 //! arithmetic, the 2×2 singular value, asin, the τ bound, the candidate list), prepended to
@@ -52,7 +52,7 @@ use std::time::Duration;
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
-use super::device::{read_mapped, GpuContext, GpuError};
+use super::device::{pop_validation, read_mapped, GpuContext, GpuError};
 use crate::core::design::map::{
     finish_point, ClassicalMapData, DesignMap, MapDesign, MapError, MapGain, MapPoint, MapSpec,
     MfMapData,
@@ -441,13 +441,6 @@ fn read_back<T: Pod>(
         GPU_TIMEOUT,
         |bytes| bytemuck::pod_collect_to_vec(bytes),
     )?)
-}
-
-fn pop_validation(scope: wgpu::ErrorScopeGuard) -> Result<(), GpuMapError> {
-    match pollster::block_on(scope.pop()) {
-        Some(err) => Err(GpuError::Validation(err.to_string()).into()),
-        None => Ok(()),
-    }
 }
 
 impl Pipeline {
