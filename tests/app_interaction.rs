@@ -6,7 +6,7 @@ use aeroservo::app::StudioApp;
 use aeroservo::core::design::model::Model;
 use aeroservo::core::design::pipeline::run;
 use aeroservo::core::lti::linalg::C64;
-use egui_kittest::kittest::Queryable;
+use egui_kittest::kittest::{NodeT, Queryable};
 use egui_kittest::Harness;
 
 mod common;
@@ -138,4 +138,79 @@ fn bad_weight_shows_error_and_keeps_last_good_design() {
     let st = h.state().state();
     assert!(st.error.is_some(), "an error banner is expected");
     assert_eq!(st.rlocus_markers("rho"), good, "the last good design stays");
+}
+
+/// A slider drag through many values is one undo step; Ctrl+Z, the Undo button, Ctrl+Y and
+/// Ctrl+Shift+Z walk the history, the views follow each step, and a new edit clears redo.
+#[test]
+fn undo_and_redo_walk_the_design_history() {
+    let mut h = app_harness();
+    let k22_0 = h.state().state().inputs.classical.k22;
+    let rho_0 = h.state().state().inputs.mf.rho;
+
+    // Step 1: drag the k22 handle across the track (many intermediate values).
+    let r = slider(&h, "k22");
+    let from = egui::pos2(r.left() + r.width() * 0.25, r.center().y);
+    h.hover_at(from);
+    h.drag_at(from);
+    h.step();
+    for f in [0.35, 0.45, 0.55, 0.65, 0.8] {
+        h.hover_at(egui::pos2(r.left() + r.width() * f, r.center().y));
+        h.step();
+    }
+    h.drop_at(egui::pos2(r.left() + r.width() * 0.8, r.center().y));
+    settle(&mut h);
+    let k22_1 = h.state().state().inputs.classical.k22;
+    assert!(
+        k22_1 > k22_0 + 0.02,
+        "drag should raise k22: {k22_0} → {k22_1}"
+    );
+
+    // Step 2: ρ.
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "ρ")
+        .set_value_accesskit(2.0);
+    settle(&mut h);
+    assert!((h.state().state().inputs.mf.rho - 2.0).abs() < 1e-12);
+
+    // Ctrl+Z undoes ρ, with the views recomputed at the old ρ.
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    settle(&mut h);
+    let st = h.state().state();
+    assert_eq!(st.inputs.mf.rho, rho_0);
+    assert_eq!(st.inputs.classical.k22, k22_1);
+    let core = run(&Model::elastic_transport(), &st.inputs).expect("core");
+    same_poles(
+        &st.rlocus_markers("rho"),
+        &core.model_following.rho_locus.current_poles,
+        1e-9,
+    );
+
+    // The Undo button undoes the whole drag in one step.
+    h.get_by_label("Undo").click();
+    settle(&mut h);
+    assert_eq!(h.state().state().inputs.classical.k22, k22_0);
+    assert!(
+        h.get_by_label("Undo").accesskit_node().is_disabled(),
+        "nothing left to undo"
+    );
+
+    // Ctrl+Y redoes the drag, Ctrl+Shift+Z redoes ρ.
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Y);
+    settle(&mut h);
+    assert_eq!(h.state().state().inputs.classical.k22, k22_1);
+    h.key_press_modifiers(
+        egui::Modifiers::COMMAND | egui::Modifiers::SHIFT,
+        egui::Key::Z,
+    );
+    settle(&mut h);
+    assert!((h.state().state().inputs.mf.rho - 2.0).abs() < 1e-12);
+
+    // Undo, then a new edit: redo is gone.
+    h.get_by_label("Undo").click();
+    settle(&mut h);
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "ρ")
+        .set_value_accesskit(5.0);
+    settle(&mut h);
+    assert!(h.get_by_label("Redo").accesskit_node().is_disabled());
+    assert!((h.state().state().inputs.mf.rho - 5.0).abs() < 1e-12);
 }

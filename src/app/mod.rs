@@ -7,6 +7,7 @@
 pub mod export;
 pub mod fonts;
 pub mod format;
+pub mod history;
 pub mod map_view;
 pub mod platform;
 pub mod state;
@@ -18,7 +19,7 @@ pub mod worker;
 use std::sync::mpsc::Receiver;
 
 use state::{apply_theme, shipped_model, AppState, DesignFile, Tab, ViewStyle};
-use views::design::{design_ui, DesignAction};
+use views::design::{design_ui, DesignAction, UndoState};
 use views::ViewKind;
 
 use crate::core::design::model::Model;
@@ -65,6 +66,8 @@ pub struct StudioApp {
     theme_applied: Option<bool>,
     persist: bool,
     last_saved: Option<DesignFile>,
+    /// Undo/redo of the design inputs.
+    history: history::History,
 }
 
 impl StudioApp {
@@ -81,6 +84,8 @@ impl StudioApp {
             if let Err(e) = app.state.load_design(&d) {
                 app.state.error = Some(format!("could not restore the last design: {e}"));
             }
+            // The restored design is where the history starts.
+            app.history = history::History::new(app.state.inputs);
         }
         app
     }
@@ -93,9 +98,11 @@ impl StudioApp {
         options: AppOptions,
         repaint: Option<egui::Context>,
     ) -> Self {
+        let history = history::History::new(inputs);
         let mut state = AppState::new(model, model_name, inputs, options.background, repaint);
         state.request_if_changed(true);
         StudioApp {
+            history,
             state,
             map: map_view::MapView::new(),
             pick: None,
@@ -132,6 +139,7 @@ impl StudioApp {
         self.state.poll();
         self.poll_files();
         self.open_dropped(ui.ctx());
+        self.undo_shortcuts(ui.ctx());
         // A maximised plot belongs to the shown view; Escape restores every plot.
         let shown_view = tab_view(&self.state.view);
         if self
@@ -164,7 +172,11 @@ impl StudioApp {
                 .default_size(300.0)
                 .show(ui, |ui| {
                     egui::ScrollArea::vertical().show(ui, |ui| {
-                        actions = design_ui(ui, &mut self.state);
+                        let undo = UndoState {
+                            can_undo: self.history.can_undo(&self.state.inputs),
+                            can_redo: self.history.can_redo(),
+                        };
+                        actions = design_ui(ui, &mut self.state, undo);
                     });
                 });
         }
@@ -231,11 +243,48 @@ impl StudioApp {
         for a in actions {
             self.act(a);
         }
+        // One history step per finished edit: not while a pointer button is held (a slider
+        // or plot drag) or a text field has the keyboard (typing a number).
+        let editing =
+            ui.ctx().input(|i| i.pointer.any_down()) || ui.ctx().egui_wants_keyboard_input();
+        self.history.observe(&self.state.inputs, editing);
         self.state.request_if_changed(false);
         self.autosave();
         if self.state.is_busy() || self.pick.is_some() || self.png.is_some() {
             ui.ctx()
                 .request_repaint_after(std::time::Duration::from_millis(30));
+        }
+    }
+
+    /// Ctrl+Z (⌘Z) undoes, Ctrl+Shift+Z or Ctrl+Y redoes; not while a text field has the
+    /// keyboard (it has its own undo).
+    fn undo_shortcuts(&mut self, ctx: &egui::Context) {
+        if ctx.egui_wants_keyboard_input() {
+            return;
+        }
+        use egui::{Key, Modifiers};
+        let redo = ctx.input_mut(|i| {
+            i.consume_key(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z)
+                || i.consume_key(Modifiers::COMMAND, Key::Y)
+        });
+        if redo {
+            self.redo();
+        } else if ctx.input_mut(|i| i.consume_key(Modifiers::COMMAND, Key::Z)) {
+            self.undo();
+        }
+    }
+
+    /// Undoes the last design change (the app's Undo button and Ctrl+Z).
+    pub fn undo(&mut self) {
+        if self.history.undo(&mut self.state.inputs) {
+            self.state.info = Some("undone".into());
+        }
+    }
+
+    /// Redoes the last undone design change (Redo, Ctrl+Shift+Z, Ctrl+Y).
+    pub fn redo(&mut self) {
+        if self.history.redo(&mut self.state.inputs) {
+            self.state.info = Some("redone".into());
         }
     }
 
@@ -368,6 +417,8 @@ impl StudioApp {
                     platform::pick_file("Load design", &["toml"]),
                 ));
             }
+            DesignAction::Undo => self.undo(),
+            DesignAction::Redo => self.redo(),
             DesignAction::SaveDesign => {
                 let text = self.state.design_file().to_toml_string();
                 self.report_save(platform::save_file("design.toml", text.into_bytes()));

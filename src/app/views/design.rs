@@ -18,6 +18,20 @@ pub enum DesignAction {
     SaveDesign,
     /// Load a design TOML.
     LoadDesign,
+    /// Undo the last design change.
+    Undo,
+    /// Redo the last undone change.
+    Redo,
+}
+
+/// What the design panel's Undo and Redo buttons can do (from the app's
+/// [`History`](crate::app::history::History)).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct UndoState {
+    /// There is a change to undo.
+    pub can_undo: bool,
+    /// There is an undone change to redo.
+    pub can_redo: bool,
 }
 
 /// Draws `add` inside a frame in the error colour when `field` is the one the error banner
@@ -86,7 +100,7 @@ fn range_row(ui: &mut egui::Ui, label: &str, r: &mut (f64, f64), speed: f64) {
 
 /// Draws the panel, editing `state.inputs` and `state.view.tau_s` in place; returns the
 /// actions the user asked for.
-pub fn design_ui(ui: &mut egui::Ui, state: &mut AppState) -> Vec<DesignAction> {
+pub fn design_ui(ui: &mut egui::Ui, state: &mut AppState, undo: UndoState) -> Vec<DesignAction> {
     let mut actions = Vec::new();
     ui.horizontal(|ui| {
         ui.label("Model:");
@@ -111,6 +125,22 @@ pub fn design_ui(ui: &mut egui::Ui, state: &mut AppState) -> Vec<DesignAction> {
         }
         if ui.button("Load design…").clicked() {
             actions.push(DesignAction::LoadDesign);
+        }
+    });
+    ui.horizontal(|ui| {
+        if ui
+            .add_enabled(undo.can_undo, egui::Button::new("Undo"))
+            .on_hover_text("undo the last design change (Ctrl+Z)")
+            .clicked()
+        {
+            actions.push(DesignAction::Undo);
+        }
+        if ui
+            .add_enabled(undo.can_redo, egui::Button::new("Redo"))
+            .on_hover_text("redo (Ctrl+Shift+Z or Ctrl+Y)")
+            .clicked()
+        {
+            actions.push(DesignAction::Redo);
         }
     });
     ui.separator();
