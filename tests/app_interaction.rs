@@ -214,3 +214,60 @@ fn undo_and_redo_walk_the_design_history() {
     assert!(h.get_by_label("Redo").accesskit_node().is_disabled());
     assert!((h.state().state().inputs.mf.rho - 5.0).abs() < 1e-12);
 }
+
+/// The keyboard shortcuts: number keys switch views, P and D toggle Presentation mode and
+/// the design panel, R restores the paper values (and Ctrl+Z takes them back), F1 opens the
+/// shortcut list and Escape closes it.
+#[test]
+fn keyboard_shortcuts_switch_views_toggle_modes_and_open_the_list() {
+    use aeroservo::app::state::Tab;
+    let mut h = app_harness();
+    h.key_press(egui::Key::Num2);
+    h.run_steps(2);
+    assert_eq!(h.state().state().view.tab, Tab::Bode);
+    h.key_press(egui::Key::Num1);
+    h.run_steps(2);
+    assert_eq!(h.state().state().view.tab, Tab::RootLoci);
+
+    let p0 = h.state().state().view.presentation;
+    h.key_press(egui::Key::P);
+    h.run_steps(2);
+    assert_eq!(h.state().state().view.presentation, !p0);
+    h.key_press(egui::Key::P);
+    h.run_steps(2);
+    assert_eq!(h.state().state().view.presentation, p0);
+    h.key_press(egui::Key::D);
+    h.run_steps(2);
+    assert!(!h.state().state().view.design_panel);
+    h.key_press(egui::Key::D);
+    h.run_steps(2);
+    assert!(h.state().state().view.design_panel);
+
+    // R: paper values, undone by Ctrl+Z.
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "ρ")
+        .set_value_accesskit(2.0);
+    settle(&mut h);
+    h.key_press(egui::Key::R);
+    settle(&mut h);
+    let paper_rho = h.state().state().inputs.mf.rho;
+    assert!((paper_rho - 2.0).abs() > 1e-6, "R restored ρ = {paper_rho}");
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+    settle(&mut h);
+    assert!((h.state().state().inputs.mf.rho - 2.0).abs() < 1e-12);
+
+    // F1 opens the list (each shortcut named), Escape closes it.
+    assert!(h.query_by_label("Keyboard shortcuts").is_none());
+    h.key_press(egui::Key::F1);
+    h.run_steps(2);
+    assert!(h.query_by_label("Keyboard shortcuts").is_some());
+    for (keys, _) in aeroservo::app::SHORTCUTS {
+        assert!(h.query_by_label(keys).is_some(), "{keys} listed");
+    }
+    h.key_press(egui::Key::Escape);
+    h.run_steps(2);
+    assert!(h.query_by_label("Keyboard shortcuts").is_none());
+    // The ? button opens it too.
+    h.get_by_label("?").click();
+    h.run_steps(2);
+    assert!(h.query_by_label("Keyboard shortcuts").is_some());
+}

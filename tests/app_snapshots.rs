@@ -28,6 +28,7 @@ use aeroservo::core::design::model::Model;
 use aeroservo::core::design::pipeline::DesignInputs;
 use egui::epaint::{ClippedShape, Shape};
 use egui::{FontFamily, FontId, Pos2, Rect};
+use egui_kittest::kittest::Queryable;
 use egui_kittest::{Harness, SnapshotResults};
 
 const SIZES: [(f32, f32); 4] = [
@@ -635,5 +636,48 @@ fn app_window_snapshots(map_tab: bool) {
         all.len(),
         all.join("\n")
     );
+    results.unwrap();
+}
+
+/// The keyboard-shortcut list (F1) over the window at every size, with and without
+/// Presentation mode: on screen whole, every line of it present; the PNG at 1024×768 with
+/// Presentation mode is kept.
+#[test]
+fn snapshot_app_window_help() {
+    let mut results = SnapshotResults::new();
+    for (w, h) in SIZES {
+        for presentation in [false, true] {
+            let app = paper_app(presentation);
+            let mut harness = Harness::builder()
+                .with_size(egui::vec2(w, h))
+                .with_pixels_per_point(0.5)
+                .wgpu()
+                .build_ui_state(|ui, app: &mut StudioApp| app.show(ui), app);
+            harness.run_steps(4);
+            harness.key_press(egui::Key::F1);
+            harness.run_steps(4);
+            let screen = Rect::from_min_size(Pos2::ZERO, egui::vec2(w, h));
+            let title = harness.get_by_label("Keyboard shortcuts");
+            let r = title.rect();
+            assert!(
+                screen.contains_rect(r),
+                "{w}×{h}: the list's title {r:?} is off screen"
+            );
+            for (keys, what) in aeroservo::app::SHORTCUTS {
+                for label in [keys, what] {
+                    let n = harness.get_by_label(label);
+                    assert!(
+                        screen.contains_rect(n.rect()),
+                        "{w}×{h} presentation {presentation}: '{label}' at {:?} is off screen",
+                        n.rect()
+                    );
+                }
+            }
+            if w < 1100.0 && presentation {
+                harness.snapshot("app_window_help_1024x768_presentation");
+                results.extend(harness.take_snapshot_results());
+            }
+        }
+    }
     results.unwrap();
 }

@@ -68,7 +68,26 @@ pub struct StudioApp {
     last_saved: Option<DesignFile>,
     /// Undo/redo of the design inputs.
     history: history::History,
+    /// The keyboard-shortcut overlay is open.
+    help: bool,
 }
+
+/// The keyboard shortcuts and what they do (the help overlay lists them; the README too).
+pub const SHORTCUTS: [(&str, &str); 10] = [
+    ("Ctrl+Z", "undo the last design change"),
+    ("Ctrl+Shift+Z, Ctrl+Y", "redo"),
+    (
+        "1 … 7",
+        "Root loci, Bode, Robustness, Margins, Tables, Step responses, Map",
+    ),
+    ("F", "fit every root locus to its poles and zeros"),
+    ("R", "paper values of both designs"),
+    ("P", "Presentation mode on/off"),
+    ("D", "design panel on/off"),
+    ("E", "Export PNG of the view (or of the maximised plot)"),
+    ("Escape", "close this list; restore a maximised plot"),
+    ("F1, ?", "this list"),
+];
 
 impl StudioApp {
     /// Creates the app (native and web): the last design if one was saved, else the paper's.
@@ -103,6 +122,7 @@ impl StudioApp {
         state.request_if_changed(true);
         StudioApp {
             history,
+            help: false,
             state,
             map: map_view::MapView::new(),
             pick: None,
@@ -139,7 +159,7 @@ impl StudioApp {
         self.state.poll();
         self.poll_files();
         self.open_dropped(ui.ctx());
-        self.undo_shortcuts(ui.ctx());
+        self.keyboard_shortcuts(ui.ctx());
         // A maximised plot belongs to the shown view; Escape restores every plot.
         let shown_view = tab_view(&self.state.view);
         if self
@@ -149,6 +169,9 @@ impl StudioApp {
             .is_some_and(|m| Some(m.view) != shown_view)
         {
             self.state.view.maximised = None;
+        }
+        if self.help {
+            self.help_window(ui.ctx());
         }
         if self.state.view.maximised.is_some()
             && ui
@@ -256,22 +279,86 @@ impl StudioApp {
         }
     }
 
-    /// Ctrl+Z (⌘Z) undoes, Ctrl+Shift+Z or Ctrl+Y redoes; not while a text field has the
-    /// keyboard (it has its own undo).
-    fn undo_shortcuts(&mut self, ctx: &egui::Context) {
+    /// The keyboard shortcuts ([`SHORTCUTS`]); none while a text field has the keyboard (it
+    /// has its own, undo included).
+    fn keyboard_shortcuts(&mut self, ctx: &egui::Context) {
         if ctx.egui_wants_keyboard_input() {
             return;
         }
         use egui::{Key, Modifiers};
-        let redo = ctx.input_mut(|i| {
-            i.consume_key(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z)
-                || i.consume_key(Modifiers::COMMAND, Key::Y)
-        });
-        if redo {
+        let none = Modifiers::NONE;
+        let pressed = |m: Modifiers, k: Key| ctx.input_mut(|i| i.consume_key(m, k));
+        if pressed(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z)
+            || pressed(Modifiers::COMMAND, Key::Y)
+        {
             self.redo();
-        } else if ctx.input_mut(|i| i.consume_key(Modifiers::COMMAND, Key::Z)) {
+        } else if pressed(Modifiers::COMMAND, Key::Z) {
             self.undo();
         }
+        let tab_keys = [
+            Key::Num1,
+            Key::Num2,
+            Key::Num3,
+            Key::Num4,
+            Key::Num5,
+            Key::Num6,
+            Key::Num7,
+        ];
+        for (key, tab) in tab_keys.into_iter().zip(Tab::ALL) {
+            if pressed(none, key) {
+                self.state.view.tab = tab;
+            }
+        }
+        if pressed(none, Key::P) {
+            self.state.view.presentation = !self.state.view.presentation;
+        }
+        if pressed(none, Key::D) {
+            self.state.view.design_panel = !self.state.view.design_panel;
+        }
+        if pressed(none, Key::F) {
+            views::rlocus::request_fit_all(ctx);
+        }
+        if pressed(none, Key::R) {
+            self.state.reset_classical();
+            self.state.reset_mf();
+            self.state.info = Some("paper values (Ctrl+Z undoes)".into());
+        }
+        if pressed(none, Key::E) {
+            if let Some(kind) = tab_view(&self.state.view) {
+                self.export_png(ctx, kind, self.state.view.maximised);
+            }
+        }
+        if pressed(none, Key::F1)
+            || pressed(Modifiers::SHIFT, Key::Questionmark)
+            || pressed(none, Key::Questionmark)
+        {
+            self.help = !self.help;
+        } else if self.help && pressed(none, Key::Escape) {
+            self.help = false;
+        }
+    }
+
+    /// The keyboard-shortcut overlay (F1 or ?).
+    fn help_window(&mut self, ctx: &egui::Context) {
+        let mut open = self.help;
+        egui::Window::new("Keyboard shortcuts")
+            .open(&mut open)
+            .collapsible(false)
+            .resizable(false)
+            .anchor(egui::Align2::CENTER_CENTER, egui::Vec2::ZERO)
+            .show(ctx, |ui| {
+                egui::Grid::new("shortcuts").striped(true).show(ui, |ui| {
+                    for (keys, what) in SHORTCUTS {
+                        ui.strong(keys);
+                        ui.label(what);
+                        ui.end_row();
+                    }
+                });
+                ui.label(
+                    egui::RichText::new("(not while a number field is being typed in)").small(),
+                );
+            });
+        self.help = open;
     }
 
     /// Undoes the last design change (the app's Undo button and Ctrl+Z).
@@ -333,6 +420,13 @@ impl StudioApp {
                 "the design as state space for MATLAB/Octave, python-control and NumPy \
                  (as `aeroservo export`)",
             );
+            if ui
+                .button("?")
+                .on_hover_text("keyboard shortcuts (F1)")
+                .clicked()
+            {
+                self.help = !self.help;
+            }
         });
     }
 

@@ -196,6 +196,19 @@ fn fit_id(id: &str) -> egui::Id {
     egui::Id::unique(("rlocus-fit", id))
 }
 
+/// Ids of the four loci's plots (as [`loci`] names them).
+pub const LOCUS_IDS: [&str; 4] = ["rlocus_k22", "rlocus_kcf", "rlocus_k11", "rlocus_rho"];
+
+/// Asks every locus to fit its view on the next frame (the F shortcut; each plot's Fit
+/// button does it for one).
+pub fn request_fit_all(ctx: &egui::Context) {
+    ctx.data_mut(|d| {
+        for id in LOCUS_IDS {
+            d.insert_temp(fit_id(id), true);
+        }
+    });
+}
+
 /// Draws the four loci in a 2 × 2 grid under one shared legend of the series, each with its
 /// title, Fit button and current value; with a maximised locus ([`ViewStyle::focus`]) that
 /// one alone, filling the area.
