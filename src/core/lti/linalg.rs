@@ -205,10 +205,7 @@ pub fn svd_real(m: &DMatrix<f64>) -> CoreResult<RealSvd> {
         });
     }
     if !m.iter().all(|v| v.is_finite()) {
-        return Err(numerical(
-            "singular value decomposition (faer)",
-            "the matrix has a NaN or infinite entry",
-        ));
+        return Err(non_finite());
     }
     let svd = faer::MatRef::from_column_major_slice(m.as_slice(), r, c)
         .thin_svd()
@@ -221,38 +218,43 @@ pub fn svd_real(m: &DMatrix<f64>) -> CoreResult<RealSvd> {
     })
 }
 
-/// Singular values of a real matrix, non-increasing (faer).
-pub fn singular_values_real(m: &DMatrix<f64>) -> CoreResult<Vec<f64>> {
-    let (r, c) = m.shape();
+fn non_finite() -> crate::core::error::CoreError {
+    numerical(
+        "singular value decomposition (faer)",
+        "the matrix has a NaN or infinite entry",
+    )
+}
+
+/// The empty-matrix and non-finite checks around one of faer's SVDs.
+fn checked<E>(
+    (r, c): (usize, usize),
+    finite: bool,
+    svd: impl FnOnce() -> Result<Vec<f64>, E>,
+) -> CoreResult<Vec<f64>> {
     if r.min(c) == 0 {
         return Ok(Vec::new());
     }
-    if !m.iter().all(|v| v.is_finite()) {
-        return Err(numerical(
-            "singular value decomposition (faer)",
-            "the matrix has a NaN or infinite entry",
-        ));
+    if !finite {
+        return Err(non_finite());
     }
-    faer::MatRef::from_column_major_slice(m.as_slice(), r, c)
-        .singular_values()
-        .map_err(|_| svd_failed(r, c))
+    svd().map_err(|_| svd_failed(r, c))
+}
+
+/// Singular values of a real matrix, non-increasing (faer).
+pub fn singular_values_real(m: &DMatrix<f64>) -> CoreResult<Vec<f64>> {
+    let (r, c) = m.shape();
+    checked((r, c), m.iter().all(|v| v.is_finite()), || {
+        faer::MatRef::from_column_major_slice(m.as_slice(), r, c).singular_values()
+    })
 }
 
 /// Singular values of a complex matrix, non-increasing (faer).
 pub fn singular_values_complex(m: &CMatrix) -> CoreResult<Vec<f64>> {
     let (r, c) = m.shape();
-    if r.min(c) == 0 {
-        return Ok(Vec::new());
-    }
-    if !m.iter().all(|v| v.re.is_finite() && v.im.is_finite()) {
-        return Err(numerical(
-            "singular value decomposition (faer)",
-            "the matrix has a NaN or infinite entry",
-        ));
-    }
-    faer::MatRef::from_column_major_slice(m.as_slice(), r, c)
-        .singular_values()
-        .map_err(|_| svd_failed(r, c))
+    let finite = m.iter().all(|v| v.re.is_finite() && v.im.is_finite());
+    checked((r, c), finite, || {
+        faer::MatRef::from_column_major_slice(m.as_slice(), r, c).singular_values()
+    })
 }
 
 /// Frobenius norm helper that also works on empty matrices.
