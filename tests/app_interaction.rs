@@ -271,3 +271,48 @@ fn keyboard_shortcuts_switch_views_toggle_modes_and_open_the_list() {
     h.run_steps(2);
     assert!(h.query_by_label("Keyboard shortcuts").is_some());
 }
+
+/// A number field keeps full precision and applies on Enter, not while typing: ρ typed as
+/// 1.2345678901e-4 arrives exactly (shown as 1.23457e-4), the design does not change before
+/// Enter, and going into the field and out again keeps the exact value.
+#[test]
+fn number_fields_apply_on_enter_with_full_precision() {
+    let mut h = app_harness();
+    let rho_0 = h.state().state().inputs.mf.rho;
+    fn focus_rho_field(h: &Harness<'static, StudioApp>) {
+        let shown = aeroservo::app::format::field_text(h.state().state().inputs.mf.rho);
+        h.get_all_by_value(&shown)
+            .find(|n| n.accesskit_node().role() == egui::accesskit::Role::SpinButton)
+            .expect("the ρ number field")
+            .focus();
+    }
+    fn type_into_rho(h: &Harness<'static, StudioApp>, text: &str) {
+        // The focused field is in text mode with its text selected: typing replaces it.
+        h.get_all_by_role_and_label(egui::accesskit::Role::SpinButton, "ρ")
+            .find(|n| n.is_focused())
+            .expect("the ρ field has the keyboard")
+            .type_text(text);
+    }
+    focus_rho_field(&h);
+    h.run_steps(2);
+    type_into_rho(&h, "1.2345678901e-4");
+    h.run_steps(2);
+    assert_eq!(
+        h.state().state().inputs.mf.rho,
+        rho_0,
+        "applied while typing"
+    );
+    h.key_press(egui::Key::Enter);
+    settle(&mut h);
+    assert_eq!(h.state().state().inputs.mf.rho, 1.2345678901e-4);
+    assert!(
+        h.query_by_value("1.23457e-4").is_some(),
+        "shown to 6 digits"
+    );
+    // Into the field and out again (Enter with the text as shown): nothing is rounded.
+    focus_rho_field(&h);
+    h.run_steps(2);
+    h.key_press(egui::Key::Enter);
+    settle(&mut h);
+    assert_eq!(h.state().state().inputs.mf.rho, 1.2345678901e-4);
+}

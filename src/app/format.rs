@@ -46,6 +46,57 @@ pub fn num_digits(v: f64, digits: usize) -> String {
     }
 }
 
+/// Significant digits a number field shows when its exact text would be longer.
+pub const FIELD_DIGITS: usize = 6;
+
+/// The text of a design-panel number field, in a form one can type back (ASCII `-`, `e`
+/// exponent outside 1e-3 ≤ |v| < 1e6): the exact shortest text when it has at most 7
+/// significant digits (`1e-12`, `0.0775`, `-1.5`), else [`FIELD_DIGITS`] digits
+/// (`1.27271` for a computed 1.2727077071311467). [`parse_field`] gives the exact value
+/// back for the shown text, so clicking into a field and out again changes nothing.
+pub fn field_text(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let decimal = (1e-3..1e6).contains(&v.abs());
+    let exact = if decimal {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    };
+    let mantissa = exact.split('e').next().unwrap_or("");
+    let digits: String = mantissa.chars().filter(|c| c.is_ascii_digit()).collect();
+    if digits.trim_start_matches('0').len() <= 7 {
+        return exact;
+    }
+    if decimal {
+        let exp = v.abs().log10().floor() as i32;
+        let decimals = (FIELD_DIGITS as i32 - 1 - exp).max(0) as usize;
+        trim_zeros(&format!("{v:.decimals$}")).to_string()
+    } else {
+        let sci = format!("{v:.*e}", FIELD_DIGITS - 1);
+        match sci.split_once('e') {
+            Some((m, e)) => format!("{}e{e}", trim_zeros(m)),
+            None => sci,
+        }
+    }
+}
+
+/// Parses a number field's text: `current` itself when the text is the one
+/// [`field_text`] shows for it (nothing was typed), else the typed number (spaces ignored,
+/// `−` read as `-`, `1e-12` accepted); `None` when it is not a number.
+pub fn parse_field(text: &str, current: f64) -> Option<f64> {
+    if text.trim() == field_text(current) {
+        return Some(current);
+    }
+    let t: String = text
+        .chars()
+        .filter(|c| !c.is_whitespace())
+        .map(|c| if c == '−' { '-' } else { c })
+        .collect();
+    t.parse().ok()
+}
+
 /// A signed quantity with a unit, `num(v) unit` (no space before `°`).
 pub fn with_unit(v: f64, unit: &str) -> String {
     if unit.is_empty() {
@@ -167,6 +218,43 @@ fn pretty_word(w: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Field texts give the exact value back (shown text → current value; typed text →
+    /// itself), are short, and typed scientific notation is read exactly.
+    #[test]
+    fn field_text_and_parse_field_lose_nothing() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        for _ in 0..20_000 {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            let mant = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            let exp = ((seed % 40) as i32) - 20;
+            let v = mant * 10f64.powi(exp);
+            let t = field_text(v);
+            assert_eq!(parse_field(&t, v), Some(v), "{v:e} shown as {t}");
+            assert!(t.len() <= 13, "{v:e} shown as {t}");
+            let typed = format!("{v:e}");
+            assert_eq!(parse_field(&typed, 1.0), Some(v));
+        }
+        for (v, t) in [
+            (1e-12, "1e-12"),
+            (0.05, "0.05"),
+            (-1.5, "-1.5"),
+            (70.0, "70"),
+            (1e9, "1e9"),
+            (0.0, "0"),
+            (0.0775, "0.0775"),
+            (1.2727077071311467, "1.27271"),
+            (0.6992068795869155, "0.699207"),
+            (1.2345678901e-4, "1.23457e-4"),
+        ] {
+            assert_eq!(field_text(v), t);
+        }
+        assert_eq!(parse_field("−2.5", 0.0), Some(-2.5));
+        assert_eq!(parse_field(" 1 000 ", 0.0), Some(1000.0));
+        assert_eq!(parse_field("abc", 0.0), None);
+    }
 
     #[test]
     fn report_text_gets_symbols_and_minus_signs() {

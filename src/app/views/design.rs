@@ -2,7 +2,7 @@
 //! ρ (log), Q weights, followed model ωn and ζ, q_ltr (log), the phase-loss τ, and the model
 //! choice (shipped models, or a model file).
 
-use crate::app::format::num;
+use crate::app::format::{field_text, parse_field};
 use crate::app::state::{with_studio_ranges, AppState};
 use crate::core::design::inputs::InputField;
 use crate::core::design::model::SHIPPED_MODELS;
@@ -52,6 +52,23 @@ fn field_ui(
     }
 }
 
+/// Every number field of the panel: its text from [`field_text`] and read by
+/// [`parse_field`] (full precision: what was shown comes back exactly, `1e-12` typed is
+/// `1e-12`), applied on Enter or when the field is left, not on each keystroke (typing 1e-12
+/// no longer passes through 1). `current` is the value before this frame's edit.
+fn exact(s: egui::Slider<'_>, current: f64) -> egui::Slider<'_> {
+    s.custom_formatter(|x, _| field_text(x))
+        .custom_parser(move |t| parse_field(t, current))
+        .update_while_editing(false)
+}
+
+/// [`exact`] for a bare number field.
+fn exact_value(d: egui::DragValue<'_>, current: f64) -> egui::DragValue<'_> {
+    d.custom_formatter(|x, _| field_text(x))
+        .custom_parser(move |t| parse_field(t, current))
+        .update_while_editing(false)
+}
+
 fn gain_slider(
     ui: &mut egui::Ui,
     v: &mut f64,
@@ -59,15 +76,16 @@ fn gain_slider(
     label: &str,
     unit: &str,
 ) {
-    ui.add(
+    let current = *v;
+    ui.add(exact(
         egui::Slider::new(v, range)
             .text(label)
             .clamping(egui::SliderClamping::Never)
-            .max_decimals(4)
             .drag_value_speed(0.001),
-    )
+        current,
+    ))
     .on_hover_text(format!(
-        "{label} ({unit}); click the number to type a value"
+        "{label} ({unit}); click the number to type any value (e.g. 1e-3), applied on Enter"
     ));
 }
 
@@ -78,13 +96,14 @@ fn log_slider(
     label: &str,
     hover: &str,
 ) {
-    ui.add(
+    let current = *v;
+    ui.add(exact(
         egui::Slider::new(v, range)
             .text(label)
             .logarithmic(true)
-            .clamping(egui::SliderClamping::Never)
-            .max_decimals(4),
-    )
+            .clamping(egui::SliderClamping::Never),
+        current,
+    ))
     .on_hover_text(hover);
 }
 
@@ -92,9 +111,10 @@ fn log_slider(
 fn range_row(ui: &mut egui::Ui, label: &str, r: &mut (f64, f64), speed: f64) {
     ui.horizontal(|ui| {
         ui.label(format!("{label} from"));
-        ui.add(egui::DragValue::new(&mut r.0).speed(speed));
+        let (lo, hi) = *r;
+        ui.add(exact_value(egui::DragValue::new(&mut r.0).speed(speed), lo));
         ui.label("to");
-        ui.add(egui::DragValue::new(&mut r.1).speed(speed));
+        ui.add(exact_value(egui::DragValue::new(&mut r.1).speed(speed), hi));
     });
 }
 
@@ -183,32 +203,40 @@ pub fn design_ui(ui: &mut egui::Ui, state: &mut AppState, undo: UndoState) -> Ve
         );
     });
     field_ui(ui, bad, InputField::QAlpha, |ui| {
-        ui.add(
+        let current = mf.q_weights[0];
+        ui.add(exact(
             egui::Slider::new(&mut mf.q_weights[0], 0.0..=10.0)
                 .text("Q weight α")
                 .clamping(egui::SliderClamping::Never),
-        );
+            current,
+        ));
     });
     field_ui(ui, bad, InputField::QQ, |ui| {
-        ui.add(
+        let current = mf.q_weights[1];
+        ui.add(exact(
             egui::Slider::new(&mut mf.q_weights[1], 0.0..=10.0)
                 .text("Q weight q")
                 .clamping(egui::SliderClamping::Never),
-        );
+            current,
+        ));
     });
     field_ui(ui, bad, InputField::ModelWn, |ui| {
-        ui.add(
+        let current = mf.model.wn;
+        ui.add(exact(
             egui::Slider::new(&mut mf.model.wn, 0.2..=5.0)
                 .text("model ωn (rad/s)")
                 .clamping(egui::SliderClamping::Never),
-        );
+            current,
+        ));
     });
     field_ui(ui, bad, InputField::ModelZeta, |ui| {
-        ui.add(
+        let current = mf.model.zeta;
+        ui.add(exact(
             egui::Slider::new(&mut mf.model.zeta, 0.05..=1.5)
                 .text("model ζ")
                 .clamping(egui::SliderClamping::Never),
-        );
+            current,
+        ));
     });
     field_ui(ui, bad, InputField::LtrQ, |ui| {
         log_slider(
@@ -235,19 +263,12 @@ pub fn design_ui(ui: &mut egui::Ui, state: &mut AppState, undo: UndoState) -> Ve
             });
             field_ui(ui, bad, InputField::RhoRange, |ui| {
                 let (lo, hi) = &mut state.inputs.mf.rho_range;
+                let (lo0, hi0) = (*lo, *hi);
                 ui.horizontal(|ui| {
                     ui.label("ρ from");
-                    ui.add(
-                        egui::DragValue::new(lo)
-                            .speed(0.0)
-                            .custom_formatter(|v, _| num(v)),
-                    );
+                    ui.add(exact_value(egui::DragValue::new(lo).speed(0.0), lo0));
                     ui.label("to");
-                    ui.add(
-                        egui::DragValue::new(hi)
-                            .speed(0.0)
-                            .custom_formatter(|v, _| num(v)),
-                    );
+                    ui.add(exact_value(egui::DragValue::new(hi).speed(0.0), hi0));
                 });
             });
             if ui.button("Studio ranges").clicked() {
@@ -260,11 +281,13 @@ pub fn design_ui(ui: &mut egui::Ui, state: &mut AppState, undo: UndoState) -> Ve
     ui.separator();
 
     ui.heading("Robustness");
-    ui.add(
+    let current = state.view.tau_s;
+    ui.add(exact(
         egui::Slider::new(&mut state.view.tau_s, 0.0..=1.0)
             .text("phase-loss τ (s)")
             .clamping(egui::SliderClamping::Never),
-    )
+        current,
+    ))
     .on_hover_text("delay of the envelope |exp(−jωτ) − 1| on the σ_min plots");
     if !(state.view.tau_s.is_finite() && state.view.tau_s >= 0.0) {
         state.view.tau_s = 0.0;
