@@ -266,10 +266,13 @@ fn keyboard_shortcuts_switch_views_toggle_modes_and_open_the_list() {
     h.key_press(egui::Key::Escape);
     h.run_steps(2);
     assert!(h.query_by_label("Keyboard shortcuts").is_none());
-    // The ? button opens it too.
+    // The ? button opens it too, and ? typed with Shift closes it.
     h.get_by_label("?").click();
     h.run_steps(2);
     assert!(h.query_by_label("Keyboard shortcuts").is_some());
+    h.key_press_modifiers(egui::Modifiers::SHIFT, egui::Key::Questionmark);
+    h.run_steps(2);
+    assert!(h.query_by_label("Keyboard shortcuts").is_none());
 }
 
 /// A number field keeps full precision and applies on Enter, not while typing: ρ typed as

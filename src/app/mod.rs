@@ -328,10 +328,9 @@ impl StudioApp {
                 self.export_png(ctx, kind, self.state.view.maximised);
             }
         }
-        if pressed(none, Key::F1)
-            || pressed(Modifiers::SHIFT, Key::Questionmark)
-            || pressed(none, Key::Questionmark)
-        {
+        // A Shift the pattern does not name is ignored (egui's `matches_logically`), so this
+        // also takes the ? typed with Shift.
+        if pressed(none, Key::F1) || pressed(none, Key::Questionmark) {
             self.help = !self.help;
         } else if self.help && pressed(none, Key::Escape) {
             self.help = false;

@@ -73,25 +73,25 @@ pub fn loci(s: &Studio) -> [LocusData<'_>; 4] {
     let mf = &s.model_following;
     [
         LocusData::gain_locus(
-            "rlocus_k22",
+            LOCUS_IDS[0],
             "Locus vs k22 (Fig. 4), q′ → δC loop",
             "k22",
             &c.locus_k22,
         ),
         LocusData::gain_locus(
-            "rlocus_kcf",
+            LOCUS_IDS[1],
             "Locus vs kcf (Fig. 5), crossfeed",
             "kcf",
             &c.locus_kcf,
         ),
         LocusData::gain_locus(
-            "rlocus_k11",
+            LOCUS_IDS[2],
             "Locus vs k11 (Fig. 6), q → δE loop",
             "k11",
             &c.locus_k11,
         ),
         LocusData {
-            id: "rlocus_rho",
+            id: LOCUS_IDS[3],
             title: "Locus vs ρ (Fig. 8), model following".into(),
             parameter: "ρ",
             values: &mf.rho_locus.values,
