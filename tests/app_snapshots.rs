@@ -337,13 +337,7 @@ fn view_snapshots_of(kind: ViewKind, c: std::sync::Arc<Computed>, suffix: &str, 
             }
         }
     }
-    assert!(
-        all.is_empty(),
-        "{} problems:\n{}",
-        all.len(),
-        all.join("\n")
-    );
-    results.unwrap();
+    assert_no_problems(&all, results);
 }
 
 #[test]
@@ -522,6 +516,26 @@ fn snapshot_app_window_map() {
 }
 
 /// The app on the paper's model, computed in the foreground, without the timing readout.
+/// The app's whole window at `w × h` points (half a pixel per point), rendered by wgpu.
+fn window_harness(app: StudioApp, w: f32, h: f32) -> Harness<'static, StudioApp> {
+    Harness::builder()
+        .with_size(egui::vec2(w, h))
+        .with_pixels_per_point(0.5)
+        .wgpu()
+        .build_ui_state(|ui, app: &mut StudioApp| app.show(ui), app)
+}
+
+/// Fails with every layout problem found (one per line), then with any snapshot mismatch.
+fn assert_no_problems(all: &[String], results: SnapshotResults) {
+    assert!(
+        all.is_empty(),
+        "{} problems:\n{}",
+        all.len(),
+        all.join("\n")
+    );
+    results.unwrap();
+}
+
 fn paper_app(presentation: bool) -> StudioApp {
     let mut app = StudioApp::with_design(
         Model::elastic_transport(),
@@ -548,11 +562,7 @@ fn snapshot_app_window_maximised() {
         for presentation in [false, true] {
             let mut app = paper_app(presentation);
             app.state_mut().view.maximised = Some(PlotId::new(ViewKind::RootLoci, 3));
-            let mut harness = Harness::builder()
-                .with_size(egui::vec2(w, h))
-                .with_pixels_per_point(0.5)
-                .wgpu()
-                .build_ui_state(|ui, app: &mut StudioApp| app.show(ui), app);
+            let mut harness = window_harness(app, w, h);
             harness.run_steps(8);
             assert_eq!(
                 drawn_plots(&harness.ctx).len(),
@@ -576,13 +586,7 @@ fn snapshot_app_window_maximised() {
             }
         }
     }
-    assert!(
-        all.is_empty(),
-        "{} problems:\n{}",
-        all.len(),
-        all.join("\n")
-    );
-    results.unwrap();
+    assert_no_problems(&all, results);
 }
 
 fn app_window_snapshots(map_tab: bool) {
@@ -594,11 +598,7 @@ fn app_window_snapshots(map_tab: bool) {
             if map_tab {
                 app.state_mut().view.tab = aeroservo::app::state::Tab::Map;
             }
-            let mut harness = Harness::builder()
-                .with_size(egui::vec2(w, h))
-                .with_pixels_per_point(0.5)
-                .wgpu()
-                .build_ui_state(|ui, app: &mut StudioApp| app.show(ui), app);
+            let mut harness = window_harness(app, w, h);
             harness.run_steps(8);
             for _ in 0..3000 {
                 if !map_tab || harness.state().map_view().figure().is_some() {
@@ -630,13 +630,7 @@ fn app_window_snapshots(map_tab: bool) {
             }
         }
     }
-    assert!(
-        all.is_empty(),
-        "{} problems:\n{}",
-        all.len(),
-        all.join("\n")
-    );
-    results.unwrap();
+    assert_no_problems(&all, results);
 }
 
 /// The keyboard-shortcut list (F1) over the window at every size, with and without
@@ -648,11 +642,7 @@ fn snapshot_app_window_help() {
     for (w, h) in SIZES {
         for presentation in [false, true] {
             let app = paper_app(presentation);
-            let mut harness = Harness::builder()
-                .with_size(egui::vec2(w, h))
-                .with_pixels_per_point(0.5)
-                .wgpu()
-                .build_ui_state(|ui, app: &mut StudioApp| app.show(ui), app);
+            let mut harness = window_harness(app, w, h);
             harness.run_steps(4);
             harness.key_press(egui::Key::F1);
             harness.run_steps(4);
