@@ -386,6 +386,25 @@ async function findWidget(page, re, role, ms = 10000) {
   }
 }
 
+/// Clicks the "Export LABEL" button and saves the download as OUT_DIR/SAVE_AS: `{ name, file }`
+/// (the suggested file name and the saved path), or null after a failed check.
+async function clickDownload(page, canvasBox, label, saveAs) {
+  const button = await findWidget(page, new RegExp(`^Export ${label}$`), 'Button');
+  if (!check(Boolean(button), `found the "Export ${label}" button`)) return null;
+  const downloading = page.waitForEvent('download', { timeout: 30000 });
+  await clickWidget(page, canvasBox, button);
+  let download;
+  try {
+    download = await downloading;
+  } catch (e) {
+    check(false, `"Export ${label}" started a download (${String(e).split('\n')[0]})`);
+    return null;
+  }
+  const file = path.join(OUT_DIR, saveAs);
+  await download.saveAs(file);
+  return { name: download.suggestedFilename(), file };
+}
+
 /// "Export PNG" on the root-locus view: a download of rlocus.png that is a non-blank PNG.
 async function exportPng(page, canvasBox) {
   const tab = await findWidget(page, /^Root loci$/);
@@ -393,20 +412,9 @@ async function exportPng(page, canvasBox) {
     await clickWidget(page, canvasBox, tab);
     await sleep(500);
   }
-  const button = await findWidget(page, /^Export PNG$/, 'Button');
-  if (!check(Boolean(button), 'found the "Export PNG" button')) return;
-  const downloading = page.waitForEvent('download', { timeout: 30000 });
-  await clickWidget(page, canvasBox, button);
-  let download;
-  try {
-    download = await downloading;
-  } catch (e) {
-    check(false, `"Export PNG" started a download (${String(e).split('\n')[0]})`);
-    return;
-  }
-  const name = download.suggestedFilename();
-  const file = path.join(OUT_DIR, 'download-rlocus.png');
-  await download.saveAs(file);
+  const got = await clickDownload(page, canvasBox, 'PNG', 'download-rlocus.png');
+  if (!got) return;
+  const { name, file } = got;
   const bytes = fs.readFileSync(file);
   check(name === 'rlocus.png', `"Export PNG" downloaded rlocus.png (got ${JSON.stringify(name)}, ${bytes.length} bytes)`);
   if (!check(bytes.length > 8 && bytes.subarray(0, 8).equals(PNG_SIGNATURE), 'the download has the PNG signature')) return;
@@ -429,20 +437,9 @@ async function exportPng(page, canvasBox) {
 /// "Export SVG" on the root-locus view: a download of rlocus.svg, the same vector drawing as
 /// the native export (XML with the embedded font, the loci's titles as text, curves).
 async function exportSvg(page, canvasBox) {
-  const button = await findWidget(page, /^Export SVG$/, 'Button');
-  if (!check(Boolean(button), 'found the "Export SVG" button')) return;
-  const downloading = page.waitForEvent('download', { timeout: 30000 });
-  await clickWidget(page, canvasBox, button);
-  let download;
-  try {
-    download = await downloading;
-  } catch (e) {
-    check(false, `"Export SVG" started a download (${String(e).split('\n')[0]})`);
-    return;
-  }
-  const name = download.suggestedFilename();
-  const file = path.join(OUT_DIR, 'download-rlocus.svg');
-  await download.saveAs(file);
+  const got = await clickDownload(page, canvasBox, 'SVG', 'download-rlocus.svg');
+  if (!got) return;
+  const { name, file } = got;
   const text = fs.readFileSync(file, 'utf8');
   check(name === 'rlocus.svg', `"Export SVG" downloaded rlocus.svg (got ${JSON.stringify(name)}, ${text.length} bytes)`);
   check(text.startsWith('<?xml') && text.trimEnd().endsWith('</svg>') && text.includes('@font-face'),
