@@ -3,6 +3,7 @@
 //! cannot be computed shows an error and keeps the last good one.
 
 use aeroservo::app::StudioApp;
+use aeroservo::core::design::inputs::InputField;
 use aeroservo::core::design::model::Model;
 use aeroservo::core::design::pipeline::run;
 use aeroservo::core::lti::linalg::C64;
@@ -136,8 +137,63 @@ fn bad_weight_shows_error_and_keeps_last_good_design() {
     h.state_mut().state_mut().inputs.mf.model.wn = -1.0;
     settle(&mut h);
     let st = h.state().state();
-    assert!(st.error.is_some(), "an error banner is expected");
+    assert_eq!(
+        st.invalid.iter().map(|e| e.field).collect::<Vec<_>>(),
+        [InputField::ModelWn]
+    );
     assert_eq!(st.rlocus_markers("rho"), good, "the last good design stays");
+    h.get_by_label_contains("model ωn = -1 is not allowed");
+}
+
+/// Issue #13 point 2: with ρ = −1 typed, the ρ field is outlined with its reason beside it,
+/// and the other views keep following every valid field: k22 = 0.15 typed next moves the
+/// classical locus markers to the core's poles for k22 = 0.15 (with the last good ρ). Fixing
+/// ρ clears the message and the views take the new ρ.
+#[test]
+fn a_bad_field_leaves_the_other_views_live() {
+    let mut h = app_harness();
+    let rho_good = h.state().state().inputs.mf.rho;
+    let mf_good = h.state().state().rlocus_markers("rho");
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "ρ")
+        .set_value_accesskit(-1.0);
+    settle(&mut h);
+    assert_eq!(
+        h.state().state().inputs.mf.rho,
+        -1.0,
+        "the typed value is kept"
+    );
+    h.get_by_label_contains("ρ = -1 is not allowed: the control weight ρ must be a positive");
+    h.get_by_label_contains("Not valid: ρ");
+    assert!(
+        h.state().state().error.is_none(),
+        "no error banner: a field strip"
+    );
+
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "k22")
+        .set_value_accesskit(0.15);
+    settle(&mut h);
+    let st = h.state().state();
+    let shown = st.computed.as_ref().expect("computed").studio.inputs;
+    assert_eq!(shown.classical.k22, 0.15, "the classical views follow k22");
+    assert_eq!(shown.mf.rho, rho_good, "ρ stays at its last good value");
+    let core = run(&Model::elastic_transport(), &shown).expect("core");
+    same_poles(
+        &st.rlocus_markers("k22"),
+        &core.classical.locus_k22.current_poles,
+        1e-9,
+    );
+    assert_eq!(st.rlocus_markers("rho"), mf_good);
+
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "ρ")
+        .set_value_accesskit(2.0);
+    settle(&mut h);
+    let st = h.state().state();
+    assert!(st.invalid.is_empty());
+    assert_eq!(
+        st.computed.as_ref().expect("computed").studio.inputs,
+        st.inputs
+    );
+    assert!(h.query_by_label_contains("is not allowed").is_none());
 }
 
 /// A slider drag through many values is one undo step; Ctrl+Z, the Undo button, Ctrl+Y and

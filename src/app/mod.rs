@@ -207,6 +207,9 @@ impl StudioApp {
             if let Some(e) = self.state.error.clone() {
                 error_banner(ui, &e, &mut self.state.error);
             }
+            if !self.state.invalid.is_empty() {
+                invalid_fields_strip(ui, &self.state.invalid);
+            }
             if let Some(id) = self.state.view.maximised {
                 self.maximised_bar(ui, id);
             }
@@ -512,6 +515,12 @@ impl StudioApp {
             }
             DesignAction::Undo => self.undo(),
             DesignAction::Redo => self.redo(),
+            DesignAction::SaveDesign if !self.state.invalid.is_empty() => {
+                self.state.error = Some(format!(
+                    "not saved: {} (fix the outlined field first)",
+                    self.state.invalid[0].user_message()
+                ));
+            }
             DesignAction::SaveDesign => {
                 let text = self.state.design_file().to_toml_string();
                 self.report_save(platform::save_file("design.toml", text.into_bytes()));
@@ -743,7 +752,11 @@ impl StudioApp {
     }
 
     fn autosave(&mut self) {
-        if !self.persist || self.state.computed.is_none() || self.state.error.is_some() {
+        if !self.persist
+            || self.state.computed.is_none()
+            || self.state.error.is_some()
+            || !self.state.invalid.is_empty()
+        {
             return;
         }
         let d = self.state.design_file();
@@ -765,6 +778,27 @@ fn tab_view(view: &state::ViewState) -> Option<ViewKind> {
         Tab::Margins => Some(ViewKind::Margins),
         Tab::Map => Some(ViewKind::Map),
     }
+}
+
+/// The line above the view while fields are not valid: which ones, and that the views use
+/// their last good values (each field's own message is beside it in the design panel).
+fn invalid_fields_strip(ui: &mut egui::Ui, invalid: &[crate::core::design::inputs::InputError]) {
+    let names: Vec<String> = invalid.iter().map(|e| e.field.to_string()).collect();
+    egui::Frame::new()
+        .fill(egui::Color32::from_rgb(120, 80, 0))
+        .inner_margin(6.0)
+        .show(ui, |ui| {
+            ui.horizontal_wrapped(|ui| {
+                ui.colored_label(
+                    egui::Color32::WHITE,
+                    format!(
+                        "Not valid: {} — outlined in the design panel with the reason; the \
+                         views use the last good value until it is fixed",
+                        names.join(", ")
+                    ),
+                );
+            });
+        });
 }
 
 fn error_banner(ui: &mut egui::Ui, e: &str, slot: &mut Option<String>) {

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::views::PlotId;
 use super::worker::{Computed, Done, Job, Worker};
 use crate::core::design::classical::{ClassicalGains, LocusRanges};
-use crate::core::design::inputs::{DesignInputs, InputField};
+use crate::core::design::inputs::{DesignInputs, InputError, InputField};
 use crate::core::design::model::{Model, SHIPPED_MODELS};
 use crate::core::design::model_following::FollowedModel;
 use crate::core::lti::linalg::C64;
@@ -341,8 +341,12 @@ pub struct AppState {
     pub computed: Option<Arc<Computed>>,
     /// The error of the last computation or action (shown as a banner).
     pub error: Option<String>,
-    /// The input field the error banner is about (highlighted in the design panel).
-    pub invalid_field: Option<InputField>,
+    /// The fields that are not valid as typed, each with its problem (outlined in the design
+    /// panel with the message beside it); the views use each one's last good value.
+    pub invalid: Vec<InputError>,
+    /// The last inputs that were valid and submitted: where an invalid field's value comes
+    /// from while it is being fixed.
+    pub last_good: DesignInputs,
     /// A transient information message (exports).
     pub info: Option<String>,
     /// Recompute time of the last finished computation (ms).
@@ -371,7 +375,8 @@ impl AppState {
             inputs,
             computed: None,
             error: None,
-            invalid_field: None,
+            invalid: Vec::new(),
+            last_good: inputs,
             info: None,
             last_compute_ms: None,
             view: ViewState::default(),
@@ -383,36 +388,40 @@ impl AppState {
     }
 
     /// Submits a computation when the inputs changed since the last request (or `force`).
-    /// Inputs that fail [`DesignInputs::validate`] are not submitted: the banner names the
-    /// field and the design panel highlights it (the last good design stays).
+    /// A field that fails validation ([`DesignInputs::problems`]) is listed in
+    /// [`Self::invalid`] and takes its last good value ([`DesignInputs::repaired`]): the
+    /// views keep following every valid field while the bad one is outlined.
     pub fn request_if_changed(&mut self, force: bool) {
+        let (effective, problems) = self.inputs.repaired(&self.last_good);
+        self.invalid = problems;
+        if let Err(e) = effective.validate() {
+            // Only when there never was a valid set (e.g. a bad command line).
+            self.error = Some(format!(
+                "{} (no valid design to show yet)",
+                e.user_message()
+            ));
+            return;
+        }
         let changed = self
             .last_submitted
             .as_ref()
-            .is_none_or(|(_, i)| *i != self.inputs);
+            .is_none_or(|(_, i)| *i != effective);
         if !(changed || force) {
             return;
         }
-        if let Err(e) = self.inputs.validate() {
-            self.error = Some(format!(
-                "{} = {}: {} (the highlighted field; the last good design is shown)",
-                e.field, e.value, e.reason
-            ));
-            self.invalid_field = Some(e.field);
-            return;
-        }
-        if self.invalid_field.take().is_some() {
-            self.error = None;
-        }
-        {
-            self.next_id += 1;
-            self.last_submitted = Some((self.next_id, self.inputs));
-            self.worker.submit(Job {
-                id: self.next_id,
-                model: self.model.clone(),
-                inputs: self.inputs,
-            });
-        }
+        self.last_good = effective;
+        self.next_id += 1;
+        self.last_submitted = Some((self.next_id, effective));
+        self.worker.submit(Job {
+            id: self.next_id,
+            model: self.model.clone(),
+            inputs: effective,
+        });
+    }
+
+    /// The problem of `field` as typed, if it is not valid.
+    pub fn field_problem(&self, field: InputField) -> Option<&InputError> {
+        self.invalid.iter().find(|e| e.field == field)
     }
 
     /// Takes finished results; returns true when something new arrived.

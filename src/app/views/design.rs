@@ -4,7 +4,7 @@
 
 use crate::app::format::{field_text, parse_field};
 use crate::app::state::{with_studio_ranges, AppState};
-use crate::core::design::inputs::InputField;
+use crate::core::design::inputs::{InputError, InputField};
 use crate::core::design::model::SHIPPED_MODELS;
 
 /// What the panel asks the app to do (file dialogs and the like live in the app).
@@ -34,22 +34,37 @@ pub struct UndoState {
     pub can_redo: bool,
 }
 
-/// Draws `add` inside a frame in the error colour when `field` is the one the error banner
-/// names (`bad`, from [`DesignInputs::validate`](crate::core::design::inputs::DesignInputs::validate)).
+/// Draws `add`, outlined in the error colour with the problem in words beside it when
+/// `field` is not valid as typed (`state.invalid`, from
+/// [`DesignInputs::problems`](crate::core::design::inputs::DesignInputs::problems)).
 fn field_ui(
     ui: &mut egui::Ui,
-    bad: Option<InputField>,
+    bad: &[InputError],
     field: InputField,
     add: impl FnOnce(&mut egui::Ui),
 ) {
-    if bad == Some(field) {
-        egui::Frame::new()
-            .stroke(egui::Stroke::new(1.5, ui.visuals().error_fg_color))
-            .inner_margin(egui::Margin::same(2))
-            .show(ui, add);
-    } else {
+    let Some(e) = bad.iter().find(|e| e.field == field) else {
         add(ui);
-    }
+        return;
+    };
+    let color = ui.visuals().error_fg_color;
+    egui::Frame::new()
+        .stroke(egui::Stroke::new(1.5, color))
+        .inner_margin(egui::Margin::same(2))
+        .show(ui, |ui| {
+            add(ui);
+            ui.add(
+                egui::Label::new(
+                    egui::RichText::new(format!(
+                        "{}. The views use the last good value until it is fixed.",
+                        e.user_message()
+                    ))
+                    .small()
+                    .color(color),
+                )
+                .wrap(),
+            );
+        });
 }
 
 /// Every number field of the panel: its text from [`field_text`] and read by
@@ -166,7 +181,8 @@ pub fn design_ui(ui: &mut egui::Ui, state: &mut AppState, undo: UndoState) -> Ve
     ui.separator();
 
     ui.heading("Classical (Fig. 7)");
-    let bad = state.invalid_field;
+    let bad = state.invalid.clone();
+    let bad = bad.as_slice();
     let c = &mut state.inputs.classical;
     field_ui(ui, bad, InputField::K22, |ui| {
         gain_slider(ui, &mut c.k22, 0.0..=0.2, "k22", "rad per rad/s, q' to δC");

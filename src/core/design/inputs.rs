@@ -113,12 +113,24 @@ impl DesignInputs {
     /// a positive ρ locus range, a finite cancellation tolerance and finite, non-empty locus
     /// ranges.
     pub fn validate(&self) -> Result<(), InputError> {
-        let err = |field, value, reason| {
-            Err(InputError {
-                field,
-                value,
-                reason,
-            })
+        match self.problems().into_iter().next() {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    /// Every offending field, one error each, in the order [`Self::validate`] checks them
+    /// (the app outlines each with its message, and keeps computing with the others).
+    pub fn problems(&self) -> Vec<InputError> {
+        let mut out: Vec<InputError> = Vec::new();
+        let mut err = |field, value, reason| {
+            if !out.iter().any(|e| e.field == field) {
+                out.push(InputError {
+                    field,
+                    value,
+                    reason,
+                });
+            }
         };
         let c = &self.classical;
         for (f, v) in [
@@ -128,19 +140,19 @@ impl DesignInputs {
             (InputField::P, c.p),
         ] {
             if !v.is_finite() {
-                return err(f, v, MUST_BE_FINITE);
+                err(f, v, MUST_BE_FINITE);
             }
         }
         let mf = &self.mf;
         if !(mf.rho.is_finite() && mf.rho > 0.0) {
-            return err(InputField::Rho, mf.rho, RHO_POSITIVE);
+            err(InputField::Rho, mf.rho, RHO_POSITIVE);
         }
         for (f, w) in [
             (InputField::QAlpha, mf.q_weights[0]),
             (InputField::QQ, mf.q_weights[1]),
         ] {
             if !(w.is_finite() && w > 0.0) {
-                return err(f, w, "must be positive");
+                err(f, w, "a state weight of Q must be a positive finite number");
             }
         }
         let m = &mf.model;
@@ -152,43 +164,106 @@ impl DesignInputs {
             (InputField::ModelQZero, m.q_zero),
         ] {
             if !v.is_finite() {
-                return err(f, v, "must be finite");
+                err(f, v, "must be finite");
             }
         }
         if m.wn <= 0.0 {
-            return err(InputField::ModelWn, m.wn, "must be positive");
+            err(
+                InputField::ModelWn,
+                m.wn,
+                "the followed model's natural frequency must be positive",
+            );
         }
         for (f, v) in [
             (InputField::ModelAlphaGain, m.alpha_gain),
             (InputField::ModelQGain, m.q_gain),
         ] {
             if v == 0.0 {
-                return err(f, v, "the α and q gains of Eq. 14 must be non-zero");
+                err(f, v, "the α and q gains of Eq. 14 must be non-zero");
             }
         }
         if !(mf.ltr_q.is_finite() && mf.ltr_q >= 0.0) {
-            return err(InputField::LtrQ, mf.ltr_q, LTR_Q_NON_NEGATIVE);
+            err(InputField::LtrQ, mf.ltr_q, LTR_Q_NON_NEGATIVE);
         }
         for v in [mf.rho_range.0, mf.rho_range.1] {
             if !(v.is_finite() && v > 0.0) {
-                return err(InputField::RhoRange, v, RHO_POSITIVE);
+                err(
+                    InputField::RhoRange,
+                    v,
+                    "both ends of the ρ locus range must be positive finite numbers",
+                );
             }
         }
         if !mf.cancel_tol.is_finite() {
-            return err(InputField::CancelTol, mf.cancel_tol, MUST_BE_FINITE);
+            err(InputField::CancelTol, mf.cancel_tol, MUST_BE_FINITE);
         }
         let r = &self.ranges;
         for (a, b) in [r.k22, r.kcf, r.k11] {
             for v in [a, b] {
                 if !v.is_finite() {
-                    return err(InputField::LocusRange, v, MUST_BE_FINITE);
+                    err(InputField::LocusRange, v, MUST_BE_FINITE);
                 }
             }
             if a == b {
-                return err(InputField::LocusRange, a, "the range must not be empty");
+                err(
+                    InputField::LocusRange,
+                    a,
+                    "a locus range must not be empty (from and to are equal)",
+                );
             }
         }
-        Ok(())
+        out
+    }
+
+    /// Sets `field` (the whole group for a range) to its value in `from`.
+    pub fn copy_field(&mut self, field: InputField, from: &DesignInputs) {
+        let (c, f) = (&mut self.classical, &from.classical);
+        let (mf, g) = (&mut self.mf, &from.mf);
+        match field {
+            InputField::K22 => c.k22 = f.k22,
+            InputField::Kcf => c.kcf = f.kcf,
+            InputField::K11 => c.k11 = f.k11,
+            InputField::P => c.p = f.p,
+            InputField::Rho => mf.rho = g.rho,
+            InputField::QAlpha => mf.q_weights[0] = g.q_weights[0],
+            InputField::QQ => mf.q_weights[1] = g.q_weights[1],
+            InputField::ModelWn => mf.model.wn = g.model.wn,
+            InputField::ModelZeta => mf.model.zeta = g.model.zeta,
+            InputField::ModelAlphaGain => mf.model.alpha_gain = g.model.alpha_gain,
+            InputField::ModelQGain => mf.model.q_gain = g.model.q_gain,
+            InputField::ModelQZero => mf.model.q_zero = g.model.q_zero,
+            InputField::LtrQ => mf.ltr_q = g.ltr_q,
+            InputField::RhoRange => {
+                mf.rho_range = g.rho_range;
+                mf.rho_points = g.rho_points;
+            }
+            InputField::CancelTol => mf.cancel_tol = g.cancel_tol,
+            InputField::LocusRange => self.ranges = from.ranges,
+        }
+    }
+
+    /// These inputs with every offending field taken from `last_good` (a valid set), and the
+    /// problems found: what the app computes while a field is being fixed, so the views keep
+    /// following every valid field. When `last_good` is itself invalid the result may be too
+    /// (the caller validates before computing).
+    pub fn repaired(&self, last_good: &DesignInputs) -> (DesignInputs, Vec<InputError>) {
+        let problems = self.problems();
+        let mut fixed = *self;
+        for e in &problems {
+            fixed.copy_field(e.field, last_good);
+        }
+        (fixed, problems)
+    }
+}
+
+impl InputError {
+    /// The problem in the user's words, for the message beside the field: what is wrong and
+    /// why (`ρ = -1 is not allowed: the control weight ρ must be a positive finite number`).
+    pub fn user_message(&self) -> String {
+        format!(
+            "{} = {} is not allowed: {}",
+            self.field, self.value, self.reason
+        )
     }
 }
 
@@ -220,10 +295,85 @@ mod tests {
         }
         .validate()
         .expect_err("ρ = 0");
+        assert_eq!(
+            e.user_message(),
+            "ρ = 0 is not allowed: the control weight ρ must be a positive finite number"
+        );
         // Neutral words: the field's own name, no command-line flag.
         assert_eq!(
             e.to_string(),
             "invalid ρ = 0: the control weight ρ must be a positive finite number"
         );
+    }
+
+    #[test]
+    fn every_bad_field_is_listed_and_repaired_from_the_last_good_design() {
+        let good = DesignInputs::default();
+        let mut bad = good;
+        bad.classical.k22 = 0.5; // valid edit
+        bad.mf.rho = -1.0;
+        bad.mf.model.wn = f64::NAN;
+        bad.ranges.kcf = (0.0, 0.0);
+        let fields: Vec<_> = bad.problems().iter().map(|e| e.field).collect();
+        assert_eq!(
+            fields,
+            [InputField::Rho, InputField::ModelWn, InputField::LocusRange]
+        );
+        // validate names the first of them.
+        assert_eq!(bad.validate().map_err(|e| e.field), Err(InputField::Rho));
+        let (fixed, problems) = bad.repaired(&good);
+        assert_eq!(problems.len(), 3);
+        assert_eq!(fixed.validate(), Ok(()));
+        assert_eq!(fixed.classical.k22, 0.5, "the valid edit is kept");
+        assert_eq!(fixed.mf.rho, good.mf.rho);
+        assert_eq!(fixed.mf.model.wn, good.mf.model.wn);
+        assert_eq!(fixed.ranges, good.ranges);
+        // A valid set is its own repair.
+        assert_eq!(good.repaired(&bad), (good, Vec::new()));
+    }
+
+    #[test]
+    fn copy_field_covers_every_field() {
+        let a = DesignInputs::default();
+        let mut b = a;
+        b.classical = ClassicalGains {
+            k22: 9.0,
+            kcf: 9.0,
+            k11: 9.0,
+            p: 9.0,
+        };
+        b.mf.rho = 9.0;
+        b.mf.q_weights = [9.0, 9.0];
+        b.mf.model.wn = 9.0;
+        b.mf.model.zeta = 9.0;
+        b.mf.model.alpha_gain = 9.0;
+        b.mf.model.q_gain = 9.0;
+        b.mf.model.q_zero = 9.0;
+        b.mf.ltr_q = 9.0;
+        b.mf.rho_range = (9.0, 99.0);
+        b.mf.cancel_tol = 9.0;
+        b.ranges.k22 = (9.0, 99.0);
+        let mut c = a;
+        for f in [
+            InputField::K22,
+            InputField::Kcf,
+            InputField::K11,
+            InputField::P,
+            InputField::Rho,
+            InputField::QAlpha,
+            InputField::QQ,
+            InputField::ModelWn,
+            InputField::ModelZeta,
+            InputField::ModelAlphaGain,
+            InputField::ModelQGain,
+            InputField::ModelQZero,
+            InputField::LtrQ,
+            InputField::RhoRange,
+            InputField::CancelTol,
+            InputField::LocusRange,
+        ] {
+            c.copy_field(f, &b);
+        }
+        assert_eq!(c, b);
     }
 }
