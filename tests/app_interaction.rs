@@ -375,3 +375,133 @@ fn number_fields_apply_on_enter_with_full_precision() {
     settle(&mut h);
     assert_eq!(h.state().state().inputs.mf.rho, 1.2345678901e-4);
 }
+
+/// Issue #13 point 1: on each of the four loci, pressing on a closed-loop pole marker and
+/// dragging it along its branch sets that locus's parameter (k22, kcf, k11, ρ) to the value
+/// of the branch point under the pointer. The core, run independently at the new inputs,
+/// puts a closed-loop pole of that locus under the pointer (within 3 points), the markers are
+/// the core's, every view is drawn from the new inputs, and the whole drag is one undo step.
+#[test]
+fn dragging_a_pole_along_each_locus_sets_its_parameter() {
+    use aeroservo::app::state::with_studio_ranges;
+    use aeroservo::app::views::rlocus::{
+        drawn_frame, drawn_markers, loci, screen_position, snap_to_branch, LOCUS_IDS,
+    };
+    let mut h = app_harness();
+    // The studio's locus ranges (as the app opens): each branch spans its plot.
+    let inputs = h.state().state().inputs;
+    h.state_mut().state_mut().inputs = with_studio_ranges(inputs);
+    settle(&mut h);
+    let ctx = h.ctx.clone();
+    for (i, id) in LOCUS_IDS.into_iter().enumerate() {
+        let before = h.state().state().inputs;
+        let c = h.state().state().computed.clone().expect("computed");
+        let l = &loci(&c.studio)[i];
+        let markers = drawn_markers(&ctx, id);
+        assert!(!markers.is_empty(), "{id}: no markers drawn");
+        let frame = drawn_frame(&ctx, id).expect("drawn");
+        // A marker, the branch point nearest to it, and a point of the same branch 25–150
+        // points away on screen whose snap is unambiguous.
+        let mut plan = None;
+        'search: for p in l.current.iter().filter(|p| p.im >= 0.0) {
+            let Some(from) = screen_position(&ctx, id, *p) else {
+                continue;
+            };
+            if !markers.iter().any(|m| m.distance(from) < 1.0) {
+                continue;
+            }
+            let (bi, k) = l
+                .branches
+                .iter()
+                .enumerate()
+                .flat_map(|(bi, b)| b.iter().enumerate().map(move |(k, q)| (bi, k, *q)))
+                .filter(|(_, _, q)| q.re.is_finite())
+                .min_by(|a, b| (a.2 - p).norm().total_cmp(&(b.2 - p).norm()))
+                .map(|(bi, k, _)| (bi, k))
+                .expect("a branch point");
+            let b = &l.branches[bi];
+            for step in (1..b.len()).flat_map(|m| [m as isize, -(m as isize)]) {
+                let Some(t) = k.checked_add_signed(step) else {
+                    continue;
+                };
+                let Some(q) = b.get(t).filter(|q| q.re.is_finite()) else {
+                    continue;
+                };
+                let to = screen_position(&ctx, id, *q).expect("drawn");
+                let d = to.distance(from);
+                let inside = frame.shrink(10.0).contains(to);
+                if !(25.0..150.0).contains(&d) || !inside {
+                    continue;
+                }
+                let snapped = snap_to_branch(l, *q).expect("snap");
+                if (snapped.0 - l.values[t]).abs() <= 1e-12 * (1.0 + l.values[t].abs()) {
+                    plan = Some((from, to, *q, l.values[t]));
+                    break 'search;
+                }
+            }
+        }
+        let (from, to, target, value) = plan.unwrap_or_else(|| panic!("{id}: no drag found"));
+
+        h.hover_at(from);
+        h.step();
+        h.drag_at(from);
+        h.step();
+        for f in [0.25, 0.5, 0.75, 1.0] {
+            h.hover_at(from + (to - from) * f);
+            h.step();
+        }
+        h.drop_at(to);
+        settle(&mut h);
+
+        let st = h.state().state();
+        let got = match i {
+            0 => st.inputs.classical.k22,
+            1 => st.inputs.classical.kcf,
+            2 => st.inputs.classical.k11,
+            _ => st.inputs.mf.rho,
+        };
+        // The pointer lands within a fraction of a point of the branch point.
+        let tol = 2e-2 * value.abs().max(1e-3);
+        assert!(
+            (got - value).abs() <= tol,
+            "{id}: parameter {got}, the branch point's {value}"
+        );
+        let mut rest = st.inputs;
+        match i {
+            0 => rest.classical.k22 = before.classical.k22,
+            1 => rest.classical.kcf = before.classical.kcf,
+            2 => rest.classical.k11 = before.classical.k11,
+            _ => rest.mf.rho = before.mf.rho,
+        }
+        assert_eq!(rest, before, "{id}: only its own parameter changed");
+        let shown = st.computed.as_ref().expect("computed");
+        assert_eq!(shown.studio.inputs, st.inputs, "{id}: every view follows");
+        let core = run(&Model::elastic_transport(), &st.inputs).expect("core");
+        let core_poles = [
+            &core.classical.locus_k22.current_poles,
+            &core.classical.locus_kcf.current_poles,
+            &core.classical.locus_k11.current_poles,
+            &core.model_following.rho_locus.current_poles,
+        ][i];
+        same_poles(
+            &st.rlocus_markers(&["k22", "kcf", "k11", "rho"][i]),
+            core_poles,
+            1e-9,
+        );
+        let under = core_poles
+            .iter()
+            .map(|p| screen_position(&ctx, id, *p).expect("drawn").distance(to))
+            .fold(f32::INFINITY, f32::min);
+        assert!(
+            under < 3.0,
+            "{id}: no closed-loop pole under the pointer ({under} pt away; target {target})"
+        );
+
+        // One undo step for the whole drag.
+        h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+        settle(&mut h);
+        assert_eq!(h.state().state().inputs, before, "{id}: undo restores");
+        h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Y);
+        settle(&mut h);
+    }
+}

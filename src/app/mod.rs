@@ -73,7 +73,7 @@ pub struct StudioApp {
 }
 
 /// The keyboard shortcuts and what they do (the help overlay lists them; the README too).
-pub const SHORTCUTS: [(&str, &str); 10] = [
+pub const SHORTCUTS: [(&str, &str); 11] = [
     ("Ctrl+Z", "undo the last design change"),
     ("Ctrl+Shift+Z, Ctrl+Y", "redo"),
     (
@@ -87,6 +87,10 @@ pub const SHORTCUTS: [(&str, &str); 10] = [
     ("E", "Export PNG of the view (or of the maximised plot)"),
     ("Escape", "close this list; restore a maximised plot"),
     ("F1, ?", "this list"),
+    (
+        "drag a ■ on a locus",
+        "move that closed-loop pole along its branch (sets k22, kcf, k11 or ρ)",
+    ),
 ];
 
 impl StudioApp {
@@ -265,6 +269,9 @@ impl StudioApp {
         });
         if let Some(request) = views::take_focus_request(ui.ctx()) {
             self.state.view.maximised = request;
+        }
+        if let Some(drag) = views::rlocus::take_pole_drag(ui.ctx()) {
+            self.state.apply_pole_drag(drag);
         }
         for a in actions {
             self.act(a);

@@ -472,6 +472,24 @@ impl AppState {
         }
     }
 
+    /// Sets the gain (or ρ) of a closed-loop pole dragged along its locus's branch
+    /// ([`rlocus::PoleDrag`](super::views::rlocus::PoleDrag)); a non-finite value or an
+    /// unknown locus changes nothing.
+    pub fn apply_pole_drag(&mut self, d: super::views::rlocus::PoleDrag) {
+        use super::views::rlocus::LOCUS_IDS;
+        if !d.value.is_finite() {
+            return;
+        }
+        let c = &mut self.inputs.classical;
+        match LOCUS_IDS.iter().position(|id| *id == d.locus) {
+            Some(0) => c.k22 = d.value,
+            Some(1) => c.kcf = d.value,
+            Some(2) => c.k11 = d.value,
+            Some(3) if d.value > 0.0 => self.inputs.mf.rho = d.value,
+            _ => {}
+        }
+    }
+
     /// The current design as a design file.
     pub fn design_file(&self) -> DesignFile {
         DesignFile {

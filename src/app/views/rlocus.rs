@@ -10,6 +10,13 @@
 //! asymptotic result for the LQR as ρ → 0) and the current closed-loop poles lie; dragging
 //! pans, Ctrl + wheel (or a pinch) zooms about the pointer, the wheel alone does nothing (it
 //! used to pan the data off screen), and "Fit" (or a double click) restores the fit.
+//!
+//! Direct manipulation (as in sisotool): pressing on a closed-loop pole marker and dragging
+//! moves it along its branch ([`snap_to_branch`]: the nearest point of the drawn branches,
+//! projected onto the segment between two computed points, the parameter interpolated
+//! linearly — geometrically for ρ); the value is shown beside the pointer and handed to the
+//! app ([`take_pole_drag`]), which sets k22, kcf, k11 or ρ so that every view follows while
+//! the pole moves. Elsewhere a drag pans as before.
 
 use egui_plot::{Line, LineStyle, MarkerShape, Plot, PlotPoint, Points, Text};
 
@@ -42,6 +49,9 @@ pub struct LocusData<'a> {
     pub current: &'a [C64],
     /// Draw the zeros' stable mirror images `−|Re z| + j Im z` (the ρ locus ends there).
     pub mirror_zeros: bool,
+    /// The parameter is log spaced (ρ): a dragged pole between two branch points takes the
+    /// geometric, not the arithmetic, interpolation of their values.
+    pub log_parameter: bool,
 }
 
 impl<'a> LocusData<'a> {
@@ -63,6 +73,7 @@ impl<'a> LocusData<'a> {
             current_value: l.current_gain,
             current: &l.current_poles,
             mirror_zeros: false,
+            log_parameter: false,
         }
     }
 }
@@ -101,6 +112,7 @@ pub fn loci(s: &Studio) -> [LocusData<'_>; 4] {
             current_value: mf.rho_locus.current_value,
             current: &mf.rho_locus.current_poles,
             mirror_zeros: true,
+            log_parameter: true,
         },
     ]
 }
@@ -300,26 +312,26 @@ pub fn shared_legend(style: &ViewStyle) -> Vec<Entry> {
     ]
 }
 
-/// The per-locus legend line: the current value (its closed-loop poles' marker) and the
-/// closed-loop poles off view, if any.
+/// The per-locus legend line: the current value (its closed-loop poles' marker). Its text
+/// is all the row holds, so the row's height (and the plot below it) does not change while a
+/// pole is dragged and the value's text grows; the poles off view are named inside the plot
+/// ([`off_view_note`]).
 pub fn legend_entries(l: &LocusData<'_>, style: &ViewStyle) -> Vec<Entry> {
-    let mut e = vec![Entry::new(
+    vec![Entry::new(
         Swatch::Square(style.mf_color()),
         format!("{} = {}", l.parameter, num(l.current_value)),
-    )];
-    let far = off_view(l);
-    if !far.is_empty() {
-        let list: Vec<String> = far
-            .iter()
-            .filter(|p| p.im >= 0.0)
-            .map(|p| complex(p.re, p.im))
-            .collect();
-        e.push(Entry::new(
-            Swatch::Square(style.mf_color()),
-            format!("off view: {}", list.join(", ")),
-        ));
-    }
-    e
+    )]
+}
+
+/// The note on the current closed-loop poles left out of the fit ([`off_view`]), e.g.
+/// `off view: −100` (upper half-plane ones; `None` when all are in view).
+pub fn off_view_note(l: &LocusData<'_>) -> Option<String> {
+    let list: Vec<String> = off_view(l)
+        .iter()
+        .filter(|p| p.im >= 0.0)
+        .map(|p| complex(p.re, p.im))
+        .collect();
+    (!list.is_empty()).then(|| format!("off view: {}", list.join(", ")))
 }
 
 /// Round ωn circle radii for a view reaching `r_max` from the origin: 1, 2, 5 × 10^k steps,
@@ -373,6 +385,144 @@ fn nearest_value(l: &LocusData<'_>, at: C64) -> Option<(f64, C64)> {
     best.map(|(_, v, p)| (v, p))
 }
 
+/// The point of the branches nearest to `at` and the parameter value there: each segment
+/// between two consecutive finite branch points is a candidate, `at` is projected onto it
+/// and the value interpolated between its ends (geometrically when `l.log_parameter`).
+/// `None` for a locus without segments or points.
+pub fn snap_to_branch(l: &LocusData<'_>, at: C64) -> Option<(f64, C64)> {
+    let finite = |p: &C64| p.re.is_finite() && p.im.is_finite();
+    let interp = |a: f64, b: f64, t: f64| {
+        if l.log_parameter && a > 0.0 && b > 0.0 {
+            (a.ln() + t * (b.ln() - a.ln())).exp()
+        } else {
+            a + t * (b - a)
+        }
+    };
+    let mut best: Option<(f64, f64, C64)> = None;
+    let mut consider = |d: f64, v: f64, p: C64| {
+        if v.is_finite() && best.is_none_or(|(bd, _, _)| d < bd) {
+            best = Some((d, v, p));
+        }
+    };
+    for b in l.branches {
+        for (k, p) in b.iter().enumerate() {
+            let Some(&v) = l.values.get(k) else {
+                break;
+            };
+            if !finite(p) {
+                continue;
+            }
+            consider((p - at).norm(), v, *p);
+            let (Some(q), Some(&w)) = (b.get(k + 1), l.values.get(k + 1)) else {
+                continue;
+            };
+            if !finite(q) {
+                continue;
+            }
+            let d = q - p;
+            let len2 = d.norm_sqr();
+            if len2 > 0.0 {
+                let t = ((at - p).re * d.re + (at - p).im * d.im) / len2;
+                if t > 0.0 && t < 1.0 {
+                    let on = p + d * t;
+                    consider((on - at).norm(), interp(v, w, t), on);
+                }
+            }
+        }
+    }
+    best.map(|(_, v, p)| (v, p))
+}
+
+/// A closed-loop pole dragged along its branch: which locus ([`LOCUS_IDS`]) and the
+/// parameter value of the point under the pointer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoleDrag {
+    /// The locus's plot id ([`LOCUS_IDS`]: k22, kcf, k11, ρ).
+    pub locus: &'static str,
+    /// The parameter value (k22, kcf, k11 or ρ).
+    pub value: f64,
+}
+
+/// How close (points) a press must be to a closed-loop pole marker to grab it.
+pub const GRAB_RADIUS_PT: f32 = 10.0;
+
+/// Where a locus's markers and transform were drawn in the last frame (for grabbing and tests).
+#[derive(Clone)]
+struct Drawn {
+    markers: Vec<egui::Pos2>,
+    transform: egui_plot::PlotTransform,
+}
+
+fn drawn_id(id: &str) -> egui::Id {
+    egui::Id::unique(("rlocus-drawn", id))
+}
+
+fn dragging_id(id: &str) -> egui::Id {
+    egui::Id::unique(("rlocus-pole-drag", id))
+}
+
+fn request_id() -> egui::Id {
+    egui::Id::unique("rlocus-pole-drag-request")
+}
+
+/// The pole drag of this frame, if any (the app applies it to the design inputs).
+pub fn take_pole_drag(ctx: &egui::Context) -> Option<PoleDrag> {
+    ctx.data_mut(|d| {
+        let r = d.get_temp::<PoleDrag>(request_id());
+        d.remove::<PoleDrag>(request_id());
+        r
+    })
+}
+
+/// Screen positions (points) of the closed-loop pole markers of locus `id` as last drawn.
+pub fn drawn_markers(ctx: &egui::Context, id: &str) -> Vec<egui::Pos2> {
+    ctx.data(|d| d.get_temp::<Drawn>(drawn_id(id)))
+        .map(|d| d.markers)
+        .unwrap_or_default()
+}
+
+/// The data area (screen rectangle, points) of locus `id` as last drawn.
+pub fn drawn_frame(ctx: &egui::Context, id: &str) -> Option<egui::Rect> {
+    ctx.data(|d| d.get_temp::<Drawn>(drawn_id(id)))
+        .map(|d| *d.transform.frame())
+}
+
+/// The screen position (points) of `s` on locus `id` as last drawn; `None` before it was.
+pub fn screen_position(ctx: &egui::Context, id: &str, s: C64) -> Option<egui::Pos2> {
+    ctx.data(|d| d.get_temp::<Drawn>(drawn_id(id)))
+        .map(|d| d.transform.position_from_point(&PlotPoint::new(s.re, s.im)))
+}
+
+/// Starts, continues or ends a pole drag on locus `id` from this frame's pointer: (a drag is
+/// on — the plot then does not pan —, it started this frame).
+fn pole_drag_state(ui: &egui::Ui, id: &str) -> (bool, bool) {
+    let key = dragging_id(id);
+    let (pressed, down, origin, hover) = ui.input(|i| {
+        (
+            i.pointer.primary_pressed(),
+            i.pointer.primary_down(),
+            i.pointer.press_origin(),
+            i.pointer.hover_pos(),
+        )
+    });
+    let markers = drawn_markers(ui.ctx(), id);
+    let near = |p: egui::Pos2| markers.iter().any(|m| m.distance(p) <= GRAB_RADIUS_PT);
+    let was = ui.ctx().data(|d| d.get_temp::<bool>(key)).unwrap_or(false);
+    let mut on = was;
+    if pressed {
+        on = origin.is_some_and(near);
+    } else if !down {
+        on = false;
+    }
+    ui.ctx().data_mut(|d| d.insert_temp(key, on));
+    if on {
+        ui.ctx().set_cursor_icon(egui::CursorIcon::Grabbing);
+    } else if hover.is_some_and(near) {
+        ui.ctx().set_cursor_icon(egui::CursorIcon::Grab);
+    }
+    (on, on && !was)
+}
+
 /// One locus plot; returns its frame (screen rectangle of the data area).
 pub fn locus_plot(
     ui: &mut egui::Ui,
@@ -394,7 +544,15 @@ pub fn locus_plot(
         .ctx()
         .data_mut(|d| d.remove_temp::<bool>(fit_id(l.id)))
         .unwrap_or(false);
+    // Pole dragging only in the window (exports draw without controls).
+    let (dragging, drag_started) = if style.controls {
+        pole_drag_state(ui, l.id)
+    } else {
+        (false, false)
+    };
+    let pointer = ui.input(|i| i.pointer.interact_pos());
     let mut plot = Plot::new(l.id)
+        .allow_drag(!dragging)
         .width(width)
         .height(height)
         .data_aspect(1.0)
@@ -549,6 +707,56 @@ pub fn locus_plot(
             .radius(style.marker_radius)
             .color(marker_color),
         );
+        if let Some(note) = off_view_note(l) {
+            // Bottom left inside the frame, where a locus rarely goes.
+            let at = pu.plot_from_screen(frame.left_bottom() + egui::vec2(4.0, -4.0));
+            pu.text(
+                Text::new("", at, note)
+                    .anchor(egui::Align2::LEFT_BOTTOM)
+                    .color(marker_color),
+            );
+        }
+        if drag_started {
+            // The view stays put from here on (the fit would follow the moving poles and pull
+            // the pole away from under the pointer); Fit or a double click refits.
+            pu.set_plot_bounds(pu.plot_bounds());
+        }
+        if dragging {
+            if let Some((v, p)) = pointer
+                .map(|s| pu.plot_from_screen(s))
+                .and_then(|at| snap_to_branch(l, C64::new(at.x, at.y)))
+            {
+                pu.points(
+                    Points::new("", vec![[p.re, p.im]])
+                        .shape(MarkerShape::Circle)
+                        .filled(false)
+                        .radius(style.marker_radius + 4.0)
+                        .color(marker_color)
+                        .allow_hover(false),
+                );
+                let sp = pu.screen_from_plot(PlotPoint::new(p.re, p.im));
+                let label_at = pu.plot_from_screen(sp + egui::vec2(12.0, -14.0));
+                pu.text(
+                    Text::new("", label_at, format!("{param} = {}", num(v)))
+                        .anchor(egui::Align2::LEFT_BOTTOM)
+                        .color(marker_color),
+                );
+                let locus = l.id;
+                pu.ctx().data_mut(|d| {
+                    d.insert_temp(request_id(), PoleDrag { locus, value: v });
+                });
+            }
+        }
+        let transform = *pu.transform();
+        let markers = l
+            .current
+            .iter()
+            .filter(|p| p.re.is_finite() && p.im.is_finite())
+            .map(|p| transform.position_from_point(&PlotPoint::new(p.re, p.im)))
+            .filter(|p| frame.contains(*p))
+            .collect();
+        pu.ctx()
+            .data_mut(|d| d.insert_temp(drawn_id(l.id), Drawn { markers, transform }));
     });
     shown.response.rect
 }
