@@ -484,7 +484,7 @@ fn dragging_a_pole_along_each_locus_sets_its_parameter() {
             &core.model_following.rho_locus.current_poles,
         ][i];
         same_poles(
-            &st.rlocus_markers(&["k22", "kcf", "k11", "rho"][i]),
+            &st.rlocus_markers(["k22", "kcf", "k11", "rho"][i]),
             core_poles,
             1e-9,
         );
