@@ -14,6 +14,7 @@ pub mod state;
 #[cfg(any(target_arch = "wasm32", test))]
 mod view_png;
 pub mod views;
+pub mod web_link;
 pub mod worker;
 
 use std::sync::mpsc::Receiver;
@@ -30,7 +31,8 @@ use crate::core::design::pipeline::DesignInputs;
 pub struct AppOptions {
     /// Compute on a background thread (native only; the web always computes in place).
     pub background: bool,
-    /// Restore the last design at start and autosave it (native only).
+    /// Save the design into eframe's storage as it changes ([`DESIGN_KEY`]: a file natively,
+    /// localStorage in the browser).
     pub persist: bool,
 }
 
@@ -65,7 +67,17 @@ pub struct StudioApp {
     view_rect: Option<egui::Rect>,
     theme_applied: Option<bool>,
     persist: bool,
+    /// The design last written to the storage (or read from it at start).
     last_saved: Option<DesignFile>,
+    /// The design the page URL's fragment holds (browser; see [`web_link`]).
+    #[cfg(target_arch = "wasm32")]
+    last_linked: Option<DesignFile>,
+    /// A pointer button is held or a text field has the keyboard (an edit is under way):
+    /// the storage and the page URL wait for it to finish.
+    editing: bool,
+    /// Why the stored design or the link's could not be opened: shown again once the first
+    /// computation is back (a good result clears the banner).
+    startup_error: Option<String>,
     /// Undo/redo of the design inputs.
     history: history::History,
     /// The keyboard-shortcut overlay is open.
@@ -89,23 +101,77 @@ pub const SHORTCUTS: [(&str, &str); 10] = [
     ("F1, ?", "this list"),
 ];
 
+/// The key under which the design (its [`DesignFile`] TOML) is kept in eframe's storage.
+pub const DESIGN_KEY: &str = "aeroservo.design";
+
 impl StudioApp {
-    /// Creates the app (native and web): the last design if one was saved, else the paper's.
+    /// Creates the app (native and web): the design of a shared link in the page URL (browser),
+    /// else the last saved design, else the paper's.
     pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
+        #[cfg(target_arch = "wasm32")]
+        let fragment = web_link::browser::hash();
+        #[cfg(not(target_arch = "wasm32"))]
+        let fragment: Option<String> = None;
+        let stored = cc
+            .storage
+            .and_then(|s| s.get_string(DESIGN_KEY))
+            .or_else(legacy_autosave);
+        Self::restored(
+            stored.as_deref(),
+            fragment.as_deref(),
+            Some(cc.egui_ctx.clone()),
+        )
+    }
+
+    /// Creates the app as [`Self::new`] does, from the stored design's TOML (what eframe's
+    /// storage holds under [`DESIGN_KEY`]) and a URL fragment; tests call it with their own.
+    /// The fragment's design ([`web_link::design_in_fragment`]) wins over the stored one; a
+    /// bad one of either leaves an error banner and the next design in line (stored, paper's).
+    pub fn restored(
+        stored: Option<&str>,
+        fragment: Option<&str>,
+        repaint: Option<egui::Context>,
+    ) -> Self {
         let mut app = Self::with_design(
             Model::elastic_transport(),
             "elastic_transport.toml".into(),
             state::with_studio_ranges(DesignInputs::default()),
             AppOptions::default(),
-            Some(cc.egui_ctx.clone()),
+            repaint,
         );
-        if let Some(d) = autosave::load() {
-            if let Err(e) = app.state.load_design(&d) {
-                app.state.error = Some(format!("could not restore the last design: {e}"));
+        let mut errors = Vec::new();
+        let mut fallback = "the paper's design";
+        if let Some(text) = stored {
+            match DesignFile::from_toml_str(text) {
+                Ok(d) => match app.state.load_design(&d) {
+                    Ok(()) => {
+                        fallback = "the last saved design";
+                        app.last_saved = Some(d);
+                    }
+                    Err(e) => errors.push(format!("could not restore the last design: {e}")),
+                },
+                Err(e) => errors.push(format!("could not restore the last design: {e}")),
             }
-            // The restored design is where the history starts.
-            app.history = history::History::new(app.state.inputs);
         }
+        match fragment.and_then(web_link::design_in_fragment) {
+            Some(Ok(d)) => match app.state.load_design(&d) {
+                Ok(()) => {
+                    #[cfg(target_arch = "wasm32")]
+                    {
+                        app.last_linked = Some(d);
+                    }
+                }
+                Err(e) => errors.push(format!("could not open the link's design: {e}")),
+            },
+            Some(Err(e)) => errors.push(format!("{e} (opened {fallback} instead)")),
+            None => {}
+        }
+        if !errors.is_empty() {
+            app.state.error = Some(errors.join("; "));
+            app.startup_error.clone_from(&app.state.error);
+        }
+        // The opened design is where the history starts.
+        app.history = history::History::new(app.state.inputs);
         app
     }
 
@@ -130,8 +196,12 @@ impl StudioApp {
             #[cfg(target_arch = "wasm32")]
             view_rect: None,
             theme_applied: None,
-            persist: options.persist && cfg!(not(target_arch = "wasm32")),
+            persist: options.persist,
             last_saved: None,
+            #[cfg(target_arch = "wasm32")]
+            last_linked: None,
+            editing: false,
+            startup_error: None,
         }
     }
 
@@ -157,6 +227,11 @@ impl StudioApp {
             self.theme_applied = Some(self.state.view.presentation);
         }
         self.state.poll();
+        if self.state.computed.is_some() && !self.state.is_busy() {
+            if let Some(e) = self.startup_error.take() {
+                self.state.error.get_or_insert(e);
+            }
+        }
         self.poll_files();
         self.open_dropped(ui.ctx());
         self.keyboard_shortcuts(ui.ctx());
@@ -270,9 +345,9 @@ impl StudioApp {
         // or plot drag) or a text field has the keyboard (typing a number).
         let editing =
             ui.ctx().input(|i| i.pointer.any_down()) || ui.ctx().egui_wants_keyboard_input();
+        self.editing = editing;
         self.history.observe(&self.state.inputs, editing);
         self.state.request_if_changed(false);
-        self.autosave();
         if self.state.is_busy() || self.pick.is_some() || self.png.is_some() {
             ui.ctx()
                 .request_repaint_after(std::time::Duration::from_millis(30));
@@ -419,6 +494,17 @@ impl StudioApp {
                 "the design as state space for MATLAB/Octave, python-control and NumPy \
                  (as `aeroservo export`)",
             );
+            #[cfg(target_arch = "wasm32")]
+            if ui
+                .button("Copy link")
+                .on_hover_text(
+                    "copy this page's address: it holds the whole design (model included), \
+                     so whoever opens it sees this design",
+                )
+                .clicked()
+            {
+                self.copy_link(ui.ctx());
+            }
             if ui
                 .button("?")
                 .on_hover_text("keyboard shortcuts (F1)")
@@ -742,16 +828,77 @@ impl StudioApp {
         self.png = Some(rx);
     }
 
-    fn autosave(&mut self) {
-        if !self.persist || self.state.computed.is_none() || self.state.error.is_some() {
-            return;
+    /// The design to keep (in the storage, in the page URL) once it changed: none while an
+    /// edit is under way, before the first result, or while an error shows (the inputs may be
+    /// the bad ones).
+    fn settled_design(&self, last: Option<&DesignFile>) -> Option<DesignFile> {
+        if self.editing || self.state.computed.is_none() || self.state.error.is_some() {
+            return None;
         }
         let d = self.state.design_file();
-        if self.last_saved.as_ref() != Some(&d) {
-            autosave::store(&d);
+        (last != Some(&d)).then_some(d)
+    }
+
+    /// Writes the design into `storage` ([`DESIGN_KEY`]) when it changed (and persistence is
+    /// on). eframe's [`eframe::App::save`] calls it, and [`eframe::App::ui`] after every frame
+    /// so that the browser's localStorage is current at once.
+    pub fn save_design(&mut self, storage: &mut dyn eframe::Storage) {
+        if !self.persist {
+            return;
+        }
+        if let Some(d) = self.settled_design(self.last_saved.as_ref()) {
+            storage.set_string(DESIGN_KEY, d.to_toml_string());
             self.last_saved = Some(d);
         }
     }
+
+    /// Keeps the page URL's fragment on the current design (`history.replaceState`: no new
+    /// history entry per edit), so that the address bar is always a link to it.
+    #[cfg(target_arch = "wasm32")]
+    fn update_link(&mut self) {
+        if let Some(d) = self.settled_design(self.last_linked.as_ref()) {
+            if let Err(e) = web_link::browser::replace_fragment(&web_link::fragment(&d)) {
+                log::warn!("{e}");
+            }
+            self.last_linked = Some(d);
+        }
+    }
+
+    /// "Copy link": the page URL with the current design in its fragment, to the clipboard.
+    #[cfg(target_arch = "wasm32")]
+    fn copy_link(&mut self, ctx: &egui::Context) {
+        let d = self.state.design_file();
+        let fragment = web_link::fragment(&d);
+        let _ = web_link::browser::replace_fragment(&fragment);
+        self.last_linked = Some(d);
+        match web_link::browser::href() {
+            Some(url) => {
+                let url = web_link::with_fragment(&url, &fragment);
+                self.state.info = Some(format!("link copied ({} characters)", url.len()));
+                ctx.copy_text(url);
+            }
+            None => self.state.error = Some("could not read the page URL".into()),
+        }
+    }
+}
+
+/// The design autosaved by versions before eframe's storage kept it (native:
+/// `$XDG_CONFIG_HOME/aeroservo/last_design.toml`), read once when the storage has none.
+#[cfg(not(target_arch = "wasm32"))]
+fn legacy_autosave() -> Option<String> {
+    let base = std::env::var_os("XDG_CONFIG_HOME")
+        .map(std::path::PathBuf::from)
+        .filter(|p| p.is_absolute())
+        .or_else(|| std::env::var_os("APPDATA").map(std::path::PathBuf::from))
+        .or_else(|| {
+            std::env::var_os("HOME").map(|h| std::path::PathBuf::from(h).join(".config"))
+        })?;
+    std::fs::read_to_string(base.join("aeroservo").join("last_design.toml")).ok()
+}
+
+#[cfg(target_arch = "wasm32")]
+fn legacy_autosave() -> Option<String> {
+    None
 }
 
 fn tab_view(view: &state::ViewState) -> Option<ViewKind> {
@@ -785,51 +932,27 @@ fn error_banner(ui: &mut egui::Ui, e: &str, slot: &mut Option<String>) {
 }
 
 impl eframe::App for StudioApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         self.show(ui);
-    }
-}
-
-/// The last design, kept as TOML in the user's config folder (native only).
-mod autosave {
-    use super::DesignFile;
-
-    #[cfg(not(target_arch = "wasm32"))]
-    fn path() -> Option<std::path::PathBuf> {
-        let base = std::env::var_os("XDG_CONFIG_HOME")
-            .map(std::path::PathBuf::from)
-            .filter(|p| p.is_absolute())
-            .or_else(|| std::env::var_os("APPDATA").map(std::path::PathBuf::from))
-            .or_else(|| {
-                std::env::var_os("HOME").map(|h| std::path::PathBuf::from(h).join(".config"))
-            })?;
-        Some(base.join("aeroservo").join("last_design.toml"))
-    }
-
-    /// The saved design, if any and valid.
-    #[cfg(not(target_arch = "wasm32"))]
-    pub fn load() -> Option<DesignFile> {
-        let text = std::fs::read_to_string(path()?).ok()?;
-        DesignFile::from_toml_str(&text).ok()
-    }
-
-    /// Saves the design (errors ignored: persistence is best effort).
-    #[cfg(not(target_arch = "wasm32"))]
-    pub fn store(d: &DesignFile) {
-        if let Some(p) = path() {
-            if let Some(dir) = p.parent() {
-                let _ = std::fs::create_dir_all(dir);
-            }
-            // Atomic: an interrupted save never leaves a truncated design file.
-            let _ = crate::fileio::write_atomic(&p, d.to_toml_string().as_bytes());
+        if let Some(storage) = frame.storage_mut() {
+            self.save_design(storage);
         }
+        #[cfg(target_arch = "wasm32")]
+        self.update_link();
     }
 
-    #[cfg(target_arch = "wasm32")]
-    pub fn load() -> Option<DesignFile> {
-        None
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        self.save_design(storage);
     }
 
-    #[cfg(target_arch = "wasm32")]
-    pub fn store(_d: &DesignFile) {}
+    /// How often eframe writes its storage to disk natively (only when something changed);
+    /// in the browser [`eframe::App::ui`] writes the design to localStorage as it changes.
+    fn auto_save_interval(&self) -> std::time::Duration {
+        std::time::Duration::from_secs(2)
+    }
+
+    /// Only the design is kept, not egui's widget memory (open menus, scroll offsets).
+    fn persist_egui_memory(&self) -> bool {
+        false
+    }
 }
