@@ -10,8 +10,13 @@ function fail(message) {
 }
 
 try {
+  // Load timings (ms after navigation start), read by web/test/browser-test.mjs.
+  const load = (window.__aeroservoLoad = {});
+  load.scriptMs = performance.now();
   await init();
+  load.wasmReadyMs = performance.now(); // fetched, compiled and instantiated
   await start('aeroservo_canvas');
+  load.startedMs = performance.now(); // the app created (its first frame follows)
   status.style.display = 'none';
   // A panic inside the app leaves a frozen canvas: show the message instead.
   const watch = setInterval(() => {

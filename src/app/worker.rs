@@ -1,6 +1,8 @@
 //! Background computation: the core [`Pipeline`] runs off the UI thread natively (one worker
 //! thread that owns the pipeline, fed by a channel; rapid slider changes coalesce to the
-//! newest request), and synchronously on the web (it takes milliseconds). The worker keeps
+//! newest request), and synchronously on the web (it takes milliseconds; a request waits for
+//! the next frame, so the frame that asked, the very first one included, is painted before
+//! the computation runs). The worker keeps
 //! one pipeline for the session, so a slider move recomputes only the stages that slider
 //! feeds ([`Pipeline::update`]).
 
@@ -121,6 +123,13 @@ pub struct Worker {
     sync_tx: Sender<Done>,
     /// The pipeline of synchronous computations (the thread owns its own).
     sync_pipeline: Mutex<Pipeline>,
+    /// wasm32: the newest request and the egui pass it came in, computed by [`Self::poll`]
+    /// in a later pass (with no context to count passes, at once).
+    #[cfg(target_arch = "wasm32")]
+    deferred: Mutex<Option<(Job, u64)>>,
+    /// wasm32: the context whose passes are counted (and asked to repaint for a deferred job).
+    #[cfg(target_arch = "wasm32")]
+    repaint: Option<egui::Context>,
 }
 
 impl Worker {
@@ -128,6 +137,8 @@ impl Worker {
     /// `repaint` is asked to repaint when a result is ready.
     pub fn new(background: bool, repaint: Option<egui::Context>) -> Self {
         let (done_tx, done_rx) = std::sync::mpsc::channel::<Done>();
+        #[cfg(target_arch = "wasm32")]
+        let repaint_web = repaint.clone();
         let tx = if background && cfg!(not(target_arch = "wasm32")) {
             let (job_tx, job_rx) = std::sync::mpsc::channel::<Job>();
             let out = done_tx.clone();
@@ -157,6 +168,10 @@ impl Worker {
             rx: done_rx,
             sync_tx: done_tx,
             sync_pipeline: Mutex::new(Pipeline::default()),
+            #[cfg(target_arch = "wasm32")]
+            deferred: Mutex::new(None),
+            #[cfg(target_arch = "wasm32")]
+            repaint: repaint_web,
         }
     }
 
@@ -169,15 +184,43 @@ impl Worker {
             },
             None => job,
         };
+        #[cfg(target_arch = "wasm32")]
+        if let Some(ctx) = &self.repaint {
+            let pass = ctx.cumulative_pass_nr();
+            *self
+                .deferred
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner) = Some((job, pass));
+            ctx.request_repaint();
+            return;
+        }
+        self.compute_now(&job);
+    }
+
+    fn compute_now(&self, job: &Job) {
         let mut pipeline = self
             .sync_pipeline
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
-        let _ = self.sync_tx.send(timed(&mut pipeline, &job));
+        let _ = self.sync_tx.send(timed(&mut pipeline, job));
     }
 
     /// The newest finished result, if any arrived since the last call.
     pub fn poll(&self) -> Option<Done> {
+        #[cfg(target_arch = "wasm32")]
+        if let Some(ctx) = &self.repaint {
+            let pass = ctx.cumulative_pass_nr();
+            let mut deferred = self
+                .deferred
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            if deferred.as_ref().is_some_and(|(_, asked)| *asked < pass) {
+                if let Some((job, _)) = deferred.take() {
+                    drop(deferred);
+                    self.compute_now(&job);
+                }
+            }
+        }
         let mut last = None;
         while let Ok(d) = self.rx.try_recv() {
             last = Some(d);
