@@ -1,5 +1,6 @@
 //! Browser entry point: runs [`StudioApp`] on a `<canvas>` through eframe's web runner
-//! (wgpu: WebGPU where the browser has it, WebGL2 otherwise).
+//! (the glow renderer on WebGL2: the native app renders with wgpu, but in the browser wgpu's
+//! shader translator and core would be a fifth of the wasm; see Cargo.toml).
 //!
 //! `web/index.html` loads the wasm-bindgen glue and calls [`start`] with the canvas id. All
 //! models are compiled into the wasm (`core::design::model::SHIPPED_MODELS`), so the page needs no

@@ -3,7 +3,8 @@
 # missing), builds dist/ and runs the headless-Chromium test. Called from .ci/run.
 #
 # Installs (pinned): rustup target wasm32-unknown-unknown, wasm-bindgen-cli 0.2.130 (cargo,
-# ≈3 min the first time), Debian's chromium (apt), playwright-core 1.65.2 (npm ci in web/test).
+# ≈3 min the first time), Debian's chromium (apt), playwright-core 1.65.2 and binaryen 132.0.0
+# (its wasm-opt, for web/build.sh) (npm ci in web/test).
 # With the tools present it takes the wasm release build (≈2.5 min clean on 2 cores, seconds
 # incremental) plus ≈30–60 s of test.
 set -euo pipefail
@@ -23,7 +24,7 @@ fi
 
 CHROMIUM=${CHROMIUM:-/usr/bin/chromium}
 
-# Chromium (apt) and playwright-core (npm): network- and disk-bound, so .ci/run starts them
+# Chromium (apt), playwright-core and binaryen (npm): network- and disk-bound, so .ci/run starts them
 # (`bash web/ci.sh --deps`) beside the CPU-bound lints.
 browser_deps() {
   if [ ! -x "$CHROMIUM" ]; then
@@ -35,9 +36,13 @@ browser_deps() {
 
   (
     cd web/test
-    want=$(node -p "require('./package.json').dependencies['playwright-core']")
-    have=$(node -p "try { require('./node_modules/playwright-core/package.json').version } catch { '' }")
-    if [ "$want" != "$have" ]; then
+    versions() {
+      node -p "const d = require('./package.json').dependencies; Object.keys(d).sort().map((n) => {
+        if ('$1' === 'want') return n + '@' + d[n];
+        try { return n + '@' + require('./node_modules/' + n + '/package.json').version } catch { return n + '@-' }
+      }).join(' ')"
+    }
+    if [ "$(versions want)" != "$(versions have)" ]; then
       npm ci --no-audit --no-fund
     fi
   )

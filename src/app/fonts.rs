@@ -4,8 +4,10 @@
 //! `pyftsubset`). They carry the Greek and mathematical glyphs the views print (ρ ζ ω σ τ δ ψ,
 //! ′, ⁻¹ and the other superscripts, →, ○, ×, −, ±, ≈, ≤, ∞, ᵀ) that egui's default fonts
 //! lack, and they are put first in egui's proportional and monospace families through
-//! [`egui::FontDefinitions`] (egui's own fonts stay as fallbacks), natively, in the snapshots
-//! and in the browser alike.
+//! [`egui::FontDefinitions`], natively, in the snapshots and in the browser alike. Natively
+//! egui's own fonts stay as fallbacks (emoji, scripts beyond the subset); the browser build
+//! leaves them out (egui's `default_fonts` feature is native-only in Cargo.toml: ≈1.4 MB, a
+//! quarter of the gzipped wasm), so there a character outside the subset shows as a box.
 
 use std::sync::Arc;
 
@@ -19,7 +21,7 @@ pub const MONO_TTF: &[u8] = include_bytes!("../../assets/fonts/DejaVuSansMono-su
 /// The font family holding DejaVu Sans alone (no fallback): what the glyph-coverage test asks.
 pub const SANS_ONLY: &str = "DejaVu Sans only";
 
-/// egui's default fonts with the bundled DejaVu fonts first.
+/// egui's default fonts (natively; none in the browser) with the bundled DejaVu fonts first.
 pub fn definitions() -> FontDefinitions {
     let mut f = FontDefinitions::default();
     f.font_data.insert(
