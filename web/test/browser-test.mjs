@@ -21,10 +21,19 @@
 //  7. opens the model menu, clicks "Load model file…", uploads assets/models/elastic_transport_derivatives.toml
 //     through the file chooser and checks that the status line names that model and that the
 //     view changed;
-//  8. prints the wasm size (raw, gzip -9) and the time to first frame; exits 1 on failure.
+//  8. persistence and shared links: the page URL holds the design (`#design=…`, kept current
+//     with history.replaceState: no new history entries); the page opened again without the
+//     link (localStorage) shows the changed k22 and the uploaded model; the link opened in a
+//     fresh browser profile (no localStorage) shows them too; a cut link shows an error banner
+//     and no panic;
+//  9. fails on any response with status ≥ 400 (a favicon 404 included);
+// 10. prints the wasm size (raw, gzip -9) and the time to first frame (each load; fails when
+//     the first load's is over FIRST_FRAME_MAX_MS); exits 1 on failure.
 //
 // Environment: DIST (default: <repo>/dist), CHROMIUM (default /usr/bin/chromium),
-// OUT_DIR (screenshots; default web/test/out), TIMEOUT_S (default 180),
+// OUT_DIR (screenshots; default web/test/out), TIMEOUT_S (default 180), FIRST_FRAME_MAX_MS
+// (default 1200: the app probe's first frame, ms after navigation start; ≈0.8–0.9 s here,
+// the goal is 1 s, the margin is for a busy CI machine),
 // AEROSERVO_K22_LABEL (regex for the slider label, default k22 in its usual spellings),
 // AEROSERVO_RLOCUS_REGION ("x0,y0,x1,y1" in CSS px: where the root locus is drawn; by default
 // the area from a "Root locus" label to the bottom right, or else everything right of the
@@ -46,6 +55,7 @@ const OUT_DIR = path.resolve(process.env.OUT_DIR || path.join(here, 'out'));
 const TIMEOUT_MS = Number(process.env.TIMEOUT_S || 180) * 1000;
 const K22 = new RegExp(process.env.AEROSERVO_K22_LABEL || 'k\\s*[_ ]?\\s*\\{?22\\}?|k₂₂', 'i');
 const VIEW = { width: 1280, height: 800 };
+const FIRST_FRAME_MAX_MS = Number(process.env.FIRST_FRAME_MAX_MS || 1200);
 
 const failures = [];
 function check(ok, what) {
@@ -211,6 +221,23 @@ async function main() {
 
   const server = await serve(DIST);
   const origin = `http://127.0.0.1:${server.address().port}`;
+  const browser = await launch(origin);
+  try {
+    await run(browser.context, origin);
+  } finally {
+    await browser.close();
+    server.close();
+  }
+}
+
+/// Every request of every browser profile: anything not from the loopback server is blocked
+/// and fails, and so does any response with an error status.
+const requests = [];
+const foreign = [];
+const failedResponses = [];
+
+/// Chromium with a fresh profile (its own --user-data-dir: empty localStorage), instrumented.
+async function launch(origin) {
   const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'aeroservo-chromium-'));
   const context = await chromium.launchPersistentContext(userDataDir, {
     executablePath: CHROMIUM,
@@ -222,19 +249,20 @@ async function main() {
       '--disable-sync', '--no-first-run', '--enable-unsafe-swiftshader',
     ],
   });
-  try {
-    await run(context, origin);
-  } finally {
-    await context.close().catch(() => {});
-    server.close();
-    fs.rmSync(userDataDir, { recursive: true, force: true });
-  }
+  await instrument(context, origin);
+  return {
+    context,
+    close: async () => {
+      await context.close().catch(() => {});
+      fs.rmSync(userDataDir, { recursive: true, force: true });
+    },
+  };
 }
 
-async function run(context, origin) {
-  // Every request is recorded; anything not from the loopback server is blocked and fails.
-  const requests = [];
-  const foreign = [];
+async function instrument(context, origin) {
+  context.on('response', (res) => {
+    if (res.status() >= 400) failedResponses.push(`${res.status()} ${res.url()}`);
+  });
   await context.route('**/*', (route) => {
     const url = route.request().url();
     if (!requests.includes(url)) requests.push(url);
@@ -252,7 +280,9 @@ async function run(context, origin) {
       foreign.push(u);
     }
   });
+}
 
+async function run(context, origin) {
   const page = context.pages()[0] || (await context.newPage());
   const consoleLines = [];
   const pageErrors = [];
@@ -277,6 +307,8 @@ async function run(context, origin) {
     return;
   }
   const firstFrameMs = await page.evaluate(() => window.__aeroservo.firstFrameMs);
+  const load = await page.evaluate(() => window.__aeroservoLoad || {});
+  const historyAtStart = await page.evaluate(() => history.length);
 
   // 2. The canvas shows plots: wait until it is not blank (or time runs out).
   const canvasBox = await page.locator('#aeroservo_canvas').boundingBox();
@@ -296,6 +328,9 @@ async function run(context, origin) {
     await sleep(500);
   }
   fs.writeFileSync(path.join(OUT_DIR, 'first.png'), shot);
+  const ms = (v) => (typeof v === 'number' ? v.toFixed(0) : '?');
+  console.log(`load: main.js ran at ${ms(load.scriptMs)} ms, wasm ready at ${ms(load.wasmReadyMs)} ms, ` +
+    `app created at ${ms(load.startedMs)} ms (after navigation start)`);
   console.log(`time to first frame: ${firstFrameMs.toFixed(0)} ms after navigation start (app probe); ` +
     `${tFirstWall} ms wall incl. browser start-up of the page; plots visible after ` +
     `${tPlots === null ? 'never' : tPlots + ' ms'} wall`);
@@ -304,6 +339,7 @@ async function run(context, origin) {
     `${st.plots.saturated} coloured pixels`);
   check(st.all.distinct >= 64 && st.all.nonBackground > 0.03, 'the canvas is not blank');
   check(st.plots.saturated >= 200, 'the canvas shows plot content (coloured curves right of the design panel)');
+  check(firstFrameMs <= FIRST_FRAME_MAX_MS, `the first frame came within ${FIRST_FRAME_MAX_MS} ms (${firstFrameMs.toFixed(0)} ms)`);
 
   // 3. The k22 slider.
   const sliders = widgets.filter((w) => w.role === 'Slider');
@@ -361,8 +397,105 @@ async function run(context, origin) {
   await exportPng(page, canvasBox);
   await exportSvg(page, canvasBox);
   await loadModelFile(page, canvasBox, region);
+  await persistenceAndLink(page, origin, historyAtStart, pageErrors);
 
   finish(requests, foreign, consoleLines, pageErrors);
+}
+
+/// Loads `url` in `page` and waits for the app's first frame and its widget list; returns the
+/// probe's first-frame time (ms after navigation start) or null.
+async function openApp(page, url) {
+  await page.goto(url, { waitUntil: 'load', timeout: TIMEOUT_MS });
+  const ok = await page
+    .waitForFunction(() => window.__aeroservo && window.__aeroservo.frames >= 1 && window.__aeroservo.widgets,
+      null, { timeout: TIMEOUT_MS, polling: 100 })
+    .then(() => true)
+    .catch(() => false);
+  return ok ? page.evaluate(() => window.__aeroservo.firstFrameMs) : null;
+}
+
+/// Waits (up to `ms`) until the k22 slider shows `value` and a widget names the uploaded
+/// model; returns what it saw.
+async function showsDesign(page, value, ms = 30000) {
+  const until = Date.now() + ms;
+  for (;;) {
+    const widgets = await widgetList(page);
+    const k22 = widgets.find((w) => w.role === 'Slider' && K22.test(w.label));
+    const model = widgets.find((w) => /stability-derivative model/i.test(w.label));
+    const seen = { k22: k22 ? k22.value : undefined, model: Boolean(model) };
+    if ((seen.k22 === value && seen.model) || Date.now() > until) return seen;
+    await sleep(250);
+  }
+}
+
+/// The design TOML of a link's `#design=` part (base64url of raw deflate), or '' if none.
+function linkToml(url) {
+  const m = /#(?:.*&)?design=([A-Za-z0-9_-]+)/.exec(url);
+  if (!m) return '';
+  try {
+    return zlib.inflateRawSync(Buffer.from(m[1], 'base64url')).toString('utf8');
+  } catch {
+    return '';
+  }
+}
+
+/// Step 8: the design (the dragged k22 and the uploaded model) in the page URL, in
+/// localStorage across a reload, and in a fresh profile through the link alone.
+async function persistenceAndLink(page, origin, historyAtStart, pageErrors) {
+  const k22 = (await findWidget(page, K22, 'Slider')) || {};
+  // The link follows the design: wait until it holds the uploaded model and the dragged k22.
+  let url = page.url();
+  let toml = '';
+  for (const until = Date.now() + 10000; Date.now() < until; await sleep(250)) {
+    url = page.url();
+    toml = linkToml(url);
+    if (/^model_toml = /m.test(toml) && new RegExp(`^k22 = ${k22.value}$`, 'm').test(toml)) break;
+  }
+  const historyNow = await page.evaluate(() => history.length);
+  console.log(`shared link: ${url.length} characters, ${toml.length} characters of design TOML in it ` +
+    `(k22 = ${k22.value}, the uploaded model); history entries ${historyAtStart} at the start, ${historyNow} now`);
+  check(/^model_name = "elastic_transport_derivatives\.toml"$/m.test(toml) && /^model_toml = /m.test(toml) &&
+    new RegExp(`^k22 = ${k22.value}$`, 'm').test(toml),
+  'the page URL holds the design (#design=…: k22 and the uploaded model in it)');
+  check(historyNow === historyAtStart, 'the URL was kept current without new history entries (replaceState)');
+
+  // Opened again without the link: the design comes back from localStorage.
+  const tReload = Date.now();
+  const firstAgain = await openApp(page, `${origin}/?testhooks`);
+  const seen = await showsDesign(page, k22.value);
+  console.log(`opened again without the link: first frame ${firstAgain === null ? 'never' : firstAgain.toFixed(0) + ' ms'} ` +
+    `(cached), k22 = ${seen.k22}, uploaded model shown: ${seen.model} (${Date.now() - tReload} ms wall)`);
+  check(seen.k22 === k22.value && seen.model, 'the design survived a reload (localStorage): same k22, the uploaded model');
+
+  // The link in a fresh profile (no localStorage): the same design.
+  const fresh = await launch(origin);
+  try {
+    const other = fresh.context.pages()[0] || (await fresh.context.newPage());
+    other.on('pageerror', (e) => pageErrors.push(`(fresh profile) ${e}`));
+    const stored = await other.evaluate(() => localStorage.length).catch(() => 0);
+    const firstLinked = await openApp(other, url);
+    const linked = await showsDesign(other, k22.value);
+    console.log(`the link in a fresh profile (${stored} localStorage entries before): first frame ` +
+      `${firstLinked === null ? 'never' : firstLinked.toFixed(0) + ' ms'}, k22 = ${linked.k22}, uploaded model shown: ${linked.model}`);
+    check(linked.k22 === k22.value && linked.model, 'a shared link opens its design in a fresh browser profile');
+    fs.writeFileSync(path.join(OUT_DIR, 'shared-link.png'), await other.screenshot());
+
+    // A link cut short: an error banner, the stored design, no panic.
+    const cut = url.slice(0, Math.floor(url.length / 2)).replace('/?testhooks', '/?testhooks&cut');
+    await openApp(other, cut);
+    const banner = await findWidget(other, /link's design is (truncated|not)/, null, 20000);
+    console.log(`a cut link: ${banner ? JSON.stringify(banner.label) : 'no error banner'}`);
+    check(Boolean(banner), 'a cut link shows an error banner naming the link');
+    const again = await showsDesign(other, k22.value, 10000);
+    check(again.k22 === k22.value && again.model, 'after a cut link the last saved design is shown');
+    const panic = await other.evaluate(() => {
+      const s = document.getElementById('status');
+      return s && s.className === 'error' ? s.textContent : null;
+    });
+    check(panic === null, `no panic on a cut link${panic ? ': ' + panic : ''}`);
+  } finally {
+    await fresh.close();
+  }
 }
 
 const PNG_SIGNATURE = Buffer.from([0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a]);
@@ -578,6 +711,7 @@ function finish(requests, foreign, consoleLines, pageErrors) {
   for (const l of backend) console.log(`  console ${l}`);
   console.log(`requests: ${requests.length}, all to the loopback server: ${requests.map((u) => u.replace(/^https?:\/\/[^/]+/, '')).join(' ')}`);
   check(foreign.length === 0, `no request left the machine${foreign.length ? ': ' + foreign.join(' ') : ''}`);
+  check(failedResponses.length === 0, `no request failed (no 404: favicon included)${failedResponses.length ? ': ' + failedResponses.join(' ') : ''}`);
   check(pageErrors.length === 0, `no uncaught page errors${pageErrors.length ? ': ' + pageErrors.join(' | ') : ''}`);
   if (failures.length) dumpConsole(consoleLines, []);
 }
