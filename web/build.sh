@@ -5,7 +5,11 @@
 #   bash web/build.sh                 # size-optimised build into dist/
 #   DIST=out bash web/build.sh        # another output folder
 #   WASM_OPT_LEVEL=-O2 bash web/build.sh   # another wasm-opt level (0: no wasm-opt)
+#   PROFILE=release WASM_OPT_LEVEL=0 MAX_GZIP_BYTES=9999999 bash web/build.sh
+#                                     # quick local build (no LTO, no wasm-opt; over budget)
 #
+# Time here (2 cores): the LTO link of the wasm-release profile ≈2–2.5 min even when only
+# this crate changed, wasm-opt -Oz ≈1.5 min.
 # Steps: cargo's `wasm-release` profile (Cargo.toml: opt-level "s", LTO, one codegen unit;
 # the native release profile is not touched), wasm-bindgen, then binaryen's wasm-opt -Oz
 # (npm's `binaryen`, pinned in web/test/package.json; Debian's binaryen 108 breaks the module).

@@ -5,8 +5,9 @@
 # Installs (pinned): rustup target wasm32-unknown-unknown, wasm-bindgen-cli 0.2.130 (cargo,
 # ≈3 min the first time), Debian's chromium (apt), playwright-core 1.65.2 and binaryen 132.0.0
 # (its wasm-opt, for web/build.sh) (npm ci in web/test).
-# With the tools present it takes the wasm release build (≈2.5 min clean on 2 cores, seconds
-# incremental) plus ≈30–60 s of test.
+# With the tools present it takes the wasm build (web/build.sh: the wasm dependencies clean,
+# then ≈2–2.5 min of LTO and ≈1.5 min of wasm-opt on 2 cores, also when only this crate
+# changed) plus ≈30–60 s of test.
 set -euo pipefail
 
 WASM_BINDGEN_VERSION=0.2.130   # = the wasm-bindgen pin in Cargo.toml and web/build.sh
