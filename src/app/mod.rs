@@ -840,14 +840,17 @@ impl StudioApp {
     }
 
     /// Writes the design into `storage` ([`DESIGN_KEY`]) when it changed (and persistence is
-    /// on). eframe's [`eframe::App::save`] calls it, and [`eframe::App::ui`] after every frame
-    /// so that the browser's localStorage is current at once.
+    /// on), and flushes it: the storage is current after every finished edit, in the browser
+    /// (localStorage) and natively (eframe's app.ron, written on a helper thread; eframe
+    /// itself would only write it at its next autosave frame or on a clean exit). eframe's
+    /// [`eframe::App::save`] calls it, and [`eframe::App::ui`] after every frame.
     pub fn save_design(&mut self, storage: &mut dyn eframe::Storage) {
         if !self.persist {
             return;
         }
         if let Some(d) = self.settled_design(self.last_saved.as_ref()) {
             storage.set_string(DESIGN_KEY, d.to_toml_string());
+            storage.flush();
             self.last_saved = Some(d);
         }
     }
