@@ -2,9 +2,8 @@
 //! thread that owns the pipeline, fed by a channel; rapid slider changes coalesce to the
 //! newest request), and synchronously on the web (it takes milliseconds; a request waits for
 //! the next frame, so the frame that asked, the very first one included, is painted before
-//! the computation runs). The worker keeps
-//! one pipeline for the session, so a slider move recomputes only the stages that slider
-//! feeds ([`Pipeline::update`]).
+//! the computation runs). The worker keeps one pipeline for the session, so a slider move
+//! recomputes only the stages that slider feeds ([`Pipeline::update`]).
 
 use std::sync::mpsc::{Receiver, Sender};
 use std::sync::{Arc, Mutex};

@@ -22,7 +22,8 @@
 //     through the file chooser and checks that the status line names that model and that the
 //     view changed;
 //  8. persistence and shared links: the page URL holds the design (`#design=…`, kept current
-//     with history.replaceState: no new history entries); the page opened again without the
+//     with history.replaceState: no new history entries); "Copy link" puts it on the
+//     clipboard and says so in the status line; the page opened again without the
 //     link (localStorage) shows the changed k22 and the uploaded model; the link opened in a
 //     fresh browser profile (no localStorage) shows them too; a cut link shows an error banner
 //     and no panic;
@@ -452,6 +453,20 @@ async function persistenceAndLink(page, origin, historyAtStart, pageErrors) {
     if (/^model_toml = /m.test(toml) && new RegExp(`^k22 = ${k22.value}$`, 'm').test(toml)) break;
   }
   const historyNow = await page.evaluate(() => history.length);
+
+  // "Copy link" (top bar) puts that address on the clipboard and says so in the status line.
+  const copy = await findWidget(page, /^Copy link$/, 'Button');
+  if (check(Boolean(copy), 'found the "Copy link" button')) {
+    await page.context().grantPermissions(['clipboard-read', 'clipboard-write'], { origin }).catch(() => {});
+    const box = await page.locator('#aeroservo_canvas').boundingBox();
+    await clickWidget(page, box, copy);
+    const said = await findWidget(page, /^link copied \(\d+ characters\)$/, null, 5000);
+    check(Boolean(said), `"Copy link" says it copied the link${said ? ` (${JSON.stringify(said.label)})` : ''}`);
+    const clip = await page.evaluate(() => navigator.clipboard.readText()).catch((e) => `unreadable: ${e}`);
+    if (clip.startsWith('unreadable')) console.log(`clipboard ${clip.split('\n')[0]}`);
+    else check(clip === url, `the clipboard holds the page address (${clip.length} characters)`);
+  }
+
   console.log(`shared link: ${url.length} characters, ${toml.length} characters of design TOML in it ` +
     `(k22 = ${k22.value}, the uploaded model); history entries ${historyAtStart} at the start, ${historyNow} now`);
   check(/^model_name = "elastic_transport_derivatives\.toml"$/m.test(toml) && /^model_toml = /m.test(toml) &&
