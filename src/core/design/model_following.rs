@@ -190,6 +190,10 @@ pub struct MfDesign {
     pub analytic: SigmaApprox,
 }
 
+/// The pole of the command state δ in the augmented problem (δ̇ = −100δ, s⁻¹): A_z − B_z·K
+/// has it besides the poles of A − B·K_x.
+pub const COMMAND_POLE: f64 = -100.0;
+
 /// The augmented LQR problem of a model-following design.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MfProblem {
@@ -246,7 +250,7 @@ impl MfProblem {
         let q = DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&params.q_weights));
         let mut az = DMatrix::zeros(nx + 1, nx + 1);
         az.view_mut((0, 0), (nx, nx)).copy_from(&sys.a);
-        az[(nx, nx)] = -100.0;
+        az[(nx, nx)] = COMMAND_POLE;
         let mut bz = DMatrix::zeros(nx + 1, m);
         bz.view_mut((0, 0), (nx, m)).copy_from(&sys.b);
         let cost_output = StateSpace::new(az.clone(), bz.clone(), mm.clone(), Some(hb.clone()))?;
