@@ -9,6 +9,9 @@ use crate::core::design::analytic::SigmaApprox;
 use crate::core::design::model::Model;
 use crate::core::design::pipeline::{Design, DesignInputs, Pipeline, PipelineOptions};
 use crate::core::design::plant::{mode_labels, ChannelTf, Mode};
+use crate::core::design::requirements::{
+    check_design, RequirementField, RequirementReport, Requirements, CHECKED_POLES,
+};
 use crate::core::error::CoreResult;
 use crate::core::lti::linalg::C64;
 use crate::core::lti::margins::LoopMargins;
@@ -22,6 +25,8 @@ pub use crate::core::design::pipeline::DesignChoice;
 pub struct Report {
     /// The design.
     pub design: Arc<Design>,
+    /// The requirements checked (`None`: no requirements section).
+    pub requirements: Option<Requirements>,
 }
 
 impl std::ops::Deref for Report {
@@ -34,7 +39,17 @@ impl std::ops::Deref for Report {
 impl Report {
     /// The report of a design computed elsewhere (the app's pipeline, say).
     pub fn new(design: Arc<Design>) -> Self {
-        Report { design }
+        Report {
+            design,
+            requirements: None,
+        }
+    }
+
+    /// The report with a requirements section: `req` checked on each design
+    /// ([`check_design`]).
+    pub fn with_requirements(mut self, req: Requirements) -> Self {
+        self.requirements = Some(req);
+        self
     }
 
     /// Computes the requested designs (a fresh [`Pipeline`] with
@@ -45,7 +60,7 @@ impl Report {
         choice: DesignChoice,
     ) -> CoreResult<Report> {
         let design = Pipeline::new(PipelineOptions::report(choice)).update(model, inputs)?;
-        Ok(Report { design })
+        Ok(Report::new(design))
     }
 
     /// The JSON object.
@@ -102,6 +117,9 @@ impl Report {
                 },
                 "analytic": analytic_json(&m.analytic),
             });
+        }
+        if let Some(req) = &self.requirements {
+            root["requirements"] = requirements_json(req, &self.design);
         }
         if let Some((l, src)) = &self.literal {
             let t = |t: &crate::core::design::analytic::LiteralTerm| json!({"first": t.first, "second": t.second, "total": t.total, "exact": t.exact});
@@ -329,8 +347,75 @@ impl Report {
                 "eq38_two_zeta_omega",
             );
         }
+        if let Some(req) = &self.requirements {
+            o += "\n";
+            o += &requirements_text(req, &self.design);
+        }
         o
     }
+}
+
+/// The `requirements` object: the targets (`null`: off), what each design's check reads,
+/// and per design its verdict and checks.
+fn requirements_json(req: &Requirements, design: &Design) -> Value {
+    let mut targets = serde_json::Map::new();
+    for f in RequirementField::ALL {
+        targets.insert(f.key().into(), json!(req.get(f)));
+    }
+    let report = |r: &RequirementReport| {
+        json!({
+            "pass": r.pass(),
+            "stable": r.stable,
+            "unstable_pole": r.unstable_pole.as_ref().map(c2),
+            "checks": r.items.iter().map(|c| json!({
+                "name": c.field.key(),
+                "target": c.target,
+                "relation": c.field.relation(),
+                "measured": c.measured,
+                "note": c.note,
+                "pass": c.pass,
+                "worst_pole": c.worst_pole.as_ref().map(c2),
+            })).collect::<Vec<_>>(),
+        })
+    };
+    let checks = check_design(req, design);
+    let mut o = json!({
+        "targets": targets,
+        "poles_checked": CHECKED_POLES.iter().map(|(k, v)| ((*k).to_string(), json!(v))).collect::<serde_json::Map<_, _>>(),
+    });
+    if let Some(c) = &checks.classical {
+        o["classical"] = report(c);
+    }
+    if let Some(m) = &checks.model_following {
+        o["model_following"] = report(m);
+    }
+    o
+}
+
+/// The requirements section of the text report: ✔/✘ per check and design.
+fn requirements_text(req: &Requirements, design: &Design) -> String {
+    let mut o = String::from("== Requirements ==\n");
+    if req.is_empty() {
+        o += "none set\n";
+        return o;
+    }
+    let checks = check_design(req, design);
+    let reports = [
+        ("classical", &checks.classical),
+        ("model_following", &checks.model_following),
+    ];
+    for ((key, r), (_, what)) in reports.iter().zip(CHECKED_POLES) {
+        let Some(r) = r else { continue };
+        o += &format!(
+            "{}: {} ({what})\n",
+            key.replace('_', "-"),
+            if r.pass() { "PASS" } else { "FAIL" }
+        );
+        for line in r.lines() {
+            o += &format!("  {line}\n");
+        }
+    }
+    o
 }
 
 fn c2(z: &C64) -> Value {

@@ -648,6 +648,12 @@ fn json_has_the_documented_keys() {
         "/model_following/robustness_state_feedback/tau_max_s",
         "/model_following/robustness/tau_max_s",
         "/model_following/observer_poles",
+        "/requirements/targets/zeta_min",
+        "/requirements/targets/tau_min_s",
+        "/requirements/poles_checked/model_following",
+        "/requirements/classical/pass",
+        "/requirements/classical/checks/0/measured",
+        "/requirements/model_following/checks/0/worst_pole",
     ] {
         assert!(v.pointer(path).is_some(), "missing {path}");
     }
@@ -698,4 +704,95 @@ fn unbounded_tau_is_null() {
         .pointer("/classical/robustness/tau_max_s")
         .unwrap()
         .is_null());
+}
+
+/// `report --json` checks the requirements given as flags on both designs: the paper's
+/// designs pass the defaults, ζ_min = 0.9 fails the ζ check of both (their aeroelastic mode
+/// has ζ ≈ 0.12) and nothing else, `off` drops a check, and the text report lists ✔/✘.
+#[test]
+fn report_json_checks_the_requirements() {
+    let json = |args: &[&str]| -> serde_json::Value {
+        let out = bin()
+            .arg("report")
+            .arg("--json")
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let names = |v: &serde_json::Value, design: &str| -> Vec<(String, bool)> {
+        v["requirements"][design]["checks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| {
+                (
+                    c["name"].as_str().unwrap().to_string(),
+                    c["pass"].as_bool().unwrap(),
+                )
+            })
+            .collect()
+    };
+    let v = json(&[]);
+    for design in ["classical", "model_following"] {
+        assert_eq!(v["requirements"][design]["pass"], true, "{design}");
+        assert_eq!(names(&v, design).len(), 5);
+    }
+    assert_eq!(v["requirements"]["targets"]["zeta_min"], 0.1);
+    let v = json(&["--zeta-min", "0.9", "--settling", "off", "--tau-min", "0.3"]);
+    assert!(v["requirements"]["targets"]["settling_s"].is_null());
+    for design in ["classical", "model_following"] {
+        assert_eq!(v["requirements"][design]["pass"], false, "{design}");
+        let checks = names(&v, design);
+        assert!(!checks.iter().any(|(n, _)| n == "settling_s"));
+        let failed: Vec<&str> = checks
+            .iter()
+            .filter(|(_, p)| !p)
+            .map(|(n, _)| n.as_str())
+            .collect();
+        // τ_max: 0.27 s classical, 0.35 s model following.
+        let expect: &[&str] = if design == "classical" {
+            &["zeta_min", "tau_min_s"]
+        } else {
+            &["zeta_min"]
+        };
+        assert_eq!(failed, expect, "{design}");
+        let z = v["requirements"][design]["checks"][0]["measured"]
+            .as_f64()
+            .unwrap();
+        assert!((0.11..0.14).contains(&z), "{design}: ζ = {z}");
+    }
+    let out = bin()
+        .args(["report", "--zeta-min", "0.9"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("== Requirements =="), "{text}");
+    assert!(text.contains("classical: FAIL"), "{text}");
+    assert!(text.contains("✘ ζ ≥ 0.9: 0.124"), "{text}");
+    assert!(text.contains("✔ ωn ≥ 1 rad/s"), "{text}");
+}
+
+/// Bad requirement flags: exit 2 with one message naming the flag.
+#[test]
+fn bad_requirement_flags_name_the_flag() {
+    expect_error(
+        &["--zeta-min", "1.5"],
+        &["--zeta-min = 1.5", "damping ratio"],
+    );
+    expect_error(
+        &["--settling", "0"],
+        &["--settling = 0", "settling time > 0"],
+    );
+    expect_error(&["--tau-min", "inf"], &["--tau-min = inf", "finite"]);
+    expect_error(
+        &["--wn-min", "12"],
+        &["--wn-min = 12, --wn-max = 10", "ωn band is empty"],
+    );
+    expect_error(&["--wn-max", "fast"], &["--wn-max", "`off`"]);
 }

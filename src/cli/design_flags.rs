@@ -8,6 +8,8 @@
 //! | `--rho` | [`RHO_RANGE`]: 1e-6 to 1e9 |
 //! | `--ltr-q` | [`LTR_Q_RANGE`]: 0 to 1e8 |
 //!
+//! | `--zeta-min`, `--wn-min`, `--wn-max`, `--settling`, `--tau-min` (`report` only) | a requirement's target ([`Requirements::validate`]), or `off` |
+//!
 //! Beyond these the closed loops leave the range where double precision resolves them (the
 //! characteristic polynomials overflow at |k| ≈ 1e300, the Hamiltonian of a ρ = 1e-12 problem
 //! has a condition number above 1e16, the LTR weight q²·BBᵀ overflows at q ≈ 1e150).
@@ -21,6 +23,7 @@ use super::output::terminal_safe;
 use crate::core::design::classical::ClassicalGains;
 use crate::core::design::model::{Model, MIN_ENTRY_ABS};
 use crate::core::design::pipeline::DesignInputs;
+use crate::core::design::requirements::{RequirementError, RequirementField, Requirements};
 use crate::core::error::CoreError;
 
 /// Largest accepted magnitude of a classical gain or the prefilter.
@@ -220,6 +223,107 @@ impl DesignFlags {
     }
 }
 
+/// A requirement's target as typed: a number, or `off`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Target {
+    /// The requirement is checked against this value.
+    On(Written),
+    /// The requirement is not checked.
+    Off,
+}
+
+impl std::str::FromStr for Target {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if matches!(s.trim().to_ascii_lowercase().as_str(), "off" | "none") {
+            return Ok(Target::Off);
+        }
+        s.parse::<Written>()
+            .map(Target::On)
+            .map_err(|e| format!("{e} (give a number, or `off`)"))
+    }
+}
+
+/// The requirement flags of `report` (defaults: [`Requirements::default`]; `off` drops one).
+#[derive(Args, Clone, Debug, Default)]
+pub struct RequirementFlags {
+    /// Requirement: minimum damping ratio ζ of every closed-loop pole, 0 to 1, or `off`
+    /// [default 0.1].
+    #[arg(long = "zeta-min", allow_hyphen_values = true)]
+    pub zeta_min: Option<Target>,
+    /// Requirement: minimum natural frequency ωn (rad/s), or `off` [default 1].
+    #[arg(long = "wn-min", allow_hyphen_values = true)]
+    pub wn_min: Option<Target>,
+    /// Requirement: maximum natural frequency ωn (rad/s), or `off` [default 10].
+    #[arg(long = "wn-max", allow_hyphen_values = true)]
+    pub wn_max: Option<Target>,
+    /// Requirement: 2 % settling time T_s (s): every pole has Re s ≤ −4/T_s, or `off`
+    /// [default 8].
+    #[arg(long = "settling", allow_hyphen_values = true)]
+    pub settling: Option<Target>,
+    /// Requirement: minimum allowable delay τ_max (s), or `off` [default 0.1].
+    #[arg(long = "tau-min", allow_hyphen_values = true)]
+    pub tau_min: Option<Target>,
+}
+
+/// The flag of a requirement.
+pub fn requirement_flag(f: RequirementField) -> &'static str {
+    match f {
+        RequirementField::ZetaMin => "--zeta-min",
+        RequirementField::WnMin => "--wn-min",
+        RequirementField::WnMax => "--wn-max",
+        RequirementField::Settling => "--settling",
+        RequirementField::TauMin => "--tau-min",
+    }
+}
+
+impl RequirementFlags {
+    fn values(&self) -> [(RequirementField, Option<&Target>); 5] {
+        [
+            (RequirementField::ZetaMin, self.zeta_min.as_ref()),
+            (RequirementField::WnMin, self.wn_min.as_ref()),
+            (RequirementField::WnMax, self.wn_max.as_ref()),
+            (RequirementField::Settling, self.settling.as_ref()),
+            (RequirementField::TauMin, self.tau_min.as_ref()),
+        ]
+    }
+
+    /// The requirements: the defaults with the flags applied, validated; an error names
+    /// the flag and the value as typed.
+    pub fn requirements(&self) -> anyhow::Result<Requirements> {
+        let mut req = Requirements::default();
+        for (f, t) in self.values() {
+            match t {
+                Some(Target::On(w)) => *req.get_mut(f) = Some(w.value),
+                Some(Target::Off) => *req.get_mut(f) = None,
+                None => {}
+            }
+        }
+        req.validate().map_err(|e| {
+            let typed = |f: RequirementField| match self.values().into_iter().find(|(g, _)| *g == f)
+            {
+                Some((_, Some(Target::On(w)))) => w.to_string(),
+                _ => req.get(f).map_or_else(String::new, |v| v.to_string()),
+            };
+            match &e {
+                RequirementError::EmptyBand { .. } => anyhow::anyhow!(
+                    "{} = {}, {} = {}: {e}",
+                    requirement_flag(RequirementField::WnMin),
+                    typed(RequirementField::WnMin),
+                    requirement_flag(RequirementField::WnMax),
+                    typed(RequirementField::WnMax)
+                ),
+                _ => anyhow::anyhow!(
+                    "{} = {}: {e}",
+                    requirement_flag(e.field()),
+                    typed(e.field())
+                ),
+            }
+        })?;
+        Ok(req)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -242,6 +346,35 @@ mod tests {
             ..Default::default()
         };
         assert!(f.inputs().unwrap_err().to_string().contains("--ltr-q"));
+    }
+
+    #[test]
+    fn requirement_flags_name_the_flag_and_switch_off() {
+        let f = RequirementFlags {
+            zeta_min: Some("nan".parse().unwrap()),
+            ..Default::default()
+        };
+        let e = f.requirements().unwrap_err().to_string();
+        assert!(
+            e.starts_with("--zeta-min = nan: minimum damping ratio"),
+            "{e}"
+        );
+        let f = RequirementFlags {
+            wn_min: Some("20".parse().unwrap()),
+            ..Default::default()
+        };
+        let e = f.requirements().unwrap_err().to_string();
+        assert!(e.contains("--wn-min = 20, --wn-max = 10"), "{e}");
+        let f = RequirementFlags {
+            settling: Some("off".parse().unwrap()),
+            tau_min: Some("0.3".parse().unwrap()),
+            ..Default::default()
+        };
+        let r = f.requirements().unwrap();
+        assert_eq!(r.settling_s, None);
+        assert_eq!(r.tau_min_s, Some(0.3));
+        assert_eq!(r.zeta_min, Requirements::default().zeta_min);
+        assert!("x".parse::<Target>().unwrap_err().contains("`off`"));
     }
 
     #[test]

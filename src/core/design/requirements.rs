@@ -31,6 +31,7 @@ use serde::{Deserialize, Serialize};
 use super::model_following::{MfDesign, COMMAND_POLE};
 use super::pipeline::Design;
 use crate::core::lti::linalg::C64;
+use crate::core::lti::poly::fmt_num;
 use crate::core::lti::robustness::Robustness;
 
 /// Relative slack of every comparison: a pole on a boundary (up to rounding) passes.
@@ -312,6 +313,41 @@ pub struct RequirementCheck {
     pub worst_pole: Option<C64>,
 }
 
+impl RequirementCheck {
+    /// The target in words: `ζ ≥ 0.1`, `ωn ≤ 10 rad/s`, `T_s ≤ 8 s`, `τ_max ≥ 0.1 s`.
+    pub fn target_text(&self) -> String {
+        let (sym, unit) = self.field.symbol_unit();
+        let unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
+        format!("{sym} {} {}{unit}", self.field.relation(), self.target)
+    }
+
+    /// The measured value in words, with its unit (three significant digits), or the note.
+    pub fn measured_text(&self) -> String {
+        let (_, unit) = self.field.symbol_unit();
+        match (self.measured, self.note) {
+            (Some(v), _) if unit.is_empty() => fmt_num(v, 3),
+            (Some(v), _) => format!("{} {unit}", fmt_num(v, 3)),
+            (None, Some(n)) => n.to_string(),
+            (None, None) => "—".to_string(),
+        }
+    }
+
+    /// The worst pole in words (`−0.754 ± j6.02`), when the check has one.
+    pub fn pole_text(&self) -> Option<String> {
+        self.worst_pole.map(|p| {
+            if p.im == 0.0 {
+                fmt_num(p.re, 3)
+            } else {
+                format!("{} ± j{}", fmt_num(p.re, 3), fmt_num(p.im.abs(), 3))
+            }
+        })
+    }
+}
+
 /// Every requirement that is on, checked on one design.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RequirementReport {
@@ -328,7 +364,44 @@ impl RequirementReport {
     pub fn pass(&self) -> bool {
         self.items.iter().all(|c| c.pass)
     }
+
+    /// The text lines of the report: one per check, `✔ ζ ≥ 0.1: 0.125 (pole …)` or `✘ …`,
+    /// after a line naming an unstable pole.
+    pub fn lines(&self) -> Vec<String> {
+        let mut o = Vec::new();
+        if let Some(p) = self.unstable_pole {
+            o.push(format!(
+                "closed loop unstable (pole at {} {} j{}): every requirement fails",
+                fmt_num(p.re, 3),
+                if p.im < 0.0 { '−' } else { '+' },
+                fmt_num(p.im.abs(), 3)
+            ));
+        }
+        for c in &self.items {
+            let pole = c
+                .pole_text()
+                .map(|p| format!(" (pole {p})"))
+                .unwrap_or_default();
+            o.push(format!(
+                "{} {}: {}{pole}",
+                if c.pass { '✔' } else { '✘' },
+                c.target_text(),
+                c.measured_text()
+            ));
+        }
+        o
+    }
 }
+
+/// What each design's check reads, in words (the report and the JSON say it).
+pub const CHECKED_POLES: [(&str, &str); 2] = [
+    ("classical", "the closed loop with k22, kcf and k11 closed"),
+    (
+        "model_following",
+        "A − B·K_x, the LTR loop as the pilot's δ sees it; its observer poles \
+         (uncontrollable from δ) and the LQR's command pole −100 are not checked",
+    ),
+];
 
 /// ζ and ωn of a pole (ζ = −Re s/|s|; a pole at the origin gets ζ = 0, ωn = 0).
 pub fn zeta_wn(p: C64) -> (f64, f64) {
