@@ -8,6 +8,7 @@ use super::format::num;
 use super::state::{apply_theme, ViewStyle};
 use super::views::{view_ui, PlotId, ViewKind};
 use super::worker::Computed;
+use crate::core::design::requirements::Requirements;
 #[cfg(not(target_arch = "wasm32"))]
 use crate::snapshot::render::{OffscreenRenderer, RenderError, RgbaImage};
 
@@ -26,6 +27,8 @@ pub struct SnapshotOptions {
     pub presentation: bool,
     /// One plot of the view alone, filling the image (`None`: the whole view).
     pub focus: Option<PlotId>,
+    /// The requirements shaded and checked ([`ViewStyle::requirements`]).
+    pub requirements: Requirements,
 }
 
 impl Default for SnapshotOptions {
@@ -37,6 +40,7 @@ impl Default for SnapshotOptions {
             tau_s: 0.05,
             presentation: false,
             focus: None,
+            requirements: Requirements::default(),
         }
     }
 }
@@ -73,6 +77,7 @@ pub fn snapshot_ui(ui: &mut egui::Ui, kind: ViewKind, c: &Computed, opts: &Snaps
     let mut tau_s = opts.tau_s;
     let style = ViewStyle {
         focus: opts.focus,
+        requirements: opts.requirements,
         ..ViewStyle::new(opts.presentation)
     };
     view_ui(ui, kind, c, &mut tau_s, &style);

@@ -183,6 +183,7 @@ impl StudioApp {
         let style = ViewStyle {
             focus: self.state.view.maximised,
             controls: true,
+            requirements: self.state.requirements,
             ..ViewStyle::new(self.state.view.presentation)
         };
 
@@ -200,6 +201,7 @@ impl StudioApp {
                             can_redo: self.history.can_redo(),
                         };
                         actions = design_ui(ui, &mut self.state, undo);
+                        views::requirements::requirements_ui(ui, &mut self.state);
                     });
                 });
         }
@@ -682,6 +684,7 @@ impl StudioApp {
             tau_s: self.state.view.tau_s,
             presentation: self.state.view.presentation,
             focus,
+            requirements: self.state.requirements,
             ..Default::default()
         };
         let svg = export::render_svg(kind, &c, &opts);
@@ -699,6 +702,7 @@ impl StudioApp {
         let (tx, rx) = std::sync::mpsc::channel();
         let tau = self.state.view.tau_s;
         let presentation = self.state.view.presentation;
+        let requirements = self.state.requirements;
         let stem = Self::export_stem(ctx, kind, focus);
         let ctx = ctx.clone();
         self.state.info = Some(format!("rendering {stem}.png…"));
@@ -707,6 +711,7 @@ impl StudioApp {
                 tau_s: tau,
                 presentation,
                 focus,
+                requirements,
                 ..Default::default()
             };
             let r = export::render_png(kind, &c, &opts)

@@ -11,6 +11,7 @@ use crate::core::design::classical::{ClassicalGains, LocusRanges};
 use crate::core::design::inputs::{DesignInputs, InputField};
 use crate::core::design::model::{Model, SHIPPED_MODELS};
 use crate::core::design::model_following::FollowedModel;
+use crate::core::design::requirements::Requirements;
 use crate::core::lti::linalg::C64;
 
 /// The central views (tabs).
@@ -72,6 +73,9 @@ pub struct ViewStyle {
     pub focus: Option<PlotId>,
     /// Draw the window's controls on the plots (Maximise/Restore); exports leave them out.
     pub controls: bool,
+    /// The design requirements shaded on the loci and checked on Robustness
+    /// ([`super::views::requirements`]).
+    pub requirements: Requirements,
 }
 
 impl ViewStyle {
@@ -84,6 +88,7 @@ impl ViewStyle {
                 presentation,
                 focus: None,
                 controls: false,
+                requirements: Requirements::default(),
             }
         } else {
             ViewStyle {
@@ -92,6 +97,7 @@ impl ViewStyle {
                 presentation,
                 focus: None,
                 controls: false,
+                requirements: Requirements::default(),
             }
         }
     }
@@ -156,6 +162,24 @@ impl ViewStyle {
             egui::Color32::from_rgb(70, 70, 70)
         } else {
             egui::Color32::from_rgb(165, 165, 165)
+        }
+    }
+
+    /// Fill of the regions a requirement rules out (translucent, under the curves).
+    pub fn requirement_fill_color(&self) -> egui::Color32 {
+        if self.presentation {
+            egui::Color32::from_rgba_unmultiplied(230, 140, 0, 46)
+        } else {
+            egui::Color32::from_rgba_unmultiplied(255, 190, 70, 30)
+        }
+    }
+
+    /// Colour of a requirement's boundary lines (the τ_min envelope).
+    pub fn requirement_line_color(&self) -> egui::Color32 {
+        if self.presentation {
+            egui::Color32::from_rgb(190, 110, 0)
+        } else {
+            egui::Color32::from_rgb(240, 180, 70)
         }
     }
 
@@ -268,6 +292,9 @@ pub struct DesignFile {
     /// The design inputs (fields left out take their defaults).
     #[serde(default)]
     pub inputs: DesignInputs,
+    /// The design requirements (no table: the defaults; a key left out: that one off).
+    #[serde(default)]
+    pub requirements: Requirements,
 }
 
 fn default_tau() -> f64 {
@@ -284,6 +311,9 @@ impl DesignFile {
         d.inputs
             .validate()
             .map_err(|e| format!("bad design file: {e}"))?;
+        d.requirements
+            .validate()
+            .map_err(|e| format!("bad design file: requirements: {e}"))?;
         if !d.tau_s.is_finite() {
             return Err(format!(
                 "bad design file: tau_s = {} is not a finite number",
@@ -349,6 +379,8 @@ pub struct AppState {
     pub last_compute_ms: Option<f64>,
     /// View settings.
     pub view: ViewState,
+    /// The design requirements (checked live, saved in the design file).
+    pub requirements: Requirements,
     worker: Worker,
     next_id: u64,
     last_submitted: Option<(u64, DesignInputs)>,
@@ -375,6 +407,7 @@ impl AppState {
             info: None,
             last_compute_ms: None,
             view: ViewState::default(),
+            requirements: Requirements::default(),
             worker: Worker::new(background, repaint),
             next_id: 0,
             last_submitted: None,
@@ -471,6 +504,7 @@ impl AppState {
             tau_s: self.view.tau_s,
             presentation: self.view.presentation,
             inputs: self.inputs,
+            requirements: self.requirements,
         }
     }
 
@@ -483,6 +517,7 @@ impl AppState {
         d.apply(&mut self.inputs);
         self.view.tau_s = d.tau_s;
         self.view.presentation = d.presentation;
+        self.requirements = d.requirements;
         self.set_model(model, d.model_name.clone(), d.model_toml.clone());
         Ok(())
     }

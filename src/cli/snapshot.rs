@@ -198,6 +198,7 @@ pub fn run(a: &SnapshotArgs) -> anyhow::Result<()> {
         tau_s: a.tau,
         presentation: a.presentation,
         focus,
+        ..SnapshotOptions::default()
     };
     if format == "svg" {
         eprintln!("computed the design in {compute_ms:.1} ms; writing SVG (no GPU needed)");

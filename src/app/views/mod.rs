@@ -7,6 +7,7 @@ pub mod delay;
 pub mod design;
 pub mod legend;
 pub mod margins;
+pub mod requirements;
 pub mod rlocus;
 pub mod robustness;
 pub mod steps;

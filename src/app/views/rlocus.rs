@@ -298,6 +298,9 @@ pub fn shared_legend(style: &ViewStyle) -> Vec<Entry> {
             "closed-loop poles at the current value",
         ),
     ]
+    .into_iter()
+    .chain(super::requirements::legend_entry(style))
+    .collect()
 }
 
 /// The per-locus legend line: the current value (its closed-loop poles' marker) and the
@@ -436,6 +439,7 @@ pub fn locus_plot(
     }
     let font_h = ui.text_style_height(&egui::TextStyle::Body);
     let shown = plot.show(ui, |pu| {
+        super::requirements::requirement_bands_ui(pu, style);
         let b = pu.plot_bounds();
         let (bx0, bx1) = (b.min()[0], b.max()[0]);
         let (by0, by1) = (b.min()[1], b.max()[1]);

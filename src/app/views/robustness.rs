@@ -210,6 +210,7 @@ fn panel_ui(
     };
     ui.label(egui::RichText::new(verdict).color(color));
     ui.label(exact_margin_text(p.margins));
+    super::requirements::tau_check_ui(ui, p.rob, style);
     legend_ui(ui, &legend_entries(p, tau_s, style));
     ui.add_space(0.6 * ui.text_style_height(&egui::TextStyle::Body));
     let used = ui.cursor().min.y - top;
@@ -274,6 +275,7 @@ fn legend_entries(p: &Panel<'_>, tau_s: f64, style: &ViewStyle) -> Vec<Entry> {
         line(style.envelope_color(), style.line_width, Dash::Solid),
         format!("|exp(−jωτ) − 1|, τ = {} s", num(tau_s)),
     ));
+    e.extend(super::requirements::tau_legend_entry(style));
     if let Some(t) = p.rob.tau_max_s {
         e.push(Entry::new(
             Swatch::Dot(p.color),
@@ -378,6 +380,7 @@ fn sigma_plot(
         ))
     });
     let shown = plot.show(ui, |pu| {
+        super::requirements::tau_band_ui(pu, (w_lo, w_hi), style);
         if let Some((_, e)) = &extra {
             pu.line(
                 Line::new("state feedback", e.clone())

@@ -1,0 +1,448 @@
+//! The design requirements in the views ([`crate::core::design::requirements`]): the regions of
+//! the s-plane a requirement rules out, shaded under each root locus (ζ < ζ_min: the wedge
+//! about the imaginary axis beyond the ζ_min rays, and the right half-plane; ωn < ωn_min:
+//! inside that circle; ωn > ωn_max: outside it; Re s > −4/T_s: right of the settling line),
+//! the τ requirement on the Robustness plots (the phase-loss envelope at τ_min, shaded below:
+//! σ_min must stay above it for τ_max ≥ τ_min), and the design panel's "Requirements" section:
+//! the editable targets and a live pass/FAIL list per design.
+//!
+//! The shaded regions are [`band_pieces`]: each an area between a lower and an upper curve
+//! over x (drawn as one [`egui_plot::FilledArea`] mesh, no seams), in the translucent
+//! [`ViewStyle::requirement_fill_color`]; overlapping regions (a pole failing two requirements)
+//! shade darker.
+
+use egui_plot::{FilledArea, Line, LineStyle, PlotUi};
+
+use super::legend::{Dash, Entry, Swatch};
+use crate::app::format::{field_text, num, parse_field};
+use crate::app::state::{AppState, ViewStyle};
+use crate::core::design::requirements::{
+    check_design, evaluate, DelayBound, RequirementField, RequirementReport, Requirements,
+};
+use crate::core::lti::robustness::{phase_loss_envelope, Robustness};
+
+/// One shaded region: `x`, and the lower and upper `y` at each `x`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BandPiece {
+    /// Abscissae (ascending; a repeated one makes a vertical edge).
+    pub x: Vec<f64>,
+    /// Lower boundary at each x.
+    pub lo: Vec<f64>,
+    /// Upper boundary at each x.
+    pub hi: Vec<f64>,
+}
+
+impl BandPiece {
+    fn from_fn(x: Vec<f64>, lo: impl Fn(f64) -> f64, hi: impl Fn(f64) -> f64) -> Self {
+        BandPiece {
+            lo: x.iter().map(|&v| lo(v)).collect(),
+            hi: x.iter().map(|&v| hi(v)).collect(),
+            x,
+        }
+    }
+
+    /// Whether `(x, y)` lies inside (between the boundaries, linearly interpolated).
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        self.x.windows(2).enumerate().any(|(i, w)| {
+            if !(w[0] <= x && x <= w[1]) || w[1] <= w[0] {
+                return false;
+            }
+            let t = (x - w[0]) / (w[1] - w[0]);
+            let lo = self.lo[i] + t * (self.lo[i + 1] - self.lo[i]);
+            let hi = self.hi[i] + t * (self.hi[i + 1] - self.hi[i]);
+            lo < y && y < hi
+        })
+    }
+}
+
+/// `n` + 1 points from `a` to `b`.
+fn samples(a: f64, b: f64, n: usize) -> Vec<f64> {
+    (0..=n).map(|i| a + (b - a) * i as f64 / n as f64).collect()
+}
+
+/// The regions `req` rules out within the square |Re s|, |Im s| ≤ `r` (the view's reach):
+/// see the module docs. Curved edges have 96 segments.
+pub fn band_pieces(req: &Requirements, r: f64) -> Vec<BandPiece> {
+    let mut out = Vec::new();
+    if !(r.is_finite() && r > 0.0) || req.validate().is_err() {
+        return out;
+    }
+    const N: usize = 96;
+    if let Some(z) = req.zeta_min {
+        if z > 0.0 {
+            // ζ < z above the ray y = −x·√(1 − z²)/z (x < 0), and everywhere for x ≥ 0.
+            let k = (1.0 - z * z).max(0.0).sqrt() / z;
+            let x_clamp = if k > 0.0 { (-r / k).max(-r) } else { -r };
+            let mut x = samples(x_clamp, 0.0, N);
+            x.extend(samples(0.0, r, 1).into_iter().skip(1));
+            let f = move |x: f64| if x >= 0.0 { 0.0 } else { (-x * k).min(r) };
+            out.push(BandPiece::from_fn(x.clone(), f, |_| r));
+            out.push(BandPiece::from_fn(x, |_| -r, move |x| -f(x)));
+        } else {
+            // ζ < 0: the right half-plane.
+            out.push(BandPiece::from_fn(samples(0.0, r, 1), |_| -r, |_| r));
+        }
+    }
+    if let Some(w) = req.wn_min_rad_s.filter(|w| *w > 0.0) {
+        let w = w.min(r);
+        let arc = move |x: f64| (w * w - x * x).max(0.0).sqrt();
+        out.push(BandPiece::from_fn(samples(-w, w, N), move |x| -arc(x), arc));
+    }
+    if let Some(w) = req
+        .wn_max_rad_s
+        .filter(|w| *w < r * std::f64::consts::SQRT_2)
+    {
+        let arc = move |x: f64| (w * w - x * x).max(0.0).sqrt().min(r);
+        let mut x = Vec::new();
+        if w < r {
+            x.push(-r);
+        }
+        x.extend(samples(-w.min(r), w.min(r), N));
+        if w < r {
+            x.push(r);
+        }
+        out.push(BandPiece::from_fn(x.clone(), arc, |_| r));
+        out.push(BandPiece::from_fn(x, |_| -r, move |x| -arc(x)));
+    }
+    if let Some(re_max) = req.settling_re_max().filter(|x| *x < r) {
+        let a = re_max.max(-r);
+        out.push(BandPiece::from_fn(samples(a, r, 1), |_| -r, |_| r));
+    }
+    out
+}
+
+/// Shades the regions that [`ViewStyle::requirements`] rules out on a root-locus plot
+/// (call it first in the plot's closure: it draws under everything else).
+pub fn requirement_bands_ui(pu: &mut PlotUi<'_>, style: &ViewStyle) {
+    let b = pu.plot_bounds();
+    let r = [b.min()[0], b.max()[0], b.min()[1], b.max()[1]]
+        .iter()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let fill = style.requirement_fill_color();
+    for p in band_pieces(&style.requirements, r) {
+        pu.add(
+            FilledArea::new("", &p.x, &p.lo, &p.hi)
+                .fill_color(fill)
+                .allow_hover(false),
+        );
+    }
+}
+
+/// The shared-legend entry of the shading (none when no pole requirement is on).
+pub fn legend_entry(style: &ViewStyle) -> Option<Entry> {
+    let r = &style.requirements;
+    let any = r.zeta_min.is_some()
+        || r.wn_min_rad_s.is_some()
+        || r.wn_max_rad_s.is_some()
+        || r.settling_s.is_some();
+    any.then(|| {
+        Entry::new(
+            Swatch::Square(style.requirement_line_color()),
+            "shaded: fails a requirement",
+        )
+    })
+}
+
+/// Draws the τ requirement on a σ_min plot over `omega_range_rad_s` (x is log₁₀ ω): the
+/// envelope |exp(−jωτ_min) − 1| dashed, the region below it shaded (call it first in the
+/// plot's closure). Nothing without a τ requirement.
+pub fn tau_band_ui(pu: &mut PlotUi<'_>, omega_range_rad_s: (f64, f64), style: &ViewStyle) {
+    let Some(tau) = style.requirements.tau_min_s else {
+        return;
+    };
+    let (lo, hi) = omega_range_rad_s;
+    if !(lo > 0.0 && hi > lo && hi.is_finite()) {
+        return;
+    }
+    let x = samples(lo.log10(), hi.log10(), 300);
+    let env: Vec<f64> = x
+        .iter()
+        .map(|x| phase_loss_envelope(10f64.powf(*x), tau))
+        .collect();
+    let zero = vec![0.0; x.len()];
+    pu.add(
+        FilledArea::new("", &x, &zero, &env)
+            .fill_color(style.requirement_fill_color())
+            .allow_hover(false),
+    );
+    let pts: Vec<[f64; 2]> = x.iter().zip(&env).map(|(x, y)| [*x, *y]).collect();
+    pu.line(
+        Line::new(format!("τ_min = {} s envelope", num(tau)), pts)
+            .color(style.requirement_line_color())
+            .width(style.line_width * 0.8)
+            .style(LineStyle::dashed_loose())
+            .allow_hover(false),
+    );
+}
+
+/// The τ check of one loop as a line: `requirement τ_max ≥ 0.1 s: pass (0.271 s)`; nothing
+/// without a τ requirement.
+pub fn tau_check_ui(ui: &mut egui::Ui, rob: &Robustness, style: &ViewStyle) {
+    let Some(tau) = style.requirements.tau_min_s else {
+        return;
+    };
+    let req = Requirements {
+        tau_min_s: Some(tau),
+        ..Requirements::NONE
+    };
+    let r = evaluate(&req, &[], DelayBound::from(rob));
+    let Some(c) = r.items.first() else { return };
+    let text = format!(
+        "requirement {}: {} ({})",
+        c.target_text(),
+        word(c.pass),
+        c.measured_text()
+    );
+    let mut rt = egui::RichText::new(text);
+    if !c.pass {
+        rt = rt.color(style.error_color());
+    }
+    ui.label(rt);
+}
+
+/// The word of a verdict (the bundled fonts have no ✔/✘; the text report prints those).
+fn word(pass: bool) -> &'static str {
+    if pass {
+        "pass"
+    } else {
+        "FAIL"
+    }
+}
+
+/// The one-line verdict of a design: "pass" when every check passes, "FAIL" otherwise.
+fn verdict(r: Option<&RequirementReport>) -> &'static str {
+    r.map_or("…", |r| word(r.pass()))
+}
+
+/// The design panel's "Requirements" section: a collapsing header whose title gives each
+/// design's verdict, a checkbox and a slider per target (edits apply live to the shading
+/// and the checks), and the checks of both designs (pass/FAIL, the measured value with its unit,
+/// the worst pole on hover).
+pub fn requirements_ui(ui: &mut egui::Ui, state: &mut AppState) {
+    let style = ViewStyle::new(state.view.presentation);
+    let valid = state.requirements.validate();
+    let checks = match (&valid, &state.computed) {
+        (Ok(()), Some(c)) => Some(check_design(&state.requirements, &c.studio.design)),
+        _ => None,
+    };
+    let title = match (&valid, &checks) {
+        (Err(_), _) => "Requirements: not valid".to_string(),
+        (Ok(()), _) if state.requirements.is_empty() => "Requirements: none".to_string(),
+        (Ok(()), Some(k)) => format!(
+            "Requirements (C {}, MF {})",
+            verdict(k.classical.as_ref()),
+            verdict(k.model_following.as_ref())
+        ),
+        (Ok(()), None) => "Requirements".to_string(),
+    };
+    ui.separator();
+    let shown = egui::CollapsingHeader::new(title)
+        .id_salt("requirements")
+        .show(ui, |ui| {
+            for f in RequirementField::ALL {
+                target_row(ui, &mut state.requirements, f);
+            }
+            if ui
+                .small_button("Default requirements")
+                .on_hover_text("ζ ≥ 0.1, 1 ≤ ωn ≤ 10 rad/s, T_s ≤ 8 s, τ_max ≥ 0.1 s")
+                .clicked()
+            {
+                state.requirements = Requirements::default();
+            }
+            if let Err(e) = &valid {
+                ui.label(egui::RichText::new(e.to_string()).color(style.error_color()));
+                return;
+            }
+            let Some(k) = checks else {
+                ui.label("computing…");
+                return;
+            };
+            checks_grid(ui, &k.classical, &k.model_following, &style);
+            ui.label(
+                egui::RichText::new(
+                    "checked: the classical closed loop (k22, kcf, k11); model following: \
+                     A − B·Kx (observer and command poles left out)",
+                )
+                .weak()
+                .small(),
+            );
+        });
+    shown.header_response.on_hover_text(
+        "the design requirements, checked live on the classical (C) and model-following (MF) \
+         closed loops; shaded on the root loci, τ_min on Robustness",
+    );
+}
+
+/// A requirement's checkbox and, when on, its slider (typed values apply on Enter).
+fn target_row(ui: &mut egui::Ui, req: &mut Requirements, f: RequirementField) {
+    let slot = req.get_mut(f);
+    let mut on = slot.is_some();
+    let text = match f {
+        RequirementField::ZetaMin => "damping ζ_min",
+        RequirementField::WnMin => "frequency ωn_min",
+        RequirementField::WnMax => "frequency ωn_max",
+        RequirementField::Settling => "settling time T_s (2 %)",
+        RequirementField::TauMin => "allowable delay τ_min",
+    };
+    if ui
+        .checkbox(&mut on, text)
+        .on_hover_text(f.label())
+        .changed()
+    {
+        *slot = on.then(|| f.default_value());
+    }
+    let Some(v) = slot.as_mut() else { return };
+    let current = *v;
+    let (range, log, label) = match f {
+        RequirementField::ZetaMin => (0.0..=1.0, false, "ζ_min"),
+        RequirementField::WnMin => (0.0..=20.0, false, "ωn_min (rad/s)"),
+        RequirementField::WnMax => (0.1..=100.0, true, "ωn_max (rad/s)"),
+        RequirementField::Settling => (0.5..=30.0, true, "T_s (s)"),
+        RequirementField::TauMin => (0.0..=1.0, false, "τ_min (s)"),
+    };
+    ui.horizontal(|ui| {
+        ui.add_space(ui.spacing().indent);
+        ui.add(
+            egui::Slider::new(v, range)
+                .text(label)
+                .logarithmic(log)
+                .clamping(egui::SliderClamping::Never)
+                .custom_formatter(|x, _| field_text(x))
+                .custom_parser(move |t| parse_field(t, current))
+                .update_while_editing(false),
+        );
+    });
+}
+
+/// The checks of both designs, one row per requirement.
+fn checks_grid(
+    ui: &mut egui::Ui,
+    classical: &Option<RequirementReport>,
+    mf: &Option<RequirementReport>,
+    style: &ViewStyle,
+) {
+    let reports = [classical.as_ref(), mf.as_ref()];
+    for r in reports.iter().flatten() {
+        if let Some(p) = r.unstable_pole {
+            ui.label(
+                egui::RichText::new(format!(
+                    "closed loop unstable (pole at {}): every check fails",
+                    crate::app::format::complex(p.re, p.im)
+                ))
+                .color(style.error_color()),
+            );
+        }
+    }
+    let Some(rows) = reports.iter().flatten().map(|r| r.items.len()).max() else {
+        return;
+    };
+    egui::Grid::new("requirement_checks")
+        .striped(true)
+        .num_columns(3)
+        .show(ui, |ui| {
+            ui.label("");
+            ui.label(egui::RichText::new("classical").strong());
+            ui.label(egui::RichText::new("MF").strong())
+                .on_hover_text("model following with LTR");
+            ui.end_row();
+            for i in 0..rows {
+                let first = reports.iter().flatten().find_map(|r| r.items.get(i));
+                ui.label(first.map(|c| c.target_text()).unwrap_or_default());
+                for r in reports {
+                    match r.and_then(|r| r.items.get(i)) {
+                        Some(c) => {
+                            let text = format!("{} {}", word(c.pass), c.measured_text());
+                            let mut rt = egui::RichText::new(text);
+                            if !c.pass {
+                                rt = rt.color(style.error_color());
+                            }
+                            let resp = ui.label(rt);
+                            if let Some(p) = c.pole_text() {
+                                resp.on_hover_text(format!("worst pole {p}"));
+                            }
+                        }
+                        None => {
+                            ui.label("—");
+                        }
+                    }
+                }
+                ui.end_row();
+            }
+        });
+}
+
+/// The legend swatch of the τ_min envelope.
+pub fn tau_legend_entry(style: &ViewStyle) -> Option<Entry> {
+    style.requirements.tau_min_s.map(|t| {
+        Entry::new(
+            Swatch::Line {
+                color: style.requirement_line_color(),
+                width: style.line_width * 0.8,
+                dash: Dash::Dashed,
+            },
+            format!("required τ_min = {} s", num(t)),
+        )
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::design::requirements::zeta_wn;
+    use crate::core::lti::linalg::C64;
+
+    /// A point is shaded exactly when a pole there fails a requirement (away from the
+    /// boundaries, where the sampled arcs differ from the circles by < 0.1 %).
+    #[test]
+    fn shading_covers_exactly_the_failing_poles() {
+        let req = Requirements {
+            zeta_min: Some(0.35),
+            wn_min_rad_s: Some(1.0),
+            wn_max_rad_s: Some(8.0),
+            settling_s: Some(10.0),
+            tau_min_s: None,
+        };
+        let r = 10.0;
+        let pieces = band_pieces(&req, r);
+        let mut n_in = 0;
+        for i in 0..40 {
+            for j in 0..40 {
+                let (x, y) = (-r + 0.5 * i as f64 + 0.013, -r + 0.5 * j as f64 + 0.017);
+                let p = C64::new(x, y);
+                let (z, wn) = zeta_wn(p);
+                let margin = 0.02;
+                let fails = z < 0.35 - margin
+                    || wn < 1.0 - margin
+                    || wn > 8.0 + margin
+                    || x > -0.4 + margin;
+                let passes = z > 0.35 + margin
+                    && wn > 1.0 + margin
+                    && wn < 8.0 - margin
+                    && x < -0.4 - margin;
+                let shaded = pieces.iter().any(|b| b.contains(x, y));
+                if fails {
+                    assert!(shaded, "{p} fails but is not shaded");
+                    n_in += 1;
+                }
+                if passes {
+                    assert!(!shaded, "{p} passes but is shaded");
+                }
+            }
+        }
+        assert!(n_in > 100);
+        assert!(band_pieces(&Requirements::NONE, r).is_empty());
+    }
+
+    #[test]
+    fn legend_names_the_pole_requirements_only() {
+        let mut style = ViewStyle::new(false);
+        style.requirements = Requirements {
+            tau_min_s: Some(0.1),
+            ..Requirements::NONE
+        };
+        assert!(legend_entry(&style).is_none());
+        assert!(tau_legend_entry(&style).is_some());
+        style.requirements.zeta_min = Some(0.4);
+        assert!(legend_entry(&style).is_some());
+    }
+}
