@@ -275,7 +275,8 @@ impl Default for ViewState {
 }
 
 /// The small design file (TOML): the model, the [`DesignInputs`] (serialized from the input
-/// structs themselves: `[inputs.classical]`, `[inputs.mf]`, …) and the view's τ and mode.
+/// structs themselves: `[inputs.classical]`, `[inputs.mf]`, …), the view's τ and mode, and
+/// the [`Requirements`] (`[requirements]`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DesignFile {
     /// Name of the model (a shipped model's file name, or the loaded file's).
