@@ -373,3 +373,53 @@ fn snapshot_one_plot() {
     assert_eq!(o.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// `snapshot` takes the report's requirement flags: the Robustness view names the τ check
+/// it was given, `off` leaves it out, and a bad target exits 2 naming the flag.
+#[test]
+fn snapshot_draws_the_requirements_it_is_given() {
+    let out = tmpdir("requirements");
+    std::fs::create_dir_all(&out).unwrap();
+    let svg = |name: &str, extra: &[&str]| -> String {
+        let path = out.join(format!("{name}.svg"));
+        let o = bin()
+            .args(["snapshot", "--view", "robustness", "--out"])
+            .arg(&path)
+            .args(extra)
+            .output()
+            .expect("run the binary");
+        assert!(
+            o.status.success(),
+            "{extra:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        std::fs::read_to_string(&path).unwrap()
+    };
+    let given = svg("given", &["--tau-min", "0.3"]);
+    // τ_max = 0.271 s classical, 0.349 s model following.
+    assert!(
+        given.contains("requirement τ_max ≥ 0.3 s: FAIL (0.271 s)"),
+        "classical"
+    );
+    assert!(
+        given.contains("requirement τ_max ≥ 0.3 s: pass (0.349 s)"),
+        "model following"
+    );
+    let off = svg("off", &["--tau-min", "off"]);
+    assert!(!off.contains("requirement τ_max"));
+    let o = bin()
+        .args([
+            "snapshot",
+            "--view",
+            "robustness",
+            "--zeta-min",
+            "2",
+            "--out",
+        ])
+        .arg(out.join("bad.svg"))
+        .output()
+        .expect("run the binary");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--zeta-min = 2"));
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -8,7 +8,7 @@
 //! | `--rho` | [`RHO_RANGE`]: 1e-6 to 1e9 |
 //! | `--ltr-q` | [`LTR_Q_RANGE`]: 0 to 1e8 |
 //!
-//! | `--zeta-min`, `--wn-min`, `--wn-max`, `--settling`, `--tau-min` (`report` only) | a requirement's target ([`Requirements::validate`]), or `off` |
+//! | `--zeta-min`, `--wn-min`, `--wn-max`, `--settling`, `--tau-min` (`report`, `snapshot`) | a requirement's target ([`Requirements::validate`]), or `off` |
 //!
 //! Beyond these the closed loops leave the range where double precision resolves them (the
 //! characteristic polynomials overflow at |k| ≈ 1e300, the Hamiltonian of a ρ = 1e-12 problem
@@ -244,7 +244,8 @@ impl std::str::FromStr for Target {
     }
 }
 
-/// The requirement flags of `report` (defaults: [`Requirements::default`]; `off` drops one).
+/// The requirement flags of `report` and `snapshot` (defaults: [`Requirements::default`];
+/// `off` drops one).
 #[derive(Args, Clone, Debug, Default)]
 pub struct RequirementFlags {
     /// Requirement: minimum damping ratio ζ of every closed-loop pole, 0 to 1, or `off`

@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Context as _};
 use clap::Args;
 
-use super::design_flags::DesignFlags;
+use super::design_flags::{DesignFlags, RequirementFlags};
 use super::output::{check_output_file, check_output_folder, terminal_safe};
 use crate::app::export::{render_svg, render_view, SnapshotOptions};
 use crate::app::map_view::{snapshot_figure, MapQuantity, SNAPSHOT_GRID};
@@ -59,6 +59,9 @@ pub struct SnapshotArgs {
     /// Model and design parameters.
     #[command(flatten)]
     pub design: DesignFlags,
+    /// The requirements shaded on the loci and drawn on Robustness.
+    #[command(flatten)]
+    pub requirements: RequirementFlags,
 }
 
 /// Runs `aeroservo snapshot`.
@@ -159,6 +162,7 @@ pub fn run(a: &SnapshotArgs) -> anyhow::Result<()> {
         vec![(views[0], a.out.clone())]
     };
     let (model, inputs) = a.design.load()?;
+    let requirements = a.requirements.requirements()?;
     let inputs = crate::app::state::with_studio_ranges(inputs);
     let t0 = std::time::Instant::now();
     let mut computed = compute(&model, &inputs)
@@ -198,7 +202,7 @@ pub fn run(a: &SnapshotArgs) -> anyhow::Result<()> {
         tau_s: a.tau,
         presentation: a.presentation,
         focus,
-        ..SnapshotOptions::default()
+        requirements,
     };
     if format == "svg" {
         eprintln!("computed the design in {compute_ms:.1} ms; writing SVG (no GPU needed)");
