@@ -25,6 +25,8 @@
 //! where the fourth-order model is valid, paper §II: "the anticipated critical frequency range
 //! of 1–10 rad/s", the next mode at 11 rad/s unmodelled), T_s ≤ 8 s, and τ_max ≥ 0.1 s
 //! (MIL-F-8785C's Level 1 limit on the equivalent time delay).
+//!
+//! [`ClassicalDesign::closed_loop_poles`]: super::classical::ClassicalDesign::closed_loop_poles
 
 use serde::{Deserialize, Serialize};
 
