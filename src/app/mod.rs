@@ -262,6 +262,7 @@ impl StudioApp {
         let style = ViewStyle {
             focus: self.state.view.maximised,
             controls: true,
+            requirements: self.state.requirements,
             ..ViewStyle::new(self.state.view.presentation)
         };
 
@@ -279,6 +280,7 @@ impl StudioApp {
                             can_redo: self.history.can_redo(),
                         };
                         actions = design_ui(ui, &mut self.state, undo);
+                        views::requirements::requirements_ui(ui, &mut self.state);
                     });
                 });
         }
@@ -784,6 +786,7 @@ impl StudioApp {
             tau_s: self.state.view.tau_s,
             presentation: self.state.view.presentation,
             focus,
+            requirements: self.state.requirements,
             ..Default::default()
         };
         let svg = export::render_svg(kind, &c, &opts);
@@ -801,6 +804,7 @@ impl StudioApp {
         let (tx, rx) = std::sync::mpsc::channel();
         let tau = self.state.view.tau_s;
         let presentation = self.state.view.presentation;
+        let requirements = self.state.requirements;
         let stem = Self::export_stem(ctx, kind, focus);
         let ctx = ctx.clone();
         self.state.info = Some(format!("rendering {stem}.png…"));
@@ -809,6 +813,7 @@ impl StudioApp {
                 tau_s: tau,
                 presentation,
                 focus,
+                requirements,
                 ..Default::default()
             };
             let r = export::render_png(kind, &c, &opts)

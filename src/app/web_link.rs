@@ -198,6 +198,7 @@ mod tests {
             tau_s: 0.05,
             presentation: false,
             inputs: with_studio_ranges(DesignInputs::default()),
+            requirements: Default::default(),
         }
     }
 
