@@ -53,6 +53,43 @@ type PngResult = Result<(String, Vec<u8>), String>;
 enum PickKind {
     Model,
     Design,
+    /// A dropped or typed file: a design file if it is one ([`file_kind`]), else a model.
+    Any,
+}
+
+/// Whether a file is a design file (a TOML with the design file's `model_name`) or a model
+/// (anything else: .mat, .npz, a model TOML).
+fn file_kind(name: &str, bytes: &[u8]) -> PickKind {
+    use crate::interchange::ModelFormat;
+    if matches!(
+        ModelFormat::of(name),
+        Some(ModelFormat::Mat) | Some(ModelFormat::Npz)
+    ) {
+        return PickKind::Model;
+    }
+    let is_design = std::str::from_utf8(bytes)
+        .ok()
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .is_some_and(|t| t.contains_key("model_name"));
+    if is_design {
+        PickKind::Design
+    } else {
+        PickKind::Model
+    }
+}
+
+/// The "open a file by its path" window (native): shown at once, with the reason, when no
+/// file dialog is available, and from the "Open a path…" buttons.
+#[derive(Clone, Debug, Default)]
+struct PathPrompt {
+    /// What the file is for (`Any`: a design if it is one, else a model).
+    kind: Option<PickKind>,
+    /// The path as typed.
+    text: String,
+    /// Why the dialog is not used (no dialog here), if that is why the prompt is open.
+    reason: Option<String>,
+    /// The last attempt's problem (unreadable path, …).
+    problem: Option<String>,
 }
 
 /// The studio application.
@@ -82,6 +119,10 @@ pub struct StudioApp {
     history: history::History,
     /// The keyboard-shortcut overlay is open.
     help: bool,
+    /// Whether a file dialog can be shown ([`platform::file_dialog_available`]).
+    file_dialog: Result<(), String>,
+    /// The typed-path window, when open.
+    path_prompt: Option<PathPrompt>,
 }
 
 /// The keyboard shortcuts and what they do (the help overlay lists them; the README too).
@@ -193,6 +234,8 @@ impl StudioApp {
         StudioApp {
             history,
             help: false,
+            file_dialog: platform::file_dialog_available(),
+            path_prompt: None,
             state,
             map: map_view::MapView::new(),
             pick: None,
@@ -252,6 +295,7 @@ impl StudioApp {
         if self.help {
             self.help_window(ui.ctx());
         }
+        self.path_prompt_window(ui.ctx());
         if self.state.view.maximised.is_some()
             && ui
                 .ctx()
@@ -596,17 +640,19 @@ impl StudioApp {
                 Ok(m) => self.state.set_model(m, name, None),
                 Err(e) => self.state.error = Some(e),
             },
-            DesignAction::LoadModelFile => {
-                self.pick = Some((
-                    PickKind::Model,
-                    platform::pick_file("Load model", &crate::interchange::MODEL_EXTENSIONS),
-                ));
-            }
+            DesignAction::LoadModelFile => self.pick_or_prompt(
+                PickKind::Model,
+                "Load model",
+                &crate::interchange::MODEL_EXTENSIONS,
+            ),
             DesignAction::LoadDesign => {
-                self.pick = Some((
-                    PickKind::Design,
-                    platform::pick_file("Load design", &["toml"]),
-                ));
+                self.pick_or_prompt(PickKind::Design, "Load design", &["toml"])
+            }
+            DesignAction::TypePath => {
+                self.path_prompt = Some(PathPrompt {
+                    kind: Some(PickKind::Any),
+                    ..Default::default()
+                });
             }
             DesignAction::Undo => self.undo(),
             DesignAction::Redo => self.redo(),
@@ -630,13 +676,126 @@ impl StudioApp {
         }
     }
 
+    /// Opens the file dialog, or, where there is none ([`Self::file_dialog`]), the typed-path
+    /// window at once with the reason.
+    fn pick_or_prompt(&mut self, kind: PickKind, title: &str, extensions: &[&str]) {
+        match &self.file_dialog {
+            Ok(()) => self.pick = Some((kind, platform::pick_file(title, extensions))),
+            Err(reason) => {
+                self.path_prompt = Some(PathPrompt {
+                    kind: Some(kind),
+                    reason: Some(reason.clone()),
+                    ..Default::default()
+                });
+            }
+        }
+    }
+
+    /// Says there is no file dialog (`Err(reason)`) or that there is one: "Load …" then opens
+    /// the typed-path window instead. The app finds this out itself at start
+    /// ([`platform::file_dialog_available`]); tests set it.
+    pub fn set_file_dialog(&mut self, available: Result<(), String>) {
+        self.file_dialog = available;
+    }
+
+    /// The typed-path window (native; the browser has no paths to type).
+    fn path_prompt_window(&mut self, ctx: &egui::Context) {
+        let Some(mut p) = self.path_prompt.take() else {
+            return;
+        };
+        let mut open = true;
+        let mut submit = false;
+        let what = match p.kind {
+            Some(PickKind::Model) => "model file (.toml, .mat, .npz)",
+            Some(PickKind::Design) => "design file (.toml)",
+            _ => "model or design file",
+        };
+        egui::Window::new("Open a file by path")
+            .open(&mut open)
+            .collapsible(false)
+            .resizable(false)
+            .anchor(egui::Align2::CENTER_CENTER, egui::Vec2::ZERO)
+            .show(ctx, |ui| {
+                if let Some(r) = &p.reason {
+                    ui.colored_label(ui.visuals().warn_fg_color, r);
+                }
+                ui.label(format!("Path of the {what}:"));
+                // Read before the field takes the key (a single-line field consumes Enter).
+                let enter_pressed = ui.input(|i| i.key_pressed(egui::Key::Enter));
+                let edit = ui.add(
+                    egui::TextEdit::singleline(&mut p.text)
+                        .hint_text("/home/me/models/aircraft.toml")
+                        .desired_width(420.0),
+                );
+                if ui.memory(|m| m.focused().is_none()) {
+                    edit.request_focus();
+                }
+                let enter = enter_pressed && (edit.lost_focus() || edit.has_focus());
+                if let Some(e) = &p.problem {
+                    ui.colored_label(ui.visuals().error_fg_color, e);
+                }
+                ui.horizontal(|ui| {
+                    submit = ui.button("Open").clicked() || enter;
+                    if ui.button("Cancel").clicked() {
+                        p.text.clear();
+                        p.kind = None;
+                    }
+                });
+                ui.label(
+                    egui::RichText::new("a file dropped on the window opens the same way").small(),
+                );
+            });
+        if !open || p.kind.is_none() {
+            return;
+        }
+        if submit {
+            match self.open_path(p.kind.unwrap_or(PickKind::Any), p.text.trim()) {
+                Ok(()) => return,
+                Err(e) => p.problem = Some(e),
+            }
+        }
+        self.path_prompt = Some(p);
+    }
+
+    /// Reads and opens a model or design file from a path (typed or dropped), with the size
+    /// checks of `--model`; a model TOML's `matrices = "FILE"` resolves next to it.
+    #[cfg(not(target_arch = "wasm32"))]
+    fn open_path(&mut self, kind: PickKind, path: &str) -> Result<(), String> {
+        if path.is_empty() {
+            return Err("type a path first".into());
+        }
+        let path = std::path::Path::new(path);
+        let bytes = Model::read_bytes(path).map_err(|e| e.to_string())?;
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| path.display().to_string());
+        let before = self.state.error.take();
+        self.open_file(kind, &name, &bytes, path.parent());
+        match self.state.error.take() {
+            Some(e) => {
+                self.state.error = before;
+                Err(e)
+            }
+            None => {
+                self.state.info = Some(format!("opened {}", path.display()));
+                Ok(())
+            }
+        }
+    }
+
+    #[cfg(target_arch = "wasm32")]
+    fn open_path(&mut self, _kind: PickKind, _path: &str) -> Result<(), String> {
+        Err("the browser cannot open a typed path: use the upload dialog or drop the file".into())
+    }
+
     fn poll_files(&mut self) {
         if let Some((kind, rx)) = &self.pick {
             match rx.try_recv() {
                 Ok(Ok((name, bytes))) => {
                     let kind = *kind;
                     self.pick = None;
-                    self.open_file(kind, &name, &bytes);
+                    self.open_file(kind, &name, &bytes, None);
                 }
                 Ok(Err(e)) => {
                     self.pick = None;
@@ -666,34 +825,60 @@ impl StudioApp {
         }
     }
 
-    /// Model files (.toml, .mat, .npz) dropped on the window open as "Load model file…" does,
-    /// read from the dropped path with the checks of `--model`. (Native only: the browser
-    /// reads dropped files asynchronously; there the upload button serves.)
+    /// Files dropped on the window: a design file opens as "Load design…" does, anything else
+    /// (.toml, .mat, .npz) as "Load model file…" ([`file_kind`]); natively read from the
+    /// dropped path with the checks of `--model`.
     #[cfg(not(target_arch = "wasm32"))]
     fn open_dropped(&mut self, ctx: &egui::Context) {
         let dropped = ctx.input(|i| i.raw.dropped_files.clone());
         for f in dropped {
-            let path = f.path().to_path_buf();
-            let name = path
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_else(|| path.display().to_string());
-            match Model::read_bytes(&path) {
-                Ok(b) => self.open_file(PickKind::Model, &name, &b),
-                Err(e) => self.state.error = Some(e.to_string()),
+            let path = f.path().display().to_string();
+            if let Err(e) = self.open_path(PickKind::Any, &path) {
+                self.state.error = Some(e);
             }
         }
     }
 
+    /// In the browser a dropped file is read asynchronously and opened when it arrives (as an
+    /// upload is, through [`Self::poll_files`]).
     #[cfg(target_arch = "wasm32")]
-    fn open_dropped(&mut self, _ctx: &egui::Context) {}
+    fn open_dropped(&mut self, ctx: &egui::Context) {
+        let dropped = ctx.input(|i| i.raw.dropped_files.clone());
+        let Some(f) = dropped.into_iter().next() else {
+            return;
+        };
+        let (tx, rx) = std::sync::mpsc::channel();
+        let repaint = ctx.clone();
+        wasm_bindgen_futures::spawn_local(async move {
+            let name = f
+                .path()
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "dropped file".into());
+            let r = f.bytes_async().await.map(|b| (name, b));
+            let _ = tx.send(r);
+            repaint.request_repaint();
+        });
+        self.pick = Some((PickKind::Any, rx));
+    }
 
     /// Opens a picked model or design file; errors go to the banner, the design is kept.
-    fn open_file(&mut self, kind: PickKind, name: &str, bytes: &[u8]) {
+    /// `base_dir` is the file's folder when known (a typed or dropped path).
+    fn open_file(
+        &mut self,
+        kind: PickKind,
+        name: &str,
+        bytes: &[u8],
+        base_dir: Option<&std::path::Path>,
+    ) {
+        let kind = match kind {
+            PickKind::Any => file_kind(name, bytes),
+            k => k,
+        };
         if kind == PickKind::Model {
-            // .toml, .mat or .npz: the same loader as the command line's --model (no folder
-            // here, so a TOML's matrices = "FILE" is refused with a message).
-            match crate::interchange::model_from_bytes(bytes, name, None) {
+            // .toml, .mat or .npz: the same loader as the command line's --model (without a
+            // folder, an upload, a TOML's matrices = "FILE" is refused with a message).
+            match crate::interchange::model_from_bytes(bytes, name, base_dir) {
                 Ok(m) => {
                     // The design file keeps the model as self-contained TOML.
                     let text = match std::str::from_utf8(bytes) {
@@ -721,7 +906,7 @@ impl StudioApp {
             }
         };
         match kind {
-            PickKind::Model => {}
+            PickKind::Model | PickKind::Any => {}
             PickKind::Design => {
                 let r = DesignFile::from_toml_str(text).and_then(|d| self.state.load_design(&d));
                 if let Err(e) = r {

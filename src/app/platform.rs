@@ -25,6 +25,14 @@ pub fn pick_file(title: &str, extensions: &[&str]) -> Receiver<PickedFile> {
     rx
 }
 
+/// Whether [`pick_file`] can show a dialog here: `Err` with the reason, said at once, when it
+/// cannot. Natively on Linux and the BSDs `rfd` needs the XDG desktop portal (on the D-Bus
+/// session bus) or `zenity`; without either the dialog call used to fail only after 5–9 s.
+/// Elsewhere (Windows, macOS, the browser's upload dialog) there always is one.
+pub fn file_dialog_available() -> Result<(), String> {
+    imp::file_dialog_available()
+}
+
 /// Saves bytes under a suggested name (native: into the working directory; browser: a
 /// download). Returns where it went, or an error. Only the final component of
 /// `suggested_name` is used, so a name can never point outside the target folder.
@@ -63,6 +71,54 @@ mod imp {
     use std::io::Write as _;
     use std::path::{Path, PathBuf};
     use std::sync::mpsc::Sender;
+
+    #[cfg(any(
+        target_os = "linux",
+        target_os = "freebsd",
+        target_os = "openbsd",
+        target_os = "netbsd",
+        target_os = "dragonfly"
+    ))]
+    pub(super) fn file_dialog_available() -> Result<(), String> {
+        let on_path = |exe: &str| {
+            std::env::var_os("PATH")
+                .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(exe).is_file()))
+        };
+        if on_path("zenity") {
+            return Ok(());
+        }
+        let bus = std::env::var_os("DBUS_SESSION_BUS_ADDRESS").is_some_and(|a| !a.is_empty());
+        let data_dirs = std::env::var("XDG_DATA_DIRS")
+            .unwrap_or_else(|_| "/usr/local/share:/usr/share".to_string());
+        let portal = std::env::split_paths(&data_dirs).any(|d| {
+            d.join("dbus-1/services/org.freedesktop.portal.Desktop.service")
+                .is_file()
+        });
+        match (bus, portal) {
+            (true, true) => Ok(()),
+            (false, _) => Err(
+                "no file dialog here: no D-Bus session (for the XDG desktop portal) and no \
+                 zenity; type the file's path below, or drop the file on the window"
+                    .to_string(),
+            ),
+            (true, false) => Err(
+                "no file dialog here: neither xdg-desktop-portal nor zenity is installed; \
+                 type the file's path below, or drop the file on the window"
+                    .to_string(),
+            ),
+        }
+    }
+
+    #[cfg(not(any(
+        target_os = "linux",
+        target_os = "freebsd",
+        target_os = "openbsd",
+        target_os = "netbsd",
+        target_os = "dragonfly"
+    )))]
+    pub(super) fn file_dialog_available() -> Result<(), String> {
+        Ok(())
+    }
 
     pub(super) fn pick_file(title: &str, extensions: &[&str], tx: Sender<PickedFile>) {
         let title = title.replace('\0', "");
@@ -147,6 +203,10 @@ mod imp {
 #[cfg(target_arch = "wasm32")]
 mod imp {
     use super::{clean_extensions, PickedFile};
+
+    pub(super) fn file_dialog_available() -> Result<(), String> {
+        Ok(())
+    }
     use std::cell::RefCell;
     use std::rc::Rc;
     use std::sync::mpsc::Sender;

@@ -18,6 +18,8 @@ pub enum DesignAction {
     SaveDesign,
     /// Load a design TOML.
     LoadDesign,
+    /// Open a model or design file by a typed path (native).
+    TypePath,
     /// Undo the last design change.
     Undo,
     /// Redo the last undone change.
@@ -176,6 +178,17 @@ pub fn design_ui(ui: &mut egui::Ui, state: &mut AppState, undo: UndoState) -> Ve
             .clicked()
         {
             actions.push(DesignAction::Redo);
+        }
+        if cfg!(not(target_arch = "wasm32"))
+            && ui
+                .button("Open path…")
+                .on_hover_text(
+                    "open a model or design file by typing its path (or drop the file on the \
+                     window)",
+                )
+                .clicked()
+        {
+            actions.push(DesignAction::TypePath);
         }
     });
     ui.separator();
