@@ -794,3 +794,77 @@ pub fn rlocus_csv(s: &Studio) -> String {
     }
     o
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn locus<'a>(
+        values: &'a [f64],
+        branches: &'a [Vec<C64>],
+        log_parameter: bool,
+    ) -> LocusData<'a> {
+        LocusData {
+            id: LOCUS_IDS[0],
+            title: String::new(),
+            parameter: "k",
+            values,
+            branches,
+            poles: &[],
+            zeros: &[],
+            current_value: values[0],
+            current: &[],
+            mirror_zeros: false,
+            log_parameter,
+        }
+    }
+
+    /// A branch along the real axis from −1 (value 0) to −3 (value 2) and a second one up
+    /// the imaginary direction at Re = −10: the snap projects onto the nearest segment and
+    /// interpolates the value; geometric interpolation for a log parameter; gaps (NaN, a
+    /// branch at infinity) are not bridged.
+    #[test]
+    fn snap_projects_onto_the_nearest_segment() {
+        let values = [0.0, 1.0, 2.0];
+        let branches = vec![
+            vec![
+                C64::new(-1.0, 0.0),
+                C64::new(-2.0, 0.0),
+                C64::new(-3.0, 0.0),
+            ],
+            vec![
+                C64::new(-10.0, 0.0),
+                C64::new(-10.0, 1.0),
+                C64::new(-10.0, 2.0),
+            ],
+        ];
+        let l = locus(&values, &branches, false);
+        let (v, p) = snap_to_branch(&l, C64::new(-1.5, 0.3)).expect("snap");
+        assert!((v - 0.5).abs() < 1e-12, "{v}");
+        assert!((p - C64::new(-1.5, 0.0)).norm() < 1e-12);
+        let (v, p) = snap_to_branch(&l, C64::new(-9.0, 1.25)).expect("snap");
+        assert!((v - 1.25).abs() < 1e-12, "{v}");
+        assert!((p - C64::new(-10.0, 1.25)).norm() < 1e-12);
+        // Beyond the ends: the end point and its value.
+        let (v, _) = snap_to_branch(&l, C64::new(-5.0, 0.0)).expect("snap");
+        assert_eq!(v, 2.0);
+
+        let rho = [1e-2, 1.0, 1e2];
+        let lg = locus(&rho, &branches, true);
+        let (v, _) = snap_to_branch(&lg, C64::new(-1.5, 0.0)).expect("snap");
+        assert!(
+            (v - 0.1).abs() < 1e-12,
+            "geometric midpoint of 1e-2 and 1: {v}"
+        );
+
+        let gap = vec![vec![
+            C64::new(-1.0, 0.0),
+            C64::new(f64::NAN, f64::NAN),
+            C64::new(-3.0, 0.0),
+        ]];
+        let lgap = locus(&values, &gap, false);
+        let (v, _) = snap_to_branch(&lgap, C64::new(-1.9, 0.0)).expect("snap");
+        assert_eq!(v, 0.0, "no segment across the gap: the nearer end");
+        assert!(snap_to_branch(&locus(&values, &[], false), C64::new(0.0, 0.0)).is_none());
+    }
+}
