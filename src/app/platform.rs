@@ -72,14 +72,17 @@ mod imp {
     use std::path::{Path, PathBuf};
     use std::sync::mpsc::Sender;
 
-    #[cfg(any(
-        target_os = "linux",
-        target_os = "freebsd",
-        target_os = "openbsd",
-        target_os = "netbsd",
-        target_os = "dragonfly"
-    ))]
     pub(super) fn file_dialog_available() -> Result<(), String> {
+        // Windows and macOS always have their own dialogs.
+        if !cfg!(any(
+            target_os = "linux",
+            target_os = "freebsd",
+            target_os = "openbsd",
+            target_os = "netbsd",
+            target_os = "dragonfly"
+        )) {
+            return Ok(());
+        }
         let on_path = |exe: &str| {
             std::env::var_os("PATH")
                 .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(exe).is_file()))
@@ -107,17 +110,6 @@ mod imp {
                     .to_string(),
             ),
         }
-    }
-
-    #[cfg(not(any(
-        target_os = "linux",
-        target_os = "freebsd",
-        target_os = "openbsd",
-        target_os = "netbsd",
-        target_os = "dragonfly"
-    )))]
-    pub(super) fn file_dialog_available() -> Result<(), String> {
-        Ok(())
     }
 
     pub(super) fn pick_file(title: &str, extensions: &[&str], tx: Sender<PickedFile>) {
