@@ -1131,35 +1131,36 @@ fn tab_view(view: &state::ViewState) -> Option<ViewKind> {
 /// their last good values (each field's own message is beside it in the design panel).
 fn invalid_fields_strip(ui: &mut egui::Ui, invalid: &[crate::core::design::inputs::InputError]) {
     let names: Vec<String> = invalid.iter().map(|e| e.field.to_string()).collect();
-    egui::Frame::new()
-        .fill(egui::Color32::from_rgb(120, 80, 0))
-        .inner_margin(6.0)
-        .show(ui, |ui| {
-            ui.horizontal_wrapped(|ui| {
-                ui.colored_label(
-                    egui::Color32::WHITE,
-                    format!(
-                        "Not valid: {} — outlined in the design panel with the reason; the \
-                         views use the last good value until it is fixed",
-                        names.join(", ")
-                    ),
-                );
-            });
-        });
+    let text = format!(
+        "Not valid: {} — outlined in the design panel with the reason; the views use the last \
+         good value until it is fixed",
+        names.join(", ")
+    );
+    banner(ui, egui::Color32::from_rgb(120, 80, 0), &text, None);
 }
 
 fn error_banner(ui: &mut egui::Ui, e: &str, slot: &mut Option<String>) {
+    let text = format!("Error: {e} — showing the last good design");
+    banner(ui, egui::Color32::from_rgb(150, 20, 20), &text, Some(slot));
+}
+
+/// A line of white text on `fill` above the view; with `dismiss`, a button that clears it.
+fn banner(
+    ui: &mut egui::Ui,
+    fill: egui::Color32,
+    text: &str,
+    dismiss: Option<&mut Option<String>>,
+) {
     egui::Frame::new()
-        .fill(egui::Color32::from_rgb(150, 20, 20))
+        .fill(fill)
         .inner_margin(6.0)
         .show(ui, |ui| {
             ui.horizontal_wrapped(|ui| {
-                ui.colored_label(
-                    egui::Color32::WHITE,
-                    format!("Error: {e} — showing the last good design"),
-                );
-                if ui.button("dismiss").clicked() {
-                    *slot = None;
+                ui.colored_label(egui::Color32::WHITE, text);
+                if let Some(slot) = dismiss {
+                    if ui.button("dismiss").clicked() {
+                        *slot = None;
+                    }
                 }
             });
         });
