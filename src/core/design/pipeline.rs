@@ -478,6 +478,8 @@ impl<K: PartialEq, V> Memo<K, V> {
 
 #[cfg(not(target_arch = "wasm32"))]
 mod clock {
+    //! Stage timing natively: a monotonic `Instant`.
+
     pub fn now() -> std::time::Instant {
         std::time::Instant::now()
     }
@@ -489,8 +491,18 @@ mod clock {
 
 #[cfg(target_arch = "wasm32")]
 mod clock {
-    pub fn now() {}
-    pub fn since(_: ()) -> f64 {
+    //! No clock on wasm32 (`std::time::Instant::now` panics there): a start time holds nothing
+    //! and every stage time reads NaN.
+
+    /// A start time that holds nothing (zero-sized; a value rather than `()`, so that
+    /// `let t0 = now();` reads the same as natively).
+    #[derive(Clone, Copy, Debug)]
+    pub struct Start;
+
+    pub fn now() -> Start {
+        Start
+    }
+    pub fn since(_: Start) -> f64 {
         f64::NAN
     }
 }
