@@ -12,11 +12,15 @@
 //! AccessKit tree and publishes `widgets`: a JSON list of the labelled widgets with their role,
 //! label, value and bounds in CSS pixels relative to the canvas — the browser test finds the
 //! k22 slider with it (eframe's web backend does not expose AccessKit to the browser itself).
+//! It also publishes `loci`: for each root locus (`rlocus_k22`, …) as last drawn, its data area
+//! (`frame`) and its closed-loop pole markers (`markers`, ■), in the same CSS pixels — the test
+//! drags a pole with it.
 
 use std::cell::RefCell;
 
 use wasm_bindgen::prelude::*;
 
+use crate::app::views::rlocus;
 use crate::app::StudioApp;
 
 thread_local! {
@@ -112,6 +116,8 @@ impl egui::Plugin for Probe {
                     &widgets_json(update, css_per_point).into(),
                 );
             }
+            let css_per_point = f64::from(ctx.pixels_per_point()) / window.device_pixel_ratio();
+            set(&probe, "loci", &loci_json(ctx, css_per_point).into());
         }
     }
 }
@@ -177,4 +183,33 @@ fn widgets_json(update: &egui::accesskit::TreeUpdate, css_per_point: f64) -> Str
         })
         .collect();
     serde_json::Value::Array(list).to_string()
+}
+
+/// The root loci as last drawn ([`rlocus::LOCUS_IDS`]), as a JSON object by plot id: the data
+/// area (`frame`: `x0`, `y0`, `x1`, `y1`) and the closed-loop pole markers (`markers`: `x`,
+/// `y`), in CSS pixels relative to the canvas. A locus not drawn yet (another view shown) has
+/// no entry.
+fn loci_json(ctx: &egui::Context, css_per_point: f64) -> String {
+    let px = |v: f32| f64::from(v) * css_per_point;
+    let loci: serde_json::Map<String, serde_json::Value> = rlocus::LOCUS_IDS
+        .iter()
+        .filter_map(|id| {
+            let frame = rlocus::drawn_frame(ctx, id)?;
+            let markers: Vec<serde_json::Value> = rlocus::drawn_markers(ctx, id)
+                .iter()
+                .map(|m| serde_json::json!({ "x": px(m.x), "y": px(m.y) }))
+                .collect();
+            let locus = serde_json::json!({
+                "frame": {
+                    "x0": px(frame.min.x),
+                    "y0": px(frame.min.y),
+                    "x1": px(frame.max.x),
+                    "y1": px(frame.max.y),
+                },
+                "markers": markers,
+            });
+            Some(((*id).to_string(), locus))
+        })
+        .collect();
+    serde_json::Value::Object(loci).to_string()
 }

@@ -14,6 +14,9 @@
 //  5. finds the k22 slider through the probe's widget list (`?testhooks`: egui's AccessKit
 //     nodes with bounds), drags it, and checks that the root-locus region of the canvas
 //     changed;
+//     then drags a closed-loop pole (■) of the k22 locus along its branch (marker positions
+//     from the probe's `loci`) and checks that k22 changed, the page link holds it, a marker
+//     followed the pointer and the other loci recomputed;
 //  6. clicks "Export PNG" on the root-locus view and checks the download: rlocus.png, a PNG
 //     that decodes to a non-blank image (saved as OUT_DIR/download-rlocus.png);
 //     then clicks "Export SVG" and checks the download: rlocus.svg, an SVG document with the
@@ -395,12 +398,103 @@ async function run(context, origin) {
   check(k22After && k22After.value !== k22.value, 'the drag changed k22');
   check(d.fraction > 0.002 && d.changed > 150, 'the root-locus view changed');
 
+  await poleDrag(page, canvasBox);
   await exportPng(page, canvasBox);
   await exportSvg(page, canvasBox);
   await loadModelFile(page, canvasBox, region);
   await persistenceAndLink(page, origin, historyAtStart, pageErrors);
 
   finish(requests, foreign, consoleLines, pageErrors);
+}
+
+/// The root loci as last drawn (probe's `loci`, `?testhooks`: per plot id the data area
+/// `frame` and the closed-loop pole markers, CSS px relative to the canvas).
+async function lociNow(page) {
+  return JSON.parse(await page.evaluate(() => window.__aeroservo.loci || '{}'));
+}
+
+/// Waits (up to `ms`) until the loci read the same twice 500 ms apart; returns them.
+async function settledLoci(page, ms = 20000) {
+  let last = JSON.stringify(await lociNow(page));
+  for (const until = Date.now() + ms; Date.now() < until;) {
+    await sleep(500);
+    const next = JSON.stringify(await lociNow(page));
+    if (next === last) break;
+    last = next;
+  }
+  return JSON.parse(last);
+}
+
+/// Step 4b: drags a closed-loop pole (■) of the k22 locus along its branch. The marker is the
+/// one farthest from the others that lies at least MARGIN px inside the plot; with the button
+/// held the pointer visits eight points STEP px around it (the pole follows live, snapped to
+/// the nearest point of the branches), and is released at the one where a k22 marker came
+/// closest to the pointer (the branch's direction) with k22 changed. Checks that k22 changed
+/// while dragging and stayed after the release, that the page link's design holds it, that a
+/// k22 marker followed the pointer, and that the kcf and k11 loci (same loop, so their
+/// closed-loop poles depend on k22) recomputed.
+async function poleDrag(page, canvasBox) {
+  const STEP = 40, MARGIN = 60;
+  const before = await settledLoci(page);
+  const locus = before.rlocus_k22;
+  if (!check(Boolean(locus) && locus.markers.length > 0, `the probe lists the k22 locus's pole markers (${locus ? locus.markers.length : 0})`)) return;
+  const f = locus.frame;
+  const inside = locus.markers.filter((m) => m.x > f.x0 + MARGIN && m.x < f.x1 - MARGIN && m.y > f.y0 + MARGIN && m.y < f.y1 - MARGIN);
+  const spacing = (m) => Math.min(...locus.markers.filter((o) => o !== m).map((o) => Math.hypot(o.x - m.x, o.y - m.y)), Infinity);
+  const marker = inside.sort((a, b) => spacing(b) - spacing(a))[0];
+  if (!check(Boolean(marker), `a k22 pole marker lies ${MARGIN} px inside the plot (${locus.markers.length} markers, frame ${fmtBox(f)})`)) return;
+  const k22Start = (await findWidget(page, K22, 'Slider')) || {};
+  const at = (p) => [canvasBox.x + p.x, canvasBox.y + p.y];
+  const k22Now = async () => ((await widgetList(page)).find((w) => w.role === 'Slider' && K22.test(w.label)) || {}).value;
+  // The distance from `p` to the nearest k22 marker, once the markers have settled.
+  const follow = async (p) => {
+    const l = (await settledLoci(page, 5000)).rlocus_k22 || { markers: [] };
+    return Math.min(...l.markers.map((m) => Math.hypot(m.x - p.x, m.y - p.y)), Infinity);
+  };
+
+  await page.mouse.move(...at(marker));
+  await page.mouse.down();
+  let best = null;
+  const tried = [];
+  for (let i = 0; i < 8; i++) {
+    const a = (i * Math.PI) / 4;
+    const p = { x: marker.x + STEP * Math.cos(a), y: marker.y + STEP * Math.sin(a) };
+    await page.mouse.move(...at(p), { steps: 6 });
+    const dist = await follow(p);
+    const v = await k22Now();
+    tried.push(`${dist.toFixed(0)} px/k22 ${v}`);
+    if (typeof v === 'number' && v !== k22Start.value && (!best || dist < best.dist)) best = { p, v, dist };
+  }
+  if (!check(Boolean(best), `some of the eight drag directions changed k22 (nearest marker / k22: ${tried.join(', ')})`)) {
+    await page.mouse.up();
+    return;
+  }
+  await page.mouse.move(...at(best.p), { steps: 6 });
+  const near = await follow(best.p);
+  const held = await k22Now();
+  await page.mouse.up();
+  await settledLoci(page, 5000);
+  const k22End = await k22Now();
+  console.log(`pole drag: marker at (${marker.x.toFixed(0)}, ${marker.y.toFixed(0)}) px; nearest marker / k22 ` +
+    `${STEP} px away in eight directions: ${tried.join(', ')}; released at (${best.p.x.toFixed(0)}, ` +
+    `${best.p.y.toFixed(0)}): k22 ${k22Start.value} -> ${k22End}`);
+  check(typeof held === 'number' && held !== k22Start.value, `dragging a k22 pole marker changed k22 while the button was held (${k22Start.value} -> ${held})`);
+  check(k22End === held, `k22 stayed at its dragged value after the release (${k22End})`);
+  check(near < 0.5 * STEP, `a k22 pole marker followed the pointer (${near.toFixed(1)} px from it, started ${STEP} px away)`);
+
+  // The link holds the new k22 (kept current with history.replaceState).
+  let toml = '';
+  for (const until = Date.now() + 10000; Date.now() < until; await sleep(250)) {
+    toml = linkToml(page.url());
+    if (tomlNumber(toml, 'k22') === k22End) break;
+  }
+  check(tomlNumber(toml, 'k22') === k22End, `the page link's design holds the dragged k22 (k22 = ${tomlNumber(toml, 'k22')})`);
+
+  // The other loci of the same loop recomputed: their closed-loop poles moved.
+  const after = await settledLoci(page);
+  const moved = ['rlocus_kcf', 'rlocus_k11'].map((id) =>
+    Boolean(before[id] && after[id]) && JSON.stringify(before[id].markers) !== JSON.stringify(after[id].markers));
+  check(moved.every(Boolean), `the kcf and k11 loci recomputed (their closed-loop poles moved: ${moved.join(', ')})`);
 }
 
 /// Loads `url` in `page` and waits for the app's first frame and its widget list; returns the
@@ -429,6 +523,12 @@ async function showsDesign(page, value, ms = 30000) {
   }
 }
 
+/// The number a top-level `KEY = …` line of `toml` holds (TOML writes 2 as 2.0), or NaN.
+function tomlNumber(toml, key) {
+  const m = new RegExp(`^${key} = (.*)$`, 'm').exec(toml);
+  return m ? Number(m[1]) : NaN;
+}
+
 /// The design TOML of a link's `#design=` part (base64url of raw deflate), or '' if none.
 function linkToml(url) {
   const m = /#(?:.*&)?design=([A-Za-z0-9_-]+)/.exec(url);
@@ -450,7 +550,7 @@ async function persistenceAndLink(page, origin, historyAtStart, pageErrors) {
   for (const until = Date.now() + 10000; Date.now() < until; await sleep(250)) {
     url = page.url();
     toml = linkToml(url);
-    if (/^model_toml = /m.test(toml) && new RegExp(`^k22 = ${k22.value}$`, 'm').test(toml)) break;
+    if (/^model_toml = /m.test(toml) && tomlNumber(toml, 'k22') === k22.value) break;
   }
   const historyNow = await page.evaluate(() => history.length);
 
@@ -470,7 +570,7 @@ async function persistenceAndLink(page, origin, historyAtStart, pageErrors) {
   console.log(`shared link: ${url.length} characters, ${toml.length} characters of design TOML in it ` +
     `(k22 = ${k22.value}, the uploaded model); history entries ${historyAtStart} at the start, ${historyNow} now`);
   check(/^model_name = "elastic_transport_derivatives\.toml"$/m.test(toml) && /^model_toml = /m.test(toml) &&
-    new RegExp(`^k22 = ${k22.value}$`, 'm').test(toml),
+    tomlNumber(toml, 'k22') === k22.value,
   'the page URL holds the design (#design=…: k22 and the uploaded model in it)');
   check(historyNow === historyAtStart, 'the URL was kept current without new history entries (replaceState)');
 
