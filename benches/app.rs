@@ -16,6 +16,12 @@
 //!
 //! Besides criterion's estimate, each benchmark prints the median latency and the median
 //! number of frames it took.
+//!
+//! `drag_frame_rate` (issue #13 point 6): a scripted drag of the k22 slider handle across its
+//! track at 1400×860, one pointer move per frame, every frame laid out, tessellated and
+//! rasterised by the wgpu renderer (lavapipe here), the worker computing in the background as
+//! in a window. It prints frames/s during the drag and how many frames after the release the
+//! views took to show the final value.
 
 use std::time::{Duration, Instant};
 
@@ -231,5 +237,75 @@ fn slider_to_views(c: &mut Criterion) {
     bench_knob(c, Knob::Rho, Mode::Wgpu, "rho_wgpu");
 }
 
-criterion_group!(benches, slider_to_views);
+/// Frames per second while the k22 handle is dragged, with real rendering (see the module docs).
+fn drag_frame_rate(_c: &mut Criterion) {
+    for (w, hgt) in [(1400.0, 860.0)] {
+        let app = StudioApp::with_design(
+            Model::elastic_transport(),
+            "elastic_transport.toml".into(),
+            aeroservo::app::state::with_studio_ranges(DesignInputs::default()),
+            AppOptions {
+                background: true,
+                persist: false,
+            },
+            None,
+        );
+        let mut h = Harness::builder()
+            .with_size(egui::vec2(w, hgt))
+            .with_pixels_per_point(1.0)
+            .with_max_steps(100_000)
+            .wgpu()
+            .with_render_every_step(true)
+            .build_ui_state(|ui, app: &mut StudioApp| app.show(ui), app);
+        for _ in 0..10_000 {
+            h.step();
+            if !h.state().state().is_busy() && h.state().state().computed.is_some() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        let r = h
+            .get_by_role_and_label(egui::accesskit::Role::Slider, "k22")
+            .rect();
+        let at = |f: f32| egui::pos2(r.left() + r.width() * f, r.center().y);
+        let n = 60;
+        h.hover_at(at(0.1));
+        h.step();
+        h.drag_at(at(0.1));
+        h.step();
+        let t0 = Instant::now();
+        for k in 0..n {
+            h.hover_at(at(0.1 + 0.8 * (k as f32 + 1.0) / n as f32));
+            h.step();
+        }
+        let drag = t0.elapsed();
+        h.drop_at(at(0.9));
+        let want = h.state().state().inputs;
+        let t1 = Instant::now();
+        let mut after = 0u32;
+        loop {
+            h.step();
+            after += 1;
+            let st = h.state().state();
+            if !st.is_busy()
+                && st
+                    .computed
+                    .as_ref()
+                    .is_some_and(|c| c.studio.inputs == want)
+            {
+                break;
+            }
+            assert!(after < 10_000, "the views never showed the final value");
+        }
+        eprintln!(
+            "drag_frame_rate/{w}x{hgt}_wgpu: {:.1} frames/s during a {n}-frame drag \
+             ({:.1} ms per frame); final value shown {after} frames ({:.0} ms) after the release",
+            n as f64 / drag.as_secs_f64(),
+            drag.as_secs_f64() * 1e3 / n as f64,
+            t1.elapsed().as_secs_f64() * 1e3,
+        );
+    }
+}
+
+criterion_group!(benches, slider_to_views, drag_frame_rate);
 criterion_main!(benches);
