@@ -505,3 +505,38 @@ fn dragging_a_pole_along_each_locus_sets_its_parameter() {
         settle(&mut h);
     }
 }
+
+/// Issue #13 point 3 (its last clause): the sliders' ends are editable. With the k22 slider
+/// running to 1.0 instead of 0.2, dragging its handle to the right end sets k22 near 1.0 (and
+/// the views follow); an unusable range says so and the default range serves.
+#[test]
+fn slider_ranges_are_editable() {
+    let mut h = app_harness();
+    h.state_mut().state_mut().view.slider_ranges.k22 = (0.0, 1.0);
+    h.run_steps(2);
+    let r = slider(&h, "k22");
+    let from = egui::pos2(r.left() + r.width() * 0.05, r.center().y);
+    let to = egui::pos2(r.right() - 1.0, r.center().y);
+    h.hover_at(from);
+    h.drag_at(from);
+    h.step();
+    h.hover_at(to);
+    h.step();
+    h.drop_at(to);
+    settle(&mut h);
+    let k22 = check_k22(&h);
+    assert!(k22 > 0.9, "the slider now reaches 1.0: k22 = {k22}");
+
+    h.get_by_label("Slider ranges").click();
+    h.run_steps(2);
+    h.state_mut().state_mut().view.slider_ranges.rho = (0.0, 10.0);
+    h.run_steps(2);
+    h.get_by_label_contains("ρ slider: both ends must be positive");
+    h.get_by_label("Default slider ranges").click();
+    h.run_steps(2);
+    assert_eq!(
+        h.state().state().view.slider_ranges,
+        aeroservo::app::state::SliderRanges::default()
+    );
+    assert!(h.query_by_label_contains("ρ slider: both ends").is_none());
+}

@@ -241,6 +241,42 @@ pub fn apply_theme(ctx: &egui::Context, presentation: bool) {
     ctx.set_style_of(egui::Theme::Light, style);
 }
 
+/// The ends of the design panel's gain sliders (typed values beyond them are still taken:
+/// the sliders do not clamp). The panel's "Slider ranges" section edits them; an unusable
+/// range (not finite, empty, or not positive for the log ρ slider) falls back to the default.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SliderRanges {
+    /// k22 (rad per rad/s).
+    pub k22: (f64, f64),
+    /// kcf (rad/rad).
+    pub kcf: (f64, f64),
+    /// k11 (rad per rad/s).
+    pub k11: (f64, f64),
+    /// Prefilter p (rad/rad).
+    pub p: (f64, f64),
+    /// ρ (log slider: both ends positive).
+    pub rho: (f64, f64),
+}
+
+impl Default for SliderRanges {
+    fn default() -> Self {
+        SliderRanges {
+            k22: (0.0, 0.2),
+            kcf: (-3.0, 0.0),
+            k11: (-0.2, 0.0),
+            p: (0.0, 2.0),
+            rho: (1e-3, 1e4),
+        }
+    }
+}
+
+/// `r` as a slider range when usable (finite, not empty, positive when `log`), else `None`.
+pub fn usable_range(r: (f64, f64), log: bool) -> Option<std::ops::RangeInclusive<f64>> {
+    let (a, b) = r;
+    let ok = a.is_finite() && b.is_finite() && a != b && (!log || (a > 0.0 && b > 0.0));
+    ok.then_some(a..=b)
+}
+
 /// View settings not part of the design.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ViewState {
@@ -258,6 +294,8 @@ pub struct ViewState {
     pub design_panel: bool,
     /// The maximised plot (shown alone in the central area; Restore or Escape goes back).
     pub maximised: Option<PlotId>,
+    /// The ends of the gain sliders.
+    pub slider_ranges: SliderRanges,
 }
 
 impl Default for ViewState {
@@ -270,6 +308,7 @@ impl Default for ViewState {
             steps_delay: false,
             design_panel: true,
             maximised: None,
+            slider_ranges: SliderRanges::default(),
         }
     }
 }

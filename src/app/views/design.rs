@@ -3,7 +3,7 @@
 //! choice (shipped models, or a model file).
 
 use crate::app::format::{field_text, parse_field};
-use crate::app::state::{with_studio_ranges, AppState};
+use crate::app::state::{usable_range, with_studio_ranges, AppState, SliderRanges};
 use crate::core::design::inputs::{InputError, InputField};
 use crate::core::design::model::SHIPPED_MODELS;
 
@@ -197,23 +197,24 @@ pub fn design_ui(ui: &mut egui::Ui, state: &mut AppState, undo: UndoState) -> Ve
     let bad = state.invalid.clone();
     let bad = bad.as_slice();
     let c = &mut state.inputs.classical;
+    let sr = state.view.slider_ranges;
+    let d = SliderRanges::default();
+    let range = |r: (f64, f64), d: (f64, f64), log: bool| usable_range(r, log).unwrap_or(d.0..=d.1);
     field_ui(ui, bad, InputField::K22, |ui| {
-        gain_slider(ui, &mut c.k22, 0.0..=0.2, "k22", "rad per rad/s, q' to δC");
+        let r = range(sr.k22, d.k22, false);
+        gain_slider(ui, &mut c.k22, r, "k22", "rad per rad/s, q' to δC");
     });
     field_ui(ui, bad, InputField::Kcf, |ui| {
-        gain_slider(
-            ui,
-            &mut c.kcf,
-            -3.0..=0.0,
-            "kcf",
-            "rad/rad, δE to δC crossfeed",
-        );
+        let r = range(sr.kcf, d.kcf, false);
+        gain_slider(ui, &mut c.kcf, r, "kcf", "rad/rad, δE to δC crossfeed");
     });
     field_ui(ui, bad, InputField::K11, |ui| {
-        gain_slider(ui, &mut c.k11, -0.2..=0.0, "k11", "rad per rad/s, q to δE");
+        let r = range(sr.k11, d.k11, false);
+        gain_slider(ui, &mut c.k11, r, "k11", "rad per rad/s, q to δE");
     });
     field_ui(ui, bad, InputField::P, |ui| {
-        gain_slider(ui, &mut c.p, 0.0..=2.0, "p", "rad/rad, prefilter on δ");
+        let r = range(sr.p, d.p, false);
+        gain_slider(ui, &mut c.p, r, "p", "rad/rad, prefilter on δ");
     });
     if ui.button("Paper values (classical)").clicked() {
         state.reset_classical();
@@ -226,7 +227,7 @@ pub fn design_ui(ui: &mut egui::Ui, state: &mut AppState, undo: UndoState) -> Ve
         log_slider(
             ui,
             &mut mf.rho,
-            1e-3..=1e4,
+            range(sr.rho, d.rho, true),
             "ρ",
             "LQR control weight, R = ρI",
         );
@@ -280,6 +281,35 @@ pub fn design_ui(ui: &mut egui::Ui, state: &mut AppState, undo: UndoState) -> Ve
         state.reset_mf();
     }
     ui.separator();
+
+    egui::CollapsingHeader::new("Slider ranges")
+        .id_salt("slider_ranges")
+        .show(ui, |ui| {
+            let r = &mut state.view.slider_ranges;
+            for (label, v, log) in [
+                ("k22", &mut r.k22, false),
+                ("kcf", &mut r.kcf, false),
+                ("k11", &mut r.k11, false),
+                ("p", &mut r.p, false),
+                ("ρ", &mut r.rho, true),
+            ] {
+                range_row(ui, &format!("{label} slider"), v, 0.0);
+                if usable_range(*v, log).is_none() {
+                    let why = if log {
+                        "both ends must be positive, finite and different"
+                    } else {
+                        "the ends must be finite and different"
+                    };
+                    ui.colored_label(
+                        ui.visuals().error_fg_color,
+                        format!("{label} slider: {why}; the default range is used"),
+                    );
+                }
+            }
+            if ui.button("Default slider ranges").clicked() {
+                *r = SliderRanges::default();
+            }
+        });
 
     egui::CollapsingHeader::new("Root-locus ranges")
         .id_salt("locus_ranges")
