@@ -162,3 +162,22 @@ fn dropped_files_open_as_design_or_model() {
     assert_eq!(st.model_name, "d_nonzero_stable.toml");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A model TOML whose matrices live in a file beside it (`matrices = "FILE"`) opens from a
+/// dropped path, and the design keeps a self-contained copy of the model: the design file
+/// (storage, link) reopens it without that folder.
+#[test]
+fn a_dropped_model_with_a_matrices_file_is_kept_self_contained() {
+    let mut h = app_harness();
+    let path = models().join("interchange/elastic_transport_matrices.toml");
+    h.input_mut().dropped_files.push(Arc::new(Dropped(path)));
+    settle(&mut h);
+    let st = h.state().state();
+    assert!(st.error.is_none(), "{:?}", st.error);
+    assert_eq!(st.model_name, "elastic_transport_matrices.toml");
+    let d = st.design_file();
+    let text = d.model_toml.as_deref().expect("the model's TOML is kept");
+    aeroservo::core::design::model::Model::from_toml_str(text, "kept")
+        .expect("the kept TOML stands alone");
+    d.model().expect("the design file reopens its model");
+}

@@ -37,6 +37,22 @@ fn slider(h: &Harness<'static, StudioApp>, label: &'static str) -> egui::Rect {
         .rect()
 }
 
+/// Presses at `path[0]`, moves through the rest one frame each, releases at the last point.
+fn drag_through(h: &mut Harness<'static, StudioApp>, path: &[egui::Pos2]) {
+    let (Some(first), Some(last)) = (path.first(), path.last()) else {
+        return;
+    };
+    h.hover_at(*first);
+    h.step();
+    h.drag_at(*first);
+    h.step();
+    for p in &path[1..] {
+        h.hover_at(*p);
+        h.step();
+    }
+    h.drop_at(*last);
+}
+
 fn check_k22(h: &Harness<'static, StudioApp>) -> f64 {
     let st = h.state().state();
     let inputs = st.inputs;
@@ -59,12 +75,7 @@ fn k22_slider_moves_the_locus_markers() {
     let k22_0 = h.state().state().inputs.classical.k22;
     let from = egui::pos2(r.left() + (r.width() * 0.25), r.center().y);
     let to = egui::pos2(r.left() + r.width() * 0.8, r.center().y);
-    h.hover_at(from);
-    h.drag_at(from);
-    h.step();
-    h.hover_at(to);
-    h.step();
-    h.drop_at(to);
+    drag_through(&mut h, &[from, to]);
     settle(&mut h);
     let k22_1 = check_k22(&h);
     assert!(
@@ -206,15 +217,10 @@ fn undo_and_redo_walk_the_design_history() {
 
     // Step 1: drag the k22 handle across the track (many intermediate values).
     let r = slider(&h, "k22");
-    let from = egui::pos2(r.left() + r.width() * 0.25, r.center().y);
-    h.hover_at(from);
-    h.drag_at(from);
-    h.step();
-    for f in [0.35, 0.45, 0.55, 0.65, 0.8] {
-        h.hover_at(egui::pos2(r.left() + r.width() * f, r.center().y));
-        h.step();
-    }
-    h.drop_at(egui::pos2(r.left() + r.width() * 0.8, r.center().y));
+    let path: Vec<_> = [0.25, 0.35, 0.45, 0.55, 0.65, 0.8]
+        .map(|f| egui::pos2(r.left() + r.width() * f, r.center().y))
+        .into();
+    drag_through(&mut h, &path);
     settle(&mut h);
     let k22_1 = h.state().state().inputs.classical.k22;
     assert!(
@@ -442,15 +448,10 @@ fn dragging_a_pole_along_each_locus_sets_its_parameter() {
         }
         let (from, to, target, value) = plan.unwrap_or_else(|| panic!("{id}: no drag found"));
 
-        h.hover_at(from);
-        h.step();
-        h.drag_at(from);
-        h.step();
-        for f in [0.25, 0.5, 0.75, 1.0] {
-            h.hover_at(from + (to - from) * f);
-            h.step();
-        }
-        h.drop_at(to);
+        let path: Vec<_> = [0.0, 0.25, 0.5, 0.75, 1.0]
+            .map(|f| from + (to - from) * f)
+            .into();
+        drag_through(&mut h, &path);
         settle(&mut h);
 
         let st = h.state().state();
@@ -517,12 +518,7 @@ fn slider_ranges_are_editable() {
     let r = slider(&h, "k22");
     let from = egui::pos2(r.left() + r.width() * 0.05, r.center().y);
     let to = egui::pos2(r.right() - 1.0, r.center().y);
-    h.hover_at(from);
-    h.drag_at(from);
-    h.step();
-    h.hover_at(to);
-    h.step();
-    h.drop_at(to);
+    drag_through(&mut h, &[from, to]);
     settle(&mut h);
     let k22 = check_k22(&h);
     assert!(k22 > 0.9, "the slider now reaches 1.0: k22 = {k22}");

@@ -471,23 +471,16 @@ impl StudioApp {
     /// The keyboard-shortcut overlay (F1 or ?).
     fn help_window(&mut self, ctx: &egui::Context) {
         let mut open = self.help;
-        egui::Window::new("Keyboard shortcuts")
-            .open(&mut open)
-            .collapsible(false)
-            .resizable(false)
-            .anchor(egui::Align2::CENTER_CENTER, egui::Vec2::ZERO)
-            .show(ctx, |ui| {
-                egui::Grid::new("shortcuts").striped(true).show(ui, |ui| {
-                    for (keys, what) in SHORTCUTS {
-                        ui.strong(keys);
-                        ui.label(what);
-                        ui.end_row();
-                    }
-                });
-                ui.label(
-                    egui::RichText::new("(not while a number field is being typed in)").small(),
-                );
+        centered_window("Keyboard shortcuts", &mut open).show(ctx, |ui| {
+            egui::Grid::new("shortcuts").striped(true).show(ui, |ui| {
+                for (keys, what) in SHORTCUTS {
+                    ui.strong(keys);
+                    ui.label(what);
+                    ui.end_row();
+                }
             });
+            ui.label(egui::RichText::new("(not while a number field is being typed in)").small());
+        });
         self.help = open;
     }
 
@@ -710,41 +703,36 @@ impl StudioApp {
             Some(PickKind::Design) => "design file (.toml)",
             _ => "model or design file",
         };
-        egui::Window::new("Open a file by path")
-            .open(&mut open)
-            .collapsible(false)
-            .resizable(false)
-            .anchor(egui::Align2::CENTER_CENTER, egui::Vec2::ZERO)
-            .show(ctx, |ui| {
-                if let Some(r) = &p.reason {
-                    ui.colored_label(ui.visuals().warn_fg_color, r);
+        centered_window("Open a file by path", &mut open).show(ctx, |ui| {
+            if let Some(r) = &p.reason {
+                ui.colored_label(ui.visuals().warn_fg_color, r);
+            }
+            ui.label(format!("Path of the {what}:"));
+            // Read before the field takes the key (a single-line field consumes Enter).
+            let enter_pressed = ui.input(|i| i.key_pressed(egui::Key::Enter));
+            let edit = ui.add(
+                egui::TextEdit::singleline(&mut p.text)
+                    .hint_text("/home/me/models/aircraft.toml")
+                    .desired_width(420.0),
+            );
+            if ui.memory(|m| m.focused().is_none()) {
+                edit.request_focus();
+            }
+            let enter = enter_pressed && (edit.lost_focus() || edit.has_focus());
+            if let Some(e) = &p.problem {
+                ui.colored_label(ui.visuals().error_fg_color, e);
+            }
+            ui.horizontal(|ui| {
+                submit = ui.button("Open").clicked() || enter;
+                if ui.button("Cancel").clicked() {
+                    p.text.clear();
+                    p.kind = None;
                 }
-                ui.label(format!("Path of the {what}:"));
-                // Read before the field takes the key (a single-line field consumes Enter).
-                let enter_pressed = ui.input(|i| i.key_pressed(egui::Key::Enter));
-                let edit = ui.add(
-                    egui::TextEdit::singleline(&mut p.text)
-                        .hint_text("/home/me/models/aircraft.toml")
-                        .desired_width(420.0),
-                );
-                if ui.memory(|m| m.focused().is_none()) {
-                    edit.request_focus();
-                }
-                let enter = enter_pressed && (edit.lost_focus() || edit.has_focus());
-                if let Some(e) = &p.problem {
-                    ui.colored_label(ui.visuals().error_fg_color, e);
-                }
-                ui.horizontal(|ui| {
-                    submit = ui.button("Open").clicked() || enter;
-                    if ui.button("Cancel").clicked() {
-                        p.text.clear();
-                        p.kind = None;
-                    }
-                });
-                ui.label(
-                    egui::RichText::new("a file dropped on the window opens the same way").small(),
-                );
             });
+            ui.label(
+                egui::RichText::new("a file dropped on the window opens the same way").small(),
+            );
+        });
         if !open || p.kind.is_none() {
             return;
         }
@@ -770,18 +758,9 @@ impl StudioApp {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| path.display().to_string());
-        let before = self.state.error.take();
-        self.open_file(kind, &name, &bytes, path.parent());
-        match self.state.error.take() {
-            Some(e) => {
-                self.state.error = before;
-                Err(e)
-            }
-            None => {
-                self.state.info = Some(format!("opened {}", path.display()));
-                Ok(())
-            }
-        }
+        self.open_file(kind, &name, &bytes, path.parent())?;
+        self.state.info = Some(format!("opened {}", path.display()));
+        Ok(())
     }
 
     #[cfg(target_arch = "wasm32")]
@@ -795,7 +774,9 @@ impl StudioApp {
                 Ok(Ok((name, bytes))) => {
                     let kind = *kind;
                     self.pick = None;
-                    self.open_file(kind, &name, &bytes, None);
+                    if let Err(e) = self.open_file(kind, &name, &bytes, None) {
+                        self.state.error = Some(e);
+                    }
                 }
                 Ok(Err(e)) => {
                     self.pick = None;
@@ -862,58 +843,46 @@ impl StudioApp {
         self.pick = Some((PickKind::Any, rx));
     }
 
-    /// Opens a picked model or design file; errors go to the banner, the design is kept.
-    /// `base_dir` is the file's folder when known (a typed or dropped path).
+    /// Opens a picked model or design file; on error (said with the file's name) the design
+    /// is kept. `base_dir` is the file's folder when known (a typed or dropped path).
     fn open_file(
         &mut self,
         kind: PickKind,
         name: &str,
         bytes: &[u8],
         base_dir: Option<&std::path::Path>,
-    ) {
+    ) -> Result<(), String> {
+        use crate::interchange::ModelFormat;
         let kind = match kind {
             PickKind::Any => file_kind(name, bytes),
             k => k,
         };
-        if kind == PickKind::Model {
+        if kind != PickKind::Design {
             // .toml, .mat or .npz: the same loader as the command line's --model (without a
             // folder, an upload, a TOML's matrices = "FILE" is refused with a message).
-            match crate::interchange::model_from_bytes(bytes, name, base_dir) {
-                Ok(m) => {
-                    // The design file keeps the model as self-contained TOML.
-                    let text = match std::str::from_utf8(bytes) {
-                        Ok(t)
-                            if crate::interchange::ModelFormat::of(name)
-                                != Some(crate::interchange::ModelFormat::Mat)
-                                && crate::interchange::ModelFormat::of(name)
-                                    != Some(crate::interchange::ModelFormat::Npz) =>
-                        {
-                            t.to_string()
-                        }
-                        _ => crate::interchange::model_to_toml(&m),
-                    };
-                    self.state.set_model(m, name.to_string(), Some(text));
+            let m = crate::interchange::model_from_bytes(bytes, name, base_dir)
+                .map_err(|e| format!("{name}: {e}"))?;
+            // The design file keeps the model as self-contained TOML: the file's own text
+            // when it stands alone (not a .mat/.npz, no matrices = "FILE" beside it).
+            let text = match std::str::from_utf8(bytes) {
+                Ok(t)
+                    if !matches!(
+                        ModelFormat::of(name),
+                        Some(ModelFormat::Mat) | Some(ModelFormat::Npz)
+                    ) && (base_dir.is_none() || Model::from_toml_str(t, name).is_ok()) =>
+                {
+                    t.to_string()
                 }
-                Err(e) => self.state.error = Some(format!("{name}: {e}")),
-            }
-            return;
+                _ => crate::interchange::model_to_toml(&m),
+            };
+            self.state.set_model(m, name.to_string(), Some(text));
+            return Ok(());
         }
-        let text = match std::str::from_utf8(bytes) {
-            Ok(t) => t,
-            Err(_) => {
-                self.state.error = Some(format!("{name}: not a UTF-8 text file"));
-                return;
-            }
-        };
-        match kind {
-            PickKind::Model | PickKind::Any => {}
-            PickKind::Design => {
-                let r = DesignFile::from_toml_str(text).and_then(|d| self.state.load_design(&d));
-                if let Err(e) = r {
-                    self.state.error = Some(format!("{name}: {e}"));
-                }
-            }
-        }
+        let text =
+            std::str::from_utf8(bytes).map_err(|_| format!("{name}: not a UTF-8 text file"))?;
+        DesignFile::from_toml_str(text)
+            .and_then(|d| self.state.load_design(&d))
+            .map_err(|e| format!("{name}: {e}"))
     }
 
     /// The current design written as `aeroservo export` writes it
@@ -1045,8 +1014,10 @@ impl StudioApp {
         {
             return None;
         }
-        let d = self.state.design_file();
-        (last != Some(&d)).then_some(d)
+        if last.is_some_and(|d| self.state.design_is(d)) {
+            return None;
+        }
+        Some(self.state.design_file())
     }
 
     /// Writes the design into `storage` ([`DESIGN_KEY`]) when it changed (and persistence is
@@ -1125,6 +1096,15 @@ fn tab_view(view: &state::ViewState) -> Option<ViewKind> {
         Tab::Margins => Some(ViewKind::Margins),
         Tab::Map => Some(ViewKind::Map),
     }
+}
+
+/// A fixed, centred window with a close button (the shortcut list, the typed-path window).
+fn centered_window<'a>(title: &'static str, open: &'a mut bool) -> egui::Window<'a> {
+    egui::Window::new(title)
+        .open(open)
+        .collapsible(false)
+        .resizable(false)
+        .anchor(egui::Align2::CENTER_CENTER, egui::Vec2::ZERO)
 }
 
 /// The line above the view while fields are not valid: which ones, and that the views use

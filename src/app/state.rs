@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::views::PlotId;
 use super::worker::{Computed, Done, Job, Worker};
 use crate::core::design::classical::{ClassicalGains, LocusRanges};
-use crate::core::design::inputs::{DesignInputs, InputError, InputField};
+use crate::core::design::inputs::{DesignInputs, InputError};
 use crate::core::design::model::{Model, SHIPPED_MODELS};
 use crate::core::design::model_following::FollowedModel;
 use crate::core::design::requirements::Requirements;
@@ -492,11 +492,6 @@ impl AppState {
         });
     }
 
-    /// The problem of `field` as typed, if it is not valid.
-    pub fn field_problem(&self, field: InputField) -> Option<&InputError> {
-        self.invalid.iter().find(|e| e.field == field)
-    }
-
     /// Takes finished results; returns true when something new arrived.
     pub fn poll(&mut self) -> bool {
         let Some(done): Option<Done> = self.worker.poll() else {
@@ -575,6 +570,17 @@ impl AppState {
         }
     }
 
+    /// Whether `d` is the current design (what [`Self::design_file`] would give), compared in
+    /// place: no copy of the model's TOML, which a caller checking every frame would pay.
+    pub fn design_is(&self, d: &DesignFile) -> bool {
+        d.model_name == self.model_name
+            && d.model_toml == self.model_toml
+            && d.tau_s == self.view.tau_s
+            && d.presentation == self.view.presentation
+            && d.inputs == self.inputs
+            && d.requirements == self.requirements
+    }
+
     /// Loads a design file (model included); on error nothing changes.
     ///
     /// # Errors
@@ -601,5 +607,51 @@ impl AppState {
         self.inputs.mf.q_weights = d.q_weights;
         self.inputs.mf.model = FollowedModel::paper();
         self.inputs.mf.ltr_q = d.ltr_q;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `design_is` agrees with comparing against a fresh `design_file()`, field by field.
+    #[test]
+    fn design_is_matches_design_file() {
+        let mut s = AppState::new(
+            Model::elastic_transport(),
+            "elastic_transport.toml".into(),
+            DesignInputs::default(),
+            false,
+            None,
+        );
+        let d = s.design_file();
+        assert!(s.design_is(&d));
+        let edits: [fn(&mut AppState); 6] = [
+            |s| s.model_name = "other.toml".into(),
+            |s| s.model_toml = Some("x".into()),
+            |s| s.view.tau_s = 0.2,
+            |s| s.view.presentation = true,
+            |s| s.inputs.classical.k22 = 0.11,
+            |s| {
+                s.requirements = Requirements {
+                    zeta_min: None,
+                    ..s.requirements
+                }
+            },
+        ];
+        for edit in edits {
+            let mut t = AppState::new(
+                Model::elastic_transport(),
+                "elastic_transport.toml".into(),
+                DesignInputs::default(),
+                false,
+                None,
+            );
+            edit(&mut t);
+            assert!(!t.design_is(&d));
+            assert_eq!(t.design_is(&d), t.design_file() == d);
+        }
+        s.inputs.classical.k22 = 0.11;
+        assert!(!s.design_is(&d));
     }
 }
