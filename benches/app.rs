@@ -14,6 +14,9 @@
 //!   a GPU), as a window would be;
 //! - `sync`: no background thread (the computation runs inside the frame, as on the web).
 //!
+//! The harness runs the app as eframe does (`eframe::App::ui`, no kittest panel frame around
+//! it), so what is rasterised is what a window rasterises.
+//!
 //! Besides criterion's estimate, each benchmark prints the median latency and the median
 //! number of frames it took.
 //!
@@ -96,7 +99,9 @@ fn harness(mode: Mode) -> Harness<'static, StudioApp> {
     if matches!(mode, Mode::Wgpu) {
         b = b.wgpu().with_render_every_step(true);
     }
-    let mut h = b.build_ui_state(|ui, app: &mut StudioApp| app.show(ui), app);
+    // As eframe runs it (`eframe::App::ui`, the window cleared with the panel colour), not
+    // inside kittest's own central-panel frame, which would paint one more full-window layer.
+    let mut h = b.build_eframe(|_| app);
     // The first computation.
     for _ in 0..10_000 {
         h.step();
@@ -256,7 +261,7 @@ fn drag_frame_rate(_c: &mut Criterion) {
             .with_max_steps(100_000)
             .wgpu()
             .with_render_every_step(true)
-            .build_ui_state(|ui, app: &mut StudioApp| app.show(ui), app);
+            .build_eframe(|_| app);
         for _ in 0..10_000 {
             h.step();
             if !h.state().state().is_busy() && h.state().state().computed.is_some() {

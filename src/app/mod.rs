@@ -310,11 +310,20 @@ impl StudioApp {
             ..ViewStyle::new(self.state.view.presentation)
         };
 
-        egui::Panel::top("tabs").show(ui, |ui| self.top_bar(ui));
-        egui::Panel::bottom("status").show(ui, |ui| self.status_line(ui));
+        // The panels leave their fill to the window's clear colour ([`eframe::App::clear_color`]
+        // is `panel_fill`): the same pixels, but a software rasteriser (lavapipe, SwiftShader)
+        // spends ≈ 40 ms of a 1400×860 frame shading one full-window layer (issue #13 point 6).
+        let side_frame = unfilled(egui::Frame::side_top_panel(ui.style()));
+        egui::Panel::top("tabs")
+            .frame(side_frame)
+            .show(ui, |ui| self.top_bar(ui));
+        egui::Panel::bottom("status")
+            .frame(side_frame)
+            .show(ui, |ui| self.status_line(ui));
         let mut actions = Vec::new();
         if self.state.view.design_panel {
             egui::Panel::left("design")
+                .frame(side_frame)
                 .resizable(true)
                 .default_size(300.0)
                 .show(ui, |ui| {
@@ -328,66 +337,74 @@ impl StudioApp {
                     });
                 });
         }
-        egui::CentralPanel::default().show(ui, |ui| {
-            if let Some(e) = self.state.error.clone() {
-                error_banner(ui, &e, &mut self.state.error);
-            }
-            if !self.state.invalid.is_empty() {
-                invalid_fields_strip(ui, &self.state.invalid);
-            }
-            if let Some(id) = self.state.view.maximised {
-                self.maximised_bar(ui, id);
-            }
-            match self.state.view.tab {
-                Tab::Map => {
-                    let model = self.state.model.clone();
-                    #[cfg(target_arch = "wasm32")]
-                    let top_left = ui.cursor().min;
-                    self.map.ui(ui, &model, &mut self.state.inputs, &style);
-                    #[cfg(target_arch = "wasm32")]
-                    {
-                        self.view_rect =
-                            Some(egui::Rect::from_min_max(top_left, ui.min_rect().max));
-                    }
+        egui::CentralPanel::default()
+            .frame(unfilled(egui::Frame::central_panel(ui.style())))
+            .show(ui, |ui| {
+                if let Some(e) = self.state.error.clone() {
+                    error_banner(ui, &e, &mut self.state.error);
                 }
-                _ => match (&self.state.computed, tab_view(&self.state.view)) {
-                    (Some(c), Some(kind)) => {
-                        let c = c.clone();
-                        if self.state.view.tab == Tab::Steps {
-                            ui.horizontal(|ui| {
-                                let d = &mut self.state.view.steps_delay;
-                                ui.selectable_value(d, false, "Pilot input");
-                                ui.selectable_value(d, true, "Delayed loop").on_hover_text(
-                                    "the loops with a true delay at the plant input: at the \
-                                         σ bound, the exact margin and beyond",
-                                );
-                            });
-                        }
+                if !self.state.invalid.is_empty() {
+                    invalid_fields_strip(ui, &self.state.invalid);
+                }
+                if let Some(id) = self.state.view.maximised {
+                    self.maximised_bar(ui, id);
+                }
+                match self.state.view.tab {
+                    Tab::Map => {
+                        let model = self.state.model.clone();
                         #[cfg(target_arch = "wasm32")]
                         let top_left = ui.cursor().min;
-                        if kind.is_tall() && self.state.view.maximised.is_none() {
-                            // Taller than the window: scroll (the export is sized to it).
-                            egui::ScrollArea::vertical()
-                                .auto_shrink([false, false])
-                                .show(ui, |ui| {
-                                    views::view_ui(ui, kind, &c, &mut self.state.view.tau_s, &style)
-                                });
-                        } else {
-                            views::view_ui(ui, kind, &c, &mut self.state.view.tau_s, &style);
-                        }
+                        self.map.ui(ui, &model, &mut self.state.inputs, &style);
                         #[cfg(target_arch = "wasm32")]
                         {
                             self.view_rect =
                                 Some(egui::Rect::from_min_max(top_left, ui.min_rect().max));
                         }
                     }
-                    _ => {
-                        ui.spinner();
-                        ui.label("computing…");
-                    }
-                },
-            }
-        });
+                    _ => match (&self.state.computed, tab_view(&self.state.view)) {
+                        (Some(c), Some(kind)) => {
+                            let c = c.clone();
+                            if self.state.view.tab == Tab::Steps {
+                                ui.horizontal(|ui| {
+                                    let d = &mut self.state.view.steps_delay;
+                                    ui.selectable_value(d, false, "Pilot input");
+                                    ui.selectable_value(d, true, "Delayed loop").on_hover_text(
+                                        "the loops with a true delay at the plant input: at the \
+                                         σ bound, the exact margin and beyond",
+                                    );
+                                });
+                            }
+                            #[cfg(target_arch = "wasm32")]
+                            let top_left = ui.cursor().min;
+                            if kind.is_tall() && self.state.view.maximised.is_none() {
+                                // Taller than the window: scroll (the export is sized to it).
+                                egui::ScrollArea::vertical()
+                                    .auto_shrink([false, false])
+                                    .show(ui, |ui| {
+                                        views::view_ui(
+                                            ui,
+                                            kind,
+                                            &c,
+                                            &mut self.state.view.tau_s,
+                                            &style,
+                                        )
+                                    });
+                            } else {
+                                views::view_ui(ui, kind, &c, &mut self.state.view.tau_s, &style);
+                            }
+                            #[cfg(target_arch = "wasm32")]
+                            {
+                                self.view_rect =
+                                    Some(egui::Rect::from_min_max(top_left, ui.min_rect().max));
+                            }
+                        }
+                        _ => {
+                            ui.spinner();
+                            ui.label("computing…");
+                        }
+                    },
+                }
+            });
         if let Some(request) = views::take_focus_request(ui.ctx()) {
             self.state.view.maximised = request;
         }
@@ -1146,7 +1163,17 @@ fn banner(
         });
 }
 
+/// `frame` without its fill (see [`StudioApp::show`]: the clear colour paints it).
+fn unfilled(frame: egui::Frame) -> egui::Frame {
+    frame.fill(egui::Color32::TRANSPARENT)
+}
+
 impl eframe::App for StudioApp {
+    /// The panels' colour: they are drawn unfilled over it ([`StudioApp::show`]).
+    fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
+        visuals.panel_fill.to_normalized_gamma_f32()
+    }
+
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         self.show(ui);
         if let Some(storage) = frame.storage_mut() {
