@@ -306,6 +306,7 @@ impl StudioApp {
         let style = ViewStyle {
             focus: self.state.view.maximised,
             controls: true,
+            shading_image: true,
             requirements: self.state.requirements,
             ..ViewStyle::new(self.state.view.presentation)
         };

@@ -73,6 +73,10 @@ pub struct ViewStyle {
     pub focus: Option<PlotId>,
     /// Draw the window's controls on the plots (Maximise/Restore); exports leave them out.
     pub controls: bool,
+    /// Shade the requirements on the loci as one image per plot (the window: two triangles to
+    /// rasterise) rather than as vector regions (exports: the SVG stays vector); see
+    /// [`super::views::requirements::requirement_bands_ui`].
+    pub shading_image: bool,
     /// The design requirements shaded on the loci and checked on Robustness
     /// ([`super::views::requirements`]).
     pub requirements: Requirements,
@@ -88,6 +92,7 @@ impl ViewStyle {
                 presentation,
                 focus: None,
                 controls: false,
+                shading_image: false,
                 requirements: Requirements::default(),
             }
         } else {
@@ -97,6 +102,7 @@ impl ViewStyle {
                 presentation,
                 focus: None,
                 controls: false,
+                shading_image: false,
                 requirements: Requirements::default(),
             }
         }

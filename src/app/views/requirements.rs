@@ -11,7 +11,7 @@
 //! [`ViewStyle::requirement_fill_color`]; overlapping regions (a pole failing two requirements)
 //! shade darker.
 
-use egui_plot::{FilledArea, Line, LineStyle, PlotUi};
+use egui_plot::{FilledArea, Line, LineStyle, PlotImage, PlotPoint, PlotUi};
 
 use super::legend::{Dash, Entry, Swatch};
 use crate::app::format::{field_text, num, parse_field};
@@ -84,9 +84,14 @@ pub fn band_pieces(req: &Requirements, r: f64) -> Vec<BandPiece> {
         }
     }
     if let Some(w) = req.wn_min_rad_s.filter(|w| *w > 0.0) {
-        let w = w.min(r);
-        let arc = move |x: f64| (w * w - x * x).max(0.0).sqrt();
-        out.push(BandPiece::from_fn(samples(-w, w, N), move |x| -arc(x), arc));
+        // A circle beyond the square still rules out the square's corners inside it.
+        let arc = move |x: f64| (w * w - x * x).max(0.0).sqrt().min(r);
+        let xr = w.min(r);
+        out.push(BandPiece::from_fn(
+            samples(-xr, xr, N),
+            move |x| -arc(x),
+            arc,
+        ));
     }
     if let Some(w) = req
         .wn_max_rad_s
@@ -111,14 +116,136 @@ pub fn band_pieces(req: &Requirements, r: f64) -> Vec<BandPiece> {
     out
 }
 
+/// Whether any requirement on the closed-loop poles is on (then the root loci are shaded).
+pub fn any_pole_requirement(req: &Requirements) -> bool {
+    req.zeta_min.is_some()
+        || req.wn_min_rad_s.is_some()
+        || req.wn_max_rad_s.is_some()
+        || req.settling_s.is_some()
+}
+
+/// How many pole requirements a pole at `s = x + jy` fails (the same regions as
+/// [`band_pieces`], without their sampled arcs): ζ < ζ_min (for ζ_min ≤ 0 the right
+/// half-plane), ωn < ωn_min, ωn > ωn_max, Re s > −4/T_s.
+pub fn failed_count(req: &Requirements, x: f64, y: f64) -> u8 {
+    let wn = x.hypot(y);
+    let mut n = 0;
+    if let Some(z) = req.zeta_min {
+        let fails = if z > 0.0 {
+            // ζ = −x/ωn < z, without dividing at the origin.
+            x >= 0.0 || -x < z * wn
+        } else {
+            x >= 0.0
+        };
+        n += u8::from(fails);
+    }
+    n += u8::from(req.wn_min_rad_s.is_some_and(|w| w > 0.0 && wn < w));
+    n += u8::from(req.wn_max_rad_s.is_some_and(|w| wn > w));
+    n += u8::from(req.settling_re_max().is_some_and(|a| x > a));
+    n
+}
+
+/// The requirement shading of a plot showing `x0..x1` × `y0..y1` (plot units) as a
+/// `width` × `height` image (row 0 at `y1`): each texel the average of 2 × 2 samples of
+/// `background` with `fill` composited over it once per failed requirement
+/// ([`failed_count`]; premultiplied, as egui blends), so overlapping regions shade darker
+/// exactly as the vector regions do, and the edges are anti-aliased.
+pub fn shading_image(
+    req: &Requirements,
+    (x0, x1, y0, y1): (f64, f64, f64, f64),
+    [width, height]: [usize; 2],
+    fill: egui::Color32,
+    background: egui::Color32,
+) -> egui::ColorImage {
+    let rgba = |c: egui::Color32| c.to_array().map(f32::from);
+    let (f, bg) = (rgba(fill), rgba(background));
+    // The colour after n failed requirements (n ≤ 4).
+    let mut levels = [bg; 5];
+    for n in 1..5 {
+        levels[n] = std::array::from_fn(|k| f[k] + levels[n - 1][k] * (1.0 - f[3] / 255.0));
+    }
+    let (dx, dy) = ((x1 - x0) / width as f64, (y1 - y0) / height as f64);
+    let mut pixels = Vec::with_capacity(width * height);
+    for j in 0..height {
+        for i in 0..width {
+            let mut sum = [0.0f32; 4];
+            for (si, sj) in [(0.25, 0.25), (0.75, 0.25), (0.25, 0.75), (0.75, 0.75)] {
+                let x = x0 + (i as f64 + si) * dx;
+                let y = y1 - (j as f64 + sj) * dy;
+                let c = levels[usize::from(failed_count(req, x, y).min(4))];
+                for k in 0..4 {
+                    sum[k] += c[k];
+                }
+            }
+            let [r, g, b, a] = sum.map(|v| (v / 4.0).round().clamp(0.0, 255.0) as u8);
+            pixels.push(egui::Color32::from_rgba_premultiplied(r, g, b, a));
+        }
+    }
+    egui::ColorImage::new([width, height], pixels)
+}
+
 /// Shades the regions that [`ViewStyle::requirements`] rules out on a root-locus plot
 /// (call it first in the plot's closure: it draws under everything else).
-pub fn requirement_bands_ui(pu: &mut PlotUi<'_>, style: &ViewStyle) {
+///
+/// In the window ([`ViewStyle::shading_image`]) the shading and the background are one
+/// image ([`shading_image`] over `background`, the plot's background colour: the plot is
+/// drawn without its own, see [`plot_background`]; one texel per physical pixel, cached
+/// under `id` until the view,
+/// its size, the requirements or the colours change): a software rasteriser (lavapipe,
+/// SwiftShader) spends far more on the thin strips of the vector regions, and on shading
+/// every pixel twice, than on one textured rectangle (issue #13 point 6: the four loci's
+/// background and shading went from ≈ 45 ms to ≈ 20 ms of a 1400×860 frame on lavapipe).
+/// Exports draw the vector regions ([`band_pieces`]) over the plot's own background.
+pub fn requirement_bands_ui(
+    pu: &mut PlotUi<'_>,
+    style: &ViewStyle,
+    background: egui::Color32,
+    id: egui::Id,
+) {
     let b = pu.plot_bounds();
+    let fill = style.requirement_fill_color();
+    if !any_pole_requirement(&style.requirements) {
+        return;
+    }
+    if style.shading_image {
+        let frame = *pu.transform().frame();
+        let ppp = pu.ctx().pixels_per_point();
+        let px = |v: f32| ((v * ppp).round() as usize).clamp(1, 8192);
+        let size = [px(frame.width()), px(frame.height())];
+        let view = (b.min()[0], b.max()[0], b.min()[1], b.max()[1]);
+        let key = egui::Id::unique((
+            format!("{:?}", style.requirements),
+            [view.0, view.1, view.2, view.3].map(f64::to_bits),
+            size,
+            fill,
+            background,
+        ));
+        let ctx = pu.ctx().clone();
+        let cached = ctx.data(|d| d.get_temp::<(egui::Id, egui::TextureHandle)>(id));
+        let texture = match cached {
+            Some((k, t)) if k == key => t,
+            cached => {
+                let image = shading_image(&style.requirements, view, size, fill, background);
+                let options = egui::TextureOptions::LINEAR;
+                let t = match cached {
+                    Some((_, mut t)) => {
+                        t.set(image, options);
+                        t
+                    }
+                    None => ctx.load_texture(format!("{id:?} shading"), image, options),
+                };
+                ctx.data_mut(|d| d.insert_temp(id, (key, t.clone())));
+                t
+            }
+        };
+        let center = PlotPoint::new(0.5 * (view.0 + view.1), 0.5 * (view.2 + view.3));
+        let extent = egui::vec2((view.1 - view.0) as f32, (view.3 - view.2) as f32);
+        pu.image(PlotImage::new("", texture.id(), center, extent).allow_hover(false));
+        return;
+    }
     let r = [b.min()[0], b.max()[0], b.min()[1], b.max()[1]]
         .iter()
         .fold(0.0f64, |m, v| m.max(v.abs()));
-    let fill = style.requirement_fill_color();
     for p in band_pieces(&style.requirements, r) {
         pu.add(
             FilledArea::new("", &p.x, &p.lo, &p.hi)
@@ -128,14 +255,15 @@ pub fn requirement_bands_ui(pu: &mut PlotUi<'_>, style: &ViewStyle) {
     }
 }
 
+/// Whether a root-locus plot draws egui_plot's background: not when the requirements are
+/// shaded as an image ([`requirement_bands_ui`]: the image is the background too).
+pub fn plot_background(style: &ViewStyle) -> bool {
+    !(style.shading_image && any_pole_requirement(&style.requirements))
+}
+
 /// The shared-legend entry of the shading (none when no pole requirement is on).
 pub fn legend_entry(style: &ViewStyle) -> Option<Entry> {
-    let r = &style.requirements;
-    let any = r.zeta_min.is_some()
-        || r.wn_min_rad_s.is_some()
-        || r.wn_max_rad_s.is_some()
-        || r.settling_s.is_some();
-    any.then(|| {
+    any_pole_requirement(&style.requirements).then(|| {
         Entry::new(
             Swatch::Square(style.requirement_line_color()),
             "shaded: fails a requirement",
@@ -431,6 +559,117 @@ mod tests {
         }
         assert!(n_in > 100);
         assert!(band_pieces(&Requirements::NONE, r).is_empty());
+    }
+
+    /// The window's shading image ([`shading_image`]) is the vector shading
+    /// ([`band_pieces`], an independent construction): at every texel whose four samples lie
+    /// in the same number of regions, the texel is the background with the fill composited
+    /// that many times; for each requirement alone and in combinations (ζ_min ≤ 0, a steep
+    /// ray, an ωn_min circle beyond the view whose corners pass).
+    #[test]
+    fn the_shading_image_is_the_vector_shading() {
+        let base = Requirements::NONE;
+        let cases = [
+            Requirements {
+                zeta_min: Some(0.35),
+                wn_min_rad_s: Some(1.0),
+                wn_max_rad_s: Some(8.0),
+                settling_s: Some(10.0),
+                ..base
+            },
+            Requirements {
+                zeta_min: Some(0.1),
+                ..base
+            },
+            Requirements {
+                zeta_min: Some(0.0),
+                ..base
+            },
+            Requirements {
+                zeta_min: Some(0.9),
+                wn_min_rad_s: Some(3.0),
+                ..base
+            },
+            Requirements {
+                wn_max_rad_s: Some(6.0),
+                ..base
+            },
+            Requirements {
+                wn_min_rad_s: Some(12.0),
+                ..base
+            },
+            Requirements {
+                settling_s: Some(2.0),
+                ..base
+            },
+            Requirements {
+                zeta_min: Some(0.2),
+                settling_s: Some(4.0),
+                wn_min_rad_s: Some(1.0),
+                wn_max_rad_s: Some(10.0),
+                ..base
+            },
+        ];
+        let fill = egui::Color32::from_rgba_unmultiplied(255, 190, 70, 30);
+        let bg = egui::Color32::from_rgb(10, 10, 10);
+        let over = |c: egui::Color32| {
+            let (f, c) = (fill.to_array().map(f32::from), c.to_array().map(f32::from));
+            let v: [f32; 4] = std::array::from_fn(|k| f[k] + c[k] * (1.0 - f[3] / 255.0));
+            let [r, g, b, a] = v.map(|x| x.round() as u8);
+            egui::Color32::from_rgba_premultiplied(r, g, b, a)
+        };
+        let (w, h) = (96, 72);
+        let view = (-14.0, 10.0, -9.0, 9.0);
+        let r: f64 = 14.0;
+        for req in cases {
+            let pieces = band_pieces(&req, r);
+            let img = shading_image(&req, view, [w, h], fill, bg);
+            assert_eq!(img.size, [w, h]);
+            let count = |x: f64, y: f64| pieces.iter().filter(|b| b.contains(x, y)).count();
+            let (dx, dy) = ((view.1 - view.0) / w as f64, (view.3 - view.2) / h as f64);
+            let mut levels_seen = [0usize; 5];
+            for j in 0..h {
+                for i in 0..w {
+                    let at = |si: f64, sj: f64| {
+                        (view.0 + (i as f64 + si) * dx, view.3 - (j as f64 + sj) * dy)
+                    };
+                    let n: Vec<usize> =
+                        [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (0.5, 0.5)]
+                            .iter()
+                            .map(|&(a, b)| {
+                                let (x, y) = at(a, b);
+                                count(x, y)
+                            })
+                            .collect();
+                    if n.iter().any(|&k| k != n[0]) {
+                        continue; // a boundary crosses the texel
+                    }
+                    let mut want = bg;
+                    for _ in 0..n[0] {
+                        want = over(want);
+                    }
+                    let got = img.pixels[j * w + i];
+                    let d = got
+                        .to_array()
+                        .iter()
+                        .zip(want.to_array())
+                        .map(|(a, b)| a.abs_diff(b))
+                        .max();
+                    assert!(
+                        d <= Some(1),
+                        "{req:?}: texel ({i}, {j}) {got:?}, want {want:?} ({} regions)",
+                        n[0]
+                    );
+                    levels_seen[n[0]] += 1;
+                }
+            }
+            assert!(
+                levels_seen[1] > 0,
+                "{req:?}: no texel fails exactly one requirement"
+            );
+        }
+        let none = shading_image(&Requirements::NONE, view, [8, 8], fill, bg);
+        assert!(none.pixels.iter().all(|p| *p == bg));
     }
 
     #[test]

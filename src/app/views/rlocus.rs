@@ -596,8 +596,15 @@ pub fn locus_plot(
         plot = plot.reset();
     }
     let font_h = ui.text_style_height(&egui::TextStyle::Body);
+    let background = ui.visuals().extreme_bg_color;
+    plot = plot.show_background(super::requirements::plot_background(style));
     let shown = plot.show(ui, |pu| {
-        super::requirements::requirement_bands_ui(pu, style);
+        super::requirements::requirement_bands_ui(
+            pu,
+            style,
+            background,
+            egui::Id::unique(("rlocus-shading", l.id)),
+        );
         let b = pu.plot_bounds();
         let (bx0, bx1) = (b.min()[0], b.max()[0]);
         let (by0, by1) = (b.min()[1], b.max()[1]);
@@ -762,6 +769,15 @@ pub fn locus_plot(
         pu.ctx()
             .data_mut(|d| d.insert_temp(drawn_id(l.id), Drawn { markers, transform }));
     });
+    if !super::requirements::plot_background(style) {
+        // The frame egui_plot draws with its background.
+        ui.painter().rect_stroke(
+            shown.response.rect,
+            2,
+            ui.visuals().widgets.noninteractive.bg_stroke,
+            egui::StrokeKind::Inside,
+        );
+    }
     shown.response.rect
 }
 
