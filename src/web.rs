@@ -7,7 +7,8 @@
 //! network after it has loaded its own files.
 //!
 //! The page also gets a small probe object, `window.__aeroservo`, updated every frame:
-//! `frames` (passes run so far) and `firstFrameMs` (`performance.now()` when the first frame
+//! `frames` (passes run so far), `paints` (frames painted so far: egui's frame count, a
+//! frame being one or more passes) and `firstFrameMs` (`performance.now()` when the first frame
 //! was laid out). With `?testhooks` in the page URL the probe also turns on egui's
 //! AccessKit tree and publishes `widgets`: a JSON list of the labelled widgets with their role,
 //! label, value and bounds in CSS pixels relative to the canvas — the browser test finds the
@@ -102,6 +103,9 @@ impl egui::Plugin for Probe {
         };
         let probe = probe_object(&window);
         set(&probe, "frames", &JsValue::from_f64(self.frames as f64));
+        // Counted at the end of the frame, after this hook: this pass's frame included.
+        let paints = ctx.cumulative_frame_nr() + 1;
+        set(&probe, "paints", &JsValue::from_f64(paints as f64));
         if self.frames == 1 {
             if let Some(perf) = window.performance() {
                 set(&probe, "firstFrameMs", &JsValue::from_f64(perf.now()));

@@ -30,6 +30,7 @@
 //     link (localStorage) shows the changed k22 and the uploaded model; the link opened in a
 //     fresh browser profile (no localStorage) shows them too; a cut link shows an error banner
 //     and no panic;
+//  8b. measures frames/s during a scripted drag of the k22 handle in a 1400×860 page (printed);
 //  9. fails on any response with status ≥ 400 (a favicon 404 included);
 // 10. prints the wasm size (raw, gzip -9) and the time to first frame (each load; fails when
 //     the first load's is over FIRST_FRAME_MAX_MS); exits 1 on failure.
@@ -403,8 +404,53 @@ async function run(context, origin) {
   await exportSvg(page, canvasBox);
   await loadModelFile(page, canvasBox, region);
   await persistenceAndLink(page, origin, historyAtStart, pageErrors);
+  await frameRate(context, origin);
 
   finish(requests, foreign, consoleLines, pageErrors);
+}
+
+/// Frames per second during a scripted drag of the k22 slider handle (issue #13 point 6, the
+/// browser twin of `cargo bench --bench app` drag_frame_rate), in a page of its own at
+/// 1400×860 CSS px (the design the earlier steps left in localStorage): the handle dragged
+/// across its track in DRAG_MOVES pointer moves, each sent after the page's next animation
+/// frame (a pointer that moves once per displayed frame). Frames/s = frames painted (probe
+/// `paints`, egui's frame count) over the drag's wall time; also the pointer moves handled per
+/// second. Printed, not asserted (a timing); the probe's own per-frame work (`?testhooks`: the
+/// AccessKit widget list and loci as JSON) is included.
+async function frameRate(context, origin) {
+  const DRAG_MOVES = 60;
+  const page = await context.newPage();
+  await page.setViewportSize({ width: 1400, height: 860 });
+  await page.goto(`${origin}/?testhooks`, { waitUntil: 'load', timeout: TIMEOUT_MS });
+  const box = await page.locator('#aeroservo_canvas').boundingBox();
+  const k22 = await findWidget(page, K22, 'Slider', 30000);
+  if (!check(Boolean(k22) && Boolean(box), 'found the k22 slider at 1400×860')) {
+    await page.close();
+    return;
+  }
+  await settledLoci(page);
+  const y = box.y + (k22.y0 + k22.y1) / 2;
+  const x = (f) => box.x + k22.x0 + f * (k22.x1 - k22.x0);
+  const nextFrame = () => page.evaluate(() => new Promise((r) => requestAnimationFrame(() => r())));
+  const counts = () => page.evaluate(() => [window.__aeroservo.paints, window.__aeroservo.frames]);
+  await page.mouse.move(x(0.1), y);
+  await page.mouse.down();
+  await nextFrame();
+  const [p0, f0] = await counts();
+  const t0 = Date.now();
+  for (let k = 1; k <= DRAG_MOVES; k++) {
+    await page.mouse.move(x(0.1 + (0.8 * k) / DRAG_MOVES), y);
+    await nextFrame();
+  }
+  const dt = Date.now() - t0;
+  const [p1, f1] = await counts();
+  await page.mouse.up();
+  const fps = ((p1 - p0) * 1000) / dt;
+  console.log(`drag frame rate at 1400×860: ${fps.toFixed(1)} frames/s (${p1 - p0} frames painted, ` +
+    `${f1 - f0} passes, in ${dt} ms; ${((DRAG_MOVES * 1000) / dt).toFixed(1)} pointer moves/s; ` +
+    'headless Chromium, WebGL2 on SwiftShader)');
+  check(p1 - p0 >= DRAG_MOVES / 2, `the app kept painting during the drag (${p1 - p0} frames for ${DRAG_MOVES} moves)`);
+  await page.close();
 }
 
 /// The root loci as last drawn (probe's `loci`, `?testhooks`: per plot id the data area
