@@ -3,7 +3,8 @@
 //! checked for legible text from egui's own layout (the shapes of the frame's output):
 //!
 //! - no text shape overlaps another (their rectangles, shrunk by half a point, are disjoint);
-//! - every text shape lies inside its clip rectangle and the screen (nothing is cut off);
+//! - every text shape lies inside its clip rectangle and the screen (nothing is cut off), and
+//!   none is a label truncated with an ellipsis;
 //! - every character drawn is in the bundled DejaVu Sans (`app::fonts::SANS_ONLY`), so no
 //!   glyph falls back to egui's fonts or to a replacement box, and no text uses an ASCII
 //!   stand-in for notation (`^`, Greek letters spelt out);
@@ -54,6 +55,8 @@ struct TextBox {
     clip: Rect,
     /// Opacity of its colour (egui_plot fades tick labels that are close together).
     alpha: u8,
+    /// Laid out shorter than its text, ending in "…" (a truncated label).
+    elided: bool,
 }
 
 fn collect(shape: &Shape, clip: Rect, out: &mut Vec<TextBox>) {
@@ -109,6 +112,7 @@ fn collect(shape: &Shape, clip: Rect, out: &mut Vec<TextBox>) {
                 rect,
                 clip,
                 alpha,
+                elided: t.galley.elided,
             });
         }
         _ => {}
@@ -225,6 +229,12 @@ fn layout_problems_scrolled(
                 "clipped: {:?} at {:?} (clip {:?})",
                 b.text, b.rect, b.clip
             ));
+        }
+    }
+    // A label truncated to its row ends in an ellipsis: the text is cut off too.
+    for b in &boxes {
+        if b.elided {
+            problems.push(format!("elided: {:?} at {:?}", b.text, b.rect));
         }
     }
     // What shows of each text: its rectangle within its clip.

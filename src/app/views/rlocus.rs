@@ -251,6 +251,41 @@ pub fn rlocus_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
     }
 }
 
+/// Shorter forms of a locus title, longest first: "Locus vs k22 (Fig. 4), q′ → δC loop",
+/// "k22 (Fig. 4), q′ → δC loop", "k22 (Fig. 4)".
+fn title_forms(title: &str) -> Vec<&str> {
+    let mut out = vec![title];
+    let short = title.strip_prefix("Locus vs ").unwrap_or(title);
+    out.push(short);
+    if let Some((head, _)) = short.split_once(", ") {
+        out.push(head);
+    }
+    out.dedup();
+    out
+}
+
+/// The locus title in bold on one line: the longest of [`title_forms`] that fits the row
+/// (the full title on hover when shortened), wrapped only if even the shortest does not fit
+/// — never elided, and a narrow cell keeps its plot height.
+fn title_label(ui: &mut egui::Ui, title: &str) {
+    let forms = title_forms(title);
+    let width = ui.available_width();
+    let font = egui::TextStyle::Body.resolve(ui.style());
+    let fits = |t: &str| {
+        let g = ui.fonts_mut(|f| {
+            f.layout_no_wrap(t.to_owned(), font.clone(), egui::Color32::PLACEHOLDER)
+        });
+        // Bold is drawn a little wider than the regular face measured here.
+        g.size().x * 1.06 <= width
+    };
+    let pick = forms.iter().copied().find(|t| fits(t));
+    let text = pick.unwrap_or(forms[forms.len() - 1]);
+    let r = ui.add(egui::Label::new(egui::RichText::new(text).strong()).wrap());
+    if text != title {
+        r.on_hover_text(title);
+    }
+}
+
 /// One locus (plot `index` of the view) in a `w × h` cell: its title, then a row with the
 /// Maximise and Fit buttons (in the window only) and its current value, then the plot.
 pub fn locus_cell(
@@ -262,7 +297,7 @@ pub fn locus_cell(
     style: &ViewStyle,
 ) {
     let top = ui.cursor().min.y;
-    ui.add(egui::Label::new(egui::RichText::new(&l.title).strong()).truncate());
+    title_label(ui, &l.title);
     legend_row(ui, &legend_entries(l, style), |ui| {
         super::maximise_button(ui, PlotId::new(ViewKind::RootLoci, index), style);
         if style.controls
@@ -814,6 +849,19 @@ pub fn rlocus_csv(s: &Studio) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn locus_titles_shorten_to_the_parameter_and_figure() {
+        assert_eq!(
+            title_forms("Locus vs k22 (Fig. 4), q′ → δC loop"),
+            [
+                "Locus vs k22 (Fig. 4), q′ → δC loop",
+                "k22 (Fig. 4), q′ → δC loop",
+                "k22 (Fig. 4)"
+            ]
+        );
+        assert_eq!(title_forms("Other"), ["Other"]);
+    }
 
     fn locus<'a>(
         values: &'a [f64],
