@@ -338,6 +338,12 @@ impl StudioApp {
                     });
                 });
         }
+        // A gain moved in the design panel is requested before the views are drawn: computed
+        // in place (the browser, when the last computation was fast: INLINE_COMPUTE_MS), the
+        // views show it in this same frame instead of the next; the worker thread starts a
+        // frame earlier.
+        self.state.request_if_changed(false);
+        self.state.poll();
         egui::CentralPanel::default()
             .frame(unfilled(egui::Frame::central_panel(ui.style())))
             .show(ui, |ui| {

@@ -129,7 +129,14 @@ pub struct Worker {
     /// wasm32: the context whose passes are counted (and asked to repaint for a deferred job).
     #[cfg(target_arch = "wasm32")]
     repaint: Option<egui::Context>,
+    /// How long the last synchronous computation took (ms; infinite before the first).
+    last_sync_ms: Mutex<f64>,
 }
+
+/// wasm32: a request is computed in the pass that makes it when the previous computation
+/// took less than this (ms); a slower one is deferred to the next pass, so that the pass
+/// that moved the slider is painted first.
+pub const INLINE_COMPUTE_MS: f64 = 40.0;
 
 impl Worker {
     /// A worker. `background` runs a thread (ignored on wasm32, which computes in place);
@@ -171,6 +178,7 @@ impl Worker {
             deferred: Mutex::new(None),
             #[cfg(target_arch = "wasm32")]
             repaint: repaint_web,
+            last_sync_ms: Mutex::new(f64::INFINITY),
         }
     }
 
@@ -184,7 +192,11 @@ impl Worker {
             None => job,
         };
         #[cfg(target_arch = "wasm32")]
-        if let Some(ctx) = &self.repaint {
+        if let Some(ctx) = self
+            .repaint
+            .as_ref()
+            .filter(|_| self.last_sync_ms() >= INLINE_COMPUTE_MS)
+        {
             let pass = ctx.cumulative_pass_nr();
             *self
                 .deferred
@@ -194,6 +206,11 @@ impl Worker {
             return;
         }
         self.compute_now(&job);
+        // A result computed after the views were drawn shows in the next pass.
+        #[cfg(target_arch = "wasm32")]
+        if let Some(ctx) = &self.repaint {
+            ctx.request_repaint();
+        }
     }
 
     fn compute_now(&self, job: &Job) {
@@ -201,13 +218,37 @@ impl Worker {
             .sync_pipeline
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
-        let _ = self.sync_tx.send(timed(&mut pipeline, job));
+        let done = timed(&mut pipeline, job);
+        *self
+            .last_sync_ms
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner) = done.elapsed_ms;
+        let _ = self.sync_tx.send(done);
+    }
+
+    /// How long the last synchronous computation took (ms; infinite before the first, and
+    /// where the browser has no clock).
+    #[cfg(target_arch = "wasm32")]
+    fn last_sync_ms(&self) -> f64 {
+        let ms = *self
+            .last_sync_ms
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if ms.is_nan() {
+            f64::INFINITY
+        } else {
+            ms
+        }
     }
 
     /// The newest finished result, if any arrived since the last call.
     pub fn poll(&self) -> Option<Done> {
         #[cfg(target_arch = "wasm32")]
-        if let Some(ctx) = &self.repaint {
+        if let Some(ctx) = self
+            .repaint
+            .as_ref()
+            .filter(|_| self.last_sync_ms() >= INLINE_COMPUTE_MS)
+        {
             let pass = ctx.cumulative_pass_nr();
             let mut deferred = self
                 .deferred
