@@ -428,6 +428,12 @@ impl StudioApp {
         self.editing = editing;
         self.history.observe(&self.state.inputs, editing);
         self.state.request_if_changed(false);
+        // A result computed in place after the views were drawn (an edit applied by an action)
+        // shows in the next frame; one taken mid-frame (above) needs no extra frame — egui
+        // already paints once more after every input event.
+        if self.state.poll() {
+            ui.ctx().request_repaint();
+        }
         if self.state.is_busy() || self.pick.is_some() || self.png.is_some() {
             ui.ctx()
                 .request_repaint_after(std::time::Duration::from_millis(30));

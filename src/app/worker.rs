@@ -206,11 +206,6 @@ impl Worker {
             return;
         }
         self.compute_now(&job);
-        // A result computed after the views were drawn shows in the next pass.
-        #[cfg(target_arch = "wasm32")]
-        if let Some(ctx) = &self.repaint {
-            ctx.request_repaint();
-        }
     }
 
     fn compute_now(&self, job: &Job) {

@@ -446,9 +446,10 @@ async function frameRate(context, origin) {
   const [p1, f1] = await counts();
   await page.mouse.up();
   const fps = ((p1 - p0) * 1000) / dt;
+  const status = (await widgetList(page)).find((w) => /recompute/.test(w.label));
   console.log(`drag frame rate at 1400×860: ${fps.toFixed(1)} frames/s (${p1 - p0} frames painted, ` +
     `${f1 - f0} passes, in ${dt} ms; ${((DRAG_MOVES * 1000) / dt).toFixed(1)} pointer moves/s; ` +
-    'headless Chromium, WebGL2 on SwiftShader)');
+    `headless Chromium, WebGL2 on SwiftShader; status line: ${status ? JSON.stringify(status.label) : '?'})`);
   check(p1 - p0 >= DRAG_MOVES / 2, `the app kept painting during the drag (${p1 - p0} frames for ${DRAG_MOVES} moves)`);
   await page.close();
 }

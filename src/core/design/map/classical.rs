@@ -37,7 +37,7 @@ use crate::core::lti::statespace::FreqEvaluator;
 /// real-coefficient terms, column-major) and `det G` in product form from ψ_G's zeros.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModalForm {
-    /// Poles λ_k (eigenvalues of A, as the state-space modal form orders them).
+    /// Poles λ_k (eigenvalues of A, in ascending magnitude).
     pub poles: Vec<C64>,
     /// Residues R_k (row-major 2×2: measurement × input).
     pub residues: Vec<[C64; 4]>,
@@ -45,28 +45,34 @@ pub struct ModalForm {
     pub d: [f64; 4],
     /// Gain of ψ_G.
     pub psi_gain: f64,
-    /// Zeros of ψ_G (transmission zeros of G).
+    /// Zeros of ψ_G (transmission zeros of G), in ascending magnitude.
     pub psi_zeros: Vec<C64>,
 }
 
 impl ModalForm {
-    /// `(G(jω), det G(jω))`.
+    /// `(G(jω), det G(jω))`. `det G` multiplies the ratios `(jω − z_i)/(jω − λ_i)` in turn
+    /// (then the leftover poles' `1/(jω − λ_i)`): with the zeros and poles each in ascending
+    /// magnitude ([`modal_form`] orders them so) every partial product stays near the value's
+    /// own scale, where `Π(jω − z)` and `Π(jω − λ)` apart overflow for dozens of modes (at
+    /// 100 rad/s, 96 poles: 10¹⁹²; the GPU's f32 at 10³⁸).
     pub fn eval(&self, omega: f64) -> ([C64; 4], C64) {
         let s = C64::new(0.0, omega);
         let mut g = self.d.map(|v| C64::new(v, 0.0));
-        let mut den = C64::new(1.0, 0.0);
-        for (p, r) in self.poles.iter().zip(&self.residues) {
+        let mut det = C64::new(self.psi_gain, 0.0);
+        for (i, (p, r)) in self.poles.iter().zip(&self.residues).enumerate() {
             let inv = (s - p).inv();
             for (gi, ri) in g.iter_mut().zip(r) {
                 *gi += ri * inv;
             }
-            den *= s - p;
+            if let Some(z) = self.psi_zeros.get(i) {
+                det *= s - z;
+            }
+            det *= inv;
         }
-        let mut num = C64::new(self.psi_gain, 0.0);
-        for z in &self.psi_zeros {
-            num *= s - z;
+        for z in self.psi_zeros.iter().skip(self.poles.len()) {
+            det *= s - z;
         }
-        (g, num / den)
+        (g, det)
     }
 }
 
@@ -288,17 +294,23 @@ pub(super) fn modal_form(
     let ev = FreqEvaluator::new_sweep_cond(&plant.g, MAP_MODAL_MAX_COND);
     let (poles, res) = ev.modal_form()?;
     // p = m = 2, column-major [R₀₀, R₁₀, R₀₁, R₁₁] → row-major.
-    let residues = res
-        .chunks_exact(4)
-        .map(|r| [r[0], r[2], r[1], r[3]])
+    let mut terms: Vec<(C64, [C64; 4])> = poles
+        .iter()
+        .zip(res.chunks_exact(4))
+        .map(|(&p, r)| (p, [r[0], r[2], r[1], r[3]]))
         .collect();
+    // Ascending magnitude, poles and zeros alike: `eval` pairs them (see there); the order of
+    // the partial fractions does not matter.
+    terms.sort_by(|a, b| a.0.norm().total_cmp(&b.0.norm()));
+    let mut psi_zeros = plant.psi_g.zeros.clone();
+    psi_zeros.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
     let dm = &plant.g.d;
     let form = ModalForm {
-        poles: poles.to_vec(),
-        residues,
+        poles: terms.iter().map(|t| t.0).collect(),
+        residues: terms.iter().map(|t| t.1).collect(),
         d: [dm[(0, 0)], dm[(0, 1)], dm[(1, 0)], dm[(1, 1)]],
         psi_gain: plant.psi_g.gain,
-        psi_zeros: plant.psi_g.zeros.clone(),
+        psi_zeros,
     };
     // Check the reconstruction at every 16th grid frequency.
     for k in (0..omega.len()).step_by(16) {
@@ -340,5 +352,56 @@ mod tests {
         assert!((p.tau_max_s.unwrap() - 0.27143).abs() < 1e-4, "{p:?}");
         assert!((p.sigma_min - 1.46376).abs() < 1e-4, "{p:?}");
         assert!((p.zeta_sp - 0.5362).abs() < 1e-3 && (p.zeta_f1 - 0.1243).abs() < 1e-3);
+    }
+
+    /// With 48 and 96 states `Π(jω − λ)` alone overflows f64 near the top of the grid; the
+    /// paired product keeps det G finite, so the modal form is accepted (it was refused, and
+    /// the map fell back to Hessenberg solves between grid points), and the map's points
+    /// equal those of the Hessenberg path (the modal form dropped) to 1e-9.
+    #[test]
+    fn many_mode_plants_keep_their_modal_form() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        for file in [
+            "tests/models/elastic_transport_48.toml",
+            "assets/models/elastic_transport_96.toml",
+        ] {
+            let model = Model::load(&root.join(file)).unwrap();
+            let plant = PlantAnalysis::new(&model).unwrap();
+            let spec = MapSpec::new(
+                MapDesign::Classical,
+                MapAxis::parse("k22:0.05:0.05:1").unwrap(),
+                MapAxis::parse("k11:-0.05:-0.05:1").unwrap(),
+            );
+            let mut data = ClassicalMapData::new(&plant, &spec).unwrap();
+            let modal = data.modal.clone().expect("modal form accepted");
+            for (k, &w) in data.omega.iter().enumerate().step_by(7) {
+                let (_, d) = modal.eval(w);
+                let want = data.det_g[k];
+                assert!(
+                    (d - want).norm() <= 1e-8 * want.norm().max(1e-300),
+                    "{file}: ω = {w}"
+                );
+            }
+            for gains in [
+                ClassicalGains::PAPER,
+                ClassicalGains {
+                    k22: 0.12,
+                    k11: -0.15,
+                    ..ClassicalGains::PAPER
+                },
+            ] {
+                let a = data.point(&gains).unwrap();
+                data.modal = None;
+                let b = data.point(&gains).unwrap();
+                data.modal = Some(modal.clone());
+                let close = |x: f64, y: f64| (x - y).abs() <= 1e-9 * (1.0 + y.abs());
+                assert_eq!(a.stable, b.stable, "{file}");
+                assert!(close(a.sigma_min, b.sigma_min), "{file}: {a:?} vs {b:?}");
+                match (a.tau_max_s, b.tau_max_s) {
+                    (Some(x), Some(y)) => assert!(close(x, y), "{file}: {a:?} vs {b:?}"),
+                    (x, y) => assert_eq!(x, y, "{file}"),
+                }
+            }
+        }
     }
 }
