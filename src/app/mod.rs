@@ -635,8 +635,10 @@ impl StudioApp {
         }
     }
 
+    /// The status line; it wraps rather than clip (a long save path, a narrow window), and
+    /// names the model by its file alone where its description does not fit.
     fn status_line(&self, ui: &mut egui::Ui) {
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             let s = &self.state;
             let t = match s.last_compute_ms {
                 Some(_) if !s.view.show_timing => "last recompute: done".to_string(),
@@ -649,7 +651,21 @@ impl StudioApp {
                 ui.spinner();
             }
             ui.separator();
-            ui.label(format!("model: {} ({})", s.model.name, s.model_name));
+            let full = format!("model: {} ({})", s.model.name, s.model_name);
+            let font = egui::TextStyle::Body.resolve(ui.style());
+            let width = ui.fonts_mut(|f| {
+                f.layout_no_wrap(full.clone(), font, egui::Color32::PLACEHOLDER)
+                    .size()
+                    .x
+            });
+            // What is left of this row (a wrapping layout's available width is the whole row).
+            let left = ui.max_rect().right() - ui.cursor().min.x - ui.spacing().item_spacing.x;
+            if width <= left {
+                ui.label(full);
+            } else {
+                ui.label(format!("model: {}", s.model_name))
+                    .on_hover_text(&s.model.name);
+            }
             if let Some(info) = &s.info {
                 ui.separator();
                 ui.label(info);
