@@ -599,6 +599,28 @@ fn snapshot_app_window_maximised() {
     assert_no_problems(&all, results);
 }
 
+/// Presentation mode switched on (and off again) in a running window, as a user does —
+/// the other tests start in their mode: the layout checks after each switch, at every size.
+#[test]
+fn presentation_toggled_at_run_time_keeps_the_layout() {
+    let mut all = Vec::new();
+    for (w, h) in SIZES {
+        let mut harness = window_harness(paper_app(false), w, h);
+        harness.run_steps(8);
+        for presentation in [true, false] {
+            harness.state_mut().state_mut().view.presentation = presentation;
+            harness.run_steps(8);
+            let name = format!("toggled_{}x{}_{presentation}", w as u32, h as u32);
+            let screen = Rect::from_min_size(Pos2::ZERO, egui::vec2(w, h));
+            let scrolled = design_panel_viewport(&harness);
+            for p in layout_problems_scrolled(&harness, screen, &scrolled) {
+                all.push(format!("{name}: {p}"));
+            }
+        }
+    }
+    assert_no_problems(&all, SnapshotResults::new());
+}
+
 fn app_window_snapshots(map_tab: bool) {
     let mut all = Vec::new();
     let mut results = SnapshotResults::new();
