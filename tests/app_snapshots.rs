@@ -605,7 +605,11 @@ fn snapshot_app_window_maximised() {
 fn presentation_toggled_at_run_time_keeps_the_layout() {
     let mut all = Vec::new();
     for (w, h) in SIZES {
-        let mut harness = window_harness(paper_app(false), w, h);
+        // One pixel per point, as the window under Xvfb (text is laid out per physical pixel).
+        let mut harness = Harness::builder()
+            .with_size(egui::vec2(w, h))
+            .with_pixels_per_point(1.0)
+            .build_ui_state(|ui, app: &mut StudioApp| app.show(ui), paper_app(false));
         harness.run_steps(8);
         for presentation in [true, false] {
             harness.state_mut().state_mut().view.presentation = presentation;

@@ -410,8 +410,9 @@ pub fn round_grid_floor(
     }
 }
 
-/// The round step below `step`: 1 → 0.5, 2 → 1, 5 → 2 (× 10^k), or the previous of
-/// [`STEPS_DEG`] for degrees.
+/// The round step below `step`: 1 → 0.5, 2 → 1, 2.5 → 2, 5 → 2.5 (× 10^k), or the previous
+/// of [`STEPS_DEG`] for degrees. 2.5 sits between 5 and 2 so that a short axis spanning about
+/// ±5 (labels ±5 dropped at its ends) gets ±2.5 where ±2 would be too close together.
 pub fn smaller_step(step: f64, degrees: bool) -> f64 {
     if degrees && step > 1.0 && step <= 360.0 {
         if let Some(s) = STEPS_DEG
@@ -426,10 +427,12 @@ pub fn smaller_step(step: f64, degrees: bool) -> f64 {
     let m = step / mag;
     if m < 1.5 {
         0.5 * mag
-    } else if m < 3.5 {
+    } else if m < 2.25 {
         mag
-    } else {
+    } else if m < 3.5 {
         2.0 * mag
+    } else {
+        2.5 * mag
     }
 }
 

@@ -589,6 +589,7 @@ pub fn locus_plot(
         (false, false)
     };
     let pointer = ui.input(|i| i.pointer.interact_pos());
+    let y_floor_px = super::tick_px(ui, 1.15).max(20.0);
     let mut plot = Plot::new(l.id)
         .allow_drag(!dragging)
         .width(width)
@@ -599,11 +600,20 @@ pub fn locus_plot(
         .allow_scroll(false)
         .allow_boxed_zoom(false)
         .x_axis_label("Re s (1/s)")
-        .y_axis_label("Im s (rad/s)")
         .x_grid_spacer(super::x_grid(ui))
-        .y_grid_spacer(super::y_grid(ui, false))
+        // The Im axis of an equal-scale locus is often short (a wide, low cell in Presentation
+        // mode): its ticks may come as close as one text row and a bit, still fully opaque,
+        // before it would keep a single label.
+        .y_grid_spacer(super::round_grid_floor(
+            super::tick_px(ui, 2.2),
+            y_floor_px,
+            false,
+        ))
+        .custom_y_axes(vec![egui_plot::AxisHints::new_y()
+            .label("Im s (rad/s)")
+            .formatter(super::y_ticks)
+            .label_spacing(egui::Rangef::new(y_floor_px - 2.0, y_floor_px))])
         .x_axis_formatter(super::x_ticks)
-        .y_axis_formatter(super::y_ticks)
         .label_formatter(move |pos| {
             let (p, near) = match pos {
                 egui_plot::HoverPosition::NearDataPoint { position, .. } => {
