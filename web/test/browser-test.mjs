@@ -422,6 +422,9 @@ async function frameRate(context, origin) {
   const page = await context.newPage();
   await page.setViewportSize({ width: 1400, height: 860 });
   await page.goto(`${origin}/?testhooks`, { waitUntil: 'load', timeout: TIMEOUT_MS });
+  await page.waitForFunction(() => window.__aeroservo && window.__aeroservo.widgets, null, {
+    timeout: TIMEOUT_MS, polling: 100,
+  }).catch(() => {});
   const box = await page.locator('#aeroservo_canvas').boundingBox();
   const k22 = await findWidget(page, K22, 'Slider', 30000);
   if (!check(Boolean(k22) && Boolean(box), 'found the k22 slider at 1400×860')) {
@@ -663,7 +666,8 @@ async function persistenceAndLink(page, origin, historyAtStart, pageErrors) {
 const PNG_SIGNATURE = Buffer.from([0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a]);
 
 async function widgetList(page) {
-  return JSON.parse(await page.evaluate(() => window.__aeroservo.widgets || '[]'));
+  // The probe object appears with the app's first frame (a page just opened has none yet).
+  return JSON.parse(await page.evaluate(() => (window.__aeroservo && window.__aeroservo.widgets) || '[]'));
 }
 
 /// Clicks the centre of a widget from the probe's list (CSS px relative to the canvas).
