@@ -613,7 +613,8 @@ fn presentation_toggled_at_run_time_keeps_the_layout() {
         harness.run_steps(8);
         for presentation in [true, false] {
             harness.state_mut().state_mut().view.presentation = presentation;
-            harness.run_steps(8);
+            // Only the frames the window would paint: until egui asks for no more.
+            harness.run();
             let name = format!("toggled_{}x{}_{presentation}", w as u32, h as u32);
             let screen = Rect::from_min_size(Pos2::ZERO, egui::vec2(w, h));
             let scrolled = design_panel_viewport(&harness);

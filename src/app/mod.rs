@@ -103,6 +103,8 @@ pub struct StudioApp {
     #[cfg(target_arch = "wasm32")]
     view_rect: Option<egui::Rect>,
     theme_applied: Option<bool>,
+    /// Passes still to repaint after a style change, input or not (see [`Self::show`]).
+    settle_frames: u8,
     persist: bool,
     /// The design last written to the storage (or read from it at start).
     last_saved: Option<DesignFile>,
@@ -243,6 +245,7 @@ impl StudioApp {
             #[cfg(target_arch = "wasm32")]
             view_rect: None,
             theme_applied: None,
+            settle_frames: 0,
             persist: options.persist,
             last_saved: None,
             #[cfg(target_arch = "wasm32")]
@@ -272,6 +275,19 @@ impl StudioApp {
         if self.theme_applied != Some(self.state.view.presentation) {
             apply_theme(ui.ctx(), self.state.view.presentation);
             self.theme_applied = Some(self.state.view.presentation);
+            // This pass was begun with the old style, and panels, scroll areas and the plots'
+            // notes size themselves from the previous frame: lay the frame out again (a second
+            // pass) and paint the next two frames (passes counted down, the discarded one
+            // included), or a window that gets no further input keeps a half-old
+            // layout (clipped design panel, axis titles on tick labels after toggling
+            // Presentation mode).
+            ui.ctx()
+                .request_discard("the style changed (Presentation mode)");
+            self.settle_frames = 3;
+        }
+        if self.settle_frames > 0 {
+            self.settle_frames -= 1;
+            ui.ctx().request_repaint();
         }
         self.state.poll();
         if self.state.computed.is_some() && !self.state.is_busy() {

@@ -590,6 +590,15 @@ pub fn locus_plot(
     };
     let pointer = ui.input(|i| i.pointer.interact_pos());
     let y_floor_px = super::tick_px(ui, 1.15).max(20.0);
+    // egui_plot widens an axis to its tick labels a frame late (from the last frame's width):
+    // start wide enough for labels like "−2.5" beside the rotated title, so a window that gets
+    // no further frame does not keep them on the title.
+    let body = egui::TextStyle::Body.resolve(ui.style());
+    let y_axis_px = ui.fonts_mut(|f| {
+        f.layout_no_wrap("−0.25".to_owned(), body, egui::Color32::PLACEHOLDER)
+            .size()
+            .x
+    }) + 1.4 * ui.text_style_height(&egui::TextStyle::Body);
     let mut plot = Plot::new(l.id)
         .allow_drag(!dragging)
         .width(width)
@@ -611,6 +620,7 @@ pub fn locus_plot(
         ))
         .custom_y_axes(vec![egui_plot::AxisHints::new_y()
             .label("Im s (rad/s)")
+            .min_thickness(y_axis_px)
             .formatter(super::y_ticks)
             .label_spacing(egui::Rangef::new(y_floor_px - 2.0, y_floor_px))])
         .x_axis_formatter(super::x_ticks)
