@@ -668,12 +668,7 @@ impl StudioApp {
             }
             ui.separator();
             let full = format!("model: {} ({})", s.model.name, s.model_name);
-            let font = egui::TextStyle::Body.resolve(ui.style());
-            let width = ui.fonts_mut(|f| {
-                f.layout_no_wrap(full.clone(), font, egui::Color32::PLACEHOLDER)
-                    .size()
-                    .x
-            });
+            let width = views::body_text_width(ui, &full);
             // What is left of this row (a wrapping layout's available width is the whole row).
             let left = ui.max_rect().right() - ui.cursor().min.x - ui.spacing().item_spacing.x;
             if width <= left {

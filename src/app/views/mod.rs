@@ -487,6 +487,14 @@ pub fn tick_px(ui: &egui::Ui, rows: f32) -> f32 {
     rows * ui.text_style_height(&egui::TextStyle::Body)
 }
 
+/// Width (points) of `text` on one line in this ui's body font.
+pub fn body_text_width(ui: &egui::Ui, text: &str) -> f32 {
+    let font = egui::TextStyle::Body.resolve(ui.style());
+    ui.fonts_mut(|f| f.layout_no_wrap(text.to_owned(), font, egui::Color32::PLACEHOLDER))
+        .size()
+        .x
+}
+
 /// Spacing (points) from which egui_plot paints x tick labels fully opaque: it drops them
 /// below 60 points and fades them in up to 80 (`AxisHints` `label_spacing` for X, egui_plot
 /// 0.38), so a spacing picked from the font alone (≈ 51 points at the default size) lost the

@@ -202,11 +202,11 @@ pub fn requirement_bands_ui(
     background: egui::Color32,
     id: egui::Id,
 ) {
-    let b = pu.plot_bounds();
-    let fill = style.requirement_fill_color();
     if !any_pole_requirement(&style.requirements) {
         return;
     }
+    let b = pu.plot_bounds();
+    let fill = style.requirement_fill_color();
     if style.shading_image {
         let frame = *pu.transform().frame();
         let ppp = pu.ctx().pixels_per_point();

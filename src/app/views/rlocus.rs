@@ -264,20 +264,15 @@ fn title_forms(title: &str) -> Vec<&str> {
     out
 }
 
-/// The locus title in bold on one line: the longest of [`title_forms`] that fits the row
-/// (the full title on hover when shortened), wrapped only if even the shortest does not fit
-/// — never elided, and a narrow cell keeps its plot height.
+/// The locus title (strong text) on one line: the longest of [`title_forms`] that fits the
+/// row (the full title on hover when shortened), wrapped only if even the shortest does not
+/// fit — never elided, and a narrow cell keeps its plot height.
 fn title_label(ui: &mut egui::Ui, title: &str) {
     let forms = title_forms(title);
     let width = ui.available_width();
-    let font = egui::TextStyle::Body.resolve(ui.style());
-    let fits = |t: &str| {
-        let g = ui.fonts_mut(|f| {
-            f.layout_no_wrap(t.to_owned(), font.clone(), egui::Color32::PLACEHOLDER)
-        });
-        // Bold is drawn a little wider than the regular face measured here.
-        g.size().x * 1.06 <= width
-    };
+    // A 6 % margin over the measured width, so that a title just at the edge takes the
+    // shorter form rather than wrapping.
+    let fits = |t: &str| super::body_text_width(ui, t) * 1.06 <= width;
     let pick = forms.iter().copied().find(|t| fits(t));
     let text = pick.unwrap_or(forms[forms.len() - 1]);
     let r = ui.add(egui::Label::new(egui::RichText::new(text).strong()).wrap());
@@ -593,12 +588,8 @@ pub fn locus_plot(
     // egui_plot widens an axis to its tick labels a frame late (from the last frame's width):
     // start wide enough for labels like "−2.5" beside the rotated title, so a window that gets
     // no further frame does not keep them on the title.
-    let body = egui::TextStyle::Body.resolve(ui.style());
-    let y_axis_px = ui.fonts_mut(|f| {
-        f.layout_no_wrap("−0.25".to_owned(), body, egui::Color32::PLACEHOLDER)
-            .size()
-            .x
-    }) + 1.4 * ui.text_style_height(&egui::TextStyle::Body);
+    let y_axis_px =
+        super::body_text_width(ui, "−0.25") + 1.4 * ui.text_style_height(&egui::TextStyle::Body);
     let mut plot = Plot::new(l.id)
         .allow_drag(!dragging)
         .width(width)
