@@ -137,13 +137,42 @@ fn layout_problems(harness: &Harness<'_, impl Sized>, screen: Rect) -> Vec<Strin
     layout_problems_scrolled(harness, screen, &[])
 }
 
-/// The viewport of the design panel's scroll area: the clip rectangle of its "Model:" label.
-fn design_panel_viewport(harness: &Harness<'_, impl Sized>) -> Vec<Rect> {
-    text_boxes(&harness.output().shapes)
-        .into_iter()
-        .filter(|b| b.text == "Model:")
-        .map(|b| b.clip)
-        .collect()
+/// The viewports of the window's vertical scroll areas (the design panel's, a tall view's)
+/// that the app reported in the last pass (`app::views::scroll_viewports`).
+fn window_viewports(harness: &Harness<'_, impl Sized>) -> Vec<Rect> {
+    aeroservo::app::views::scroll_viewports(&harness.ctx)
+}
+
+/// The area within which text with clip rectangle `clip` must lie: `clip` within `screen`, but
+/// open at the top or bottom where that edge is the edge of a vertical scroll area's viewport
+/// (one of `scrolled`): what runs past it scrolls into view.
+fn text_bounds(clip: Rect, screen: Rect, scrolled: &[Rect]) -> Rect {
+    let mut bounds = clip.intersect(screen);
+    for v in scrolled {
+        // The content's clip spans the panel's width, the viewport stops at the scroll bar.
+        if !v.x_range().contains(clip.center().x) {
+            continue;
+        }
+        if (clip.top() - v.top()).abs() < 0.5 {
+            bounds.min.y = f32::NEG_INFINITY;
+        }
+        if (clip.bottom() - v.bottom()).abs() < 0.5 {
+            bounds.max.y = f32::INFINITY;
+        }
+    }
+    bounds
+}
+
+/// Whether plot frame `f` is wholly in view: within the screen, and within the viewport of
+/// the scroll area it lies in, if any (a plot scrolled partly out of view cannot show its
+/// tick labels; the views' own tests check them at full height).
+fn in_view(f: Rect, screen: Rect, scrolled: &[Rect]) -> bool {
+    let expand = |r: Rect| r.expand(1.0);
+    expand(screen).contains_rect(f)
+        && scrolled
+            .iter()
+            .filter(|v| v.x_range().contains(f.center().x))
+            .all(|v| expand(*v).contains_rect(f))
 }
 
 /// A tick label: a number as the views print them (digits, sign, decimal point, superscript
@@ -189,11 +218,19 @@ fn axis_ticks(boxes: &[TextBox], f: Rect) -> (Vec<String>, Vec<String>) {
     (xs, ys)
 }
 
-/// Every plot the views reported in the last pass has at least two tick labels on each axis.
-fn tick_problems(harness: &Harness<'_, impl Sized>) -> Vec<String> {
+/// Every plot the views reported in the last pass, where wholly in view ([`in_view`]), has at
+/// least two tick labels on each axis.
+fn tick_problems(
+    harness: &Harness<'_, impl Sized>,
+    screen: Rect,
+    scrolled: &[Rect],
+) -> Vec<String> {
     let boxes = text_boxes(&harness.output().shapes);
     let mut problems = Vec::new();
-    for p in drawn_plots(&harness.ctx) {
+    for p in drawn_plots(&harness.ctx)
+        .into_iter()
+        .filter(|p| in_view(p.frame, screen, scrolled))
+    {
         let (xs, ys) = axis_ticks(&boxes, p.frame);
         if xs.len() < 2 {
             problems.push(format!("{}: x axis ticks {xs:?} (fewer than 2)", p.name));
@@ -205,26 +242,20 @@ fn tick_problems(harness: &Harness<'_, impl Sized>) -> Vec<String> {
     problems
 }
 
-/// The layout checks of the module documentation; returns the problems found. Text whose
-/// clip rectangle is one of `scrolled` (the viewport of a vertical scroll area, such as the
-/// design panel's) may run past the viewport's top and bottom: it scrolls into view.
+/// The layout checks of the module documentation; returns the problems found. Text in one of
+/// the `scrolled` viewports (of a vertical scroll area, such as the design panel's) may run
+/// past the viewport's top and bottom ([`text_bounds`]): it scrolls into view.
 fn layout_problems_scrolled(
     harness: &Harness<'_, impl Sized>,
     screen: Rect,
     scrolled: &[Rect],
 ) -> Vec<String> {
     let boxes = text_boxes(&harness.output().shapes);
-    let mut problems = tick_problems(harness);
+    let mut problems = tick_problems(harness, screen, scrolled);
     assert!(boxes.len() > 10, "too few text shapes: {}", boxes.len());
     for b in &boxes {
         let inner = b.rect.shrink(0.5);
-        let bounds = b.clip.intersect(screen);
-        let cut = if scrolled.contains(&b.clip) {
-            !(bounds.x_range().contains(inner.left()) && bounds.x_range().contains(inner.right()))
-        } else {
-            !bounds.contains_rect(inner)
-        };
-        if cut {
+        if !text_bounds(b.clip, screen, scrolled).contains_rect(inner) {
             problems.push(format!(
                 "clipped: {:?} at {:?} (clip {:?})",
                 b.text, b.rect, b.clip
@@ -499,7 +530,8 @@ fn tick_check_catches_an_axis_without_labels() {
             });
         });
     harness.run_steps(3);
-    let problems = tick_problems(&harness);
+    let screen = Rect::from_min_size(Pos2::ZERO, egui::vec2(800.0, 400.0));
+    let problems = tick_problems(&harness, screen, &[]);
     assert!(
         !problems.iter().any(|p| p.starts_with("plot0")),
         "{problems:?}"
@@ -586,7 +618,7 @@ fn snapshot_app_window_maximised() {
                 if presentation { "_presentation" } else { "" }
             );
             let screen = Rect::from_min_size(Pos2::ZERO, egui::vec2(w, h));
-            let scrolled = design_panel_viewport(&harness);
+            let scrolled = window_viewports(&harness);
             for p in layout_problems_scrolled(&harness, screen, &scrolled) {
                 all.push(format!("{name}: {p}"));
             }
@@ -600,9 +632,11 @@ fn snapshot_app_window_maximised() {
 }
 
 /// Presentation mode switched on (and off again) in a running window, as a user does —
-/// the other tests start in their mode: the layout checks after each switch, at every size.
+/// the other tests start in their mode: the layout checks after each switch, at every size,
+/// on every tab of the window (the Map tab has its own test, which waits for its map).
 #[test]
 fn presentation_toggled_at_run_time_keeps_the_layout() {
+    use aeroservo::app::state::Tab;
     let mut all = Vec::new();
     for (w, h) in SIZES {
         // One pixel per point, as the window under Xvfb (text is laid out per physical pixel).
@@ -611,13 +645,18 @@ fn presentation_toggled_at_run_time_keeps_the_layout() {
             .with_pixels_per_point(1.0)
             .build_ui_state(|ui, app: &mut StudioApp| app.show(ui), paper_app(false));
         harness.run_steps(8);
-        for presentation in [true, false] {
+        for (tab, presentation) in Tab::ALL
+            .into_iter()
+            .filter(|t| *t != Tab::Map)
+            .flat_map(|t| [(t, true), (t, false)])
+        {
+            harness.state_mut().state_mut().view.tab = tab;
             harness.state_mut().state_mut().view.presentation = presentation;
             // Only the frames the window would paint: until egui asks for no more.
             harness.run();
-            let name = format!("toggled_{}x{}_{presentation}", w as u32, h as u32);
+            let name = format!("toggled_{}x{}_{tab:?}_{presentation}", w as u32, h as u32);
             let screen = Rect::from_min_size(Pos2::ZERO, egui::vec2(w, h));
-            let scrolled = design_panel_viewport(&harness);
+            let scrolled = window_viewports(&harness);
             for p in layout_problems_scrolled(&harness, screen, &scrolled) {
                 all.push(format!("{name}: {p}"));
             }
@@ -655,8 +694,8 @@ fn app_window_snapshots(map_tab: bool) {
                 if presentation { "_presentation" } else { "" }
             );
             let screen = Rect::from_min_size(Pos2::ZERO, egui::vec2(w, h));
-            let scrolled = design_panel_viewport(&harness);
-            assert_eq!(scrolled.len(), 1, "the design panel's viewport");
+            let scrolled = window_viewports(&harness);
+            assert!(!scrolled.is_empty(), "the design panel's viewport");
             for p in layout_problems_scrolled(&harness, screen, &scrolled) {
                 all.push(format!("{name}: {p}"));
             }

@@ -344,7 +344,7 @@ impl StudioApp {
                 .resizable(true)
                 .default_size(300.0)
                 .show(ui, |ui| {
-                    egui::ScrollArea::vertical().show(ui, |ui| {
+                    let shown = egui::ScrollArea::vertical().show(ui, |ui| {
                         let undo = UndoState {
                             can_undo: self.history.can_undo(&self.state.inputs),
                             can_redo: self.history.can_redo(),
@@ -352,6 +352,7 @@ impl StudioApp {
                         actions = design_ui(ui, &mut self.state, undo);
                         views::requirements::requirements_ui(ui, &mut self.state);
                     });
+                    views::report_viewport(ui.ctx(), shown.inner_rect);
                 });
         }
         // A gain moved in the design panel is requested before the views are drawn: computed
@@ -363,6 +364,7 @@ impl StudioApp {
         egui::CentralPanel::default()
             .frame(unfilled(egui::Frame::central_panel(ui.style())))
             .show(ui, |ui| {
+                views::begin_plots(ui.ctx());
                 if let Some(e) = self.state.error.clone() {
                     error_banner(ui, &e, &mut self.state.error);
                 }
@@ -399,9 +401,10 @@ impl StudioApp {
                             }
                             #[cfg(target_arch = "wasm32")]
                             let top_left = ui.cursor().min;
-                            if kind.is_tall() && self.state.view.maximised.is_none() {
-                                // Taller than the window: scroll (the export is sized to it).
-                                egui::ScrollArea::vertical()
+                            if kind.scrolls_in_window() && self.state.view.maximised.is_none() {
+                                // Possibly taller than the window: scroll (the export is sized
+                                // to it).
+                                let shown = egui::ScrollArea::vertical()
                                     .auto_shrink([false, false])
                                     .show(ui, |ui| {
                                         views::view_ui(
@@ -412,6 +415,7 @@ impl StudioApp {
                                             &style,
                                         )
                                     });
+                                views::report_viewport(ui.ctx(), shown.inner_rect);
                             } else {
                                 views::view_ui(ui, kind, &c, &mut self.state.view.tau_s, &style);
                             }

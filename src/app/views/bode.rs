@@ -36,8 +36,9 @@ fn series<'a>(
 }
 
 /// Draws magnitude (top row) and phase (bottom row) for each output (columns), each panel
-/// titled, with one legend above them all; with a maximised panel ([`ViewStyle::focus`],
-/// plot `row × outputs + output`) that one alone.
+/// titled, with one legend above them all — where the columns would be narrower than
+/// [`min_panel_width`], a row per output instead (magnitude, phase); with a maximised panel
+/// ([`ViewStyle::focus`], plot `row × outputs + output`) that one alone.
 pub fn bode_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
     let n = s.model.outputs.len().max(1);
     let sets = series(s, style);
@@ -52,13 +53,32 @@ pub fn bode_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
         return;
     }
     let (w, h) = cell_size(ui, n, 2);
-    for row in 0..2 {
+    if w >= min_panel_width(ui) || n == 1 {
+        for row in 0..2 {
+            ui.horizontal_top(|ui| {
+                for i in 0..s.model.outputs.len() {
+                    bode_panel(ui, s, &sets, row, i, w, h, style);
+                }
+            });
+        }
+        return;
+    }
+    // Too narrow for a column per output (its decades lose their labels): a row per output,
+    // magnitude beside phase; the window scrolls.
+    let (w, h) = cell_size(ui, 2, n);
+    for i in 0..s.model.outputs.len() {
         ui.horizontal_top(|ui| {
-            for i in 0..s.model.outputs.len() {
+            for row in 0..2 {
                 bode_panel(ui, s, &sets, row, i, w, h, style);
             }
         });
     }
+}
+
+/// The least width (points) of a Bode panel in a column per output: eleven text rows (room
+/// for the y tick labels, the axis title and a labelled decade every 2 or 4).
+fn min_panel_width(ui: &egui::Ui) -> f32 {
+    11.0 * ui.text_style_height(&egui::TextStyle::Body)
 }
 
 /// One titled panel (magnitude for `row` 0, phase for 1) of output `i` in a `w × h` cell.
@@ -79,17 +99,17 @@ fn bode_panel(
     let raw = s.model.outputs.get(i).map_or("y", |o| o.as_str());
     let unit = s.model.output_unit(i);
     let out = signal_name(raw);
-    let (id, title, ylabel, y_unit) = if row == 0 {
+    let (id, (title, short), ylabel, y_unit) = if row == 0 {
         (
             format!("bode_mag_{i}"),
-            format!("|{out}| magnitude"),
+            (format!("|{out}| magnitude"), format!("|{out}|")),
             format!("dB re 1 {unit}"),
             "dB",
         )
     } else {
         (
             format!("bode_phase_{i}"),
-            format!("{out} phase"),
+            (format!("{out} phase"), format!("∠{out}")),
             "deg".to_string(),
             "°",
         )
@@ -117,7 +137,7 @@ fn bode_panel(
         })
         .collect();
     let hover = curves.clone();
-    let plot = log_omega_plot(&id, w, (h - title_h).max(60.0))
+    let plot = log_omega_plot(&id, w, (h - title_h).max(super::min_plot_height(ui)))
         .y_axis_label(ylabel)
         .y_grid_spacer(super::y_grid(ui, row == 1))
         .y_axis_formatter(super::y_ticks)
@@ -136,7 +156,7 @@ fn bode_panel(
     ui.allocate_ui(egui::vec2(w, h), |ui| {
         ui.set_width(w);
         ui.vertical(|ui| {
-            super::panel_title(ui, plot_id, &title, style);
+            super::panel_title(ui, plot_id, &[&title, &short], style);
             ui.add_space(0.4 * ui.text_style_height(&egui::TextStyle::Body));
             let shown = plot.show(ui, |pu| {
                 for ((name, pts), (_, _, color)) in curves.into_iter().zip(sets) {

@@ -20,7 +20,8 @@ use crate::core::lti::margins::LoopMargins;
 
 struct Panel<'a> {
     id: &'static str,
-    title: &'static str,
+    /// The title, then shorter forms for a narrow panel.
+    title: &'static [&'static str],
     steps: &'a DelaySteps,
     margins: Option<&'a LoopMargins>,
     color: egui::Color32,
@@ -76,14 +77,14 @@ pub fn delay_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
     let panels = [
         Panel {
             id: "delay_classical",
-            title: "Classical design",
+            title: &["Classical design", "Classical"],
             steps: &s.classical_delay,
             margins: margins_of(&m.classical),
             color: style.classical_color(),
         },
         Panel {
             id: "delay_mf",
-            title: "Model following with LTR",
+            title: &["Model following with LTR", "Model following"],
             steps: &s.mf_delay,
             margins: margins_of(&m.ltr),
             color: style.mf_color(),
@@ -185,7 +186,7 @@ fn panel_ui(
     let used = ui.cursor().min.y - top;
     let shown = Plot::new(p.id)
         .width(w)
-        .height((h - used).max(80.0))
+        .height((h - used).max(super::min_plot_height(ui)))
         .x_axis_label("t (s)")
         .y_axis_label(format!("{unit} per unit δ"))
         .default_x_bounds(t0, t1)

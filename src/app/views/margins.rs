@@ -18,6 +18,7 @@ use egui_plot::{Line, Plot, PlotPoint, Points, Text};
 
 use super::legend::{legend_ui, Dash, Entry, Swatch};
 use super::robustness::margins_of;
+use super::table::Cell;
 use super::{csv_num, finite_points, log_omega_plot, PlotId, ViewKind};
 use crate::app::format::{num, signal_name};
 use crate::app::state::ViewStyle;
@@ -134,85 +135,16 @@ pub fn margins_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
         )
         .weak(),
     );
-    egui::Grid::new("margins_summary")
-        .striped(true)
-        .num_columns(5)
-        .show(ui, |ui| {
-            for h in [
-                "loop",
-                "σ bound\nτ_max",
-                "exact\ncommon delay",
-                "independent\ndelays",
-                "multiloop\ndisk margin",
-            ] {
-                ui.strong(h);
-            }
-            ui.end_row();
-            for r in &rows {
-                ui.colored_label(r.color, r.name2);
-                ui.label(at(
-                    r.sigma.tau_max_s,
-                    "s",
-                    r.sigma.tau_max_freq_rad_s,
-                    "unbounded",
-                ));
-                match r.margins {
-                    None => {
-                        for _ in 0..3 {
-                            ui.label("unstable");
-                        }
-                    }
-                    Some(m) => {
-                        ui.label(match m.delay.tau_s {
-                            Some(t) => at(Some(t), "s", m.delay.freq_rad_s, ""),
-                            None => format!(
-                                "unbounded\nmax |λ(L)| = {}",
-                                num(m.delay.max_abs_eigenvalue)
-                            ),
-                        });
-                        ui.label(match &m.independent {
-                            None => "— (not 2 inputs)".to_string(),
-                            Some(ind) => match (ind.tau_s, ind.tau_pair_s) {
-                                (Some(t), Some([t1, t2])) => {
-                                    format!("{} s\nτ₁ {} s\nτ₂ {} s", num(t), num(t1), num(t2))
-                                }
-                                (Some(t), None) => format!("{} s", num(t)),
-                                (None, _) => "unbounded".to_string(),
-                            },
-                        });
-                        ui.label(disk_text(&m.disk));
-                    }
-                }
-                ui.end_row();
-            }
-        });
+    let summary: Vec<Vec<Cell>> = rows.iter().map(summary_row).collect();
+    super::table::table_ui(ui, "margins_summary", &SUMMARY_HEADERS, &summary, 1);
     ui.add_space(0.5 * ui.text_style_height(&egui::TextStyle::Body));
     ui.label(egui::RichText::new("Loop at a time (the other channel closed)").strong());
-    egui::Grid::new("margins_loop_at_a_time")
-        .striped(true)
-        .num_columns(6)
-        .show(ui, |ui| {
-            for h in [
-                "loop · input",
-                "gain margin\nlow",
-                "gain margin\nhigh",
-                "phase\nmargin",
-                "delay\nmargin",
-                "disk\nmargin",
-            ] {
-                ui.strong(h);
-            }
-            ui.end_row();
-            for r in &rows {
-                let Some(m) = r.margins else {
-                    continue;
-                };
-                for c in &m.loop_at_a_time {
-                    channel_row(ui, s, r, c);
-                    ui.end_row();
-                }
-            }
-        });
+    let channels: Vec<Vec<Cell>> = rows
+        .iter()
+        .filter_map(|r| Some((r, r.margins?)))
+        .flat_map(|(r, m)| m.loop_at_a_time.iter().map(move |c| channel_row(s, r, c)))
+        .collect();
+    super::table::table_ui(ui, "margins_loop_at_a_time", &CHANNEL_HEADERS, &channels, 1);
     ui.add_space(0.5 * ui.text_style_height(&egui::TextStyle::Body));
     // The rest of the window (a finite available height: the snapshot, and the window's
     // scroll area), between 16 and 40 text rows.
@@ -253,44 +185,108 @@ pub fn margins_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
     }
 }
 
-fn channel_row(ui: &mut egui::Ui, s: &Studio, r: &LoopRow<'_>, c: &ChannelMargins) {
+/// The columns of the summary table.
+const SUMMARY_HEADERS: [&str; 5] = [
+    "loop",
+    "σ bound\nτ_max",
+    "exact\ncommon delay",
+    "independent\ndelays",
+    "multiloop\ndisk margin",
+];
+
+/// The columns of the loop-at-a-time table.
+const CHANNEL_HEADERS: [&str; 6] = [
+    "loop · input",
+    "gain margin\nlow",
+    "gain margin\nhigh",
+    "phase\nmargin",
+    "delay\nmargin",
+    "disk\nmargin",
+];
+
+/// One loop's row of the summary table.
+fn summary_row(r: &LoopRow<'_>) -> Vec<Cell> {
+    let mut row = vec![
+        Cell::colored(r.color, r.name2),
+        Cell::text(at(
+            r.sigma.tau_max_s,
+            "s",
+            r.sigma.tau_max_freq_rad_s,
+            "unbounded",
+        )),
+    ];
+    match r.margins {
+        None => row.extend((0..3).map(|_| Cell::text("unstable"))),
+        Some(m) => {
+            row.push(Cell::text(match m.delay.tau_s {
+                Some(t) => at(Some(t), "s", m.delay.freq_rad_s, ""),
+                None => format!(
+                    "unbounded\nmax |λ(L)| = {}",
+                    num(m.delay.max_abs_eigenvalue)
+                ),
+            }));
+            row.push(Cell::text(match &m.independent {
+                None => "— (not 2 inputs)".to_string(),
+                Some(ind) => match (ind.tau_s, ind.tau_pair_s) {
+                    (Some(t), Some([t1, t2])) => {
+                        format!("{} s\nτ₁ {} s\nτ₂ {} s", num(t), num(t1), num(t2))
+                    }
+                    (Some(t), None) => format!("{} s", num(t)),
+                    (None, _) => "unbounded".to_string(),
+                },
+            }));
+            row.push(Cell::text(disk_text(&m.disk)));
+        }
+    }
+    row
+}
+
+/// One channel's row of the loop-at-a-time table.
+fn channel_row(s: &Studio, r: &LoopRow<'_>, c: &ChannelMargins) -> Vec<Cell> {
     let input = s
         .model
         .inputs
         .get(c.channel)
         .map_or_else(|| format!("input {}", c.channel + 1), |n| signal_name(n));
-    ui.colored_label(r.color, format!("{} · {input}", r.name2));
-    ui.label(at(
-        c.gain_margin_low_db,
-        "dB",
-        c.gain_margin_low_freq_rad_s,
-        "none (to 0)",
-    ));
-    ui.label(at(
-        c.gain_margin_high_db,
-        "dB",
-        c.gain_margin_high_freq_rad_s,
-        "unbounded",
-    ));
-    ui.label(at(
-        c.phase_margin_deg,
-        "°",
-        c.phase_margin_freq_rad_s,
-        "no crossover",
-    ));
-    ui.label(at(
-        c.delay_margin_s,
-        "s",
-        c.delay_margin_freq_rad_s,
-        "unbounded",
-    ));
-    ui.label(disk_text(&c.disk));
+    vec![
+        Cell::colored(r.color, format!("{} · {input}", r.name2)),
+        Cell::text(at(
+            c.gain_margin_low_db,
+            "dB",
+            c.gain_margin_low_freq_rad_s,
+            "none (to 0)",
+        )),
+        Cell::text(at(
+            c.gain_margin_high_db,
+            "dB",
+            c.gain_margin_high_freq_rad_s,
+            "unbounded",
+        )),
+        Cell::text(at(
+            c.phase_margin_deg,
+            "°",
+            c.phase_margin_freq_rad_s,
+            "no crossover",
+        )),
+        Cell::text(at(
+            c.delay_margin_s,
+            "s",
+            c.delay_margin_freq_rad_s,
+            "unbounded",
+        )),
+        Cell::text(disk_text(&c.disk)),
+    ]
 }
 
 /// The multiloop disk margin α(ω) of every stable loop, its minimum marked.
 fn disk_plot(ui: &mut egui::Ui, rows: &[LoopRow<'_>], w: f32, h: f32, style: &ViewStyle) {
     let id = PlotId::new(ViewKind::Margins, 0);
-    super::panel_title(ui, id, "Multiloop disk margin α(ω)", style);
+    super::panel_title(
+        ui,
+        id,
+        &["Multiloop disk margin α(ω)", "Disk margin α(ω)"],
+        style,
+    );
     let entries: Vec<Entry> = rows
         .iter()
         .filter(|r| r.margins.is_some())
@@ -391,7 +387,15 @@ fn delay_plane_plot(
     style: &ViewStyle,
 ) {
     let id = PlotId::new(ViewKind::Margins, 1);
-    super::panel_title(ui, id, "Independent delays: stability boundary", style);
+    super::panel_title(
+        ui,
+        id,
+        &[
+            "Independent delays: stability boundary",
+            "Independent delays",
+        ],
+        style,
+    );
     let bounded: Vec<f64> = rows
         .iter()
         .filter_map(|r| r.margins?.independent.as_ref()?.tau_s)

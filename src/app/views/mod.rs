@@ -11,6 +11,7 @@ pub mod requirements;
 pub mod rlocus;
 pub mod robustness;
 pub mod steps;
+pub mod table;
 pub mod tables;
 
 use egui_plot::{GridInput, GridMark, Plot};
@@ -68,6 +69,14 @@ impl ViewKind {
     /// instead of fitted to it.
     pub fn is_tall(self) -> bool {
         matches!(self, ViewKind::Tables | ViewKind::Margins)
+    }
+
+    /// Whether the window shows this view in a vertical scroll area: all but the root loci
+    /// (whose four plots always share the window) and the map. A view whose plots would be
+    /// squeezed below [`min_plot_height`] (a narrow window in Presentation mode, where two
+    /// panels stack) grows taller than the window instead.
+    pub fn scrolls_in_window(self) -> bool {
+        !matches!(self, ViewKind::RootLoci | ViewKind::Map)
     }
 
     /// Parses a file stem.
@@ -148,6 +157,39 @@ pub fn report_plot(ctx: &egui::Context, id: PlotId, name: &str, frame: egui::Rec
     });
 }
 
+fn viewports_id() -> egui::Id {
+    egui::Id::unique("aeroservo-scroll-viewports")
+}
+
+/// Records that a vertical scroll area with viewport `rect` was drawn in the current pass
+/// (the window's design panel and its tall views): what lies past its top or bottom edge
+/// scrolls into view rather than being cut off. [`scroll_viewports`] reads the list.
+pub fn report_viewport(ctx: &egui::Context, rect: egui::Rect) {
+    let pass = ctx.cumulative_pass_nr();
+    ctx.data_mut(|d| {
+        let slot = d.get_temp_mut_or_default::<(u64, Vec<egui::Rect>)>(viewports_id());
+        if slot.0 != pass {
+            *slot = (pass, Vec::new());
+        }
+        slot.1.push(rect);
+    });
+}
+
+/// The viewports of the vertical scroll areas of the latest pass that drew any
+/// ([`report_viewport`]).
+pub fn scroll_viewports(ctx: &egui::Context) -> Vec<egui::Rect> {
+    ctx.data(|d| d.get_temp::<(u64, Vec<egui::Rect>)>(viewports_id()))
+        .map(|(_, v)| v)
+        .unwrap_or_default()
+}
+
+/// Starts the list of the plots drawn in this pass (the window calls it before it draws a
+/// view): a view that draws none (Tables) leaves it empty instead of listing the last tab's.
+pub fn begin_plots(ctx: &egui::Context) {
+    let pass = ctx.cumulative_pass_nr();
+    ctx.data_mut(|d| d.insert_temp(drawn_plots_id(), (pass, Vec::<DrawnPlot>::new())));
+}
+
 /// The plots of the latest pass that drew any ([`report_plot`]), in drawing order.
 pub fn drawn_plots(ctx: &egui::Context) -> Vec<DrawnPlot> {
     ctx.data(|d| d.get_temp::<(u64, Vec<DrawnPlot>)>(drawn_plots_id()))
@@ -183,18 +225,59 @@ pub fn maximise_button(ui: &mut egui::Ui, id: PlotId, style: &crate::app::state:
     }
 }
 
-/// A plot panel's title row: [`maximise_button`], then the title in bold (truncated to the
-/// row).
+/// A plot panel's title row: [`maximise_button`], then the title in bold: the longest of
+/// `forms` (the full title first, then shorter ones) that fits the row ([`fitted_label`]).
 pub fn panel_title(
     ui: &mut egui::Ui,
     id: PlotId,
-    title: &str,
+    forms: &[&str],
     style: &crate::app::state::ViewStyle,
 ) {
     ui.horizontal(|ui| {
         maximise_button(ui, id, style);
-        ui.add(egui::Label::new(egui::RichText::new(title).strong()).truncate());
+        fitted_label(ui, forms);
     });
+}
+
+/// A strong label on one line: the longest of `forms` (longest first) that fits the row,
+/// with the first on hover when shortened; wrapped only if even the last does not fit —
+/// never elided.
+pub fn fitted_label(ui: &mut egui::Ui, forms: &[&str]) {
+    let Some(full) = forms.first().copied() else {
+        return;
+    };
+    let width = ui.available_width();
+    // A 6 % margin over the measured width, so that a title just at the edge takes the
+    // shorter form rather than wrapping.
+    let fits = |t: &str| body_text_width(ui, t) * 1.06 <= width;
+    let text = forms
+        .iter()
+        .copied()
+        .find(|t| fits(t))
+        .unwrap_or(forms[forms.len() - 1]);
+    let r = ui.add(egui::Label::new(egui::RichText::new(text).strong()).wrap());
+    if text != full {
+        r.on_hover_text(full);
+    }
+}
+
+/// The longest of `forms` (longest first) that fits `length` points in the body font — an
+/// axis title along an axis that long (a y-axis title taller than a short plot ran into the
+/// panel's title row); the last form where none fits.
+pub fn fitted_axis_label(ui: &egui::Ui, forms: &[String], length: f32) -> String {
+    forms
+        .iter()
+        .find(|t| body_text_width(ui, t) <= length)
+        .or(forms.last())
+        .cloned()
+        .unwrap_or_default()
+}
+
+/// The least height (points) of a plot frame in the window: nine text rows. A view whose
+/// panels would be squeezed below it grows taller than the window and scrolls (the window
+/// puts every view but the root loci and the map in a vertical scroll area).
+pub fn min_plot_height(ui: &egui::Ui) -> f32 {
+    9.0 * ui.text_style_height(&egui::TextStyle::Body)
 }
 
 /// The index of the plot of `view` shown alone, if one is maximised.
@@ -517,9 +600,18 @@ pub fn log10_grid(input: GridInput) -> Vec<GridMark> {
     let k0 = lo.floor() as i32 - 1;
     let k1 = hi.ceil() as i32 + 1;
     for k in k0..=k1 {
+        // Every other decade (and every fourth) also counts as a coarser step: where decades
+        // lie closer than the labels' spacing, egui_plot labels those instead of none.
+        let step_size = if k % 4 == 0 {
+            4.0
+        } else if k % 2 == 0 {
+            2.0
+        } else {
+            1.0
+        };
         marks.push(GridMark {
             value: k as f64,
-            step_size: 1.0,
+            step_size,
         });
         if hi - lo < 8.0 {
             for m in 2..10 {

@@ -265,20 +265,9 @@ fn title_forms(title: &str) -> Vec<&str> {
 }
 
 /// The locus title (strong text) on one line: the longest of [`title_forms`] that fits the
-/// row (the full title on hover when shortened), wrapped only if even the shortest does not
-/// fit — never elided, and a narrow cell keeps its plot height.
+/// row ([`super::fitted_label`]); a narrow cell keeps its plot height.
 fn title_label(ui: &mut egui::Ui, title: &str) {
-    let forms = title_forms(title);
-    let width = ui.available_width();
-    // A 6 % margin over the measured width, so that a title just at the edge takes the
-    // shorter form rather than wrapping.
-    let fits = |t: &str| super::body_text_width(ui, t) * 1.06 <= width;
-    let pick = forms.iter().copied().find(|t| fits(t));
-    let text = pick.unwrap_or(forms[forms.len() - 1]);
-    let r = ui.add(egui::Label::new(egui::RichText::new(text).strong()).wrap());
-    if text != title {
-        r.on_hover_text(title);
-    }
+    super::fitted_label(ui, &title_forms(title));
 }
 
 /// One locus (plot `index` of the view) in a `w × h` cell: its title, then a row with the

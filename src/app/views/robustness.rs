@@ -41,7 +41,8 @@ pub fn exact_margin_text(m: Option<&LoopMargins>) -> String {
 
 struct Panel<'a> {
     id: &'static str,
-    title: &'static str,
+    /// The title, then shorter forms for a narrow panel.
+    title: &'static [&'static str],
     short: &'static str,
     rob: &'a Robustness,
     extra: Option<(&'static str, &'a Robustness)>,
@@ -93,7 +94,11 @@ pub fn robustness_ui(ui: &mut egui::Ui, s: &Studio, tau_s: &mut f64, style: &Vie
     let panels = [
         Panel {
             id: "sigma_classical",
-            title: "Classical design (Fig. 11)",
+            title: &[
+                "Classical design (Fig. 11)",
+                "Classical (Fig. 11)",
+                "Fig. 11",
+            ],
             short: "classical",
             rob: &s.classical.robustness,
             extra: None,
@@ -103,7 +108,11 @@ pub fn robustness_ui(ui: &mut egui::Ui, s: &Studio, tau_s: &mut f64, style: &Vie
         },
         Panel {
             id: "sigma_mf",
-            title: "Model following with LTR (Fig. 12)",
+            title: &[
+                "Model following with LTR (Fig. 12)",
+                "Model following (Fig. 12)",
+                "Fig. 12",
+            ],
             short: "model following",
             rob: &s.model_following.robustness,
             extra: Some((
@@ -214,7 +223,15 @@ fn panel_ui(
     legend_ui(ui, &legend_entries(p, tau_s, style));
     ui.add_space(0.6 * ui.text_style_height(&egui::TextStyle::Body));
     let used = ui.cursor().min.y - top;
-    let frame = sigma_plot(ui, p, tau_s, crossing, w, (h - used).max(80.0), style);
+    let frame = sigma_plot(
+        ui,
+        p,
+        tau_s,
+        crossing,
+        w,
+        (h - used).max(super::min_plot_height(ui)),
+        style,
+    );
     super::report_plot(ui.ctx(), id, p.id, frame);
 }
 

@@ -7,6 +7,7 @@ use egui_plot::{Line, Plot};
 
 use super::bode::hover_readout;
 use super::legend::line_legend_ui;
+use super::table::Cell;
 use super::{csv_num, finite_points, PlotId, ViewKind};
 use crate::app::format::{num, signal_name};
 use crate::app::state::ViewStyle;
@@ -60,8 +61,21 @@ pub fn steps_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
         .iter()
         .map(|(_, r, sys, _)| step_infos(sys, 0, r))
         .collect();
+    let rows = step_info_rows(s, &sets, &infos);
+    // The table's height: a grid row per curve, or two lines per curve where it is drawn
+    // as wrapped blocks (a narrow window).
     let row_h = ui.text_style_height(&egui::TextStyle::Body) + 2.0 * ui.spacing().item_spacing.y;
-    let table_h = row_h * (1.0 + (sets.len() * n) as f32) + ui.spacing().item_spacing.y * 4.0;
+    let header_lines = STEP_INFO_HEADERS
+        .iter()
+        .map(|h| h.lines().count())
+        .max()
+        .unwrap_or(1);
+    let lines = if super::table::fits(ui, &STEP_INFO_HEADERS, &rows) {
+        (header_lines + rows.len()) as f32
+    } else {
+        2.0 * rows.len() as f32
+    };
+    let table_h = row_h * lines + ui.spacing().item_spacing.y * 4.0;
     let avail = ui.available_size();
     let gap = ui.spacing().item_spacing.x;
     let focus = super::focused(style, ViewKind::Steps).filter(|i| *i < s.model.outputs.len());
@@ -75,53 +89,60 @@ pub fn steps_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
     let w = ((avail.x - gap * (n as f32 - 1.0)) / n as f32)
         .floor()
         .max(80.0);
-    let h = (avail.y - table_h).max(120.0);
+    let title_h =
+        1.4 * ui.text_style_height(&egui::TextStyle::Body) + 2.0 * ui.spacing().item_spacing.y;
+    let h = (avail.y - table_h).max(super::min_plot_height(ui) + title_h);
     ui.horizontal_top(|ui| {
         for i in 0..s.model.outputs.len() {
             step_panel(ui, s, &sets, i, w, h, style);
         }
     });
-    egui::Grid::new("step_info")
-        .striped(true)
-        .num_columns(6)
-        .show(ui, |ui| {
-            for h in [
-                "response",
-                "output",
-                "rise time 10–90 %",
-                "overshoot",
-                "settling time (2 %)",
-                "steady state",
-            ] {
-                ui.strong(h);
-            }
-            ui.end_row();
-            for ((name, _, _, color), info) in sets.iter().zip(&infos) {
-                for (i, out) in s.model.outputs.iter().enumerate() {
-                    let unit = s.model.output_unit(i);
-                    ui.colored_label(*color, *name);
-                    ui.label(signal_name(out));
-                    match info.get(i).copied().flatten() {
-                        Some(si) => {
-                            let t = |v: Option<f64>| {
-                                v.map_or("not within 10 s".to_string(), |t| format!("{} s", num(t)))
-                            };
-                            ui.label(t(si.rise_time_s));
-                            ui.label(format!("{} %", num(si.overshoot_pct)));
-                            ui.label(t(si.settling_time_s));
-                            ui.label(format!("{} {unit}", num(si.steady_state)));
-                        }
-                        None => {
-                            ui.label("—");
-                            ui.label("—");
-                            ui.label("—");
-                            ui.label("no steady state");
-                        }
+    super::table::table_ui(ui, "step_info", &STEP_INFO_HEADERS, &rows, 2);
+}
+
+/// The columns of the step-characteristics table.
+const STEP_INFO_HEADERS: [&str; 6] = [
+    "response",
+    "output",
+    "rise time\n10–90 %",
+    "overshoot",
+    "settling\ntime (2 %)",
+    "steady\nstate",
+];
+
+/// The rows of the step-characteristics table: one per response and output.
+fn step_info_rows(
+    s: &Studio,
+    sets: &[(&'static str, &StepResponse, &StateSpace, egui::Color32)],
+    infos: &[Vec<Option<StepInfo>>],
+) -> Vec<Vec<Cell>> {
+    let mut rows = Vec::new();
+    for ((name, _, _, color), info) in sets.iter().zip(infos) {
+        for (i, out) in s.model.outputs.iter().enumerate() {
+            let unit = s.model.output_unit(i);
+            // The legend above says what the input is ("(unit δ)").
+            let short = name.split(" (").next().unwrap_or(name);
+            let mut row = vec![Cell::colored(*color, short), Cell::text(signal_name(out))];
+            match info.get(i).copied().flatten() {
+                Some(si) => {
+                    let t = |v: Option<f64>| {
+                        v.map_or("not within 10 s".to_string(), |t| format!("{} s", num(t)))
+                    };
+                    row.push(Cell::text(t(si.rise_time_s)));
+                    row.push(Cell::text(format!("{} %", num(si.overshoot_pct))));
+                    row.push(Cell::text(t(si.settling_time_s)));
+                    row.push(Cell::text(format!("{} {unit}", num(si.steady_state))));
+                }
+                None => {
+                    for t in ["—", "—", "—", "no steady state"] {
+                        row.push(Cell::text(t));
                     }
-                    ui.end_row();
                 }
             }
-        });
+            rows.push(row);
+        }
+    }
+    rows
 }
 
 /// The titled step-response panel of output `i` (plot `i` of the view) in a `w × h` cell.
@@ -152,11 +173,18 @@ fn step_panel(
         .collect();
     let hover = curves.clone();
     let hover_unit = unit.clone();
+    let plot_h = (h - title_h).max(super::min_plot_height(ui));
+    // Along the frame: the plot less its x axis (about two rows).
+    let y_label = super::fitted_axis_label(
+        ui,
+        &[format!("{unit} per unit input"), unit.clone()],
+        plot_h - 2.5 * ui.text_style_height(&egui::TextStyle::Body),
+    );
     let plot = Plot::new(format!("step_{i}"))
         .width(w)
-        .height((h - title_h).max(60.0))
+        .height(plot_h)
         .x_axis_label("t (s)")
-        .y_axis_label(format!("{unit} per unit input"))
+        .y_axis_label(y_label)
         .default_x_bounds(t0, t1)
         .x_grid_spacer(super::x_grid(ui))
         .y_grid_spacer(super::y_grid(ui, false))
@@ -171,7 +199,16 @@ fn step_panel(
     ui.allocate_ui(egui::vec2(w, h), |ui| {
         ui.set_width(w);
         ui.vertical(|ui| {
-            super::panel_title(ui, id, &format!("{out} step response"), style);
+            super::panel_title(
+                ui,
+                id,
+                &[
+                    &format!("{out} step response"),
+                    &format!("{out} step"),
+                    &out,
+                ],
+                style,
+            );
             ui.add_space(0.4 * ui.text_style_height(&egui::TextStyle::Body));
             let shown = plot.show(ui, |pu| {
                 for ((name, pts), (_, _, _, color)) in curves.into_iter().zip(sets) {
