@@ -519,12 +519,13 @@ pub fn smaller_step(step: f64, degrees: bool) -> f64 {
     }
 }
 
-/// The y-axis grid of the views: round ticks 2.2 text rows apart, down to 1.4 rows (at least
+/// The y-axis grid of the views: round ticks at least 3 text rows apart (2.2 gave ≈ 25 labels on a
+/// 1080-point delay plot, a comb rather than a figure), down to 1.4 rows (at least
 /// the 30 points from which egui_plot paints y labels fully opaque) when needed for two
 /// labels ([`round_grid_floor`]).
 pub fn y_grid(ui: &egui::Ui, degrees: bool) -> impl Fn(GridInput) -> Vec<GridMark> {
     round_grid_floor(
-        tick_px(ui, 2.2),
+        tick_px(ui, 3.0),
         tick_px(ui, 1.4).max(Y_LABEL_OPAQUE_PX),
         degrees,
     )
