@@ -127,7 +127,7 @@ pub fn robustness_ui(ui: &mut egui::Ui, s: &Studio, tau_s: &mut f64, style: &Vie
     let focus = super::focused(style, ViewKind::Robustness);
     // A maximised plot exported alone: the plot's panel only (the τ buttons are the window's).
     if focus.is_none() || style.controls {
-        header_ui(ui, &panels, tau_s);
+        header_ui(ui, &panels, tau_s, style.controls);
     }
     let tau = *tau_s;
     super::panel_cells(
@@ -139,10 +139,15 @@ pub fn robustness_ui(ui: &mut egui::Ui, s: &Studio, tau_s: &mut f64, style: &Vie
     );
 }
 
-/// The τ readout and buttons above the panels, and the note on what τ_max guarantees.
-fn header_ui(ui: &mut egui::Ui, panels: &[Panel<'_>], tau_s: &mut f64) {
+/// The τ readout and (in the window, `controls`) its buttons above the panels, and the note
+/// on what τ_max guarantees.
+fn header_ui(ui: &mut egui::Ui, panels: &[Panel<'_>], tau_s: &mut f64, controls: bool) {
     ui.horizontal_wrapped(|ui| {
         ui.label(format!("phase-loss τ = {} s", num(*tau_s)));
+        if !controls {
+            // An export: a figure has no buttons.
+            return;
+        }
         for p in panels {
             if let Some(t) = p.rob.tau_max_s {
                 if ui
