@@ -364,7 +364,6 @@ impl StudioApp {
         egui::CentralPanel::default()
             .frame(unfilled(egui::Frame::central_panel(ui.style())))
             .show(ui, |ui| {
-                views::begin_plots(ui.ctx());
                 if let Some(e) = self.state.error.clone() {
                     error_banner(ui, &e, &mut self.state.error);
                 }
@@ -372,8 +371,10 @@ impl StudioApp {
                     invalid_fields_strip(ui, &self.state.invalid);
                 }
                 if let Some(id) = self.state.view.maximised {
+                    // Its export buttons name the file from the plots of the last pass.
                     self.maximised_bar(ui, id);
                 }
+                views::begin_plots(ui.ctx());
                 match self.state.view.tab {
                     Tab::Map => {
                         let model = self.state.model.clone();
