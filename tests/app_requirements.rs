@@ -95,3 +95,37 @@ fn the_design_file_keeps_the_requirements() {
     settle(&mut h);
     assert_eq!(h.state().state().requirements, req);
 }
+
+/// Requirement edits are design changes: Ctrl+Z undoes them (and the verdicts follow), Ctrl+Y
+/// redoes them, in order with the gains.
+#[test]
+fn requirement_edits_are_undone_and_redone() {
+    let mut h = app_harness();
+    h.get_by_label("Requirements (C pass, MF pass)").click();
+    settle(&mut h);
+    h.get_by_role_and_label(Role::Slider, "ζ_min")
+        .set_value_accesskit(0.9);
+    settle(&mut h);
+    assert!(h.query_by_label("Requirements (C FAIL, MF FAIL)").is_some());
+    h.state_mut().state_mut().inputs.classical.k22 = 0.08;
+    settle(&mut h);
+
+    let ctrl = egui::Modifiers::COMMAND;
+    h.key_press_modifiers(ctrl, egui::Key::Z);
+    settle(&mut h);
+    assert_eq!(
+        h.state().state().inputs.classical.k22,
+        0.05,
+        "the gain first"
+    );
+    assert_eq!(h.state().state().requirements.zeta_min, Some(0.9));
+    h.key_press_modifiers(ctrl, egui::Key::Z);
+    settle(&mut h);
+    assert_eq!(h.state().state().requirements, Requirements::default());
+    assert!(h.query_by_label("Requirements (C pass, MF pass)").is_some());
+    assert_eq!(h.query_all_by_label_contains("FAIL").count(), 0);
+    h.key_press_modifiers(ctrl, egui::Key::Y);
+    settle(&mut h);
+    assert_eq!(h.state().state().requirements.zeta_min, Some(0.9));
+    assert!(h.query_by_label("Requirements (C FAIL, MF FAIL)").is_some());
+}

@@ -1,6 +1,7 @@
-//! Undo/redo of design changes: a linear history of [`DesignInputs`] snapshots (the command
-//! pattern reduced to whole-state snapshots — the inputs are a few hundred bytes, so storing
-//! them is simpler and safer than inverting each edit, as egui's own `Undoer` does for text).
+//! Undo/redo of design changes: a linear history of whole-state snapshots ([`Edited`]: the
+//! design inputs and the requirements; the command pattern reduced to snapshots — they are a
+//! few hundred bytes, so storing them is simpler and safer than inverting each edit, as egui's
+//! own `Undoer` does for text).
 //!
 //! The app calls [`History::observe`] once per frame with the inputs as edited and whether an
 //! edit is still in progress (a pointer button held — a slider drag, a drag on a plot — or a
@@ -8,24 +9,35 @@
 //! across fifty values, or typing `1e-12` digit by digit, is undone in one step.
 
 use crate::core::design::inputs::DesignInputs;
+use crate::core::design::requirements::Requirements;
+
+/// What one undo step restores in the app: the design inputs and the requirements they are
+/// checked against (both saved in the design file).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Edited {
+    /// Gains, weights, ranges.
+    pub inputs: DesignInputs,
+    /// ζ_min, ωn band, settling time, τ_min.
+    pub requirements: Requirements,
+}
 
 /// Steps kept; the oldest are dropped beyond this.
 pub const MAX_STEPS: usize = 200;
 
-/// The history of committed design inputs.
+/// The history of committed states (the app's: [`Edited`]).
 #[derive(Clone, Debug)]
-pub struct History {
+pub struct History<T = Edited> {
     /// States before the current one, oldest first.
-    past: Vec<DesignInputs>,
+    past: Vec<T>,
     /// States undone, the next redo last.
-    future: Vec<DesignInputs>,
+    future: Vec<T>,
     /// The current committed state.
-    committed: DesignInputs,
+    committed: T,
 }
 
-impl History {
+impl<T: Copy + PartialEq> History<T> {
     /// A history whose current state is `inputs`, with nothing to undo.
-    pub fn new(inputs: DesignInputs) -> Self {
+    pub fn new(inputs: T) -> Self {
         History {
             past: Vec::new(),
             future: Vec::new(),
@@ -35,7 +47,7 @@ impl History {
 
     /// Records `inputs` as the current state once no edit is in progress (`editing` false);
     /// a new state clears the redo list.
-    pub fn observe(&mut self, inputs: &DesignInputs, editing: bool) {
+    pub fn observe(&mut self, inputs: &T, editing: bool) {
         if editing || *inputs == self.committed {
             return;
         }
@@ -49,7 +61,7 @@ impl History {
 
     /// Whether there is a step to undo, given the inputs as edited (an uncommitted edit can
     /// be undone too).
-    pub fn can_undo(&self, inputs: &DesignInputs) -> bool {
+    pub fn can_undo(&self, inputs: &T) -> bool {
         !self.past.is_empty() || *inputs != self.committed
     }
 
@@ -60,7 +72,7 @@ impl History {
 
     /// Undoes one step: `inputs` becomes the state before it. An uncommitted edit is first
     /// committed, so redo brings it back. Returns whether anything changed.
-    pub fn undo(&mut self, inputs: &mut DesignInputs) -> bool {
+    pub fn undo(&mut self, inputs: &mut T) -> bool {
         self.observe(inputs, false);
         let Some(prev) = self.past.pop() else {
             return false;
@@ -72,7 +84,7 @@ impl History {
     }
 
     /// Redoes one undone step. Returns whether anything changed.
-    pub fn redo(&mut self, inputs: &mut DesignInputs) -> bool {
+    pub fn redo(&mut self, inputs: &mut T) -> bool {
         self.observe(inputs, false);
         let Some(next) = self.future.pop() else {
             return false;
@@ -91,6 +103,8 @@ impl History {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    use crate::core::design::requirements::Requirements;
 
     fn with_k22(k22: f64) -> DesignInputs {
         let mut d = DesignInputs::default();
@@ -140,6 +154,28 @@ mod tests {
         assert_eq!(cur.classical.k22, 0.05);
         assert!(h.redo(&mut cur));
         assert_eq!(cur.classical.k22, 0.07);
+    }
+
+    /// A requirement edit is a step of its own, undone like a gain.
+    #[test]
+    fn requirement_edits_are_undone_with_the_gains() {
+        let start = Edited {
+            inputs: with_k22(0.05),
+            requirements: Requirements::default(),
+        };
+        let mut h = History::new(start);
+        let mut cur = start;
+        cur.requirements.zeta_min = Some(0.3);
+        h.observe(&cur, false);
+        cur.inputs = with_k22(0.1);
+        h.observe(&cur, false);
+        assert!(h.undo(&mut cur));
+        assert_eq!(cur.inputs.classical.k22, 0.05);
+        assert_eq!(cur.requirements.zeta_min, Some(0.3));
+        assert!(h.undo(&mut cur));
+        assert_eq!(cur, start);
+        assert!(h.redo(&mut cur));
+        assert_eq!(cur.requirements.zeta_min, Some(0.3));
     }
 
     #[test]

@@ -218,8 +218,16 @@ impl StudioApp {
             app.startup_error.clone_from(&app.state.error);
         }
         // The opened design is where the history starts.
-        app.history = history::History::new(app.state.inputs);
+        app.history = history::History::new(app.edited());
         app
+    }
+
+    /// The state one undo step restores: inputs and requirements.
+    fn edited(&self) -> history::Edited {
+        history::Edited {
+            inputs: self.state.inputs,
+            requirements: self.state.requirements,
+        }
     }
 
     /// Creates the app for a given model and inputs (the `gui --model` flag, tests).
@@ -230,8 +238,11 @@ impl StudioApp {
         options: AppOptions,
         repaint: Option<egui::Context>,
     ) -> Self {
-        let history = history::History::new(inputs);
         let mut state = AppState::new(model, model_name, inputs, options.background, repaint);
+        let history = history::History::new(history::Edited {
+            inputs,
+            requirements: state.requirements,
+        });
         state.request_if_changed(true);
         StudioApp {
             history,
@@ -346,7 +357,7 @@ impl StudioApp {
                 .show(ui, |ui| {
                     let shown = egui::ScrollArea::vertical().show(ui, |ui| {
                         let undo = UndoState {
-                            can_undo: self.history.can_undo(&self.state.inputs),
+                            can_undo: self.history.can_undo(&self.edited()),
                             can_redo: self.history.can_redo(),
                         };
                         actions = design_ui(ui, &mut self.state, undo);
@@ -447,7 +458,7 @@ impl StudioApp {
         let editing =
             ui.ctx().input(|i| i.pointer.any_down()) || ui.ctx().egui_wants_keyboard_input();
         self.editing = editing;
-        self.history.observe(&self.state.inputs, editing);
+        self.history.observe(&self.edited(), editing);
         self.state.request_if_changed(false);
         // A result computed in place after the views were drawn (an edit applied by an action)
         // shows in the next frame; one taken mid-frame (above) needs no extra frame — egui
@@ -535,16 +546,21 @@ impl StudioApp {
         self.help = open;
     }
 
-    /// Undoes the last design change (the app's Undo button and Ctrl+Z).
+    /// Undoes the last design change — gains, weights, ranges or requirements (the app's Undo
+    /// button and Ctrl+Z).
     pub fn undo(&mut self) {
-        if self.history.undo(&mut self.state.inputs) {
+        let mut e = self.edited();
+        if self.history.undo(&mut e) {
+            (self.state.inputs, self.state.requirements) = (e.inputs, e.requirements);
             self.state.info = Some("undone".into());
         }
     }
 
     /// Redoes the last undone design change (Redo, Ctrl+Shift+Z, Ctrl+Y).
     pub fn redo(&mut self) {
-        if self.history.redo(&mut self.state.inputs) {
+        let mut e = self.edited();
+        if self.history.redo(&mut e) {
+            (self.state.inputs, self.state.requirements) = (e.inputs, e.requirements);
             self.state.info = Some("redone".into());
         }
     }
