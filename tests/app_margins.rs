@@ -33,6 +33,9 @@ fn margins_tab_delay_page_and_exact_margin_button() {
     assert!(h.state().state().view.steps_delay);
     h.get_by_label("Classical design");
     h.get_by_label("4 × σ bound 1.086 s · stable");
+    // The τ_min requirement is checked here too, against each design's σ bound.
+    h.get_by_label("requirement τ_max ≥ 0.1 s: pass (0.271 s)");
+    h.get_by_label("requirement τ_max ≥ 0.1 s: pass (0.349 s)");
 
     // A design with a bounded exact margin (issue #14's example): the Robustness view offers
     // "τ = exact margin", which sets the envelope's τ to it.

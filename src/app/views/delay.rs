@@ -17,12 +17,15 @@ use crate::app::state::ViewStyle;
 use crate::core::design::delay::{DelayCase, DelaySteps, DelayedStep};
 use crate::core::design::pipeline::Studio;
 use crate::core::lti::margins::LoopMargins;
+use crate::core::lti::robustness::Robustness;
 
 struct Panel<'a> {
     id: &'static str,
     /// The title, then shorter forms for a narrow panel.
     title: &'static [&'static str],
     steps: &'a DelaySteps,
+    /// Its σ bound (the τ_min requirement is checked against it, as on Robustness).
+    rob: &'a Robustness,
     margins: Option<&'a LoopMargins>,
     color: egui::Color32,
 }
@@ -79,6 +82,7 @@ pub fn delay_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
             id: "delay_classical",
             title: &["Classical design", "Classical"],
             steps: &s.classical_delay,
+            rob: &s.classical.robustness,
             margins: margins_of(&m.classical),
             color: style.classical_color(),
         },
@@ -86,6 +90,7 @@ pub fn delay_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
             id: "delay_mf",
             title: &["Model following with LTR", "Model following"],
             steps: &s.mf_delay,
+            rob: &s.model_following.robustness,
             margins: margins_of(&m.ltr),
             color: style.mf_color(),
         },
@@ -131,6 +136,7 @@ fn panel_ui(
         "σ-bound τ_max = {bound}; {}",
         exact_margin_text(p.margins)
     ));
+    super::requirements::tau_check_ui(ui, p.rob, style);
     let entries: Vec<Entry> = p
         .steps
         .steps
