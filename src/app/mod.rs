@@ -222,6 +222,17 @@ impl StudioApp {
         app
     }
 
+    /// The app with `requirements` in place of its own (the `gui` requirement flags): where
+    /// its history starts, so that undo does not take them back.
+    pub fn with_requirements(
+        mut self,
+        requirements: crate::core::design::requirements::Requirements,
+    ) -> Self {
+        self.state.requirements = requirements;
+        self.history = history::History::new(self.edited());
+        self
+    }
+
     /// The state one undo step restores: inputs and requirements.
     fn edited(&self) -> history::Edited {
         history::Edited {

@@ -244,7 +244,7 @@ impl std::str::FromStr for Target {
     }
 }
 
-/// The requirement flags of `report` and `snapshot` (defaults: [`Requirements::default`];
+/// The requirement flags of `report`, `snapshot` and `gui` (defaults: [`Requirements::default`];
 /// `off` drops one).
 #[derive(Args, Clone, Debug, Default)]
 pub struct RequirementFlags {
@@ -287,6 +287,11 @@ impl RequirementFlags {
             (RequirementField::Settling, self.settling.as_ref()),
             (RequirementField::TauMin, self.tau_min.as_ref()),
         ]
+    }
+
+    /// Whether no requirement flag was given.
+    pub fn is_empty(&self) -> bool {
+        self.values().iter().all(|(_, t)| t.is_none())
     }
 
     /// The requirements: the defaults with the flags applied, validated; an error names

@@ -1,9 +1,9 @@
-//! `aeroservo gui [--model FILE] [design flags]`: the interactive studio in a native window
-//! (eframe with the wgpu renderer).
+//! `aeroservo gui [--model FILE] [design flags] [requirement flags]`: the interactive studio in
+//! a native window (eframe with the wgpu renderer).
 
 use clap::Args;
 
-use super::design_flags::DesignFlags;
+use super::design_flags::{DesignFlags, RequirementFlags};
 use crate::app::{AppOptions, StudioApp};
 use crate::core::design::model::Model;
 
@@ -13,6 +13,10 @@ pub struct GuiArgs {
     /// Model and design parameters (default: the last saved design, else the paper's).
     #[command(flatten)]
     pub design: DesignFlags,
+    /// Requirements shaded on the loci and checked (given flags replace the saved design's
+    /// requirements; the others keep their defaults).
+    #[command(flatten)]
+    pub requirements: RequirementFlags,
 }
 
 impl GuiArgs {
@@ -34,6 +38,11 @@ impl GuiArgs {
 /// A bad model file or flag, or no window/GPU.
 pub fn run(a: &GuiArgs) -> anyhow::Result<()> {
     // Validate the flags before opening a window.
+    let requirements = if a.requirements.is_empty() {
+        None
+    } else {
+        Some(a.requirements.requirements()?)
+    };
     let preset = if a.any_flag() {
         let (model, inputs) = a.design.load()?;
         let inputs = crate::app::state::with_studio_ranges(inputs);
@@ -89,7 +98,10 @@ pub fn run(a: &GuiArgs) -> anyhow::Result<()> {
                 }
                 None => StudioApp::new(cc),
             };
-            Ok(Box::new(app))
+            Ok(Box::new(match requirements {
+                Some(r) => app.with_requirements(r),
+                None => app,
+            }))
         }),
     )
     .map_err(|e| anyhow::anyhow!("could not open the studio window: {e}"))
