@@ -12,7 +12,7 @@ use crate::core::design::plant::Mode;
 use crate::core::lti::linalg::C64;
 use crate::core::lti::robustness::phase_loss_envelope;
 
-/// Draws the summary grid and the full monospace report.
+/// Draws the summary grid and the report as tables (quantity | aeroservo | paper).
 pub fn tables_ui(ui: &mut egui::Ui, c: &Computed, tau_s: f64, _style: &ViewStyle) {
     let s = &c.studio;
     let paper = |k: &str| s.model.paper_value(k).unwrap_or("—").to_string();
@@ -127,33 +127,87 @@ pub fn parse_line(line: &str) -> ReportLine<'_> {
     ReportLine::Text(t)
 }
 
-/// The report as tables: one grid per section (computed value | the paper's), headings
-/// between them, cells wrapping at their column width so nothing runs off the right edge.
+/// The most words a quantity's name has in [`split_quantity`].
+const MAX_NAME_WORDS: usize = 4;
+
+/// A report value split into what it is and its value, at its first `=` outside brackets:
+/// `α/δE = −0.034 (s + 157) / d(s)` → (`α/δE`, `−0.034 (s + 157) / d(s)`). A line without one
+/// is a caption when it ends in `:` (quantity column), else a value (a matrix row); so is one
+/// whose left side is longer than [`MAX_NAME_WORDS`] words.
+pub fn split_quantity(line: &str) -> (&str, &str) {
+    let t = line.trim();
+    let mut depth = 0i32;
+    for (i, c) in t.char_indices() {
+        match c {
+            '(' | '[' | '{' => depth += 1,
+            ')' | ']' | '}' => depth -= 1,
+            '=' if depth == 0 && t[..i].ends_with(' ') && t[i + 1..].starts_with(' ') => {
+                let name = t[..i].trim_end();
+                // A name is a few words; a longer left side is a sentence with a value in it
+                // ("input 1: GM down to 0 …, disk α = 2.0"), kept whole.
+                if name.split_whitespace().count() > MAX_NAME_WORDS {
+                    break;
+                }
+                return (name, t[i + 1..].trim_start());
+            }
+            _ => {}
+        }
+    }
+    if t.ends_with(':') {
+        (t, "")
+    } else {
+        ("", t)
+    }
+}
+
+/// A label wrapping at `width` points in a grid cell `width` wide.
+fn wrapped_cell(ui: &mut egui::Ui, width: f32, text: impl Into<egui::WidgetText>) {
+    // A scope takes the whole cell from its top (allocate_ui with no height centred the
+    // child in the row, which then grew frame after frame); its width is the column's
+    // exactly, so the columns are known from the first frame and the grid settles at once.
+    ui.scope(|ui| {
+        ui.set_min_width(width);
+        ui.set_max_width(width);
+        ui.add(egui::Label::new(text).wrap());
+    });
+}
+
+/// The report as tables: one grid per section with the columns quantity | aeroservo | paper
+/// (the quantity split off at its `=`: [`split_quantity`]), headings between them, each cell
+/// wrapping at its column's width so nothing runs off the right edge.
 fn report_tables(ui: &mut egui::Ui, text: &str) {
     let width = ui.available_width();
+    let gap = ui.spacing().item_spacing.x;
+    let quantity_w = (0.24 * width - gap).max(40.0);
+    let value_w = (0.43 * width - gap).max(60.0);
+    let paper_w = (width - quantity_w - value_w - 3.0 * gap).max(60.0);
     let mut section: Vec<ReportLine<'_>> = Vec::new();
     let mut k = 0;
     let flush = |ui: &mut egui::Ui, rows: &mut Vec<ReportLine<'_>>, k: &mut usize| {
         if rows.is_empty() {
             return;
         }
+        let weak = |t: &str| egui::RichText::new(t.to_string()).weak();
         egui::Grid::new(("report_section", *k))
             .striped(true)
-            .num_columns(2)
-            .min_col_width(width * 0.2)
-            .max_col_width(0.5 * width - 2.0 * ui.spacing().item_spacing.x)
+            .num_columns(3)
             .show(ui, |ui| {
+                if *k == 0 {
+                    // The columns' names, once above the first section.
+                    wrapped_cell(ui, quantity_w, weak("quantity"));
+                    wrapped_cell(ui, value_w, weak("aeroservo"));
+                    wrapped_cell(ui, paper_w, weak("paper"));
+                    ui.end_row();
+                }
                 for r in rows.drain(..) {
-                    match r {
-                        ReportLine::Row(v, p) => {
-                            ui.add(egui::Label::new(pretty_text(v)).wrap());
-                            ui.add(egui::Label::new(format!("paper: {}", pretty_text(p))).wrap());
-                        }
-                        ReportLine::Text(v) | ReportLine::Heading(v) => {
-                            ui.add(egui::Label::new(pretty_text(v)).wrap());
-                            ui.label("");
-                        }
-                    }
+                    let (v, p) = match r {
+                        ReportLine::Row(v, p) => (v, pretty_text(p)),
+                        ReportLine::Text(v) | ReportLine::Heading(v) => (v, String::new()),
+                    };
+                    let (q, v) = split_quantity(v);
+                    wrapped_cell(ui, quantity_w, pretty_text(q));
+                    wrapped_cell(ui, value_w, pretty_text(v));
+                    wrapped_cell(ui, paper_w, p);
                     ui.end_row();
                 }
             });
@@ -265,5 +319,28 @@ mod tests {
             parse_line("  σ_min = 1.46 at 6.0 rad/s"),
             ReportLine::Text("  σ_min = 1.46 at 6.0 rad/s")
         );
+    }
+
+    #[test]
+    fn a_value_splits_at_its_first_equals_outside_brackets() {
+        assert_eq!(
+            split_quantity("      α/δE = −0.034 (s + 157) / d(s)"),
+            ("α/δE", "−0.034 (s + 157) / d(s)")
+        );
+        assert_eq!(
+            split_quantity("state-feedback gain K (u = −K·[x, δ]):"),
+            ("state-feedback gain K (u = −K·[x, δ]):", "")
+        );
+        assert_eq!(
+            split_quantity("mode short period    ωn = 1.27 rad/s  ζ = 0.37"),
+            ("mode short period    ωn", "1.27 rad/s  ζ = 0.37")
+        );
+        assert_eq!(
+            split_quantity("[ 3.8e-4  -6.9e-4 ]"),
+            ("", "[ 3.8e-4  -6.9e-4 ]")
+        );
+        assert_eq!(split_quantity("a==b"), ("", "a==b"));
+        let sentence = "input 1: GM down to 0 / up to ∞, delay margin unbounded, disk α = 2.0";
+        assert_eq!(split_quantity(sentence), ("", sentence));
     }
 }
