@@ -291,6 +291,26 @@ impl StageTimes {
     fn slot(&mut self, s: Stage) -> &mut f64 {
         &mut self.0[s as usize]
     }
+
+    /// Adds another update's stage times (the two designs', timed on their own threads).
+    fn add(&mut self, other: &StageTimes) {
+        for (a, b) in self.0.iter_mut().zip(other.0) {
+            *a += b;
+        }
+    }
+}
+
+/// `a` and `b` side by side: on two threads natively (rayon), one after the other on wasm32
+/// (no threads in the browser build).
+fn join<A: Send, B: Send>(a: impl FnOnce() -> A + Send, b: impl FnOnce() -> B + Send) -> (A, B) {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        rayon::join(a, b)
+    }
+    #[cfg(target_arch = "wasm32")]
+    {
+        (a(), b())
+    }
 }
 
 /// The result of one [`Pipeline::update`]: every stage's output for one model and one set of
@@ -630,140 +650,178 @@ impl Pipeline {
         })?;
         let p = Dep(plant.clone());
 
-        let mut classical_parts = None;
-        let mut classical_margins = None;
-        let mut mf_margins = None;
-        let mut margins = MarginSet::default();
-        if opts.designs.classical() {
-            let g = inputs.classical;
-            check_classical(&plant, &g)?;
-            let loci = [
-                (ClassicalLocus::K22, Stage::LocusK22),
-                (ClassicalLocus::Kcf, Stage::LocusKcf),
-                (ClassicalLocus::K11, Stage::LocusK11),
-            ];
-            let mut locus = Vec::with_capacity(3);
-            for ((which, stage), memo) in loci.into_iter().zip(mem.loci.iter_mut()) {
-                let key = (
-                    p.clone(),
-                    which.gains_read(&g),
-                    which.range(&inputs.ranges),
-                    opts.locus_gains,
-                );
-                locus.push(Dep(memo.get(
-                    key,
-                    times.slot(stage),
-                    |(p, g, r, grid)| classical_locus(p, which, g, *r, *grid),
-                )?));
+        // The two designs share only the plant: computed side by side (two threads natively;
+        // one after the other on wasm32), each timing its own stages.
+        let classical_block = || -> CoreResult<_> {
+            let mut times = StageTimes::default();
+            let mut classical_parts = None;
+            let mut classical_margins = None;
+            let mut margin = None;
+            if opts.designs.classical() {
+                let g = inputs.classical;
+                check_classical(&plant, &g)?;
+                let loci = [
+                    (ClassicalLocus::K22, Stage::LocusK22),
+                    (ClassicalLocus::Kcf, Stage::LocusKcf),
+                    (ClassicalLocus::K11, Stage::LocusK11),
+                ];
+                let mut locus = Vec::with_capacity(3);
+                for ((which, stage), memo) in loci.into_iter().zip(mem.loci.iter_mut()) {
+                    let key = (
+                        p.clone(),
+                        which.gains_read(&g),
+                        which.range(&inputs.ranges),
+                        opts.locus_gains,
+                    );
+                    locus.push(Dep(memo.get(
+                        key,
+                        times.slot(stage),
+                        |(p, g, r, grid)| classical_locus(p, which, g, *r, *grid),
+                    )?));
+                }
+                let feedback_gains = ClassicalGains { p: 0.0, ..g };
+                let lp = Dep(mem.classical_loop.get(
+                    (p.clone(), feedback_gains),
+                    times.slot(Stage::ClassicalLoop),
+                    |(p, g)| classical_loop(p, g),
+                )?);
+                let ch = Dep(mem.classical_channels.get(
+                    (p.clone(), m.clone(), g),
+                    times.slot(Stage::ClassicalChannels),
+                    |(p, m, g)| classical_channels(p, &m.outputs, g),
+                )?);
+                let rob = Dep(mem.classical_sigma.get(
+                    (p.clone(), lp.clone(), inputs.sweep),
+                    times.slot(Stage::ClassicalSigma),
+                    |(p, lp, sweep)| loop_robustness(p, &lp.loop_ss, &lp.closed_loop_poles, sweep),
+                )?);
+                let approx = Dep(mem.classical_approx.get(
+                    (p.clone(), lp.clone(), rob.clone(), inputs.sweep),
+                    times.slot(Stage::ClassicalApprox),
+                    |(p, lp, rob, sweep)| {
+                        classical_approximation(p, &lp.k, &lp.closed_loop_poles, rob, sweep)
+                    },
+                )?);
+                let cm = mem.classical_margins.get(
+                    (lp.clone(), rob.clone()),
+                    times.slot(Stage::ClassicalMargins),
+                    |(lp, rob)| loop_margins(&lp.loop_ss, &rob.omega_rad_s, rob.nominal_stable),
+                )?;
+                margin = Some(cm.clone());
+                let [l22, lcf, l11]: [Dep<RootLocus>; 3] = locus.try_into().map_err(|_| {
+                    crate::core::error::numerical("pipeline", "three loci expected")
+                })?;
+                classical_margins = Some(Dep(cm));
+                classical_parts = Some((g, [l22, lcf, l11], lp, ch, rob, approx));
             }
-            let feedback_gains = ClassicalGains { p: 0.0, ..g };
-            let lp = Dep(mem.classical_loop.get(
-                (p.clone(), feedback_gains),
-                times.slot(Stage::ClassicalLoop),
-                |(p, g)| classical_loop(p, g),
-            )?);
-            let ch = Dep(mem.classical_channels.get(
-                (p.clone(), m.clone(), g),
-                times.slot(Stage::ClassicalChannels),
-                |(p, m, g)| classical_channels(p, &m.outputs, g),
-            )?);
-            let rob = Dep(mem.classical_sigma.get(
-                (p.clone(), lp.clone(), inputs.sweep),
-                times.slot(Stage::ClassicalSigma),
-                |(p, lp, sweep)| loop_robustness(p, &lp.loop_ss, &lp.closed_loop_poles, sweep),
-            )?);
-            let approx = Dep(mem.classical_approx.get(
-                (p.clone(), lp.clone(), rob.clone(), inputs.sweep),
-                times.slot(Stage::ClassicalApprox),
-                |(p, lp, rob, sweep)| {
-                    classical_approximation(p, &lp.k, &lp.closed_loop_poles, rob, sweep)
-                },
-            )?);
-            let cm = mem.classical_margins.get(
-                (lp.clone(), rob.clone()),
-                times.slot(Stage::ClassicalMargins),
-                |(lp, rob)| loop_margins(&lp.loop_ss, &rob.omega_rad_s, rob.nominal_stable),
-            )?;
-            margins.classical = Some(cm.clone());
-            let [l22, lcf, l11]: [Dep<RootLocus>; 3] = locus
-                .try_into()
-                .map_err(|_| crate::core::error::numerical("pipeline", "three loci expected"))?;
-            classical_margins = Some(Dep(cm));
-            classical_parts = Some((g, [l22, lcf, l11], lp, ch, rob, approx));
-        }
-
-        let mut mf_parts = None;
-        if opts.designs.model_following() {
-            let mf = inputs.mf;
-            let problem = Dep(mem.mf_problem.get(
-                (p.clone(), m.clone(), mf.q_weights, mf.model),
-                times.slot(Stage::MfProblem),
-                |(p, m, q, fm)| {
-                    let params = MfParams {
-                        q_weights: *q,
-                        model: *fm,
-                        ..MfParams::default()
-                    };
-                    MfProblem::new(p, &m.followed_plant().c, &params)
-                },
-            )?);
-            let lqr = Dep(mem.mf_lqr.get(
-                (problem.clone(), mf.rho),
-                times.slot(Stage::MfLqr),
-                |(pr, rho)| pr.solve(*rho),
-            )?);
-            let sweep = Dep(mem.rho_sweep.get(
-                (problem.clone(), mf.rho_range, mf.rho_points),
-                times.slot(Stage::RhoSweep),
-                |(pr, range, points)| pr.rho_sweep(*range, *points),
-            )?);
-            let rho_locus = Dep(mem.rho_locus.get(
-                (problem.clone(), sweep, lqr.clone(), mf.rho),
-                times.slot(Stage::RhoLocus),
-                |(pr, sw, lqr, rho)| pr.rho_locus_on(sw, lqr, *rho),
-            )?);
-            let lp = Dep(mem.mf_loop.get(
-                (p.clone(), m.clone(), problem, lqr.clone()),
-                times.slot(Stage::MfLoop),
-                |(p, m, pr, lqr)| mf_loop(p, &m.outputs, pr, lqr),
-            )?);
-            let sf_rob = Dep(mem.mf_sf_sigma.get(
-                (p.clone(), lp.clone(), inputs.sweep),
-                times.slot(Stage::MfSfSigma),
-                |(p, lp, sweep)| loop_robustness(p, &lp.sf_loop, &lp.closed_loop_poles, sweep),
-            )?);
-            margins.state_feedback = Some(mem.mf_sf_margins.get(
-                (lp.clone(), sf_rob.clone()),
-                times.slot(Stage::MfSfMargins),
-                |(lp, rob)| loop_margins(&lp.sf_loop, &rob.omega_rad_s, rob.nominal_stable),
-            )?);
-            let l = Dep(mem.mf_ltr.get(
-                (p.clone(), lp.clone(), mf.ltr_q, mf.cancel_tol),
-                times.slot(Stage::MfLtr),
-                |(p, lp, q, tol)| ltr(p, &lp.kx, *q, *tol),
-            )?);
-            let rob = Dep(mem.mf_sigma.get(
-                (p.clone(), lp.clone(), l.clone(), inputs.sweep),
-                times.slot(Stage::MfSigma),
-                |(p, lp, l, sweep)| ltr_robustness(p, lp, l, sweep),
-            )?);
-            let approx = Dep(mem.mf_approx.get(
-                (p.clone(), lp.clone(), l.clone(), rob.clone(), inputs.sweep),
-                times.slot(Stage::MfApprox),
-                |(p, lp, l, rob, sweep)| ltr_approximation(p, lp, l, rob, sweep),
-            )?);
-            let lm = mem.mf_margins.get(
-                (p.clone(), l.clone(), rob.clone()),
-                times.slot(Stage::MfMargins),
-                |(p, l, rob)| {
-                    let ltr_loop = p.g.series(&l.compensator.ss)?;
-                    loop_margins(&ltr_loop, &rob.omega_rad_s, rob.nominal_stable)
-                },
-            )?;
-            margins.ltr = Some(lm.clone());
-            mf_margins = Some(Dep(lm));
-            mf_parts = Some((mf, lqr, lp, rho_locus, sf_rob, l, rob, approx));
-        }
+            Ok((times, classical_parts, classical_margins, margin))
+        };
+        let mf_block = || -> CoreResult<_> {
+            let mut times = StageTimes::default();
+            let mut mf_parts = None;
+            let mut mf_margins = None;
+            let (mut sf_margin, mut ltr_margin) = (None, None);
+            if opts.designs.model_following() {
+                let mf = inputs.mf;
+                let problem = Dep(mem.mf_problem.get(
+                    (p.clone(), m.clone(), mf.q_weights, mf.model),
+                    times.slot(Stage::MfProblem),
+                    |(p, m, q, fm)| {
+                        let params = MfParams {
+                            q_weights: *q,
+                            model: *fm,
+                            ..MfParams::default()
+                        };
+                        MfProblem::new(p, &m.followed_plant().c, &params)
+                    },
+                )?);
+                let lqr = Dep(mem.mf_lqr.get(
+                    (problem.clone(), mf.rho),
+                    times.slot(Stage::MfLqr),
+                    |(pr, rho)| pr.solve(*rho),
+                )?);
+                // The ρ locus and the loop chain (state feedback, LTR, σ, margins) both start
+                // from the LQR: side by side too.
+                let rho_part = || -> CoreResult<_> {
+                    let mut times = StageTimes::default();
+                    let sweep = Dep(mem.rho_sweep.get(
+                        (problem.clone(), mf.rho_range, mf.rho_points),
+                        times.slot(Stage::RhoSweep),
+                        |(pr, range, points)| pr.rho_sweep(*range, *points),
+                    )?);
+                    let rho_locus = Dep(mem.rho_locus.get(
+                        (problem.clone(), sweep, lqr.clone(), mf.rho),
+                        times.slot(Stage::RhoLocus),
+                        |(pr, sw, lqr, rho)| pr.rho_locus_on(sw, lqr, *rho),
+                    )?);
+                    Ok((times, rho_locus))
+                };
+                let chain = || -> CoreResult<_> {
+                    let mut times = StageTimes::default();
+                    let lp = Dep(mem.mf_loop.get(
+                        (p.clone(), m.clone(), problem.clone(), lqr.clone()),
+                        times.slot(Stage::MfLoop),
+                        |(p, m, pr, lqr)| mf_loop(p, &m.outputs, pr, lqr),
+                    )?);
+                    let sf_rob = Dep(mem.mf_sf_sigma.get(
+                        (p.clone(), lp.clone(), inputs.sweep),
+                        times.slot(Stage::MfSfSigma),
+                        |(p, lp, sweep)| {
+                            loop_robustness(p, &lp.sf_loop, &lp.closed_loop_poles, sweep)
+                        },
+                    )?);
+                    let sf_margin = mem.mf_sf_margins.get(
+                        (lp.clone(), sf_rob.clone()),
+                        times.slot(Stage::MfSfMargins),
+                        |(lp, rob)| loop_margins(&lp.sf_loop, &rob.omega_rad_s, rob.nominal_stable),
+                    )?;
+                    let l = Dep(mem.mf_ltr.get(
+                        (p.clone(), lp.clone(), mf.ltr_q, mf.cancel_tol),
+                        times.slot(Stage::MfLtr),
+                        |(p, lp, q, tol)| ltr(p, &lp.kx, *q, *tol),
+                    )?);
+                    let rob = Dep(mem.mf_sigma.get(
+                        (p.clone(), lp.clone(), l.clone(), inputs.sweep),
+                        times.slot(Stage::MfSigma),
+                        |(p, lp, l, sweep)| ltr_robustness(p, lp, l, sweep),
+                    )?);
+                    let approx = Dep(mem.mf_approx.get(
+                        (p.clone(), lp.clone(), l.clone(), rob.clone(), inputs.sweep),
+                        times.slot(Stage::MfApprox),
+                        |(p, lp, l, rob, sweep)| ltr_approximation(p, lp, l, rob, sweep),
+                    )?);
+                    let lm = mem.mf_margins.get(
+                        (p.clone(), l.clone(), rob.clone()),
+                        times.slot(Stage::MfMargins),
+                        |(p, l, rob)| {
+                            let ltr_loop = p.g.series(&l.compensator.ss)?;
+                            loop_margins(&ltr_loop, &rob.omega_rad_s, rob.nominal_stable)
+                        },
+                    )?;
+                    Ok((times, lp, sf_rob, sf_margin, l, rob, approx, lm))
+                };
+                let (rho_out, chain_out) = join(rho_part, chain);
+                let (t_r, rho_locus) = rho_out?;
+                let (t_l, lp, sf_rob, sf, l, rob, approx, lm) = chain_out?;
+                times.add(&t_r);
+                times.add(&t_l);
+                sf_margin = Some(sf);
+                ltr_margin = Some(lm.clone());
+                mf_margins = Some(Dep(lm));
+                mf_parts = Some((mf, lqr, lp, rho_locus, sf_rob, l, rob, approx));
+            }
+            Ok((times, mf_parts, mf_margins, sf_margin, ltr_margin))
+        };
+        let (classical_out, mf_out) = join(classical_block, mf_block);
+        let (t_c, classical_parts, classical_margins, classical_margin) = classical_out?;
+        let (t_m, mf_parts, mf_margins, sf_margin, ltr_margin) = mf_out?;
+        times.add(&t_c);
+        times.add(&t_m);
+        let margins = MarginSet {
+            classical: classical_margin,
+            state_feedback: sf_margin,
+            ltr: ltr_margin,
+        };
 
         // Responses need both closed loops.
         let both = classical_parts.as_ref().zip(mf_parts.as_ref());
