@@ -484,9 +484,12 @@ pub fn round_grid_floor(
         for k in k0..=k1 {
             let v = k as f64 * minor;
             let major = (v / step - (v / step).round()).abs() < 1e-6;
+            // A minor mark claims half its spacing: egui_plot labels any mark whose step is
+            // at least its label spacing (20–30 points on y), and on a tall plot it labelled
+            // the fifths of the round step too (−36°, −72° … between −180° and 0°; every 4 dB).
             marks.push(GridMark {
                 value: if major { (v / step).round() * step } else { v },
-                step_size: if major { step } else { minor },
+                step_size: if major { step } else { 0.5 * minor },
             });
         }
         marks
@@ -857,5 +860,53 @@ mod decimation_tests {
             screen_decimated(&pts[..2], to_screen, frame, tol),
             pts[..2].to_vec()
         );
+    }
+}
+
+#[cfg(test)]
+mod grid_tests {
+    use super::{round_grid_floor, GridInput};
+
+    /// egui_plot labels a y mark once its step spans this many points (`AxisHints` label
+    /// spacing for Y, egui_plot 0.38: from 20, fully opaque at 30).
+    const Y_LABEL_MIN_PX: f64 = 20.0;
+
+    /// Only the round (major) marks can be labelled: on plots from 150 to 1 400 points tall,
+    /// in degrees and in plain numbers, every mark whose claimed step reaches egui_plot's label
+    /// spacing is a multiple of the major step (a tall Presentation-mode phase plot labelled
+    /// −36°, −72° … between −180° and 0°).
+    #[test]
+    fn minor_marks_stay_below_the_label_spacing() {
+        // Text rows of 14 and 22 points (the two modes), three rows apart at least.
+        for row in [14.0f32, 22.0] {
+            for height_px in [150.0f64, 300.0, 600.0, 1000.0, 1400.0] {
+                for (lo, hi, degrees) in [
+                    (-540.0, 30.0, true),
+                    (-45.0, 30.0, false),
+                    (0.0, 2.3, false),
+                ] {
+                    let per_px = (hi - lo) / height_px;
+                    let spacer = round_grid_floor(3.0 * row, 1.4 * row, degrees);
+                    let marks = spacer(GridInput {
+                        bounds: (lo, hi),
+                        base_step_size: 8.0 * per_px,
+                    });
+                    let major = marks.iter().map(|m| m.step_size).fold(0.0f64, f64::max);
+                    assert!(major > 0.0);
+                    for m in &marks {
+                        if m.step_size / per_px >= Y_LABEL_MIN_PX {
+                            let k = m.value / major;
+                            assert!(
+                                (k - k.round()).abs() < 1e-6,
+                                "{height_px} px, {lo}…{hi}: mark {} (step {}) would be labelled \
+                                 between the majors of step {major}",
+                                m.value,
+                                m.step_size
+                            );
+                        }
+                    }
+                }
+            }
+        }
     }
 }
