@@ -21,6 +21,22 @@ pub struct Edited {
     pub requirements: Requirements,
 }
 
+impl Edited {
+    /// The app state's inputs and requirements.
+    pub fn of(state: &crate::app::state::AppState) -> Self {
+        Edited {
+            inputs: state.inputs,
+            requirements: state.requirements,
+        }
+    }
+
+    /// Puts these inputs and requirements back into the app state.
+    pub fn restore(self, state: &mut crate::app::state::AppState) {
+        state.inputs = self.inputs;
+        state.requirements = self.requirements;
+    }
+}
+
 /// Steps kept; the oldest are dropped beyond this.
 pub const MAX_STEPS: usize = 200;
 

@@ -235,10 +235,7 @@ impl StudioApp {
 
     /// The state one undo step restores: inputs and requirements.
     fn edited(&self) -> history::Edited {
-        history::Edited {
-            inputs: self.state.inputs,
-            requirements: self.state.requirements,
-        }
+        history::Edited::of(&self.state)
     }
 
     /// Creates the app for a given model and inputs (the `gui --model` flag, tests).
@@ -250,10 +247,7 @@ impl StudioApp {
         repaint: Option<egui::Context>,
     ) -> Self {
         let mut state = AppState::new(model, model_name, inputs, options.background, repaint);
-        let history = history::History::new(history::Edited {
-            inputs,
-            requirements: state.requirements,
-        });
+        let history = history::History::new(history::Edited::of(&state));
         state.request_if_changed(true);
         StudioApp {
             history,
@@ -562,7 +556,7 @@ impl StudioApp {
     pub fn undo(&mut self) {
         let mut e = self.edited();
         if self.history.undo(&mut e) {
-            (self.state.inputs, self.state.requirements) = (e.inputs, e.requirements);
+            e.restore(&mut self.state);
             self.state.info = Some("undone".into());
         }
     }
@@ -571,7 +565,7 @@ impl StudioApp {
     pub fn redo(&mut self) {
         let mut e = self.edited();
         if self.history.redo(&mut e) {
-            (self.state.inputs, self.state.requirements) = (e.inputs, e.requirements);
+            e.restore(&mut self.state);
             self.state.info = Some("redone".into());
         }
     }

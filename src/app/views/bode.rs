@@ -94,8 +94,7 @@ fn bode_panel(
     style: &ViewStyle,
 ) {
     let n = s.model.outputs.len().max(1);
-    let title_h =
-        1.4 * ui.text_style_height(&egui::TextStyle::Body) + 2.0 * ui.spacing().item_spacing.y;
+    let title_h = super::panel_title_height(ui);
     let raw = s.model.outputs.get(i).map_or("y", |o| o.as_str());
     let unit = s.model.output_unit(i);
     let out = signal_name(raw);

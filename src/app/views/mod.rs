@@ -142,19 +142,38 @@ pub fn plot_count(kind: ViewKind, c: &crate::app::worker::Computed) -> usize {
 /// Records that `id` was drawn with its frame at `frame` in the current pass (the views call
 /// it for each plot; [`drawn_plots`] reads the list).
 pub fn report_plot(ctx: &egui::Context, id: PlotId, name: &str, frame: egui::Rect) {
-    let pass = ctx.cumulative_pass_nr();
-    ctx.data_mut(|d| {
-        let slot = d.get_temp_mut_or_default::<(u64, Vec<DrawnPlot>)>(drawn_plots_id());
-        if slot.0 != pass {
-            *slot = (pass, Vec::new());
-        }
-        slot.1.retain(|p| p.id != id);
-        slot.1.push(DrawnPlot {
+    this_pass(ctx, drawn_plots_id(), |list: &mut Vec<DrawnPlot>| {
+        list.retain(|p| p.id != id);
+        list.push(DrawnPlot {
             id,
             name: name.to_string(),
             frame,
         });
     });
+}
+
+/// Edits the list kept under `id` for the current pass (the first edit of a pass starts it
+/// empty): the registries of [`report_plot`] and [`report_viewport`].
+fn this_pass<T: Clone + Send + Sync + 'static>(
+    ctx: &egui::Context,
+    id: egui::Id,
+    edit: impl FnOnce(&mut Vec<T>),
+) {
+    let pass = ctx.cumulative_pass_nr();
+    ctx.data_mut(|d| {
+        let slot = d.get_temp_mut_or_default::<(u64, Vec<T>)>(id);
+        if slot.0 != pass {
+            *slot = (pass, Vec::new());
+        }
+        edit(&mut slot.1);
+    });
+}
+
+/// The list kept under `id` by the latest pass that edited it ([`this_pass`]).
+fn latest_pass<T: Clone + Send + Sync + 'static>(ctx: &egui::Context, id: egui::Id) -> Vec<T> {
+    ctx.data(|d| d.get_temp::<(u64, Vec<T>)>(id))
+        .map(|(_, v)| v)
+        .unwrap_or_default()
 }
 
 fn viewports_id() -> egui::Id {
@@ -165,36 +184,24 @@ fn viewports_id() -> egui::Id {
 /// (the window's design panel and its tall views): what lies past its top or bottom edge
 /// scrolls into view rather than being cut off. [`scroll_viewports`] reads the list.
 pub fn report_viewport(ctx: &egui::Context, rect: egui::Rect) {
-    let pass = ctx.cumulative_pass_nr();
-    ctx.data_mut(|d| {
-        let slot = d.get_temp_mut_or_default::<(u64, Vec<egui::Rect>)>(viewports_id());
-        if slot.0 != pass {
-            *slot = (pass, Vec::new());
-        }
-        slot.1.push(rect);
-    });
+    this_pass(ctx, viewports_id(), |list| list.push(rect));
 }
 
 /// The viewports of the vertical scroll areas of the latest pass that drew any
 /// ([`report_viewport`]).
 pub fn scroll_viewports(ctx: &egui::Context) -> Vec<egui::Rect> {
-    ctx.data(|d| d.get_temp::<(u64, Vec<egui::Rect>)>(viewports_id()))
-        .map(|(_, v)| v)
-        .unwrap_or_default()
+    latest_pass(ctx, viewports_id())
 }
 
 /// Starts the list of the plots drawn in this pass (the window calls it before it draws a
 /// view): a view that draws none (Tables) leaves it empty instead of listing the last tab's.
 pub fn begin_plots(ctx: &egui::Context) {
-    let pass = ctx.cumulative_pass_nr();
-    ctx.data_mut(|d| d.insert_temp(drawn_plots_id(), (pass, Vec::<DrawnPlot>::new())));
+    this_pass(ctx, drawn_plots_id(), Vec::<DrawnPlot>::clear);
 }
 
 /// The plots of the latest pass that drew any ([`report_plot`]), in drawing order.
 pub fn drawn_plots(ctx: &egui::Context) -> Vec<DrawnPlot> {
-    ctx.data(|d| d.get_temp::<(u64, Vec<DrawnPlot>)>(drawn_plots_id()))
-        .map(|(_, v)| v)
-        .unwrap_or_default()
+    latest_pass(ctx, drawn_plots_id())
 }
 
 /// Takes the Maximise/Restore request of the last click, if any: `Some(Some(id))` to show
@@ -239,25 +246,37 @@ pub fn panel_title(
     });
 }
 
+/// The height (points) a [`panel_title`] row takes above its plot.
+pub fn panel_title_height(ui: &egui::Ui) -> f32 {
+    1.4 * ui.text_style_height(&egui::TextStyle::Body) + 2.0 * ui.spacing().item_spacing.y
+}
+
+/// The first of `forms` (longest first) whose body-font width times `margin` is at most
+/// `width`, else the last; `None` only for no forms.
+fn longest_fitting<'a, S: AsRef<str>>(
+    ui: &egui::Ui,
+    forms: &'a [S],
+    width: f32,
+    margin: f32,
+) -> Option<&'a S> {
+    forms
+        .iter()
+        .find(|t| body_text_width(ui, t.as_ref()) * margin <= width)
+        .or(forms.last())
+}
+
 /// A strong label on one line: the longest of `forms` (longest first) that fits the row,
 /// with the first on hover when shortened; wrapped only if even the last does not fit —
 /// never elided.
 pub fn fitted_label(ui: &mut egui::Ui, forms: &[&str]) {
-    let Some(full) = forms.first().copied() else {
-        return;
-    };
-    let width = ui.available_width();
     // A 6 % margin over the measured width, so that a title just at the edge takes the
     // shorter form rather than wrapping.
-    let fits = |t: &str| body_text_width(ui, t) * 1.06 <= width;
-    let text = forms
-        .iter()
-        .copied()
-        .find(|t| fits(t))
-        .unwrap_or(forms[forms.len() - 1]);
+    let Some(&text) = longest_fitting(ui, forms, ui.available_width(), 1.06) else {
+        return;
+    };
     let r = ui.add(egui::Label::new(egui::RichText::new(text).strong()).wrap());
-    if text != full {
-        r.on_hover_text(full);
+    if text != forms[0] {
+        r.on_hover_text(forms[0]);
     }
 }
 
@@ -265,10 +284,7 @@ pub fn fitted_label(ui: &mut egui::Ui, forms: &[&str]) {
 /// axis title along an axis that long (a y-axis title taller than a short plot ran into the
 /// panel's title row); the last form where none fits.
 pub fn fitted_axis_label(ui: &egui::Ui, forms: &[String], length: f32) -> String {
-    forms
-        .iter()
-        .find(|t| body_text_width(ui, t) <= length)
-        .or(forms.last())
+    longest_fitting(ui, forms, length, 1.0)
         .cloned()
         .unwrap_or_default()
 }

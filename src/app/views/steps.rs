@@ -62,20 +62,9 @@ pub fn steps_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
         .map(|(_, r, sys, _)| step_infos(sys, 0, r))
         .collect();
     let rows = step_info_rows(s, &sets, &infos);
-    // The table's height: a grid row per curve, or two lines per curve where it is drawn
-    // as wrapped blocks (a narrow window).
     let row_h = ui.text_style_height(&egui::TextStyle::Body) + 2.0 * ui.spacing().item_spacing.y;
-    let header_lines = STEP_INFO_HEADERS
-        .iter()
-        .map(|h| h.lines().count())
-        .max()
-        .unwrap_or(1);
-    let lines = if super::table::fits(ui, &STEP_INFO_HEADERS, &rows) {
-        (header_lines + rows.len()) as f32
-    } else {
-        2.0 * rows.len() as f32
-    };
-    let table_h = row_h * lines + ui.spacing().item_spacing.y * 4.0;
+    let lines = super::table::lines(ui, &STEP_INFO_HEADERS, &rows);
+    let table_h = row_h * lines as f32 + ui.spacing().item_spacing.y * 4.0;
     let avail = ui.available_size();
     let gap = ui.spacing().item_spacing.x;
     let focus = super::focused(style, ViewKind::Steps).filter(|i| *i < s.model.outputs.len());
@@ -89,8 +78,7 @@ pub fn steps_ui(ui: &mut egui::Ui, s: &Studio, style: &ViewStyle) {
     let w = ((avail.x - gap * (n as f32 - 1.0)) / n as f32)
         .floor()
         .max(80.0);
-    let title_h =
-        1.4 * ui.text_style_height(&egui::TextStyle::Body) + 2.0 * ui.spacing().item_spacing.y;
+    let title_h = super::panel_title_height(ui);
     let h = (avail.y - table_h).max(super::min_plot_height(ui) + title_h);
     ui.horizontal_top(|ui| {
         for i in 0..s.model.outputs.len() {
@@ -155,8 +143,7 @@ fn step_panel(
     h: f32,
     style: &ViewStyle,
 ) {
-    let title_h =
-        1.4 * ui.text_style_height(&egui::TextStyle::Body) + 2.0 * ui.spacing().item_spacing.y;
+    let title_h = super::panel_title_height(ui);
     let (t0, t1) = super::time_bounds(s.steps.classical.time_s.last().copied().unwrap_or(1.0));
     let raw = s.model.outputs.get(i).map_or("y", |o| o.as_str());
     let unit = s.model.output_unit(i).to_string();

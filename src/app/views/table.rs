@@ -55,6 +55,17 @@ pub fn fits(ui: &egui::Ui, headers: &[&str], rows: &[Vec<Cell>]) -> bool {
     grid_width(ui, headers, rows) <= ui.available_width()
 }
 
+/// About how many text lines the table takes as [`table_ui`] draws it: its header's lines
+/// and a line per row as a grid, two lines per row as paragraphs (a narrow window).
+pub fn lines(ui: &egui::Ui, headers: &[&str], rows: &[Vec<Cell>]) -> usize {
+    if fits(ui, headers, rows) {
+        let header = headers.iter().map(|h| h.lines().count()).max().unwrap_or(1);
+        header + rows.len()
+    } else {
+        2 * rows.len()
+    }
+}
+
 fn cell_label(ui: &mut egui::Ui, c: &Cell, text: &str) {
     match c.color {
         Some(color) => ui.colored_label(color, text),
