@@ -9,10 +9,13 @@
 // prepends. The best grid local minima (within 5 % of the grid minimum, at most 3) of the τ
 // bound 2·asin(σ/2)/ω and of σ are refined by golden-section search in ln ω, evaluating G
 // from its modal form D + Σ R_k/(s − λ_k) and det G = g·Π(s−z)/Π(s−λ).
-// Closed-loop poles: roots of d + k11·n11 + kcf·k11·n12 + k22·n22 + k11·k22·ψ_G by the
-// Durand–Kerner (Weierstrass) iteration.
-// Mirrors src/core/design/map/classical.rs (the f64 CPU twin) and src/gpu/map.rs (the Pod
-// structs).
+// Closed-loop poles (entry point `aberth`, one invocation per point and root, one dispatch per
+// sweep, ping-pong buffers): the Aberth–Ehrlich iteration on P(s) = φ(s)·det(I + K·G(s))
+// with G in modal form, P′/P = Σ 1/(s − λ_j) + f′/f, f = det M, M = I + K·D + Σ K·R_j/(s − λ_j)
+// — O(n) per root and sweep, no polynomial of degree n; the host warm-starts every point from
+// its nearest anchor and reads stability and the modes from the roots.
+// Mirrors src/core/design/map/classical.rs and poles.rs (the f64 CPU twins) and src/gpu/map.rs
+// (the Pod structs).
 
 struct Params {
     nx: u32,
@@ -22,7 +25,7 @@ struct Params {
     x_gain: u32, // 0 = k22, 1 = kcf, 2 = k11
     y_gain: u32,
     n_zeros: u32,
-    degree: u32,
+    count: u32, // points of this `aberth` dispatch
     k22: f32,
     kcf: f32,
     k11: f32,
@@ -32,7 +35,7 @@ struct Params {
     d10: f32,
     d11: f32,
     stride: u32, // invocations per dispatch row (workgroups along x × 64)
-    pad0: u32,
+    tiny: f32,   // 1e-8 × the largest |λ|: the scale floor of the convergence test
     pad1: u32,
     pad2: u32,
 };
@@ -55,27 +58,22 @@ struct Pole {
 };
 
 struct PointOut {
-    tau: f32,      // < 0: unbounded or unstable
+    tau: f32,      // < 0: unbounded (the host applies the stability from the roots)
     tau_w: f32,
     sigma: f32,    // ≥ 1e38: infinite
     sigma_w: f32,
-    zeta_sp: f32,  // NaN markers are not portable: wn < 0 means "no such mode"
-    wn_sp: f32,
-    zeta_f1: f32,
-    wn_f1: f32,
-    stable: u32,
-    n_complex: u32,
 };
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> freq: array<FreqSample>;
 @group(0) @binding(2) var<storage, read> poles: array<Pole>;
 @group(0) @binding(3) var<storage, read> zeros: array<vec2<f32>>;
-@group(0) @binding(4) var<storage, read> char_basis: array<f32>; // 5 × (degree + 1), ascending
-@group(0) @binding(5) var<storage, read> axes: array<f32>;       // nx x-values, then ny y-values
-@group(0) @binding(6) var<storage, read_write> out: array<PointOut>;
-
-const MAX_DEG: u32 = 8u;
+@group(0) @binding(4) var<storage, read> axes: array<f32>;       // nx x-values, then ny y-values
+@group(0) @binding(5) var<storage, read> point_ids: array<u32>;  // grid index per `aberth` point
+// Per point and root: (re, im, |last correction|, state: 1 converged, −1 failed, 0 running).
+@group(0) @binding(6) var<storage, read> roots_in: array<vec4<f32>>;
+@group(0) @binding(7) var<storage, read_write> out: array<PointOut>;
+@group(0) @binding(8) var<storage, read_write> roots_out: array<vec4<f32>>;
 
 struct Gains {
     k11: f32,
@@ -189,21 +187,8 @@ fn refine(k: Gains, which: u32, c: Cands) -> vec2<f32> {
     return best;
 }
 
-fn poly_eval(c: array<f32, 9>, deg: u32, z: vec2<f32>) -> vec2<f32> {
-    var acc = vec2<f32>(c[deg], 0.0);
-    for (var j = deg; j > 0u; j = j - 1u) {
-        acc = cmul(acc, z) + vec2<f32>(c[j - 1u], 0.0);
-    }
-    return acc;
-}
-
-@compute @workgroup_size(64)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let idx = gid.x + gid.y * params.stride;
-    let total = params.nx * params.ny;
-    if (idx >= total) {
-        return;
-    }
+// The gains of grid point `idx`.
+fn gains_of(idx: u32) -> Gains {
     let ix = idx % params.nx;
     let iy = idx / params.nx;
     var gains = array<f32, 3>(params.k22, params.kcf, params.k11);
@@ -214,6 +199,17 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     k.k11 = gains[2];
     k.kc = gains[1] * gains[2];
     k.dk = gains[2] * gains[0];
+    return k;
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let idx = gid.x + gid.y * params.stride;
+    let total = params.nx * params.ny;
+    if (idx >= total) {
+        return;
+    }
+    let k = gains_of(idx);
 
     // Grid sweep with on-the-fly local-minimum detection.
     var mins = minima_new();
@@ -227,83 +223,100 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let rt = refine(k, 0u, mins.ct);
     let rs = refine(k, 1u, mins.cs);
 
-    // Closed-loop characteristic polynomial and its roots (Durand–Kerner).
-    let deg = min(params.degree, MAX_DEG);
-    let stride_c = params.degree + 1u;
-    var c: array<f32, 9>;
-    for (var j = 0u; j <= deg; j = j + 1u) {
-        c[j] = char_basis[j] + k.k11 * char_basis[stride_c + j] + k.kc * char_basis[2u * stride_c + j]
-            + k.k22 * char_basis[3u * stride_c + j] + k.dk * char_basis[4u * stride_c + j];
-    }
-    let lead = c[deg];
-    var radius = 0.0;
-    for (var j = 0u; j < deg; j = j + 1u) {
-        radius = max(radius, pow(abs(c[j] / lead), 1.0 / f32(deg - j)));
-    }
-    radius = max(2.0 * radius, 1e-3);
-    var z: array<vec2<f32>, 8>;
-    for (var j = 0u; j < deg; j = j + 1u) {
-        let ang = 6.2831853 * f32(j) / f32(deg) + 0.4;
-        z[j] = radius * vec2<f32>(cos(ang), sin(ang));
-    }
-    for (var it = 0u; it < 200u; it = it + 1u) {
-        var moved = 0.0;
-        for (var j = 0u; j < deg; j = j + 1u) {
-            var den = vec2<f32>(lead, 0.0);
-            for (var m = 0u; m < deg; m = m + 1u) {
-                if (m != j) {
-                    den = cmul(den, z[j] - z[m]);
-                }
-            }
-            let step = cdiv(poly_eval(c, deg, z[j]), den);
-            z[j] = z[j] - step;
-            moved = max(moved, cabs(step) / max(cabs(z[j]), 1e-20));
-        }
-        if (moved < 1e-7) {
-            break;
-        }
-    }
-    var stable = 1u;
-    var wn0 = BIG;
-    var z0 = 0.0;
-    var wn1 = BIG;
-    var z1 = 0.0;
-    var nc = 0u;
-    for (var j = 0u; j < deg; j = j + 1u) {
-        let r = z[j];
-        let m = cabs(r);
-        if (!(r.x < 0.0)) {
-            stable = 0u;
-        }
-        if (r.y > 1e-4 * m) {
-            nc = nc + 1u;
-            let zeta = -r.x / m;
-            if (m < wn0) {
-                wn1 = wn0;
-                z1 = z0;
-                wn0 = m;
-                z0 = zeta;
-            } else if (m < wn1) {
-                wn1 = m;
-                z1 = zeta;
-            }
-        }
-    }
-
     var o: PointOut;
     o.tau = -1.0;
     o.tau_w = 0.0;
-    if (stable == 1u && rt.y < 0.5 * BIG) {
+    if (rt.y < 0.5 * BIG) {
         o.tau = rt.y;
         o.tau_w = rt.x;
     }
     o.sigma = rs.y;
     o.sigma_w = rs.x;
-    o.zeta_sp = z0;
-    o.wn_sp = select(-1.0, wn0, nc >= 1u);
-    o.zeta_f1 = z1;
-    o.wn_f1 = select(-1.0, wn1, nc >= 2u);
-    o.stable = stable;
-    o.n_complex = nc;
     out[idx] = o;
+}
+
+// 1/a, an exact zero nudged by `eps` (the correction is undefined there).
+fn cinv_nudged(a: vec2<f32>, eps: f32) -> vec2<f32> {
+    if (a.x == 0.0 && a.y == 0.0) {
+        return cdiv(vec2<f32>(1.0, 0.0), vec2<f32>(eps, eps));
+    }
+    return cdiv(vec2<f32>(1.0, 0.0), a);
+}
+
+// One Jacobi sweep of the Aberth–Ehrlich iteration for root `i` of point `p` of this dispatch
+// (the twin of `modal_aberth` in src/core/design/map/poles.rs, which sweeps Gauss–Seidel in
+// f64). K·R_j is formed on the fly: K = [[k11, 0], [kc, k22]].
+@compute @workgroup_size(64)
+fn aberth(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let idx = gid.x + gid.y * params.stride;
+    let n = params.n_poles;
+    if (idx >= params.count * n) {
+        return;
+    }
+    let p = idx / n;
+    let i = idx % n;
+    let base = p * n;
+    let cur = roots_in[base + i];
+    if (cur.w != 0.0) {
+        roots_out[base + i] = cur;
+        return;
+    }
+    let k = gains_of(point_ids[p]);
+    let zi = cur.xy;
+    let size = cabs(zi) + params.tiny;
+    let eps = 1e-6 * size;
+    var m00 = vec2<f32>(1.0 + k.k11 * params.d00, 0.0);
+    var m01 = vec2<f32>(k.k11 * params.d01, 0.0);
+    var m10 = vec2<f32>(k.kc * params.d00 + k.k22 * params.d10, 0.0);
+    var m11 = vec2<f32>(1.0 + k.kc * params.d01 + k.k22 * params.d11, 0.0);
+    var q00 = vec2<f32>(0.0, 0.0);
+    var q01 = vec2<f32>(0.0, 0.0);
+    var q10 = vec2<f32>(0.0, 0.0);
+    var q11 = vec2<f32>(0.0, 0.0);
+    var sphi = vec2<f32>(0.0, 0.0);
+    for (var j = 0u; j < n; j = j + 1u) {
+        let pl = poles[j];
+        let t = cinv_nudged(zi - pl.lambda, eps);
+        let t2 = cmul(t, t);
+        sphi = sphi + t;
+        let kr00 = k.k11 * pl.r00;
+        let kr01 = k.k11 * pl.r01;
+        let kr10 = k.kc * pl.r00 + k.k22 * pl.r10;
+        let kr11 = k.kc * pl.r01 + k.k22 * pl.r11;
+        m00 = m00 + cmul(kr00, t);
+        m01 = m01 + cmul(kr01, t);
+        m10 = m10 + cmul(kr10, t);
+        m11 = m11 + cmul(kr11, t);
+        q00 = q00 - cmul(kr00, t2);
+        q01 = q01 - cmul(kr01, t2);
+        q10 = q10 - cmul(kr10, t2);
+        q11 = q11 - cmul(kr11, t2);
+    }
+    var o = cur;
+    let f = cmul(m00, m11) - cmul(m01, m10);
+    if (f.x == 0.0 && f.y == 0.0) {
+        o.w = 1.0;
+        roots_out[base + i] = o;
+        return;
+    }
+    let fp = cmul(q00, m11) + cmul(m00, q11) - cmul(q01, m10) - cmul(m01, q10);
+    let lp = sphi + cdiv(fp, f);
+    var rep = vec2<f32>(0.0, 0.0);
+    for (var j = 0u; j < n; j = j + 1u) {
+        if (j != i) {
+            rep = rep + cinv_nudged(zi - roots_in[base + j].xy, eps);
+        }
+    }
+    let w = cinv_nudged(lp - rep, 1e-30);
+    let h = cabs(w);
+    if (!(h < BIG) || !(h == h)) {
+        o.w = -1.0;
+        roots_out[base + i] = o;
+        return;
+    }
+    o = vec4<f32>(zi - w, h, 0.0);
+    if (h <= 1e-6 * size || (h <= 1e-4 * size && h >= 0.5 * cur.z)) {
+        o.w = 1.0;
+    }
+    roots_out[base + i] = o;
 }

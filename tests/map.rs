@@ -6,7 +6,9 @@ use std::process::Command;
 use aeroservo::core::design::classical::{
     design_classical, ClassicalGains, LocusRanges, SweepOptions,
 };
-use aeroservo::core::design::map::{sweep_cpu, DesignMap, MapAxis, MapDesign, MapSpec};
+use aeroservo::core::design::map::{
+    sweep_cpu, ClassicalMapData, DesignMap, MapAxis, MapDesign, MapSpec,
+};
 use aeroservo::core::design::model::Model;
 use aeroservo::core::design::plant::PlantAnalysis;
 use aeroservo::gpu::device::GpuContext;
@@ -295,6 +297,82 @@ fn cpu_and_gpu_paths_agree_on_lavapipe() {
         assert!(bounded > 20);
         assert!(worst < 1e-4, "f32 path drifted: {worst:.2e}");
         assert!(worst_sigma <= 1e-3, "σ drifted: {worst_sigma:.2e}");
+    }
+}
+
+/// The classical map beyond the old 8-state shader limit and its polynomial roots: on
+/// many-mode plants (24 and 96 states), with D ≠ 0 and with an unstable open-loop mode, the
+/// CPU sweep's closed-loop poles (the Aberth iteration on the modal form, warm-started from
+/// anchors) give the eigenvalue answer at every point — the same stability, ζ and ωn of both
+/// modes to 1e-8, τ_max and σ_min to 1e-9 — and the GPU path (f32, the same iteration)
+/// agrees with the CPU path as on the paper model (τ_max 1e-3 relative, identical stability).
+#[test]
+fn classical_maps_of_many_mode_plants_match_eigenvalues_and_the_gpu() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let gpu = gpu_mapper();
+    for (file, x, y) in [
+        (
+            "tests/models/elastic_transport_24.toml",
+            "k22:0.003:0.3:9",
+            "k11:-0.3:-0.004:9",
+        ),
+        (
+            "assets/models/elastic_transport_96.toml",
+            "k22:0.003:0.2:10",
+            "k11:-0.2:-0.004:7",
+        ),
+        (
+            "tests/models/d_nonzero_stable.toml",
+            "k22:0.003:0.2:9",
+            "kcf:-3:0.1:9",
+        ),
+        (
+            "tests/models/unstable_mode.toml",
+            "k22:0.003:0.2:9",
+            "k11:-0.2:0.05:9",
+        ),
+    ] {
+        let model = Model::load(&root.join(file)).unwrap();
+        let plant = PlantAnalysis::new(&model).unwrap();
+        let mut s = spec(x, y);
+        s.n_freq = 256;
+        let cpu = sweep_cpu(&model, &s, None).unwrap();
+        let data = ClassicalMapData::new(&plant, &s).unwrap();
+        assert!(data.modal.is_some(), "{file}: modal form");
+        let (xs, ys) = (s.x.values(), s.y.values());
+        let close = |a: f64, b: f64, tol: f64| {
+            (a.is_nan() && b.is_nan()) || (a - b).abs() <= tol * (1.0 + b.abs())
+        };
+        let mut n_stable = 0;
+        for (idx, got) in cpu.points.iter().enumerate() {
+            let gains = s.classical_gains_at(xs[idx % xs.len()], ys[idx / xs.len()]);
+            let want = data.point(&gains).unwrap();
+            assert_eq!(got.stable, want.stable, "{file} point {idx}: stability");
+            n_stable += usize::from(want.stable);
+            for (a, b) in [
+                (got.zeta_sp, want.zeta_sp),
+                (got.wn_sp, want.wn_sp),
+                (got.zeta_f1, want.zeta_f1),
+                (got.wn_f1, want.wn_f1),
+            ] {
+                assert!(close(a, b, 1e-8), "{file} point {idx}: {got:?} vs {want:?}");
+            }
+            let tau = |p: &aeroservo::core::design::map::MapPoint| p.tau_max_s.unwrap_or(-1.0);
+            assert!(close(tau(got), tau(&want), 1e-9), "{file} point {idx}: τ");
+            assert!(close(got.sigma_min, want.sigma_min, 1e-9), "{file}: σ");
+        }
+        println!("{file}: {n_stable} of {} points stable", cpu.points.len());
+        if let Some((gpu, mapper)) = &gpu {
+            let g = mapper.sweep(gpu, &plant, &model, &s).unwrap();
+            let (worst, worst_sigma, bounded) = compare(&cpu, &g);
+            println!(
+                "{file} on {}: worst τ rel. diff {worst:.2e}, σ {worst_sigma:.2e} over \
+                 {bounded} bounded points",
+                gpu.describe()
+            );
+            assert!(worst < 1e-3, "{file}: f32 path drifted: {worst:.2e}");
+            assert!(worst_sigma <= 1e-3, "{file}: σ drifted: {worst_sigma:.2e}");
+        }
     }
 }
 

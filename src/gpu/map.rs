@@ -2,15 +2,27 @@
 //! [`crate::core::design::map`]'s CPU path, for the classical and the model-following designs.
 //!
 //! The CPU precomputes, in `f64`, everything that depends on the plant only
-//! ([`ClassicalMapData`]): the table of `G(jω_k)` and `det G(jω_k)` on the log grid, the modal
-//! form `G(s) = D + Σ R_k/(s − λ_k)` with `det G = g_ψ·Π(s − z)/Π(s − λ)`, and the coefficient
-//! basis of the closed-loop characteristic polynomial
-//! `d + k11·n11 + kcf·k11·n12 + k22·n22 + k11·k22·ψ_G`. These are uploaded as `f32`;
-//! `shaders/map_classical.wgsl` then does, per grid point: the frequency sweep of
-//! `σ_min[I + L⁻¹] = |1 + tr L + det L| / σ_max[L + det(L)·I]` (scaled closed-form 2×2
-//! singular value, Smith's complex division), the grid minima of the τ bound and of σ, their
-//! golden-section refinement in ln ω on the modal form, and the closed-loop poles by the
-//! Durand–Kerner iteration (ζ, ωn of both modes, stability).
+//! ([`ClassicalMapData`]): the table of `G(jω_k)` and `det G(jω_k)` on the log grid and the
+//! modal form `G(s) = D + Σ R_k/(s − λ_k)` with `det G = g_ψ·Π(s − z)/Π(s − λ)`. These are
+//! uploaded as `f32`; `shaders/map_classical.wgsl` then runs two kinds of passes:
+//!
+//! 1. `main`, one invocation per grid point: the frequency sweep of
+//!    `σ_min[I + L⁻¹] = |1 + tr L + det L| / σ_max[L + det(L)·I]` (scaled closed-form 2×2
+//!    singular value, Smith's complex division), the grid minima of the τ bound and of σ, and
+//!    their golden-section refinement in ln ω on the modal form (O(n) per evaluation);
+//! 2. `aberth`, one invocation per grid point and closed-loop pole, one dispatch per Jacobi
+//!    sweep (ping-pong root buffers): the Aberth–Ehrlich iteration on
+//!    `det(sI − A)·det(I + K·G(s))` through the modal form, O(n) per root and sweep — the twin
+//!    of [`crate::core::design::map::modal_aberth`]. As on the CPU, the grid's anchors start
+//!    from the eigenvalues at the central anchor and every point from its nearest anchor
+//!    ([`AnchorPlan`]); the host reads the roots back, polishes in `f64` the points whose
+//!    `f32` roots are uncertain ([`f32_roots_uncertain`]: not converged, within 10⁻³ of the
+//!    imaginary axis, or nearly real), and judges stability and the modes from them exactly as
+//!    the CPU path does.
+//!
+//! No polynomial of degree n is formed, so the classical path takes plants of up to
+//! [`MAX_CLASSICAL_STATES`] states with any feedthrough `D` (the `main` pass's refinement
+//! evaluates the modal form ~210 times per point: 210·n back-edges within lavapipe's budget).
 //!
 //! The model-following map (ρ × q_ltr) uses [`MfMapData`]: the LQR gain `K_x` per ρ and the
 //! Kalman gain `L_q` per q are solved on the CPU in `f64` (with `A − B·K_x`, the table of
@@ -53,12 +65,14 @@ use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
 use super::device::{pop_validation, read_mapped, GpuContext, GpuError};
+use crate::core::design::classical::hurwitz;
 use crate::core::design::map::{
-    finish_point, ClassicalMapData, DesignMap, MapDesign, MapError, MapGain, MapPoint, MapSpec,
-    MfMapData,
+    f32_roots_uncertain, finish_point, AnchorPlan, ClassicalMapData, DesignMap, MapDesign,
+    MapError, MapGain, MapPoint, MapSpec, MfMapData, ANCHOR_SWEEPS, POINT_SWEEPS,
 };
 use crate::core::design::model::Model;
 use crate::core::design::plant::PlantAnalysis;
+use crate::core::lti::linalg::{clean_conjugates, C64};
 
 /// WGSL prelude shared by the map shaders (`shaders/map_common.wgsl`: complex arithmetic,
 /// the 2×2 singular value, asin, the τ bound, the candidate list); prepended to the pipelines
@@ -85,8 +99,10 @@ pub const SHADERS: &[(&str, &str)] = &[
     ("map_mf.wgsl", MAP_MF_WGSL),
 ];
 
-/// Highest closed-loop polynomial degree the shader handles (states of the plant).
-pub const MAX_DEGREE: usize = 8;
+/// Most plant states the classical shader handles: its `main` pass evaluates the modal form
+/// (one loop over the poles) about 6·35 times per point besides the frequency sweep, within
+/// lavapipe's budget of 65 535 loop back-edges per invocation (see below).
+pub const MAX_CLASSICAL_STATES: usize = 256;
 
 /// Most plant states the model-following shader handles.
 pub const MAX_MF_STATES: usize = 8;
@@ -103,6 +119,9 @@ const MF_SLOTS: usize = 6;
 
 /// Largest σ table (bytes) of one model-following batch; bigger maps run in batches.
 const MF_SIGMA_BYTES: u64 = 64 << 20;
+
+/// Largest root buffer (bytes) of one batch of the classical `aberth` passes.
+const ROOT_BYTES: u64 = 64 << 20;
 
 const WORKGROUP: u32 = 64;
 const GPU_TIMEOUT: Duration = Duration::from_secs(600);
@@ -139,8 +158,8 @@ pub struct Params {
     pub y_gain: u32,
     /// Zeros of ψ_G.
     pub n_zeros: u32,
-    /// Degree of the characteristic polynomial.
-    pub degree: u32,
+    /// Points of this `aberth` dispatch.
+    pub count: u32,
     /// Fixed k22.
     pub k22: f32,
     /// Fixed kcf.
@@ -153,8 +172,10 @@ pub struct Params {
     pub d: [f32; 4],
     /// Invocations per dispatch row.
     pub stride: u32,
+    /// 1e-8 × the largest |λ| (scale floor of the Aberth convergence test).
+    pub tiny: f32,
     /// Padding to 16 bytes.
-    pub pad: [u32; 3],
+    pub pad: [u32; 2],
 }
 
 /// Mirror of `map_mf.wgsl`'s `Params` (uniform, 128 bytes).
@@ -229,11 +250,11 @@ pub struct Pole {
     pub r: [[f32; 2]; 4],
 }
 
-/// Mirror of `PointOut` (40 bytes).
+/// Mirror of `PointOut` (16 bytes): the refined minima of one point.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct PointOut {
-    /// τ_max (< 0: none).
+    /// Minimum of the τ bound (< 0: none; the host applies the stability).
     pub tau: f32,
     /// Its frequency.
     pub tau_w: f32,
@@ -241,19 +262,11 @@ pub struct PointOut {
     pub sigma: f32,
     /// Its frequency.
     pub sigma_w: f32,
-    /// ζ short period.
-    pub zeta_sp: f32,
-    /// ωn short period (< 0: none).
-    pub wn_sp: f32,
-    /// ζ f1.
-    pub zeta_f1: f32,
-    /// ωn f1 (< 0: none).
-    pub wn_f1: f32,
-    /// 1 when stable.
-    pub stable: u32,
-    /// Complex pairs found.
-    pub n_complex: u32,
 }
+
+/// One root of one point in the `aberth` passes (16 bytes): `(re, im, |last correction|,
+/// state)`, state 1 converged, −1 failed, 0 still iterating.
+pub type RootState = [f32; 4];
 
 fn c32(z: nalgebra::Complex<f64>) -> [f32; 2] {
     [z.re as f32, z.im as f32]
@@ -270,11 +283,13 @@ fn gain_id(g: MapGain) -> Result<u32, GpuMapError> {
     }
 }
 
-/// One compiled compute pipeline: bindings 0 (uniform), 1..=n_in (read-only storage) and
-/// n_in + 1 (the read-write output).
-struct Pipeline {
-    pipeline: wgpu::ComputePipeline,
+/// The classical pipelines (entry points `main` and `aberth` of `MAP_CLASSICAL_WGSL`) on one
+/// bind group layout: 0 params (uniform), 1..=5 freq, poles, zeros, axes, point_ids
+/// (read-only storage), 6 roots_in (read-only), 7 out and 8 roots_out (read-write).
+struct ClassicalPipelines {
     layout: wgpu::BindGroupLayout,
+    sweep: wgpu::ComputePipeline,
+    aberth: wgpu::ComputePipeline,
 }
 
 /// The three model-following pipelines (entry points of `MAP_MF_WGSL`) on one bind group
@@ -289,7 +304,7 @@ struct MfPipelines {
 
 /// The compiled map pipelines (classical and model following) on one device.
 pub struct GpuMapper {
-    classical: Pipeline,
+    classical: ClassicalPipelines,
     mf: MfPipelines,
 }
 
@@ -443,41 +458,75 @@ fn read_back<T: Pod>(
     )?)
 }
 
-impl Pipeline {
-    fn new(gpu: &GpuContext, label: &str, source: &str, n_in: u32) -> Result<Self, GpuMapError> {
+/// The inputs of a classical GPU run, uploaded once.
+struct ClassicalInputs<'a> {
+    params: Params,
+    freq: &'a [FreqSample],
+    poles: &'a [Pole],
+    zeros: &'a [[f32; 2]],
+    axes: &'a [f32],
+}
+
+/// The buffers of a classical GPU run: the uploaded inputs, the σ/τ output of the `main`
+/// pass, and the point list and ping-pong root buffers of the `aberth` passes (`batch`
+/// points each).
+struct ClassicalBuffers {
+    params: wgpu::Buffer,
+    ids: wgpu::Buffer,
+    roots: [wgpu::Buffer; 2],
+    out: wgpu::Buffer,
+    read: wgpu::Buffer,
+    /// Bind groups reading roots[0] (writing roots[1]) and reading roots[1].
+    bind: [wgpu::BindGroup; 2],
+    batch: usize,
+}
+
+impl ClassicalPipelines {
+    fn new(gpu: &GpuContext) -> Result<Self, GpuMapError> {
         let device = &gpu.device;
+        let label = "map_classical.wgsl";
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = shader_module(device, label, source);
-        let layout = bind_layout(device, label, n_in, 1);
-        let pipeline = compute_pipeline(device, label, &layout, &module, "main");
+        let module = shader_module(device, label, MAP_CLASSICAL_WGSL);
+        let layout = bind_layout(device, label, 6, 2);
+        let [sweep, aberth] = ["main", "aberth"]
+            .map(|entry| compute_pipeline(device, label, &layout, &module, entry));
         pop_validation(scope)?;
-        Ok(Pipeline { pipeline, layout })
+        Ok(ClassicalPipelines {
+            layout,
+            sweep,
+            aberth,
+        })
     }
 
-    /// Uploads `params` and the `inputs`, dispatches over `total` invocations and reads back
-    /// `total` outputs of type `T`.
-    fn run<T: Pod>(
+    /// Uploads the inputs and allocates the buffers for `total` grid points of `n` roots, the
+    /// root passes in batches of at most `max_root_bytes` of roots.
+    fn buffers(
         &self,
         gpu: &GpuContext,
-        params: &[u8],
-        inputs: &[&[u8]],
+        inputs: &ClassicalInputs,
         total: usize,
-    ) -> Result<Vec<T>, GpuMapError> {
+        n: usize,
+        max_root_bytes: u64,
+    ) -> Result<ClassicalBuffers, GpuMapError> {
         let device = &gpu.device;
         let limits = device.limits();
         let cap = limits
             .max_storage_buffer_binding_size
             .min(limits.max_buffer_size);
-        let per_point = std::mem::size_of::<T>() as u64;
-        let need = total as u64 * per_point;
-        if need > cap {
+        let out_size = (total * std::mem::size_of::<PointOut>()) as u64;
+        if out_size > cap {
             return Err(GpuMapError::Unsupported(format!(
-                "{total} grid points need {need} bytes of GPU output, the adapter binds at most \
-                 {cap} bytes ({} points)",
-                cap / per_point
+                "{total} grid points need {out_size} bytes of GPU output, the adapter binds at \
+                 most {cap} bytes"
             )));
         }
-        for bytes in inputs {
+        let tables: [&[u8]; 4] = [
+            bytemuck::cast_slice(inputs.freq),
+            bytemuck::cast_slice(inputs.poles),
+            bytemuck::cast_slice(inputs.zeros),
+            bytemuck::cast_slice(inputs.axes),
+        ];
+        for bytes in tables {
             if bytes.len() as u64 > cap {
                 return Err(GpuMapError::Unsupported(format!(
                     "an input table of {} bytes exceeds the adapter's {cap}-byte storage binding",
@@ -485,34 +534,141 @@ impl Pipeline {
                 )));
             }
         }
+        let per_point = (n * std::mem::size_of::<RootState>()) as u64;
+        let batch = usize::try_from(cap.min(max_root_bytes) / per_point)
+            .unwrap_or(usize::MAX)
+            .clamp(1, total.max(1));
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let mut buffers = vec![init_buffer(device, params, wgpu::BufferUsages::UNIFORM)];
-        for bytes in inputs {
-            buffers.push(init_buffer(device, bytes, wgpu::BufferUsages::STORAGE));
-        }
-        let out_size = (total * std::mem::size_of::<T>()) as wgpu::BufferAddress;
-        let b_out = plain_buffer(
+        let params = init_buffer(
+            device,
+            bytemuck::bytes_of(&inputs.params),
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        );
+        let ins = tables.map(|b| init_buffer(device, b, wgpu::BufferUsages::STORAGE));
+        let rw = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
+        let ids = plain_buffer(device, "map ids", (batch * 4) as u64, rw);
+        let root_size = batch as u64 * per_point;
+        let roots = [0, 1].map(|_| {
+            plain_buffer(
+                device,
+                "map roots",
+                root_size,
+                rw | wgpu::BufferUsages::COPY_SRC,
+            )
+        });
+        let out = plain_buffer(
             device,
             "map out",
             out_size,
             wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
         );
-        let b_read = plain_buffer(
+        let read = plain_buffer(
             device,
             "map readback",
-            out_size,
+            out_size.max(root_size),
             wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         );
-        let all: Vec<&wgpu::Buffer> = buffers.iter().chain([&b_out]).collect();
-        let bind = bind_group(device, &self.layout, &all);
-        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("map encoder"),
+        let bind = [0, 1].map(|k| {
+            bind_group(
+                device,
+                &self.layout,
+                &[
+                    &params,
+                    &ins[0],
+                    &ins[1],
+                    &ins[2],
+                    &ins[3],
+                    &ids,
+                    &roots[k],
+                    &out,
+                    &roots[1 - k],
+                ],
+            )
         });
-        dispatch(gpu, &mut enc, &self.pipeline, &bind, total);
-        enc.copy_buffer_to_buffer(&b_out, 0, &b_read, 0, out_size);
+        pop_validation(scope)?;
+        Ok(ClassicalBuffers {
+            params,
+            ids,
+            roots,
+            out,
+            read,
+            bind,
+            batch,
+        })
+    }
+
+    /// The `main` pass: the refined σ and τ-bound minima of all `total` points.
+    fn minima(
+        &self,
+        gpu: &GpuContext,
+        b: &ClassicalBuffers,
+        total: usize,
+    ) -> Result<Vec<PointOut>, GpuMapError> {
+        let device = &gpu.device;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("map_classical minima"),
+        });
+        dispatch(gpu, &mut enc, &self.sweep, &b.bind[0], total);
+        let size = (total * std::mem::size_of::<PointOut>()) as u64;
+        enc.copy_buffer_to_buffer(&b.out, 0, &b.read, 0, size);
         let submission = gpu.queue.submit([enc.finish()]);
         pop_validation(scope)?;
-        read_back(gpu, &b_read, out_size, submission)
+        read_back(gpu, &b.read, size, submission)
+    }
+
+    /// The `aberth` passes: the roots of the grid points `ids` (`n` each) from
+    /// `guess(p)` (the guess of `ids[p]`), `sweeps` Jacobi sweeps, in batches; `consume(first,
+    /// states)` receives each batch's final root states (`n` per point, in `ids` order from
+    /// `ids[first]`).
+    #[allow(clippy::too_many_arguments)]
+    fn roots<'g>(
+        &self,
+        gpu: &GpuContext,
+        b: &ClassicalBuffers,
+        params: Params,
+        ids: &[u32],
+        n: usize,
+        guess: impl Fn(usize) -> &'g [C64],
+        sweeps: usize,
+        mut consume: impl FnMut(usize, &[RootState]) -> Result<(), GpuMapError>,
+    ) -> Result<(), GpuMapError> {
+        let device = &gpu.device;
+        for first in (0..ids.len()).step_by(b.batch) {
+            let count = b.batch.min(ids.len() - first);
+            let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+            let p = Params {
+                count: count as u32,
+                ..params
+            };
+            gpu.queue.write_buffer(&b.params, 0, bytemuck::bytes_of(&p));
+            gpu.queue
+                .write_buffer(&b.ids, 0, bytemuck::cast_slice(&ids[first..first + count]));
+            let init: Vec<RootState> = (first..first + count)
+                .flat_map(|q| {
+                    let g = guess(q);
+                    (0..n).map(move |i| {
+                        let z = g.get(i).copied().unwrap_or_default();
+                        [z.re as f32, z.im as f32, f32::MAX, 0.0]
+                    })
+                })
+                .collect();
+            gpu.queue
+                .write_buffer(&b.roots[0], 0, bytemuck::cast_slice(&init));
+            let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("map_classical aberth"),
+            });
+            for k in 0..sweeps {
+                dispatch(gpu, &mut enc, &self.aberth, &b.bind[k % 2], count * n);
+            }
+            let size = (count * n * std::mem::size_of::<RootState>()) as u64;
+            enc.copy_buffer_to_buffer(&b.roots[sweeps % 2], 0, &b.read, 0, size);
+            let submission = gpu.queue.submit([enc.finish()]);
+            pop_validation(scope)?;
+            let states: Vec<RootState> = read_back(gpu, &b.read, size, submission)?;
+            consume(first, &states)?;
+        }
+        Ok(())
     }
 }
 
@@ -681,7 +837,7 @@ impl GpuMapper {
     /// [`GpuError::Validation`] when the device rejects a shader or a pipeline.
     pub fn new(gpu: &GpuContext) -> Result<Self, GpuMapError> {
         Ok(GpuMapper {
-            classical: Pipeline::new(gpu, "map_classical.wgsl", MAP_CLASSICAL_WGSL, 5)?,
+            classical: ClassicalPipelines::new(gpu)?,
             mf: MfPipelines::new(gpu)?,
         })
     }
@@ -691,7 +847,7 @@ impl GpuMapper {
     /// the model-following design).
     ///
     /// # Errors
-    /// [`GpuMapError::Unsupported`] for plants of more than [`MAX_DEGREE`] (classical) or
+    /// [`GpuMapError::Unsupported`] for plants of more than [`MAX_CLASSICAL_STATES`] (classical) or
     /// [`MAX_MF_STATES`] (model following) states or without a modal form (repeated poles),
     /// and for model-following maps of more than [`MAX_MF_FREQ`] frequencies;
     /// [`GpuMapError::Map`] for a bad spec or a failed CPU precomputation;
@@ -705,7 +861,7 @@ impl GpuMapper {
     ) -> Result<DesignMap, GpuMapError> {
         spec.validate()?;
         match spec.design {
-            MapDesign::Classical => self.sweep_classical(gpu, plant, spec),
+            MapDesign::Classical => self.sweep_classical(gpu, plant, spec, ROOT_BYTES),
             MapDesign::ModelFollowing => self.sweep_mf(gpu, plant, model, spec, MF_SIGMA_BYTES),
         }
     }
@@ -828,26 +984,21 @@ impl GpuMapper {
         gpu: &GpuContext,
         plant: &PlantAnalysis,
         spec: &MapSpec,
+        max_root_bytes: u64,
     ) -> Result<DesignMap, GpuMapError> {
         let data = ClassicalMapData::new(plant, spec)?;
-        if data.has_feedthrough() {
-            return Err(GpuMapError::Unsupported(
-                "the classical shader's characteristic polynomial omits a feedthrough D ≠ 0; \
-                 the CPU path (--cpu) handles it"
-                    .into(),
-            ));
-        }
         let modal = data.modal.as_ref().ok_or_else(no_modal)?;
-        let degree = data.char_basis[0].len() - 1;
-        if degree > MAX_DEGREE || degree == 0 {
+        let n = modal.poles.len();
+        if n == 0 || n > MAX_CLASSICAL_STATES {
             return Err(GpuMapError::Unsupported(format!(
-                "the shader handles 1 to {MAX_DEGREE} states, the plant has {degree}"
+                "the classical shader handles 1 to {MAX_CLASSICAL_STATES} states, the plant has {n}"
             )));
         }
         let xs = spec.x.values();
         let ys = spec.y.values();
         let (nx, ny) = (xs.len(), ys.len());
         let total = nx * ny;
+        let gains_at = |idx: usize| spec.classical_gains_at(xs[idx % nx], ys[idx / nx]);
 
         let freq = freq_samples(&data.omega, &data.g, Some(&data.det_g));
         let poles = modal_poles(modal);
@@ -855,56 +1006,116 @@ impl GpuMapper {
         if zeros.is_empty() {
             zeros.push([0.0, 0.0]); // bindings must not be empty
         }
-        let basis: Vec<f32> = data
-            .char_basis
-            .iter()
-            .flatten()
-            .map(|&v| v as f32)
-            .collect();
         let axes: Vec<f32> = xs.iter().chain(&ys).map(|&v| v as f32).collect();
-        let dims = dispatch_dims(gpu, total);
         let fixed = spec.fixed_classical;
+        let scale = modal.poles.iter().fold(1e-30f64, |m, l| m.max(l.norm()));
         let params = Params {
             nx: nx as u32,
             ny: ny as u32,
             n_freq: freq.len() as u32,
-            n_poles: poles.len() as u32,
+            n_poles: n as u32,
             x_gain: gain_id(spec.x.gain)?,
             y_gain: gain_id(spec.y.gain)?,
             n_zeros: modal.psi_zeros.len() as u32,
-            degree: degree as u32,
+            count: 0,
             k22: fixed.k22 as f32,
             kcf: fixed.kcf as f32,
             k11: fixed.k11 as f32,
             psi_gain: modal.psi_gain as f32,
             d: modal.d.map(|v| v as f32),
-            stride: dims.0 * WORKGROUP,
-            pad: [0; 3],
+            stride: 0,
+            tiny: (1e-8 * scale) as f32,
+            pad: [0; 2],
         };
-        let raw: Vec<PointOut> = self.classical.run(
+        let inputs = ClassicalInputs {
+            params: Params {
+                stride: dispatch_dims(gpu, total).0 * WORKGROUP,
+                ..params
+            },
+            freq: &freq,
+            poles: &poles,
+            zeros: &zeros,
+            axes: &axes,
+        };
+        let bufs = self
+            .classical
+            .buffers(gpu, &inputs, total, n, max_root_bytes)?;
+        let minima = self.classical.minima(gpu, &bufs, total)?;
+
+        // Closed-loop poles: anchors from the eigenvalues at the central anchor, then every
+        // point from its nearest anchor (the CPU path's plan, `poles.rs`); roots the f32
+        // iteration leaves uncertain are polished in f64 on the CPU.
+        let plan = AnchorPlan::new(nx, ny);
+        let anchor_ids: Vec<u32> = plan.anchors().iter().map(|&a| a as u32).collect();
+        let reference = data.closed_loop_poles(&gains_at(anchor_ids[plan.central()] as usize))?;
+        let roots_params = |count: usize| Params {
+            stride: dispatch_dims(gpu, count * n).0 * WORKGROUP,
+            ..params
+        };
+        let finish = |idx: usize, states: &[RootState], sweeps: usize, start: &[C64]| {
+            let roots: Vec<C64> = states
+                .iter()
+                .map(|r| C64::new(f64::from(r[0]), f64::from(r[1])))
+                .collect();
+            let converged: Vec<bool> = states.iter().map(|r| r[3] > 0.5).collect();
+            let gains = gains_at(idx);
+            if f32_roots_uncertain(&roots, &converged) {
+                let guess = if roots.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+                    &roots
+                } else {
+                    start
+                };
+                data.poles_from(&gains, guess, sweeps)
+            } else {
+                Ok(snap_f32_roots(roots))
+            }
+        };
+        let mut anchors: Vec<Vec<C64>> = Vec::with_capacity(anchor_ids.len());
+        self.classical.roots(
             gpu,
-            bytemuck::bytes_of(&params),
-            &[
-                bytemuck::cast_slice(&freq),
-                bytemuck::cast_slice(&poles),
-                bytemuck::cast_slice(&zeros),
-                bytemuck::cast_slice(&basis),
-                bytemuck::cast_slice(&axes),
-            ],
-            total,
+            &bufs,
+            roots_params(bufs.batch.min(anchor_ids.len())),
+            &anchor_ids,
+            n,
+            |_| &reference,
+            ANCHOR_SWEEPS,
+            |first, states| {
+                for (q, st) in states.chunks_exact(n).enumerate() {
+                    let idx = anchor_ids[first + q] as usize;
+                    anchors.push(finish(idx, st, ANCHOR_SWEEPS, &reference)?);
+                }
+                Ok(())
+            },
         )?;
-        // Light closed-loop modes between the shared frequencies: f64 on the CPU.
-        let touch = |idx: usize| {
-            let gains = spec.classical_gains_at(xs[idx % nx], ys[idx / nx]);
-            data.touch_up(&gains, point_from_gpu(&raw[idx]))
-        };
-        let points = {
-            use rayon::prelude::*;
-            (0..raw.len())
-                .into_par_iter()
-                .map(touch)
-                .collect::<Result<Vec<_>, _>>()?
-        };
+        let all_ids: Vec<u32> = (0..total as u32).collect();
+        let mut points = Vec::with_capacity(total);
+        self.classical.roots(
+            gpu,
+            &bufs,
+            roots_params(bufs.batch.min(total)),
+            &all_ids,
+            n,
+            |idx| &anchors[plan.nearest(idx)],
+            POINT_SWEEPS,
+            |first, states| {
+                use rayon::prelude::*;
+                let batch: Vec<MapPoint> = states
+                    .par_chunks_exact(n)
+                    .enumerate()
+                    .map(|(q, st)| {
+                        let idx = first + q;
+                        let poles = finish(idx, st, POINT_SWEEPS, &anchors[plan.nearest(idx)])?;
+                        let stable = hurwitz(&poles);
+                        let mp = point_from_gpu(&minima[idx], &poles, stable);
+                        // Light closed-loop modes between the shared frequencies, and the
+                        // delay margin when asked: f64 on the CPU.
+                        Ok(data.touch_up(&gains_at(idx), mp, &poles))
+                    })
+                    .collect::<Result<_, GpuMapError>>()?;
+                points.extend(batch);
+                Ok(())
+            },
+        )?;
         Ok(DesignMap {
             spec: *spec,
             x_values: xs,
@@ -917,24 +1128,32 @@ impl GpuMapper {
     }
 }
 
-fn point_from_gpu(o: &PointOut) -> MapPoint {
-    let f = |v: f32| f64::from(v);
-    let nan_if = |cond: bool, v: f32| if cond { f(v) } else { f64::NAN };
-    let tau = (o.tau >= 0.0).then(|| f(o.tau));
-    let sig_inf = o.sigma >= 1e38;
-    MapPoint {
-        tau_max_s: tau,
-        tau_freq_rad_s: if tau.is_some() { f(o.tau_w) } else { f64::NAN },
-        sigma_min: if sig_inf { f64::INFINITY } else { f(o.sigma) },
-        sigma_min_freq_rad_s: if sig_inf { f64::NAN } else { f(o.sigma_w) },
-        stable: o.stable == 1,
-        zeta_sp: nan_if(o.wn_sp >= 0.0, o.zeta_sp),
-        wn_sp: nan_if(o.wn_sp >= 0.0, o.wn_sp),
-        zeta_f1: nan_if(o.wn_f1 >= 0.0, o.zeta_f1),
-        wn_f1: nan_if(o.wn_f1 >= 0.0, o.wn_f1),
-        delay_margin_s: None,
-        delay_margin_freq_rad_s: f64::NAN,
+/// Roots the `f32` iteration left certain ([`f32_roots_uncertain`] false): imaginary parts
+/// below 10⁻⁵ relative (rounding of a real root) zeroed, pairs made exactly conjugate.
+fn snap_f32_roots(mut roots: Vec<C64>) -> Vec<C64> {
+    for z in &mut roots {
+        if z.im.abs() <= 1e-5 * z.norm() {
+            z.im = 0.0;
+        }
     }
+    clean_conjugates(&mut roots);
+    roots
+}
+
+/// The map point from the shader's refined minima and the point's closed-loop poles.
+fn point_from_gpu(o: &PointOut, poles: &[C64], stable: bool) -> MapPoint {
+    let f = |v: f32| f64::from(v);
+    let tau = if o.tau >= 0.0 {
+        (f(o.tau_w), f(o.tau))
+    } else {
+        (f64::NAN, f64::INFINITY)
+    };
+    let sigma = if o.sigma >= 1e38 {
+        (f64::NAN, f64::INFINITY)
+    } else {
+        (f(o.sigma_w), f(o.sigma))
+    };
+    finish_point(tau, sigma, poles, stable)
 }
 
 /// Acquires a GPU, compiles the pipeline and runs the map (convenience for one-off use);

@@ -9,8 +9,12 @@
 //! `σ_min[I + L⁻¹] = 1/σ_max[L(I+L)⁻¹] = |1 + tr L + det L| / σ_max[L + det(L)·I]`
 //! ([`crate::core::lti::robustness::sigma_min_2x2`]), where `det L = k11·k22·det G` comes from
 //! the precomputed `det G` (no cancellation between the entries of `L`); σ_max of the 2×2 in
-//! closed form ([`crate::core::lti::linalg::sigma_max_2x2`]). Closed-loop poles: eigenvalues of
-//! `A − BKC_fb` (balanced real Schur, [`crate::core::lti::linalg::eig`]).
+//! closed form ([`crate::core::lti::linalg::sigma_max_2x2`]). Closed-loop poles: the roots of
+//! `det(sI − A)·det(I + K·G(s))` by the Aberth iteration on the modal form, warm-started from
+//! the grid's anchors (`poles.rs`: O(n²) per point); the eigenvalues of
+//! `A − B(I + K·D_fb)⁻¹K·C_fb` (balanced real Schur, [`crate::core::lti::linalg::eig`]) start
+//! the anchors, stand in where the iteration does not converge, and are the reference of the
+//! tests ([`ClassicalMapData::point`]).
 //!
 //! For the refinement between grid points `G` comes from its modal (partial-fraction) form
 //! `G(s) = D + Σ R_k/(s − λ_k)` ([`ModalForm`]: the state-space modal form of
@@ -89,10 +93,6 @@ pub struct ClassicalMapData {
     /// Modal form for evaluation between grid points (`None` when the poles are repeated or
     /// the reconstruction is inaccurate; the CPU then uses Hessenberg solves).
     pub modal: Option<ModalForm>,
-    /// Ascending coefficients of d, n11, n12, n22 and ψ_G (each of length n + 1): the
-    /// closed-loop characteristic polynomial is
-    /// `d + k11·n11 + kcf·k11·n12 + k22·n22 + k11·k22·ψ_G`.
-    pub char_basis: [Vec<f64>; 5],
     a: DMatrix<f64>,
     b: DMatrix<f64>,
     c: DMatrix<f64>,
@@ -126,27 +126,12 @@ impl ClassicalMapData {
             det_g.push(det4(&m));
             g.push(m);
         }
-        let nx = gsys.n_states();
-        let pad = |c: &[f64]| {
-            let mut v = c.to_vec();
-            v.resize(nx + 1, 0.0);
-            v
-        };
-        let psi = plant.psi_g.numerator();
-        let char_basis = [
-            pad(&plant.d.coeffs),
-            pad(&plant.n[0][0].coeffs),
-            pad(&plant.n[0][1].coeffs),
-            pad(&plant.n[1][1].coeffs),
-            pad(&psi.coeffs),
-        ];
         let modal = modal_form(plant, &omega, &g, &det_g);
         Ok(ClassicalMapData {
             omega,
             g,
             det_g,
             modal,
-            char_basis,
             a: gsys.a.clone(),
             b: gsys.b.clone(),
             c: gsys.c.clone(),
@@ -170,8 +155,7 @@ impl ClassicalMapData {
         }
     }
 
-    /// Whether the feedback plant has a feedthrough D_fb ≠ 0 (the GPU shader's characteristic
-    /// polynomial omits it).
+    /// Whether the feedback plant has a feedthrough D_fb ≠ 0.
     pub fn has_feedthrough(&self) -> bool {
         self.d.iter().any(|v| *v != 0.0)
     }
@@ -209,13 +193,14 @@ impl ClassicalMapData {
     /// ([`light_mode_minima`], in `f64`).
     /// The GPU path has no delay margin: it is added here, in `f64`
     /// ([`ClassicalMapData::delay_margin`]), when the spec asks for it.
-    pub fn touch_up(&self, gains: &ClassicalGains, mp: MapPoint) -> Result<MapPoint, MapError> {
-        let poles = self.closed_loop_poles(gains)?;
-        let mut out = touch_up_point(&self.omega, &poles, mp, |w| self.sigma_at(gains, w));
+    /// `poles` are the point's closed-loop poles (the GPU path finds them by the same
+    /// iteration as the CPU path, [`ClassicalMapData::poles_from`]).
+    pub fn touch_up(&self, gains: &ClassicalGains, mp: MapPoint, poles: &[C64]) -> MapPoint {
+        let mut out = touch_up_point(&self.omega, poles, mp, |w| self.sigma_at(gains, w));
         if self.with_delay {
             (out.delay_margin_s, out.delay_margin_freq_rad_s) = self.delay_margin(gains, mp.stable);
         }
-        Ok(out)
+        out
     }
 
     /// The exact common-delay margin `(τ s, ω rad/s)` of the loop at `gains`
@@ -240,10 +225,16 @@ impl ClassicalMapData {
         )
     }
 
-    /// The map point at `gains`.
+    /// The map point at `gains`, its closed-loop poles from the eigenvalues (the reference
+    /// of the sweep, which finds them by [`ClassicalMapData::poles_from`]).
     pub fn point(&self, gains: &ClassicalGains) -> Result<MapPoint, MapError> {
         let poles = self.closed_loop_poles(gains)?;
-        let stable = hurwitz(&poles);
+        Ok(self.point_with_poles(gains, &poles))
+    }
+
+    /// The map point at `gains` whose closed-loop poles are `poles`.
+    pub fn point_with_poles(&self, gains: &ClassicalGains, poles: &[C64]) -> MapPoint {
+        let stable = hurwitz(poles);
         let sigma: Vec<f64> = self
             .g
             .iter()
@@ -251,11 +242,11 @@ impl ClassicalMapData {
             .map(|(g, &dg)| classical_sigma(gains, g, dg))
             .collect();
         let sig_at = |w: f64| self.sigma_at(gains, w);
-        let mut p = summarise(&self.omega, &sigma, sig_at, &poles, stable);
+        let mut p = summarise(&self.omega, &sigma, sig_at, poles, stable);
         if self.with_delay {
             (p.delay_margin_s, p.delay_margin_freq_rad_s) = self.delay_margin(gains, stable);
         }
-        Ok(p)
+        p
     }
 }
 

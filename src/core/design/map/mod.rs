@@ -8,6 +8,7 @@
 //! | `common.rs` | loop numerics of both designs: grid candidates, refinement, light-mode minima, the exact delay margin, the point summary | `shaders/map_common.wgsl` |
 //! | `classical.rs` | the classical kernel (two of k22, kcf, k11) | `shaders/map_classical.wgsl` |
 //! | `model_following.rs` | the model-following kernel (ρ × q_ltr) | `shaders/map_mf.wgsl` |
+//! | `poles.rs` | the classical points' closed-loop poles: Aberth on the modal form, warm-started from anchors | `aberth` in `shaders/map_classical.wgsl` |
 //! | `sweep.rs` | the CPU sweep over the grid (rayon) | — |
 //! | `csv.rs` | the CSV of a computed map | — |
 //!
@@ -35,6 +36,7 @@ mod classical;
 mod common;
 mod csv;
 mod model_following;
+mod poles;
 mod spec;
 mod sweep;
 
@@ -44,6 +46,9 @@ pub use common::{
     best_local_minima, delay_margin_2x2, finish_point, light_mode_minima, touch_up_point,
 };
 pub use model_following::{MfMapData, MfQ, MfRho};
+pub use poles::{
+    f32_roots_uncertain, k4, modal_aberth, AnchorPlan, ANCHOR_STEP, ANCHOR_SWEEPS, POINT_SWEEPS,
+};
 pub use spec::{MapAxis, MapDesign, MapGain, MapSpec};
 pub use sweep::{sweep_cpu, sweep_cpu_with_plant};
 

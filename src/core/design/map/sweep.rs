@@ -3,6 +3,7 @@
 //! stealing over rows), serially on wasm32; progress and cancellation through
 //! [`MapProgress`].
 
+use super::poles::{AnchorPlan, POINT_SWEEPS};
 use super::{
     ClassicalMapData, DesignMap, MapDesign, MapError, MapPoint, MapProgress, MapSpec, MfMapData,
 };
@@ -66,9 +67,19 @@ pub fn sweep_cpu_with_plant(
     let points = match spec.design {
         MapDesign::Classical => {
             let data = ClassicalMapData::new(plant, spec)?;
+            let nx = xs.len();
+            let gains_at = |idx: usize| spec.classical_gains_at(xs[idx % nx], ys[idx / nx]);
+            let plan = AnchorPlan::new(nx, ys.len());
+            let anchors = data.anchor_poles(&plan, gains_at)?;
             rows(ys.len(), progress, |iy| {
-                xs.iter()
-                    .map(|&x| data.point(&spec.classical_gains_at(x, ys[iy])))
+                (0..nx)
+                    .map(|ix| {
+                        let idx = iy * nx + ix;
+                        let gains = gains_at(idx);
+                        let guess = &anchors[plan.nearest(idx)];
+                        let poles = data.poles_from(&gains, guess, POINT_SWEEPS)?;
+                        Ok(data.point_with_poles(&gains, &poles))
+                    })
                     .collect()
             })?
         }
