@@ -1059,7 +1059,9 @@ impl GpuMapper {
                 .collect();
             let converged: Vec<bool> = states.iter().map(|r| r[3] > 0.5).collect();
             let gains = gains_at(idx);
-            if f32_roots_uncertain(&roots, &converged) {
+            if f32_roots_uncertain(&roots, &converged)
+                || !data.power_sums_match(&gains, &roots, 1e-4)
+            {
                 let guess = if roots.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
                     &roots
                 } else {

@@ -24,6 +24,7 @@
 use nalgebra::DMatrix;
 
 use super::common::{delay_margin_2x2, det4, summarise, to4, touch_up_point};
+use super::poles::PowerSums;
 use super::{invalid, MapError, MapPoint, MapSpec};
 use crate::core::design::classical::{hurwitz, ClassicalGains};
 use crate::core::design::plant::PlantAnalysis;
@@ -99,6 +100,8 @@ pub struct ClassicalMapData {
     /// D_fb (the closed loop is A − B(I + K·D_fb)⁻¹K·C_fb).
     d: DMatrix<f64>,
     hess: FreqEvaluator,
+    /// Power sums of the closed-loop poles from the state space (the roots' check).
+    pub(super) sums: PowerSums,
     /// [`MapSpec::delay_margin`].
     with_delay: bool,
 }
@@ -137,6 +140,7 @@ impl ClassicalMapData {
             c: gsys.c.clone(),
             d: gsys.d.clone(),
             hess,
+            sums: PowerSums::new(&gsys.a, &gsys.b, &gsys.c, &gsys.d),
             with_delay: spec.delay_margin,
         })
     }

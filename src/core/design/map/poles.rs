@@ -19,6 +19,8 @@
 //! are uncertain ([`f32_roots_uncertain`]). Where the iteration does not converge the
 //! eigenvalues are used instead (always correct, O(n³)).
 
+use nalgebra::DMatrix;
+
 use super::classical::{ClassicalMapData, ModalForm};
 use super::MapError;
 use crate::core::design::classical::ClassicalGains;
@@ -236,6 +238,77 @@ pub fn modal_aberth(
     })
 }
 
+/// The first two power sums of the closed-loop poles, `Σzᵢ = tr A_cl` and
+/// `Σzᵢ² = tr A_cl²` with `A_cl = A − B·K̃·C`, `K̃ = (I + K·D)⁻¹K`, from 2×2 products
+/// (`tr A`, `tr A²`, `C·B`, `C·A·B` precomputed): an O(1) check per point that a root set is
+/// complete (a lost root, or two iterates on one root, changes them).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PowerSums {
+    tr_a: f64,
+    tr_a2: f64,
+    cb: [f64; 4],
+    cab: [f64; 4],
+    d: [f64; 4],
+}
+
+fn mul2(a: &[f64; 4], b: &[f64; 4]) -> [f64; 4] {
+    [
+        a[0] * b[0] + a[1] * b[2],
+        a[0] * b[1] + a[1] * b[3],
+        a[2] * b[0] + a[3] * b[2],
+        a[2] * b[1] + a[3] * b[3],
+    ]
+}
+
+fn to2(m: &DMatrix<f64>) -> [f64; 4] {
+    [m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]]
+}
+
+impl PowerSums {
+    /// From the feedback plant (2 inputs, 2 measurements).
+    pub fn new(a: &DMatrix<f64>, b: &DMatrix<f64>, c: &DMatrix<f64>, d: &DMatrix<f64>) -> Self {
+        let cb = c * b;
+        let cab = c * a * b;
+        PowerSums {
+            tr_a: a.trace(),
+            tr_a2: (a * a).trace(),
+            cb: to2(&cb),
+            cab: to2(&cab),
+            d: to2(d),
+        }
+    }
+
+    /// `(Σzᵢ, Σzᵢ²)` at gain `k` (row-major 2×2); `None` when `I + K·D` is singular.
+    pub fn at(&self, k: &[f64; 4]) -> Option<(f64, f64)> {
+        let kd = mul2(k, &self.d);
+        let e = [1.0 + kd[0], kd[1], kd[2], 1.0 + kd[3]];
+        let det = e[0] * e[3] - e[1] * e[2];
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let einv = [e[3] / det, -e[1] / det, -e[2] / det, e[0] / det];
+        let kt = mul2(&einv, k);
+        let tr = |m: [f64; 4]| m[0] + m[3];
+        let kcb = mul2(&kt, &self.cb);
+        let p1 = self.tr_a - tr(kcb);
+        let p2 = self.tr_a2 - 2.0 * tr(mul2(&kt, &self.cab)) + tr(mul2(&kcb, &kcb));
+        Some((p1, p2))
+    }
+
+    /// Whether `roots` have the power sums of the closed loop at `k` within `tol` relative to
+    /// `Σ|zᵢ|` and `Σ|zᵢ|²`.
+    pub fn matches(&self, k: &[f64; 4], roots: &[C64], tol: f64) -> bool {
+        let Some((p1, p2)) = self.at(k) else {
+            return false;
+        };
+        let s1: C64 = roots.iter().sum();
+        let s2: C64 = roots.iter().map(|z| z * z).sum();
+        let m1: f64 = roots.iter().map(|z| z.norm()).sum();
+        let m2: f64 = roots.iter().map(|z| z.norm_sqr()).sum();
+        (s1 - p1).norm() <= tol * m1.max(1e-300) && (s2 - p2).norm() <= tol * m2.max(1e-300)
+    }
+}
+
 /// Whether roots found in `f32` (with their convergence flags) need an `f64` polish before
 /// the point's stability and modes are read from them: a root did not converge, lies within
 /// 10⁻³ (relative) of the imaginary axis, or is within 10⁻³ of the real axis without being
@@ -262,11 +335,19 @@ impl ClassicalMapData {
         max_sweeps: usize,
     ) -> Result<Vec<C64>, MapError> {
         if let Some(form) = &self.modal {
-            if let Some(z) = modal_aberth(form, &k4(gains), guess, max_sweeps) {
-                return Ok(z);
+            let k = k4(gains);
+            if let Some(z) = modal_aberth(form, &k, guess, max_sweeps) {
+                if self.sums.matches(&k, &z, 1e-9) {
+                    return Ok(z);
+                }
             }
         }
         self.closed_loop_poles(gains)
+    }
+
+    /// Whether `roots` have the closed loop's power sums at `gains` to `tol` ([`PowerSums`]).
+    pub fn power_sums_match(&self, gains: &ClassicalGains, roots: &[C64], tol: f64) -> bool {
+        self.sums.matches(&k4(gains), roots, tol)
     }
 
     /// The closed-loop poles of every anchor of `plan` on the grid `xs × ys` of `spec`
@@ -311,6 +392,45 @@ mod tests {
         let one = AnchorPlan::new(1, 1);
         assert_eq!(one.anchors(), vec![0]);
         assert_eq!(one.nearest(0), 0);
+    }
+
+    /// The power sums from the state space are those of the eigenvalues (D ≠ 0 included), and a
+    /// root set with one root lost to a duplicate of another fails the check.
+    #[test]
+    fn power_sums_check_a_root_set() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        for model in [
+            Model::elastic_transport(),
+            Model::load(&root.join("tests/models/d_nonzero_stable.toml")).unwrap(),
+            Model::load(&root.join("tests/models/elastic_transport_24.toml")).unwrap(),
+        ] {
+            let plant = PlantAnalysis::new(&model).unwrap();
+            let spec = MapSpec::new(
+                MapDesign::Classical,
+                MapAxis::parse("k22:0:0.2:3").unwrap(),
+                MapAxis::parse("k11:-0.2:0:3").unwrap(),
+            );
+            let data = ClassicalMapData::new(&plant, &spec).unwrap();
+            for g in [
+                ClassicalGains::PAPER,
+                ClassicalGains {
+                    k22: 0.2,
+                    k11: -0.3,
+                    ..ClassicalGains::PAPER
+                },
+            ] {
+                let k = k4(&g);
+                let mut z = data.closed_loop_poles(&g).unwrap();
+                assert!(data.sums.matches(&k, &z, 1e-9), "{g:?}");
+                sort_roots(&mut z);
+                // The slowest root replaced by a copy of the next one.
+                z[0] = z[1];
+                assert!(
+                    !data.sums.matches(&k, &z, 1e-9),
+                    "{g:?}: a lost root passed"
+                );
+            }
+        }
     }
 
     /// The modal Aberth roots are the eigenvalues of the closed loop (1e-8 relative, matched
