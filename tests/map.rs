@@ -381,16 +381,33 @@ fn cpu_and_gpu_model_following_maps_agree_on_lavapipe() {
     let Some((gpu, mapper)) = gpu_mapper() else {
         return;
     };
-    let model = Model::elastic_transport();
-    let plant = PlantAnalysis::new(&model).unwrap();
-    // The last grid spans the CLI's default ranges and beyond (large q is where a direct
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    // The third grid spans the CLI's default ranges and beyond (large q is where a direct
     // f32 solve with jωI − A_k loses accuracy) on a frequency count that is no multiple of
-    // the shader's chunk.
-    for (x, y, n_freq) in [
-        ("rho:1:1000:8", "ltr_q:10:10000:8", 512),
-        ("ltr_q:10:1000:6", "rho:0.01:100:5", 512),
-        ("rho:0.001:10000:9", "ltr_q:1:100000:7", 300),
+    // the shader's chunk; the last two are many-mode plants (the shader's modal compensator
+    // has no state limit of its own).
+    for (file, x, y, n_freq) in [
+        (None, "rho:1:1000:8", "ltr_q:10:10000:8", 512),
+        (None, "ltr_q:10:1000:6", "rho:0.01:100:5", 512),
+        (None, "rho:0.001:10000:9", "ltr_q:1:100000:7", 300),
+        (
+            Some("tests/models/elastic_transport_24.toml"),
+            "rho:1:1000:4",
+            "ltr_q:10:10000:4",
+            256,
+        ),
+        (
+            Some("assets/models/elastic_transport_96.toml"),
+            "rho:1:1000:3",
+            "ltr_q:10:10000:3",
+            256,
+        ),
     ] {
+        let model = match file {
+            None => Model::elastic_transport(),
+            Some(f) => Model::load(&root.join(f)).unwrap(),
+        };
+        let plant = PlantAnalysis::new(&model).unwrap();
         let mut s = MapSpec::new(
             MapDesign::ModelFollowing,
             MapAxis::parse(x).unwrap(),
@@ -405,12 +422,12 @@ fn cpu_and_gpu_model_following_maps_agree_on_lavapipe() {
         let t_gpu = t.elapsed().as_secs_f64();
         let (worst, worst_sigma, bounded) = compare(&cpu, &g);
         println!(
-            "MF {x} × {y} on {}: worst τ rel. diff {worst:.2e}, σ {worst_sigma:.2e} over \
-             {bounded} bounded points (CPU {t_cpu:.3} s, GPU {t_gpu:.3} s)",
+            "MF {file:?} {x} × {y} on {}: worst τ rel. diff {worst:.2e}, σ {worst_sigma:.2e} \
+             over {bounded} bounded points (CPU {t_cpu:.3} s, GPU {t_gpu:.3} s)",
             gpu.describe()
         );
-        assert!(bounded > 10);
-        assert!(worst < 1e-4, "f32 MF path drifted: {worst:.2e}");
+        assert!(bounded >= 5, "{file:?}: {bounded} bounded points");
+        assert!(worst < 1e-4, "{file:?}: f32 MF path drifted: {worst:.2e}");
         assert!(worst_sigma <= 1e-3, "σ drifted: {worst_sigma:.2e}");
     }
 }

@@ -25,27 +25,27 @@
 //! evaluates the modal form ~210 times per point: 210·n back-edges within lavapipe's budget).
 //!
 //! The model-following map (ρ × q_ltr) uses [`MfMapData`]: the LQR gain `K_x` per ρ and the
-//! Kalman gain `L_q` per q are solved on the CPU in `f64` (with `A − B·K_x`, the table of
-//! `G(jω_k)` and the modal form of `G`) and uploaded as `f32` with `C_y`. Per point and
-//! frequency the shader evaluates the LTR compensator `K = K_x (jωI − A_k)⁻¹ L_q`,
-//! `A_k = A − B·K_x − L_q·C_y`, through the matrix inversion lemma as
-//! `K = K_x·Φ·(I + C_y·Φ)⁻¹` with `M·Φ = L_q`, `M = jωI − (A − B·K_x)` (an n×n complex
-//! Gaussian elimination with power-of-two row equilibration and partial pivoting). A direct
-//! solve with `jωI − A_k` cancels terms of order `|L_q| ~ q` and lost ~1.5e-3 in τ_max at
-//! q = 10⁴ in `f32`. The shader then forms `L = K·G` and σ as the classical shader does.
-//! Stability (state-feedback ∪ observer poles) and the modes stay on the CPU. Lavapipe (Mesa's
-//! gallivm) stops every loop of an invocation after 65 535 loop back-edges in total
-//! (`LP_MAX_TGSI_LOOP_ITERATIONS`, one limiter shared by all loops), and one σ evaluation takes
-//! up to ~600 back-edges (n = 8). So the work is split into three passes (entry points of
-//! `shaders/map_mf.wgsl`, one bind group, one submission per batch of points):
+//! Kalman gain `L_q` per q are solved on the CPU in `f64`, with the table of `G(jω_k)`, the
+//! modal form of `G` and, per ρ, the modal form of the compensator's loop part
+//! ([`crate::core::design::map::MfModal`]: `A − B·K_x = VΛV⁻¹`, the columns of
+//! `[K_x; C_y]·V`); per batch of points the host forms `V⁻¹·L_q` (O(n²) per point) and
+//! uploads it. Per point and frequency the shader evaluates the LTR compensator through the
+//! matrix inversion lemma, `K = T·(I + P)⁻¹` with `[T; P] = [K_x; C_y]·(jωI − A + B·K_x)⁻¹L_q`
+//! in modal form (O(n), no n×n solve; a direct solve with `jωI − A_k` cancels terms of order
+//! `|L_q| ~ q` and lost ~1.5e-3 in τ_max at q = 10⁴ in `f32`), then forms `L = K·G` and σ as
+//! the classical shader does. Stability (state-feedback ∪ observer poles) and the modes stay on
+//! the CPU. Lavapipe (Mesa's gallivm) stops every loop of an invocation after 65 535 loop
+//! back-edges in total (`LP_MAX_TGSI_LOOP_ITERATIONS`, one limiter shared by all loops), so
+//! the work is split into three passes (entry points of `shaders/map_mf.wgsl`, one bind group,
+//! one submission per batch of points):
 //!
 //! 1. `sweep`: one invocation per (point, chunk of 16 frequencies) writes σ at each grid
-//!    frequency to a storage buffer (≤ ~9 600 back-edges);
+//!    frequency to a storage buffer (16·(n + 1) back-edges);
 //! 2. `candidates`: one invocation per point forms the τ bound from σ and keeps the best three
 //!    grid local minima of the τ bound and of σ (one back-edge per frequency, hence
 //!    [`MAX_MF_FREQ`]);
 //! 3. `refine`: one invocation per (point, objective, candidate) runs the golden-section
-//!    refinement (35 evaluations, ≤ ~21 000 back-edges);
+//!    refinement (35 evaluations, 35·(n + n_poles) back-edges);
 //!
 //! and the host takes the best refined candidate per objective. The shader header derives
 //! these counts. Maps whose σ table would exceed 64 MiB run in batches of points. On lavapipe
@@ -104,8 +104,9 @@ pub const SHADERS: &[(&str, &str)] = &[
 /// lavapipe's budget of 65 535 loop back-edges per invocation (see below).
 pub const MAX_CLASSICAL_STATES: usize = 256;
 
-/// Most plant states the model-following shader handles.
-pub const MAX_MF_STATES: usize = 8;
+/// Most plant states the model-following shader handles (its `refine` pass takes
+/// 35·(n + n_poles) loop back-edges per invocation, within lavapipe's budget).
+pub const MAX_MF_STATES: usize = 256;
 
 /// Most frequencies the model-following GPU path handles (its `candidates` pass loops once
 /// per frequency within lavapipe's per-invocation loop budget, see the module docs).
@@ -178,7 +179,7 @@ pub struct Params {
     pub pad: [u32; 2],
 }
 
-/// Mirror of `map_mf.wgsl`'s `Params` (uniform, 128 bytes).
+/// Mirror of `map_mf.wgsl`'s `Params` (uniform, 64 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct MfParams {
@@ -204,8 +205,17 @@ pub struct MfParams {
     pub pad: [u32; 3],
     /// Feedthrough D of G (row-major).
     pub d: [f32; 4],
-    /// C_y (2 × [`MAX_MF_STATES`], row-major, zero-padded).
-    pub cy: [[f32; 4]; 4],
+}
+
+/// Mirror of `map_mf.wgsl`'s `Mode` (40 bytes): λⱼ of `A − B·K_x` and column j of
+/// `[K_x; C_y]·V`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct MfMode {
+    /// λⱼ.
+    pub lambda: [f32; 2],
+    /// `(K_x V)₀ⱼ, (K_x V)₁ⱼ, (C_y V)₀ⱼ, (C_y V)₁ⱼ`.
+    pub u: [[f32; 2]; 4],
 }
 
 /// Mirror of `map_mf.wgsl`'s `Candidate` (8 bytes): a grid local minimum.
@@ -293,7 +303,7 @@ struct ClassicalPipelines {
 }
 
 /// The three model-following pipelines (entry points of `MAP_MF_WGSL`) on one bind group
-/// layout: 0 params (uniform), 1..=4 freq, poles, rho_data, q_data (read-only storage),
+/// layout: 0 params (uniform), 1..=4 freq, poles, modes, pair_w (read-only storage),
 /// 5..=7 sigma, cands, refined (read-write storage).
 struct MfPipelines {
     layout: wgpu::BindGroupLayout,
@@ -697,7 +707,8 @@ impl MfPipelines {
         &self,
         gpu: &GpuContext,
         params: MfParams,
-        inputs: [&[u8]; 4],
+        inputs: [&[u8]; 3],
+        pair_w: impl Fn(usize, usize) -> Vec<[f32; 4]>,
         total: usize,
         max_sigma_bytes: u64,
     ) -> Result<Vec<MfRefined>, GpuMapError> {
@@ -710,7 +721,8 @@ impl MfPipelines {
             .min(limits.max_buffer_size)
             .min(max_sigma_bytes);
         let slot_bytes = (MF_SLOTS * std::mem::size_of::<MfRefined>()) as u64;
-        let per_point = ((n_freq * 4) as u64).max(slot_bytes);
+        let pair_bytes = (params.n as usize * 16) as u64;
+        let per_point = ((n_freq * 4) as u64).max(slot_bytes).max(pair_bytes);
         let batch = usize::try_from(cap / per_point)
             .unwrap_or(usize::MAX)
             .clamp(1, total.max(1));
@@ -723,6 +735,12 @@ impl MfPipelines {
             wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         );
         let ins = inputs.map(|b| init_buffer(device, b, wgpu::BufferUsages::STORAGE));
+        let b_pair = plain_buffer(
+            device,
+            "map_mf pair_w",
+            batch as u64 * pair_bytes,
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        );
         let rw = wgpu::BufferUsages::STORAGE;
         let b_sigma = plain_buffer(device, "map_mf sigma", (batch * n_freq * 4) as u64, rw);
         let slots = (batch * MF_SLOTS) as u64;
@@ -745,7 +763,7 @@ impl MfPipelines {
             device,
             &self.layout,
             &[
-                &b_params, &ins[0], &ins[1], &ins[2], &ins[3], &b_sigma, &b_cands, &b_refined,
+                &b_params, &ins[0], &ins[1], &ins[2], &b_pair, &b_sigma, &b_cands, &b_refined,
             ],
         );
         pop_validation(scope)?;
@@ -761,6 +779,8 @@ impl MfPipelines {
                 ..params
             };
             gpu.queue.write_buffer(&b_params, 0, bytemuck::bytes_of(&p));
+            gpu.queue
+                .write_buffer(&b_pair, 0, bytemuck::cast_slice(&pair_w(first, count)));
             let mut enc = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("map_mf encoder"),
             });
@@ -805,11 +825,6 @@ fn freq_samples(
             omega: [w as f32, w.ln() as f32],
         })
         .collect()
-}
-
-/// The entries of `m` in row-major order, as `f32`.
-fn row_major(m: &nalgebra::DMatrix<f64>) -> impl Iterator<Item = f32> + '_ {
-    (0..m.nrows()).flat_map(move |i| (0..m.ncols()).map(move |j| m[(i, j)] as f32))
 }
 
 fn modal_poles(modal: &crate::core::design::map::ModalForm) -> Vec<Pole> {
@@ -886,7 +901,7 @@ impl GpuMapper {
         let n = plant.sys.n_states();
         if n == 0 || n > MAX_MF_STATES {
             return Err(GpuMapError::Unsupported(format!(
-                "the shader handles 1 to {MAX_MF_STATES} states, the plant has {n}"
+                "the model-following shader handles 1 to {MAX_MF_STATES} states, the plant has {n}"
             )));
         }
         let data = MfMapData::new(plant, model, spec)?;
@@ -898,24 +913,30 @@ impl GpuMapper {
             )));
         }
         let modal = data.modal.as_ref().ok_or_else(no_modal)?;
+        if !data.all_modal() {
+            return Err(GpuMapError::Unsupported(
+                "a compensator A − B·K_x of this map has no well-conditioned modal form; \
+                 use the CPU path"
+                    .into(),
+            ));
+        }
         let (nx, ny) = (spec.x.count, spec.y.count);
         let total = nx * ny;
         let freq = freq_samples(&data.omega, &data.g, None);
         let poles = modal_poles(modal);
-        let rho_data: Vec<f32> = data
+        let modes: Vec<MfMode> = data
             .rho
             .iter()
-            .flat_map(|r| row_major(&r.a_bk).chain(row_major(&r.kx)))
+            .flat_map(|r| {
+                let m = r.modal.as_ref();
+                m.into_iter().flat_map(|m| {
+                    m.lambda.iter().zip(&m.u).map(|(&l, u)| MfMode {
+                        lambda: c32(l),
+                        u: [c32(u[0]), c32(u[1]), c32(u[2]), c32(u[3])],
+                    })
+                })
+            })
             .collect();
-        let q_data: Vec<f32> = data.q.iter().flat_map(|q| row_major(&q.l)).collect();
-        let c = &plant.g.c;
-        let mut cy = [[0.0f32; 4]; 4];
-        for o in 0..c.nrows().min(2) {
-            for j in 0..c.ncols().min(MAX_MF_STATES) {
-                let f = o * MAX_MF_STATES + j;
-                cy[f / 4][f % 4] = c[(o, j)] as f32;
-            }
-        }
         let params = MfParams {
             nx: nx as u32,
             ny: ny as u32,
@@ -928,7 +949,21 @@ impl GpuMapper {
             n_chunks: 0,
             pad: [0; 3],
             d: modal.d.map(|v| v as f32),
-            cy,
+        };
+        // V⁻¹·L_q of the points `first..first + count` (CPU, f64, then f32).
+        let pair_w = |first: usize, count: usize| -> Vec<[f32; 4]> {
+            use rayon::prelude::*;
+            (first..first + count)
+                .into_par_iter()
+                .flat_map_iter(|idx| {
+                    let (ir, iq) = data.indices(idx % nx, idx / nx);
+                    let w = data.pair_w(ir, iq).unwrap_or_default();
+                    w.into_iter().map(|r| {
+                        let (a, b) = (c32(r[0]), c32(r[1]));
+                        [a[0], a[1], b[0], b[1]]
+                    })
+                })
+                .collect()
         };
         let refined = self.mf.run(
             gpu,
@@ -936,9 +971,9 @@ impl GpuMapper {
             [
                 bytemuck::cast_slice(&freq),
                 bytemuck::cast_slice(&poles),
-                bytemuck::cast_slice(&rho_data),
-                bytemuck::cast_slice(&q_data),
+                bytemuck::cast_slice(&modes),
             ],
+            pair_w,
             total,
             max_sigma_bytes,
         )?;

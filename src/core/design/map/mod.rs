@@ -45,7 +45,7 @@ pub use classical::{ClassicalMapData, ModalForm};
 pub use common::{
     best_local_minima, delay_margin_2x2, finish_point, light_mode_minima, touch_up_point,
 };
-pub use model_following::{MfMapData, MfQ, MfRho};
+pub use model_following::{MfMapData, MfModal, MfQ, MfRho};
 pub use poles::{
     f32_roots_uncertain, k4, modal_aberth, AnchorPlan, ANCHOR_STEP, ANCHOR_SWEEPS, POINT_SWEEPS,
 };

@@ -6,9 +6,20 @@
 //! the closed-loop poles of the observer-based loop are the state-feedback poles ∪ the observer
 //! poles (separation principle). The loop is `L(jω) = K(jω)G(jω)` with the LTR compensator
 //! `K(s) = K_x(sI − A + BK_x + L_qC_y)⁻¹L_q`, σ_min[I + L⁻¹] by
-//! [`crate::core::lti::robustness::sigma_min_2x2`]; `G(jω)` is tabulated once, and between
-//! grid points `G` and `K` are evaluated by Hessenberg solves
-//! ([`crate::core::lti::statespace::FreqEvaluator`]).
+//! [`crate::core::lti::robustness::sigma_min_2x2`]; `G(jω)` is tabulated once and between
+//! grid points evaluated from its modal form.
+//!
+//! **The compensator in O(n) per frequency** ([`MfModal`]). By the matrix inversion lemma
+//! `K = T·(I + P)⁻¹` with `T = K_x·Φ`, `P = C_y·Φ`, `Φ = (jωI − A + B·K_x)⁻¹L_q` (which also
+//! keeps `f32` accurate at large q: forming `jωI − A_k` cancels terms of order q). With one
+//! eigen-decomposition per ρ, `A − B·K_x = VΛV⁻¹`, `[T; P] = Σⱼ uⱼ·wⱼᵀ/(jω − λⱼ)`, where
+//! `uⱼ` is column j of `[K_x; C_y]·V` (per ρ) and `wⱼ` row j of `V⁻¹L_q` (per ρ and q, O(n²)
+//! once per point): no O(n³) work per point and O(n) per frequency, on the CPU (`f64`) as on
+//! the GPU (`f32`, `shaders/map_mf.wgsl`). The form is accepted per ρ when the basis is well
+//! conditioned and it reproduces the Hessenberg evaluation
+//! ([`crate::core::lti::statespace::FreqEvaluator`]) of `[T; P]` for the map's smallest and
+//! largest q at frequencies spread over the modes; otherwise that ρ's points use Hessenberg
+//! solves (and the GPU path declines the map).
 
 use nalgebra::DMatrix;
 
@@ -40,6 +51,159 @@ pub struct MfRho {
     pub a_bk: DMatrix<f64>,
     /// State-feedback poles (eigenvalues of `A_z − B_z·K`); their modes are reported.
     pub poles: Vec<C64>,
+    /// The modal form of the compensator's loop part for this ρ (`None`: refused, the
+    /// points use Hessenberg solves).
+    pub modal: Option<MfModal>,
+}
+
+/// Largest accepted condition number `‖V‖_F·‖V⁻¹‖_F / n` of the eigenvector basis of
+/// `A − B·K_x`.
+const MF_MODAL_MAX_COND: f64 = 1e6;
+
+/// Accepted norm-wise relative disagreement of the modal `[T; P]` with the Hessenberg
+/// evaluation at the check frequencies.
+const MF_MODAL_TOL: f64 = 1e-8;
+
+/// The modal form of `[K_x; C_y]·(sI − A + B·K_x)⁻¹` for one ρ (see the module docs).
+#[derive(Clone, Debug)]
+pub struct MfModal {
+    /// Eigenvalues λⱼ of `A − B·K_x`.
+    pub lambda: Vec<C64>,
+    /// Per mode j: column j of `[K_x; C_y]·V` (rows: K_x row 0, row 1, C_y row 0, row 1).
+    pub u: Vec<[C64; 4]>,
+    vinv: CMatrix,
+}
+
+impl MfModal {
+    /// The form of `A − B·K_x` = `a_bk`, checked against Hessenberg solves with each
+    /// Kalman gain of `l_checks`; `None` when refused.
+    fn new(
+        a_bk: &DMatrix<f64>,
+        kx: &DMatrix<f64>,
+        cy: &DMatrix<f64>,
+        l_checks: &[&DMatrix<f64>],
+    ) -> Option<Self> {
+        let n = a_bk.nrows();
+        if n == 0 || kx.nrows() != 2 || cy.nrows() != 2 {
+            return None;
+        }
+        let e = crate::core::lti::eigen::Eigen::new(a_bk).ok()?;
+        let vinv = e.inverse_vectors().ok()?;
+        let v = e.vectors();
+        let cond = v.norm() * vinv.norm() / n as f64;
+        if !(cond.is_finite() && cond <= MF_MODAL_MAX_COND) {
+            return None;
+        }
+        let out = DMatrix::from_fn(4, n, |i, j| if i < 2 { kx[(i, j)] } else { cy[(i - 2, j)] });
+        let uv = crate::core::lti::linalg::to_complex(&out) * v;
+        let m = MfModal {
+            lambda: e.values().to_vec(),
+            u: (0..n)
+                .map(|j| [uv[(0, j)], uv[(1, j)], uv[(2, j)], uv[(3, j)]])
+                .collect(),
+            vinv,
+        };
+        let scale = m.lambda.iter().fold(1e-300f64, |a, l| a.max(l.norm()));
+        let lo = m
+            .lambda
+            .iter()
+            .map(|l| l.norm())
+            .filter(|w| *w > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        let lo = if lo.is_finite() { lo } else { 1.0 };
+        for l in l_checks {
+            let ss = StateSpace::new(a_bk.clone(), (*l).clone(), out.clone(), None).ok()?;
+            let ev = FreqEvaluator::new(&ss);
+            let w = m.w(l);
+            let mut omega = lo * 0.1;
+            while omega < scale * 10.0 {
+                let want = ev.eval(C64::new(0.0, omega)).ok()?;
+                let got = m.tp(&w, omega);
+                let big = want.iter().fold(0.0f64, |a, z| a.max(z.norm()));
+                let err = (0..4)
+                    .flat_map(|i| (0..2).map(move |r| (i, r)))
+                    .map(|(i, r)| (got[i][r] - want[(i, r)]).norm())
+                    .fold(0.0f64, f64::max);
+                if err.is_nan() || err > MF_MODAL_TOL * big.max(1e-300) {
+                    return None;
+                }
+                omega *= 3.0;
+            }
+        }
+        Some(m)
+    }
+
+    /// `V⁻¹·L` (rows j: `wⱼ`), for a Kalman gain `l` (n × 2).
+    pub fn w(&self, l: &DMatrix<f64>) -> Vec<[C64; 2]> {
+        let n = self.lambda.len();
+        (0..n)
+            .map(|j| {
+                let mut r = [C64::new(0.0, 0.0); 2];
+                for k in 0..n {
+                    let vk = self.vinv[(j, k)];
+                    r[0] += vk * l[(k, 0)];
+                    r[1] += vk * l[(k, 1)];
+                }
+                r
+            })
+            .collect()
+    }
+
+    /// `[T; P](jω)` = `Σⱼ uⱼ·wⱼᵀ/(jω − λⱼ)` (4 × 2, rows as in [`MfModal::u`]).
+    fn tp(&self, w: &[[C64; 2]], omega: f64) -> [[C64; 2]; 4] {
+        let s = C64::new(0.0, omega);
+        let mut x = [[C64::new(0.0, 0.0); 2]; 4];
+        for ((l, u), wj) in self.lambda.iter().zip(&self.u).zip(w) {
+            let t = (s - l).inv();
+            let a = [wj[0] * t, wj[1] * t];
+            for (row, ui) in x.iter_mut().zip(u) {
+                row[0] += ui * a[0];
+                row[1] += ui * a[1];
+            }
+        }
+        x
+    }
+
+    /// The compensator `K(jω) = T·(I + P)⁻¹` (row-major 2×2) for `w` = [`MfModal::w`].
+    pub fn comp(&self, w: &[[C64; 2]], omega: f64) -> [C64; 4] {
+        let x = self.tp(w, omega);
+        let one = C64::new(1.0, 0.0);
+        let ip = [one + x[2][0], x[2][1], x[3][0], one + x[3][1]];
+        let det = ip[0] * ip[3] - ip[1] * ip[2];
+        let t = [x[0][0], x[0][1], x[1][0], x[1][1]];
+        [
+            (t[0] * ip[3] - t[1] * ip[2]) / det,
+            (t[1] * ip[0] - t[0] * ip[1]) / det,
+            (t[2] * ip[3] - t[3] * ip[2]) / det,
+            (t[3] * ip[0] - t[2] * ip[1]) / det,
+        ]
+    }
+}
+
+/// The compensator of one map point, evaluated at any frequency.
+enum CompAt<'a> {
+    Modal(&'a MfModal, Vec<[C64; 2]>),
+    Hessenberg(FreqEvaluator),
+}
+
+impl CompAt<'_> {
+    /// `K(jω)` row-major (`None` where the Hessenberg solve fails).
+    fn eval(&self, omega: f64) -> Option<[C64; 4]> {
+        match self {
+            CompAt::Modal(m, w) => Some(m.comp(w, omega)),
+            CompAt::Hessenberg(ev) => ev.eval(C64::new(0.0, omega)).ok().map(|k| to4(&k)),
+        }
+    }
+}
+
+/// `K·G` of two row-major 2×2.
+fn mul22(k: &[C64; 4], g: &[C64; 4]) -> [C64; 4] {
+    [
+        k[0] * g[0] + k[1] * g[2],
+        k[0] * g[1] + k[1] * g[3],
+        k[2] * g[0] + k[3] * g[2],
+        k[2] * g[1] + k[3] * g[3],
+    ]
 }
 
 /// Per-q data of a model-following map.
@@ -107,7 +271,7 @@ impl MfMapData {
         } else {
             (spec.y.values(), spec.x.values())
         };
-        let rho = par_map(&rhos, |rho| {
+        let mut rho_list = par_map(&rhos, |rho| {
             let sol = problem.solve(rho)?;
             let kx = sol.gain.columns(0, nx).into_owned();
             let poles = eig(&(&problem.az - &problem.bz * &sol.gain))?;
@@ -116,6 +280,7 @@ impl MfMapData {
                 a_bk: &sys.a - &sys.b * &kx,
                 kx,
                 poles,
+                modal: None,
             })
         })?;
         // The Kalman filter (W = I + q²BBᵀ, V = I) does not depend on K_x.
@@ -134,7 +299,7 @@ impl MfMapData {
         // from the plant's poles and zeros (closed-loop light modes: per point, see
         // [`light_mode_minima`]).
         let mut omega = spec.omega_for(&plant.sweep_features(&[]));
-        let all: Vec<C64> = rho
+        let all: Vec<C64> = rho_list
             .iter()
             .flat_map(|r| r.poles.iter())
             .chain(q.iter().flat_map(|q| q.poles.iter()))
@@ -167,6 +332,20 @@ impl MfMapData {
             g.push(m);
         }
         let modal = modal_form(plant, &omega, &g, &det_g);
+        // The compensators' modal forms, checked with the extreme Kalman gains of the map.
+        let checks: Vec<&DMatrix<f64>> = match (q.first(), q.last()) {
+            (Some(a), Some(b)) => vec![&a.l, &b.l],
+            _ => Vec::new(),
+        };
+        let idx: Vec<f64> = (0..rho_list.len()).map(|i| i as f64).collect();
+        let forms = par_map(&idx, |i| {
+            let r = &rho_list[i as usize];
+            Ok(MfModal::new(&r.a_bk, &r.kx, cy, &checks))
+        })?;
+        for (r, m) in rho_list.iter_mut().zip(forms) {
+            r.modal = m;
+        }
+        let rho = rho_list;
         Ok(MfMapData {
             omega,
             g,
@@ -193,31 +372,57 @@ impl MfMapData {
         hurwitz(&self.rho[ir].poles) && hurwitz(&self.q[iq].poles)
     }
 
+    /// The compensator of point `(ρ index, q index)`: the modal form when this ρ has one,
+    /// else Hessenberg solves (O(n³) set-up).
+    fn comp_at(&self, ir: usize, iq: usize) -> Result<CompAt<'_>, MapError> {
+        let (r, q) = (&self.rho[ir], &self.q[iq]);
+        Ok(match &r.modal {
+            Some(m) => CompAt::Modal(m, m.w(&q.l)),
+            None => {
+                let comp = StateSpace::new(&r.a_bk - &q.lc, q.l.clone(), r.kx.clone(), None)?;
+                CompAt::Hessenberg(FreqEvaluator::new(&comp))
+            }
+        })
+    }
+
+    /// `G(jω)` row-major between grid points: the modal form, else a Hessenberg solve.
+    fn g_at(&self, omega: f64) -> Option<[C64; 4]> {
+        match &self.modal {
+            Some(m) => Some(m.eval(omega).0),
+            None => self.gev.eval(C64::new(0.0, omega)).ok().map(|g| to4(&g)),
+        }
+    }
+
+    /// `V⁻¹·L_q` of point `(ρ index, q index)` when its ρ has a modal form (the GPU upload).
+    pub fn pair_w(&self, ir: usize, iq: usize) -> Option<Vec<[C64; 2]>> {
+        self.rho[ir].modal.as_ref().map(|m| m.w(&self.q[iq].l))
+    }
+
+    /// Whether every ρ of the map has a modal compensator form (the GPU path needs it).
+    pub fn all_modal(&self) -> bool {
+        self.rho.iter().all(|r| r.modal.is_some())
+    }
+
     /// `mp` (e.g. from the GPU) improved at the point's unresolved light closed-loop modes
     /// ([`light_mode_minima`], in `f64`).
     ///
     /// # Errors
     /// [`MapError::Core`] when the compensator cannot be formed.
     pub fn touch_up(&self, ir: usize, iq: usize, mp: MapPoint) -> Result<MapPoint, MapError> {
-        let (r, q) = (&self.rho[ir], &self.q[iq]);
-        let poles = &r.poles;
+        let poles = &self.rho[ir].poles;
         if !poles.iter().any(|p| {
             let (z, _) = damping(*p);
             p.im > 0.0 && z < 0.5
         }) {
             return Ok(mp);
         }
-        let comp = StateSpace::new(&r.a_bk - &q.lc, q.l.clone(), r.kx.clone(), None)?;
-        let kev = FreqEvaluator::new(&comp);
-        let sig_at = |w: f64| {
-            let s = C64::new(0.0, w);
-            match (kev.eval(s), self.gev.eval(s)) {
-                (Ok(k), Ok(g)) => {
-                    let l = to4(&(k * g));
-                    sigma_min_2x2(l, det4(&l))
-                }
-                _ => f64::INFINITY,
+        let comp = self.comp_at(ir, iq)?;
+        let sig_at = |w: f64| match (comp.eval(w), self.g_at(w)) {
+            (Some(k), Some(g)) => {
+                let l = mul22(&k, &g);
+                sigma_min_2x2(l, det4(&l))
             }
+            _ => f64::INFINITY,
         };
         Ok(touch_up_point(&self.omega, poles, mp, sig_at))
     }
@@ -227,44 +432,94 @@ impl MfMapData {
     /// # Errors
     /// [`MapError::Core`] when the compensator cannot be evaluated on the grid.
     pub fn point(&self, ir: usize, iq: usize) -> Result<MapPoint, MapError> {
-        let (r, q) = (&self.rho[ir], &self.q[iq]);
-        let comp = StateSpace::new(&r.a_bk - &q.lc, q.l.clone(), r.kx.clone(), None)?;
-        let kev = FreqEvaluator::new(&comp);
-        let sig = |k: &CMatrix, g: &[C64; 4]| -> f64 {
-            let gm = CMatrix::from_row_slice(2, 2, g);
-            let l = to4(&(k * gm));
-            sigma_min_2x2(l, det4(&l))
-        };
+        let r = &self.rho[ir];
+        let comp = self.comp_at(ir, iq)?;
         let mut sigma = Vec::with_capacity(self.omega.len());
         let mut loops = Vec::with_capacity(self.omega.len());
         for (w, g) in self.omega.iter().zip(&self.g) {
-            let k = kev.eval(C64::new(0.0, *w))?;
-            sigma.push(sig(&k, g));
+            let k = comp.eval(*w).ok_or_else(|| {
+                MapError::Core(crate::core::error::numerical(
+                    "LTR compensator",
+                    format!("K(jω) could not be evaluated at ω = {w} rad/s"),
+                ))
+            })?;
+            let l = mul22(&k, g);
+            sigma.push(sigma_min_2x2(l, det4(&l)));
             if self.with_delay {
-                loops.push(to4(&(k * CMatrix::from_row_slice(2, 2, g))));
+                loops.push(l);
             }
         }
-        let sig_at = |w: f64| {
-            let s = C64::new(0.0, w);
-            match (kev.eval(s), self.gev.eval(s)) {
-                (Ok(k), Ok(g)) => sig(&k, &to4(&g)),
-                _ => f64::INFINITY,
-            }
+        let l_at = |w: f64| match (comp.eval(w), self.g_at(w)) {
+            (Some(k), Some(g)) => Some(mul22(&k, &g)),
+            _ => None,
+        };
+        let sig_at = |w: f64| match l_at(w) {
+            Some(l) => sigma_min_2x2(l, det4(&l)),
+            None => f64::INFINITY,
         };
         let stable = self.stable(ir, iq);
         let mut p = summarise(&self.omega, &sigma, sig_at, &r.poles, stable);
         if stable && self.with_delay {
             // The compensator is strictly proper (no D), so L(j∞) = 0.
-            let l_at = |w: f64| {
-                let s = C64::new(0.0, w);
-                match (kev.eval(s), self.gev.eval(s)) {
-                    (Ok(k), Ok(g)) => Some(to4(&(k * g))),
-                    _ => None,
-                }
-            };
             (p.delay_margin_s, p.delay_margin_freq_rad_s) =
                 delay_margin_2x2(&self.omega, &loops, l_at, [C64::new(0.0, 0.0); 4]);
         }
         Ok(p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::MapAxis;
+    use super::*;
+
+    /// The modal compensator (O(n) per frequency) gives the Hessenberg solves' map points on
+    /// the paper model and on many-mode plants (24 and 96 states), q from 10 to 10⁴: every
+    /// ρ keeps its modal form, and τ_max, σ_min and the delay margin agree to 1e-8.
+    #[test]
+    fn modal_compensator_matches_hessenberg_solves() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        for file in [
+            None,
+            Some("tests/models/elastic_transport_24.toml"),
+            Some("assets/models/elastic_transport_96.toml"),
+        ] {
+            let model = match file {
+                None => Model::elastic_transport(),
+                Some(f) => Model::load(&root.join(f)).unwrap(),
+            };
+            let plant = PlantAnalysis::new(&model).unwrap();
+            let mut spec = MapSpec::new(
+                MapDesign::ModelFollowing,
+                MapAxis::parse("rho:1:1000:3").unwrap(),
+                MapAxis::parse("ltr_q:10:10000:3").unwrap(),
+            );
+            spec.n_freq = 200;
+            spec.delay_margin = true;
+            let mut data = MfMapData::new(&plant, &model, &spec).unwrap();
+            assert!(data.all_modal(), "{file:?}: a ρ lost its modal form");
+            let close = |a: f64, b: f64| {
+                (a.is_infinite() && a == b) || (a - b).abs() <= 1e-8 * (1.0 + b.abs())
+            };
+            let modal: Vec<Option<MfModal>> = data.rho.iter().map(|r| r.modal.clone()).collect();
+            for ir in 0..3 {
+                for iq in 0..3 {
+                    let a = data.point(ir, iq).unwrap();
+                    for r in &mut data.rho {
+                        r.modal = None;
+                    }
+                    let b = data.point(ir, iq).unwrap();
+                    for (r, m) in data.rho.iter_mut().zip(&modal) {
+                        r.modal = m.clone();
+                    }
+                    let t = |p: &MapPoint| p.tau_max_s.unwrap_or(-1.0);
+                    let dm = |p: &MapPoint| p.delay_margin_s.unwrap_or(-1.0);
+                    assert_eq!(a.stable, b.stable);
+                    assert!(close(t(&a), t(&b)), "{file:?} ({ir}, {iq}): {a:?} vs {b:?}");
+                    assert!(close(a.sigma_min, b.sigma_min), "{file:?}: {a:?} vs {b:?}");
+                    assert!(close(dm(&a), dm(&b)), "{file:?}: {a:?} vs {b:?}");
+                }
+            }
+        }
     }
 }
