@@ -183,7 +183,7 @@ impl MfModal {
 /// The compensator of one map point, evaluated at any frequency.
 enum CompAt<'a> {
     Modal(&'a MfModal, Vec<[C64; 2]>),
-    Hessenberg(FreqEvaluator),
+    Hessenberg(Box<FreqEvaluator>),
 }
 
 impl CompAt<'_> {
@@ -380,7 +380,7 @@ impl MfMapData {
             Some(m) => CompAt::Modal(m, m.w(&q.l)),
             None => {
                 let comp = StateSpace::new(&r.a_bk - &q.lc, q.l.clone(), r.kx.clone(), None)?;
-                CompAt::Hessenberg(FreqEvaluator::new(&comp))
+                CompAt::Hessenberg(Box::new(FreqEvaluator::new(&comp)))
             }
         })
     }
