@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The design-map benchmark of issue #6 on a real GPU, as one short scripted run (for a lent
 # GPU machine, which may have no Rust toolchain): the classical map 256×256 points × 512
-# frequencies and the model-following map 64×64 × 512, each on the GPU path and the CPU path,
+# frequencies and the model-following map 64×64 × 512, then the 96-state model's classical map
+# 128×128 × 512 and model-following map 32×32 × 512, each on the GPU path and the CPU path,
 # three runs each, with the sweep times the `aeroservo map` command prints itself (pipeline
 # compilation and adapter start-up are reported separately, not counted in the sweep).
 #
@@ -40,11 +41,15 @@ export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$tmp}"
   command -v nvidia-smi >/dev/null && nvidia-smi --query-gpu=name,driver_version --format=csv,noheader
   classical=(map --design classical --x k22:0:0.2:256 --y k11:-0.2:0:256 --freqs 512 --no-png)
   mf=(map --design model-following --x rho:0.001:10000:64 --y ltr_q:1:10000:64 --freqs 512 --no-png)
+  classical96=(map --model assets/models/elastic_transport_96.toml --design classical --x k22:0:0.2:128 --y k11:-0.2:0:128 --freqs 512 --no-png)
+  mf96=(map --model assets/models/elastic_transport_96.toml --design model-following --x rho:0.001:10000:32 --y ltr_q:1:10000:32 --freqs 512 --no-png)
   bench_case classical "${classical[@]}"
   bench_case mf "${mf[@]}"
+  bench_case classical96 "${classical96[@]}"
+  bench_case mf96 "${mf96[@]}"
   # The two paths' CSVs side by side: the largest relative τ_max difference and any point
   # whose stability differs.
-  for d in classical mf; do
+  for d in classical mf classical96 mf96; do
     if [[ -f "$tmp/$d-gpu.csv" && -f "$tmp/$d-cpu.csv" ]]; then
       paste -d, "$tmp/$d-gpu.csv" "$tmp/$d-cpu.csv" | awk -F, -v name="$d" '
         NR == 1 { for (i = 1; i <= NF / 2; i++) { if ($i == "tau_max_s") t = i; if ($i == "stable") s = i }; h = NF / 2; next }

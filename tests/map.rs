@@ -497,6 +497,42 @@ fn cli_writes_png_and_csv() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A map that runs longer than the progress threshold (set to 0 ms here, 1 s by default)
+/// reports its progress on stderr, on the CPU path and on the GPU path, for a many-mode model
+/// of a small grid (the old rule only reported grids above 65 536 points).
+#[test]
+fn cli_map_reports_progress() {
+    let model = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("assets/models/elastic_transport_96.toml");
+    for path in ["--cpu", "--gpu"] {
+        let out = bin()
+            .env("AEROSERVO_PROGRESS_AFTER_MS", "0")
+            .arg("map")
+            .arg("--model")
+            .arg(&model)
+            .args([
+                "--x",
+                "k22:0.003:0.2:6",
+                "--y",
+                "k11:-0.2:-0.004:6",
+                "--no-png",
+                path,
+            ])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        if path == "--gpu" && !out.status.success() && stderr.contains("no GPU adapter") {
+            println!("SKIPPED --gpu: no GPU adapter");
+            continue;
+        }
+        assert!(out.status.success(), "{path}: {stderr}");
+        assert!(
+            stderr.contains("map: ") && stderr.contains(" of 36 points"),
+            "{path}: no progress line in {stderr}"
+        );
+    }
+}
+
 #[test]
 fn cli_model_following_csv() {
     let dir = std::env::temp_dir().join(format!("aeroservo-mfmap-{}", std::process::id()));

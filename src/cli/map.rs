@@ -16,7 +16,6 @@ use crate::app::map_view::{heat_map, MapFigure, MapQuantity};
 use crate::core::design::map::{
     sweep_cpu_with_plant, DesignMap, MapAxis, MapDesign, MapError, MapProgress, MapSpec,
 };
-use crate::core::design::model::Model;
 use crate::core::design::plant::PlantAnalysis;
 use crate::fileio::write_atomic;
 use crate::gpu::device::{GpuContext, GpuError};
@@ -82,8 +81,16 @@ pub struct MapArgs {
 /// CPU when its storage buffers cannot hold the grid.
 pub const MAX_GRID_POINTS: usize = 2048 * 2048;
 
-/// CPU maps of more points than this print their progress on stderr.
-pub const PROGRESS_ABOVE_POINTS: usize = 65_536;
+/// Maps still running after this long print their progress on stderr (then every 2 s);
+/// `AEROSERVO_PROGRESS_AFTER_MS` overrides it (the tests set 0).
+pub const PROGRESS_AFTER: Duration = Duration::from_secs(1);
+
+fn progress_after() -> Duration {
+    std::env::var("AEROSERVO_PROGRESS_AFTER_MS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .map_or(PROGRESS_AFTER, Duration::from_millis)
+}
 
 /// The user's flag for a map setting named by the core (`frequencies` → `--freqs`, …).
 fn flag_of(what: &str, x: &MapAxis, y: &MapAxis) -> String {
@@ -191,7 +198,10 @@ pub fn run(a: &MapArgs) -> anyhow::Result<()> {
         let mapper = GpuMapper::new(g)?;
         let compile = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        match mapper.sweep(g, &plant, &model, &spec) {
+        let total = spec.n_points();
+        match with_progress(total, |p| {
+            mapper.sweep_with_progress(g, &plant, &model, &spec, Some(p))
+        }) {
             Ok(m) => {
                 crate::outln!(
                     "path: GPU (f32, {}): {dims} in {:.3} s (pipeline compile {:.3} s, excluded)",
@@ -217,8 +227,10 @@ pub fn run(a: &MapArgs) -> anyhow::Result<()> {
         Some(m) => m,
         None => {
             let t = Instant::now();
-            let m = sweep_cpu_reporting(&plant, &model, &spec)
-                .with_context(|| format!("map for {}", a.design.given()))?;
+            let m = with_progress(spec.n_points(), |p| {
+                sweep_cpu_with_plant(&plant, &model, &spec, Some(p))
+            })
+            .with_context(|| format!("map for {}", a.design.given()))?;
             crate::outln!(
                 "path: CPU (f64, {} threads): {dims} in {:.3} s",
                 rayon::current_num_threads(),
@@ -258,41 +270,33 @@ pub fn run(a: &MapArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The CPU sweep; grids above [`PROGRESS_ABOVE_POINTS`] report their progress on stderr
-/// every two seconds.
-fn sweep_cpu_reporting(
-    plant: &PlantAnalysis,
-    model: &Model,
-    spec: &MapSpec,
-) -> anyhow::Result<DesignMap> {
-    let total = spec.n_points();
-    if total <= PROGRESS_ABOVE_POINTS {
-        return Ok(sweep_cpu_with_plant(plant, model, spec, None)?);
-    }
+/// Runs `work` with a [`MapProgress`] and, once it has taken longer than
+/// [`PROGRESS_AFTER`] (or the override), reports the points done on stderr every two seconds (so any map that
+/// takes more than a second says how far it is, whatever its size, model or path).
+fn with_progress<T>(total: usize, work: impl FnOnce(&MapProgress) -> T) -> T {
     let progress = MapProgress::default();
     let finished = AtomicBool::new(false);
     let t0 = Instant::now();
-    let result = std::thread::scope(|scope| {
+    std::thread::scope(|scope| {
         scope.spawn(|| {
-            let mut last = Instant::now();
+            let mut next = progress_after();
             while !finished.load(Ordering::Relaxed) {
-                std::thread::sleep(Duration::from_millis(100));
-                if last.elapsed() >= Duration::from_secs(2) {
-                    last = Instant::now();
+                if t0.elapsed() >= next {
+                    next += Duration::from_secs(2);
                     let done = progress.done.load(Ordering::Relaxed);
                     eprintln!(
                         "map: {:.0} % ({done} of {total} points, {:.0} s)",
-                        100.0 * done as f64 / total as f64,
+                        100.0 * done as f64 / total.max(1) as f64,
                         t0.elapsed().as_secs_f64()
                     );
                 }
+                std::thread::sleep(Duration::from_millis(50));
             }
         });
-        let r = sweep_cpu_with_plant(plant, model, spec, Some(&progress));
+        let r = work(&progress);
         finished.store(true, Ordering::Relaxed);
         r
-    });
-    Ok(result?)
+    })
 }
 
 fn render_png(map: &DesignMap, quantity: MapQuantity) -> anyhow::Result<RgbaImage> {

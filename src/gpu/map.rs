@@ -68,7 +68,7 @@ use super::device::{pop_validation, read_mapped, GpuContext, GpuError};
 use crate::core::design::classical::hurwitz;
 use crate::core::design::map::{
     f32_roots_uncertain, finish_point, AnchorPlan, ClassicalMapData, DesignMap, MapDesign,
-    MapError, MapGain, MapPoint, MapSpec, MfMapData, ANCHOR_SWEEPS, POINT_SWEEPS,
+    MapError, MapGain, MapPoint, MapProgress, MapSpec, MfMapData, ANCHOR_SWEEPS, POINT_SWEEPS,
 };
 use crate::core::design::model::Model;
 use crate::core::design::plant::PlantAnalysis;
@@ -711,6 +711,7 @@ impl MfPipelines {
         pair_w: impl Fn(usize, usize) -> Vec<[f32; 4]>,
         total: usize,
         max_sigma_bytes: u64,
+        progress: Option<&MapProgress>,
     ) -> Result<Vec<MfRefined>, GpuMapError> {
         let device = &gpu.device;
         let n_freq = params.n_freq as usize;
@@ -792,6 +793,9 @@ impl MfPipelines {
             let submission = gpu.queue.submit([enc.finish()]);
             pop_validation(scope)?;
             out.extend(read_back::<MfRefined>(gpu, &b_read, size, submission)?);
+            if let Some(p) = progress {
+                p.add(count);
+            }
         }
         Ok(out)
     }
@@ -874,10 +878,27 @@ impl GpuMapper {
         model: &Model,
         spec: &MapSpec,
     ) -> Result<DesignMap, GpuMapError> {
+        self.sweep_with_progress(gpu, plant, model, spec, None)
+    }
+
+    /// [`GpuMapper::sweep`], counting the points finished (batch by batch) in `progress`.
+    ///
+    /// # Errors
+    /// As [`GpuMapper::sweep`].
+    pub fn sweep_with_progress(
+        &self,
+        gpu: &GpuContext,
+        plant: &PlantAnalysis,
+        model: &Model,
+        spec: &MapSpec,
+        progress: Option<&MapProgress>,
+    ) -> Result<DesignMap, GpuMapError> {
         spec.validate()?;
         match spec.design {
-            MapDesign::Classical => self.sweep_classical(gpu, plant, spec, ROOT_BYTES),
-            MapDesign::ModelFollowing => self.sweep_mf(gpu, plant, model, spec, MF_SIGMA_BYTES),
+            MapDesign::Classical => self.sweep_classical(gpu, plant, spec, ROOT_BYTES, progress),
+            MapDesign::ModelFollowing => {
+                self.sweep_mf(gpu, plant, model, spec, MF_SIGMA_BYTES, progress)
+            }
         }
     }
 
@@ -890,6 +911,7 @@ impl GpuMapper {
         model: &Model,
         spec: &MapSpec,
         max_sigma_bytes: u64,
+        progress: Option<&MapProgress>,
     ) -> Result<DesignMap, GpuMapError> {
         if spec.n_freq > MAX_MF_FREQ {
             return Err(GpuMapError::Unsupported(format!(
@@ -976,6 +998,7 @@ impl GpuMapper {
             pair_w,
             total,
             max_sigma_bytes,
+            progress,
         )?;
         // The best refined candidate `(ω, value)` of one objective ((NaN, ∞) when none),
         // keeping the first of equal values as the CPU's `refined_min` does.
@@ -1020,6 +1043,7 @@ impl GpuMapper {
         plant: &PlantAnalysis,
         spec: &MapSpec,
         max_root_bytes: u64,
+        progress: Option<&MapProgress>,
     ) -> Result<DesignMap, GpuMapError> {
         let data = ClassicalMapData::new(plant, spec)?;
         let modal = data.modal.as_ref().ok_or_else(no_modal)?;
@@ -1149,6 +1173,9 @@ impl GpuMapper {
                         Ok(data.touch_up(&gains_at(idx), mp, &poles))
                     })
                     .collect::<Result<_, GpuMapError>>()?;
+                if let Some(p) = progress {
+                    p.add(batch.len());
+                }
                 points.extend(batch);
                 Ok(())
             },
@@ -1230,11 +1257,11 @@ mod tests {
         );
         spec.n_freq = 100;
         let one = mapper
-            .sweep_mf(&gpu, &plant, &model, &spec, MF_SIGMA_BYTES)
+            .sweep_mf(&gpu, &plant, &model, &spec, MF_SIGMA_BYTES, None)
             .unwrap();
         // 3 points per batch: 7 batches, the last one partial.
         let batched = mapper
-            .sweep_mf(&gpu, &plant, &model, &spec, 3 * 100 * 4)
+            .sweep_mf(&gpu, &plant, &model, &spec, 3 * 100 * 4, None)
             .unwrap();
         assert_eq!(one.points.len(), 20);
         assert!(one.points.iter().any(|p| p.tau_max_s.is_some()));

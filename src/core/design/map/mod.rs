@@ -168,7 +168,8 @@ pub struct MapProgress {
 }
 
 impl MapProgress {
-    pub(super) fn add(&self, n: usize) {
+    /// Counts `n` more grid points done (the GPU path counts its batches).
+    pub fn add(&self, n: usize) {
         self.done.fetch_add(n, Ordering::Relaxed);
     }
     pub(super) fn cancelled(&self) -> bool {
