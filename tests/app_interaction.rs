@@ -536,3 +536,62 @@ fn slider_ranges_are_editable() {
     );
     assert!(h.query_by_label_contains("ρ slider: both ends").is_none());
 }
+
+/// On a software rasteriser (lavapipe here: the wgpu adapter's device type is `Cpu`) a drag
+/// draws without egui's anti-aliasing feather (half the triangles; the drag frame rate in
+/// `cargo bench --bench app` rose from 8.5 to 10.8–11.0 frames/s with it), and the frame
+/// after the release is feathered again. Skipped without a wgpu adapter, and on a hardware
+/// one (where the feather stays on throughout).
+#[test]
+fn software_rendering_drops_the_feather_only_while_dragging() {
+    let app = StudioApp::with_design(
+        Model::elastic_transport(),
+        "elastic_transport.toml".into(),
+        aeroservo::app::state::with_studio_ranges(
+            aeroservo::core::design::pipeline::DesignInputs::default(),
+        ),
+        aeroservo::app::AppOptions {
+            background: false,
+            persist: false,
+        },
+        None,
+    );
+    let built = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        Harness::builder()
+            .with_size(egui::vec2(1400.0, 860.0))
+            .wgpu()
+            .build_eframe(|_| app)
+    }));
+    let Ok(mut h) = built else {
+        println!("SKIPPED: no wgpu adapter for kittest");
+        return;
+    };
+    // The adapter wgpu picks here (the one kittest's default set-up picks too).
+    let software = aeroservo::gpu::device::GpuContext::new_blocking()
+        .ok()
+        .map(|g| g.is_software());
+    settle(&mut h);
+    let feather = |h: &Harness<'static, StudioApp>| h.ctx.tessellation_options(|o| o.feathering);
+    assert!(feather(&h), "feathered before the drag");
+    let r = slider(&h, "k22");
+    let at = |f: f32| egui::pos2(r.left() + r.width() * f, r.center().y);
+    h.hover_at(at(0.2));
+    h.step();
+    h.drag_at(at(0.2));
+    h.step();
+    h.hover_at(at(0.4));
+    h.step();
+    h.hover_at(at(0.5));
+    h.step();
+    match software {
+        Some(true) => assert!(!feather(&h), "a software drag is drawn without the feather"),
+        _ => {
+            assert!(feather(&h), "a hardware drag keeps the feather");
+            println!("hardware adapter: the feather stays on");
+        }
+    }
+    h.drop_at(at(0.5));
+    h.step();
+    h.step();
+    assert!(feather(&h), "feathered again after the release");
+}

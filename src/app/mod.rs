@@ -125,6 +125,42 @@ pub struct StudioApp {
     file_dialog: Result<(), String>,
     /// The typed-path window, when open.
     path_prompt: Option<PathPrompt>,
+    /// Whether frames are rasterised in software (lavapipe, llvmpipe, SwiftShader), from the
+    /// renderer; decided on the first frame ([`frame_is_software`]).
+    software: Option<bool>,
+}
+
+/// Whether a renderer's name is a software rasteriser's (SwiftShader, llvmpipe, lavapipe,
+/// softpipe, WARP).
+#[cfg(not(target_arch = "wasm32"))]
+fn software_renderer_name(name: &str) -> bool {
+    let name = name.to_ascii_lowercase();
+    [
+        "swiftshader",
+        "llvmpipe",
+        "lavapipe",
+        "softpipe",
+        "microsoft basic render",
+    ]
+    .iter()
+    .any(|k| name.contains(k))
+}
+
+/// Whether this frame is rasterised on the CPU: natively the wgpu adapter's device type is
+/// `Cpu` (or its name says so).
+#[cfg(not(target_arch = "wasm32"))]
+fn frame_is_software(frame: &eframe::Frame) -> bool {
+    frame.wgpu_render_state().is_some_and(|rs| {
+        let info = rs.adapter.get_info();
+        info.device_type == egui_wgpu::wgpu::DeviceType::Cpu || software_renderer_name(&info.name)
+    })
+}
+
+/// In the browser (glow on WebGL2) the renderer's name needs an `unsafe` GL query (this crate
+/// has none) or the WebGL context's debug extension: not done, the renderer counts as hardware.
+#[cfg(target_arch = "wasm32")]
+fn frame_is_software(_frame: &eframe::Frame) -> bool {
+    false
 }
 
 /// The keyboard shortcuts and what they do (the help overlay lists them; the README too).
@@ -254,6 +290,7 @@ impl StudioApp {
             help: false,
             file_dialog: platform::file_dialog_available(),
             path_prompt: None,
+            software: None,
             state,
             map: map_view::MapView::new(),
             pick: None,
@@ -1241,6 +1278,17 @@ impl eframe::App for StudioApp {
     }
 
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        let software = *self
+            .software
+            .get_or_insert_with(|| frame_is_software(frame));
+        if software {
+            // A software rasteriser pays per triangle: while a drag is under way, lines and
+            // shapes are drawn without their anti-aliasing feather (half the triangles); the
+            // frame after the release is drawn in full quality again.
+            let dragging = ui.ctx().dragged_id().is_some();
+            ui.ctx()
+                .tessellation_options_mut(|o| o.feathering = !dragging);
+        }
         self.show(ui);
         if let Some(storage) = frame.storage_mut() {
             self.save_design(storage);

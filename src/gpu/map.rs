@@ -703,6 +703,7 @@ impl MfPipelines {
     /// Runs the three passes over the `total` grid points of `params` (in batches whose σ
     /// table fits one storage buffer and `max_sigma_bytes`) and reads back the [`MF_SLOTS`]
     /// refined candidates of every point.
+    #[allow(clippy::too_many_arguments)]
     fn run(
         &self,
         gpu: &GpuContext,
