@@ -301,7 +301,9 @@ fn cpu_and_gpu_paths_agree_on_lavapipe() {
 }
 
 /// The classical map beyond the old 8-state shader limit and its polynomial roots: on
-/// many-mode plants (24 and 96 states), with D ≠ 0 and with an unstable open-loop mode, the
+/// many-mode plants (24 and 96 states), with D ≠ 0 (one whose loop the gains destabilise),
+/// with an unstable open-loop mode, an 850 rad/s mode, a lightly damped closed-loop mode, a
+/// stiff plant, rank-deficient C·B, an imaginary-axis pole and an undetectable mode, the
 /// CPU sweep's closed-loop poles (the Aberth iteration on the modal form, warm-started from
 /// anchors) give the eigenvalue answer at every point — the same stability, ζ and ωn of both
 /// modes to 1e-8, τ_max and σ_min to 1e-9 — and the GPU path (f32, the same iteration)
@@ -330,6 +332,41 @@ fn classical_maps_of_many_mode_plants_match_eigenvalues_and_the_gpu() {
             "tests/models/unstable_mode.toml",
             "k22:0.003:0.2:9",
             "k11:-0.2:0.05:9",
+        ),
+        (
+            "tests/models/hf_mode_850.toml",
+            "k22:0.003:0.2:9",
+            "k11:-0.2:0.05:9",
+        ),
+        (
+            "tests/models/light_cl_mode.toml",
+            "k22:0.003:0.2:9",
+            "k11:-0.2:0.05:9",
+        ),
+        (
+            "tests/models/stiff.toml",
+            "k22:0.003:0.2:9",
+            "k11:-0.2:0.05:9",
+        ),
+        (
+            "tests/models/cb_rank1.toml",
+            "k22:0.003:0.2:9",
+            "k11:-0.2:0.05:9",
+        ),
+        (
+            "tests/models/imag_axis.toml",
+            "k22:0.003:0.2:9",
+            "k11:-0.2:0.05:9",
+        ),
+        (
+            "tests/models/undetectable.toml",
+            "k22:0.003:0.2:9",
+            "k11:-0.2:0.05:9",
+        ),
+        (
+            "tests/models/d_nonzero.toml",
+            "k22:0.003:0.2:9",
+            "kcf:-3:0.1:9",
         ),
     ] {
         let model = Model::load(&root.join(file)).unwrap();
