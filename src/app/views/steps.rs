@@ -98,6 +98,22 @@ const STEP_INFO_HEADERS: [&str; 6] = [
     "steady\nstate",
 ];
 
+/// A peak this many times the steady state makes the overshoot (in % of the steady state)
+/// say nothing useful: the response is mostly transient (q′ settles near zero).
+pub const OVERSHOOT_PEAK_RATIO: f64 = 10.0;
+
+/// The overshoot cell: `12.3 %`, or, for a response whose peak is more than
+/// [`OVERSHOOT_PEAK_RATIO`] times its steady state, the ratio instead (python-control's
+/// overshoot of such a response reads thousands of per cent; `report --json` keeps it).
+fn overshoot_text(si: &StepInfo) -> String {
+    let ratio = si.peak / si.steady_state.abs();
+    if ratio > OVERSHOOT_PEAK_RATIO {
+        format!("— (peak {ratio:.0}× final)")
+    } else {
+        format!("{} %", num(si.overshoot_pct))
+    }
+}
+
 /// The rows of the step-characteristics table: one per response and output.
 fn step_info_rows(
     s: &Studio,
@@ -117,7 +133,7 @@ fn step_info_rows(
                         v.map_or("not within 10 s".to_string(), |t| format!("{} s", num(t)))
                     };
                     row.push(Cell::text(t(si.rise_time_s)));
-                    row.push(Cell::text(format!("{} %", num(si.overshoot_pct))));
+                    row.push(Cell::text(overshoot_text(&si)));
                     row.push(Cell::text(t(si.settling_time_s)));
                     row.push(Cell::text(format!("{} {unit}", num(si.steady_state))));
                 }
@@ -239,4 +255,31 @@ pub fn steps_csv(s: &Studio) -> String {
         o.push('\n');
     }
     o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn info(steady_state: f64, peak: f64, overshoot_pct: f64) -> StepInfo {
+        StepInfo {
+            steady_state,
+            rise_time_s: Some(0.5),
+            settling_time_s: Some(2.0),
+            overshoot_pct,
+            peak,
+            peak_time_s: 0.4,
+        }
+    }
+
+    /// An ordinary overshoot reads in per cent; a response mostly transient (peak ≫ steady
+    /// state, the paper's q′ with its 4090 %) reads as the peak ratio instead.
+    #[test]
+    fn overshoot_of_a_mostly_transient_response_reads_as_its_peak_ratio() {
+        assert_eq!(overshoot_text(&info(1.0, 1.2, 20.0)), "20 %");
+        assert_eq!(overshoot_text(&info(-0.5, 0.6, 20.0)), "20 %");
+        let t = overshoot_text(&info(0.01, 0.419, 4090.0));
+        assert_eq!(t, "— (peak 42× final)");
+        assert!(!t.contains('%'), "{t}");
+    }
 }
