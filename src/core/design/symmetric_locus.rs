@@ -275,13 +275,7 @@ impl ModalRhoLocus {
 
     fn agrees(&self, t: &StateSpace) -> bool {
         let ev = crate::core::lti::statespace::FreqEvaluator::new(t);
-        let lo = self
-            .lambda
-            .iter()
-            .map(|l| l.norm())
-            .filter(|w| *w > 0.0)
-            .fold(f64::INFINITY, f64::min);
-        let lo = if lo.is_finite() { lo } else { 1.0 };
+        let (lo, _) = crate::core::lti::linalg::modulus_band(&self.lambda);
         let mut w = 0.1 * lo;
         while w < 10.0 * self.scale {
             for s in [C64::new(-0.05 * w, w), C64::new(0.3 * w, 0.7 * w)] {

@@ -76,6 +76,36 @@ pub fn clean_conjugates(roots: &mut [C64]) {
     }
 }
 
+/// The product of two row-major 2×2 matrices of any entries that multiply and add (real
+/// gains times complex residues, complex loops): `[a₀b₀ + a₁b₂, a₀b₁ + a₁b₃, a₂b₀ + a₃b₂,
+/// a₂b₁ + a₃b₃]`.
+pub fn mul_2x2<A, B, C>(a: &[A; 4], b: &[B; 4]) -> [C; 4]
+where
+    A: Copy + std::ops::Mul<B, Output = C>,
+    B: Copy,
+    C: std::ops::Add<Output = C>,
+{
+    [
+        a[0] * b[0] + a[1] * b[2],
+        a[0] * b[1] + a[1] * b[3],
+        a[2] * b[0] + a[3] * b[2],
+        a[2] * b[1] + a[3] * b[3],
+    ]
+}
+
+/// `(lo, hi)`: the smallest nonzero |λ| (1 when there is none) and the largest |λ| (at least
+/// 1e-300) of a set of eigenvalues — the band over which a modal form is checked against
+/// Hessenberg solves (a decade beyond either end).
+pub fn modulus_band(lambda: &[C64]) -> (f64, f64) {
+    let lo = lambda
+        .iter()
+        .map(|l| l.norm())
+        .filter(|w| *w > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    let hi = lambda.iter().fold(1e-300f64, |m, l| m.max(l.norm()));
+    (if lo.is_finite() { lo } else { 1.0 }, hi)
+}
+
 /// Sorts roots by magnitude, then by imaginary part descending (so a pair is `a+jb, a−jb`).
 pub fn sort_roots(roots: &mut [C64]) {
     roots.sort_by(|x, y| {

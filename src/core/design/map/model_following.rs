@@ -33,7 +33,7 @@ use crate::core::design::model_following::MfProblem;
 use crate::core::design::plant::PlantAnalysis;
 use crate::core::error::CoreError;
 use crate::core::lti::freq::log_grid;
-use crate::core::lti::linalg::{eig, CMatrix, C64};
+use crate::core::lti::linalg::{eig, modulus_band, mul_2x2, CMatrix, C64};
 use crate::core::lti::poly::damping;
 use crate::core::lti::riccati::kalman;
 use crate::core::lti::robustness::{search_range, sigma_min_2x2};
@@ -103,14 +103,7 @@ impl MfModal {
                 .collect(),
             vinv,
         };
-        let scale = m.lambda.iter().fold(1e-300f64, |a, l| a.max(l.norm()));
-        let lo = m
-            .lambda
-            .iter()
-            .map(|l| l.norm())
-            .filter(|w| *w > 0.0)
-            .fold(f64::INFINITY, f64::min);
-        let lo = if lo.is_finite() { lo } else { 1.0 };
+        let (lo, scale) = modulus_band(&m.lambda);
         for l in l_checks {
             let ss = StateSpace::new(a_bk.clone(), (*l).clone(), out.clone(), None).ok()?;
             let ev = FreqEvaluator::new(&ss);
@@ -194,16 +187,6 @@ impl CompAt<'_> {
             CompAt::Hessenberg(ev) => ev.eval(C64::new(0.0, omega)).ok().map(|k| to4(&k)),
         }
     }
-}
-
-/// `K·G` of two row-major 2×2.
-fn mul22(k: &[C64; 4], g: &[C64; 4]) -> [C64; 4] {
-    [
-        k[0] * g[0] + k[1] * g[2],
-        k[0] * g[1] + k[1] * g[3],
-        k[2] * g[0] + k[3] * g[2],
-        k[2] * g[1] + k[3] * g[3],
-    ]
 }
 
 /// Per-q data of a model-following map.
@@ -419,7 +402,7 @@ impl MfMapData {
         let comp = self.comp_at(ir, iq)?;
         let sig_at = |w: f64| match (comp.eval(w), self.g_at(w)) {
             (Some(k), Some(g)) => {
-                let l = mul22(&k, &g);
+                let l = mul_2x2(&k, &g);
                 sigma_min_2x2(l, det4(&l))
             }
             _ => f64::INFINITY,
@@ -443,14 +426,14 @@ impl MfMapData {
                     format!("K(jω) could not be evaluated at ω = {w} rad/s"),
                 ))
             })?;
-            let l = mul22(&k, g);
+            let l = mul_2x2(&k, g);
             sigma.push(sigma_min_2x2(l, det4(&l)));
             if self.with_delay {
                 loops.push(l);
             }
         }
         let l_at = |w: f64| match (comp.eval(w), self.g_at(w)) {
-            (Some(k), Some(g)) => Some(mul22(&k, &g)),
+            (Some(k), Some(g)) => Some(mul_2x2(&k, &g)),
             _ => None,
         };
         let sig_at = |w: f64| match l_at(w) {

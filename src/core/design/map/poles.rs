@@ -24,7 +24,7 @@ use nalgebra::DMatrix;
 use super::classical::{ClassicalMapData, ModalForm};
 use super::MapError;
 use crate::core::design::classical::ClassicalGains;
-use crate::core::lti::linalg::{clean_conjugates, C64};
+use crate::core::lti::linalg::{clean_conjugates, mul_2x2, C64};
 
 /// Anchors lie every `ANCHOR_STEP` grid points along each axis (and at the last point).
 pub const ANCHOR_STEP: usize = 8;
@@ -113,23 +113,14 @@ struct LoopAt<'a> {
     m_inf: [C64; 4],
 }
 
-fn mul_k(k: &[f64; 4], r: &[C64; 4]) -> [C64; 4] {
-    [
-        r[0] * k[0] + r[2] * k[1],
-        r[1] * k[0] + r[3] * k[1],
-        r[0] * k[2] + r[2] * k[3],
-        r[1] * k[2] + r[3] * k[3],
-    ]
-}
-
 impl<'a> LoopAt<'a> {
     fn new(form: &'a ModalForm, k: &[f64; 4]) -> Self {
         let d = form.d.map(|v| C64::new(v, 0.0));
-        let kd = mul_k(k, &d);
+        let kd = mul_2x2(k, &d);
         let one = C64::new(1.0, 0.0);
         LoopAt {
             form,
-            kr: form.residues.iter().map(|r| mul_k(k, r)).collect(),
+            kr: form.residues.iter().map(|r| mul_2x2(k, r)).collect(),
             m_inf: [one + kd[0], kd[1], kd[2], one + kd[3]],
         }
     }
@@ -251,15 +242,6 @@ pub struct PowerSums {
     d: [f64; 4],
 }
 
-fn mul2(a: &[f64; 4], b: &[f64; 4]) -> [f64; 4] {
-    [
-        a[0] * b[0] + a[1] * b[2],
-        a[0] * b[1] + a[1] * b[3],
-        a[2] * b[0] + a[3] * b[2],
-        a[2] * b[1] + a[3] * b[3],
-    ]
-}
-
 fn to2(m: &DMatrix<f64>) -> [f64; 4] {
     [m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]]
 }
@@ -280,18 +262,18 @@ impl PowerSums {
 
     /// `(Σzᵢ, Σzᵢ²)` at gain `k` (row-major 2×2); `None` when `I + K·D` is singular.
     pub fn at(&self, k: &[f64; 4]) -> Option<(f64, f64)> {
-        let kd = mul2(k, &self.d);
+        let kd = mul_2x2(k, &self.d);
         let e = [1.0 + kd[0], kd[1], kd[2], 1.0 + kd[3]];
         let det = e[0] * e[3] - e[1] * e[2];
         if det == 0.0 || !det.is_finite() {
             return None;
         }
         let einv = [e[3] / det, -e[1] / det, -e[2] / det, e[0] / det];
-        let kt = mul2(&einv, k);
+        let kt = mul_2x2(&einv, k);
         let tr = |m: [f64; 4]| m[0] + m[3];
-        let kcb = mul2(&kt, &self.cb);
+        let kcb = mul_2x2(&kt, &self.cb);
         let p1 = self.tr_a - tr(kcb);
-        let p2 = self.tr_a2 - 2.0 * tr(mul2(&kt, &self.cab)) + tr(mul2(&kcb, &kcb));
+        let p2 = self.tr_a2 - 2.0 * tr(mul_2x2(&kt, &self.cab)) + tr(mul_2x2(&kcb, &kcb));
         Some((p1, p2))
     }
 
