@@ -364,52 +364,10 @@ impl ModalRhoLocus {
     /// The n roots in w at ρ by the Aberth–Ehrlich iteration from `guess` (in w); `None`
     /// when some root does not converge within `sweeps` sweeps.
     fn aberth_w(&self, rho: f64, guess: &[C64], sweeps: usize) -> Option<Vec<C64>> {
-        let m = guess.len();
-        let mut z = guess.to_vec();
-        let mut done = vec![false; m];
-        let mut last_step = vec![f64::INFINITY; m];
         let tiny = 1e-8 * self.scale * self.scale;
-        for _ in 0..sweeps {
-            let mut all = true;
-            for i in 0..m {
-                if done[i] {
-                    continue;
-                }
-                let zi = z[i];
-                let lp = self.log_derivative(rho, zi);
-                let mut rep = C64::new(0.0, 0.0);
-                for (j, zj) in z.iter().enumerate() {
-                    if j != i {
-                        rep += (zi - zj).inv();
-                    }
-                }
-                let step = (lp - rep).inv();
-                if !(step.re.is_finite() && step.im.is_finite()) {
-                    return None;
-                }
-                z[i] = zi - step;
-                let (h, size) = (step.norm(), zi.norm() + tiny);
-                // Converged, or at the rounding floor of the evaluation (the step stopped
-                // shrinking while already small).
-                if h <= 1e-13 * size || (h <= 1e-9 * size && h >= 0.5 * last_step[i]) {
-                    done[i] = true;
-                } else {
-                    all = false;
-                }
-                last_step[i] = h;
-            }
-            if all {
-                return Some(z);
-            }
-        }
-        // Out of sweeps: accept when every remaining step is below 1e-7 relative (a root
-        // stalled at a near-double or near-cancelled point); callers check the result.
-        let ok = z
-            .iter()
-            .zip(&last_step)
-            .zip(&done)
-            .all(|((zi, h), d)| *d || *h <= 1e-7 * (zi.norm() + tiny));
-        ok.then_some(z)
+        crate::core::lti::poly::aberth_by(guess, sweeps, tiny, |w| {
+            Some(self.log_derivative(rho, w))
+        })
     }
 
     /// The closed-loop poles at each ρ of `rho` (each column in the previous column's order),

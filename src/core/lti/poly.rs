@@ -262,6 +262,67 @@ fn horner2(coeffs: &[f64], z: C64) -> (C64, C64) {
     (p, dp)
 }
 
+/// The Aberth–Ehrlich iteration (Aberth 1973; Bini, *Numer. Algorithms* 13, 1996) on any
+/// function given by its logarithmic derivative, Gauss–Seidel sweeps from `guess` (one root
+/// per guess): `log_derivative(z)` is `P′(z)/P(z)`, or `None` where `P(z) = 0` exactly (the
+/// root is then done). A root is done when its correction is below 1e-13 of `|z| + tiny`, or
+/// below 1e-9 and no longer shrinking (the rounding floor of the evaluation); after
+/// `max_sweeps` the roots are accepted when every remaining correction is below 1e-7
+/// relative (a root stalled at a near-double or near-cancelled point: callers check the
+/// result). `None` when a correction is not finite or some root does not get there. The
+/// state-space loci and maps use it, each with its own `P′/P` in modal form (no polynomial).
+pub fn aberth_by(
+    guess: &[C64],
+    max_sweeps: usize,
+    tiny: f64,
+    log_derivative: impl Fn(C64) -> Option<C64>,
+) -> Option<Vec<C64>> {
+    let m = guess.len();
+    let mut z = guess.to_vec();
+    let mut done = vec![false; m];
+    let mut last = vec![f64::INFINITY; m];
+    for _ in 0..max_sweeps {
+        let mut all = true;
+        for i in 0..m {
+            if done[i] {
+                continue;
+            }
+            let zi = z[i];
+            let Some(d) = log_derivative(zi) else {
+                done[i] = true;
+                continue;
+            };
+            let mut rep = C64::new(0.0, 0.0);
+            for (j, zj) in z.iter().enumerate() {
+                if j != i {
+                    rep += (zi - zj).inv();
+                }
+            }
+            let w = (d - rep).inv();
+            if !(w.re.is_finite() && w.im.is_finite()) {
+                return None;
+            }
+            z[i] = zi - w;
+            let (h, size) = (w.norm(), zi.norm() + tiny);
+            if h <= 1e-13 * size || (h <= 1e-9 * size && h >= 0.5 * last[i]) {
+                done[i] = true;
+            } else {
+                all = false;
+            }
+            last[i] = h;
+        }
+        if all {
+            return Some(z);
+        }
+    }
+    let ok = z
+        .iter()
+        .zip(&last)
+        .zip(&done)
+        .all(|((zi, h), d)| *d || *h <= 1e-7 * (zi.norm() + tiny));
+    ok.then_some(z)
+}
+
 /// The Aberth–Ehrlich iteration of [`Poly::roots_from`] on ascending coefficients `coeffs`
 /// (degree `guess.len()` ≥ 1, non-zero leading coefficient), started from `guess`; `None` when
 /// it does not converge (relative correction below [`ABERTH_TOL`] within 60 sweeps) or leaves

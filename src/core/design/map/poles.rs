@@ -25,6 +25,7 @@ use super::classical::{ClassicalMapData, ModalForm};
 use super::MapError;
 use crate::core::design::classical::ClassicalGains;
 use crate::core::lti::linalg::{clean_conjugates, mul_2x2, C64};
+use crate::core::lti::poly::aberth_by;
 
 /// Anchors lie every `ANCHOR_STEP` grid points along each axis (and at the last point).
 pub const ANCHOR_STEP: usize = 8;
@@ -181,52 +182,9 @@ pub fn modal_aberth(
             z[i] += nudge;
         }
     }
-    let mut done = vec![false; n];
-    let mut last = vec![f64::INFINITY; n];
-    for _ in 0..max_sweeps {
-        let mut all = true;
-        for i in 0..n {
-            if done[i] {
-                continue;
-            }
-            let zi = z[i];
-            let Some(d) = lp.log_derivative(zi) else {
-                done[i] = true;
-                continue;
-            };
-            let mut rep = C64::new(0.0, 0.0);
-            for (j, zj) in z.iter().enumerate() {
-                if j != i {
-                    rep += (zi - zj).inv();
-                }
-            }
-            let w = (d - rep).inv();
-            if !finite(&w) {
-                return None;
-            }
-            z[i] = zi - w;
-            let (h, size) = (w.norm(), zi.norm() + tiny);
-            if h <= 1e-13 * size || (h <= 1e-9 * size && h >= 0.5 * last[i]) {
-                done[i] = true;
-            } else {
-                all = false;
-            }
-            last[i] = h;
-        }
-        if all {
-            clean_conjugates(&mut z);
-            return Some(z);
-        }
-    }
-    let ok = z
-        .iter()
-        .zip(&last)
-        .zip(&done)
-        .all(|((zi, h), d)| *d || *h <= 1e-9 * (zi.norm() + tiny));
-    ok.then(|| {
-        clean_conjugates(&mut z);
-        z
-    })
+    let mut z = aberth_by(&z, max_sweeps, tiny, |s| lp.log_derivative(s))?;
+    clean_conjugates(&mut z);
+    Some(z)
 }
 
 /// The first two power sums of the closed-loop poles, `Σzᵢ = tr A_cl` and
