@@ -39,6 +39,14 @@ fn bench_case(c: &mut Criterion, name: &str, model: &Model, n: usize) {
         b.iter(|| sweep_cpu_with_plant(&plant, &model, &spec, None).expect("cpu map"))
     });
     match GpuContext::new_blocking() {
+        // A software rasteriser takes ≈ 45 s per 96-state map (lavapipe is no measure of a
+        // GPU; `tests/map.rs` checks its answers): only the paper model's case runs there.
+        Ok(gpu) if gpu.is_software() && n > 64 => {
+            println!(
+                "{name}: GPU case skipped on the software adapter {}",
+                gpu.describe()
+            )
+        }
         Ok(gpu) => {
             let mapper = GpuMapper::new(&gpu).expect("pipelines");
             let name = format!("gpu ({})", gpu.describe());
