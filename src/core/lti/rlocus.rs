@@ -3,7 +3,13 @@
 //!
 //! The gain is stepped adaptively: a step is halved when some root moves more than
 //! [`MAX_MOVE`] of its own scale (1 + |root|, so both the short-period and the aeroelastic
-//! regions get smooth curves), and doubled when all move less than a quarter of that.
+//! regions get smooth curves), and doubled when all move less than a quarter of that. Beyond
+//! the far radius R ([`FAR_FACTOR`] times the largest open-loop pole or zero, past the region
+//! the views fit) a move is measured by its chordal distance on the Riemann sphere of radius R
+//! and may be [`FAR_MOVE`] of it, so a root running off to infinity (the locus polynomial
+//! losing a degree at some gain k*) costs a few steps instead of a hundred per e-fold of
+//! |root|; a state-space locus lands exactly on k* and marks that branch NaN (at infinity)
+//! there, so no drawn segment jumps across the plane.
 //! Roots at each step come from the Aberth–Ehrlich iteration warm-started at the previous
 //! step's roots ([`Poly::roots_from`]), which keeps the branches continuous and ordered;
 //! breakaway points are the roots of `den′·num − den·num′` with a real gain in range;
@@ -36,6 +42,38 @@ pub const POLY_LOCUS_MAX_N: usize = 12;
 
 /// Largest relative root displacement accepted in one gain step.
 pub const MAX_MOVE: f64 = 0.01;
+
+/// The far radius R of the step control is this multiple of the largest open-loop pole or zero
+/// modulus (at least 1): beyond the views' fitted region (`FIT_REACH` = 3 times the same).
+pub const FAR_FACTOR: f64 = 4.0;
+
+/// Largest chordal displacement `R·|a − b| / √((R² + |a|²)(R² + |b|²))` (on the Riemann sphere
+/// of radius R, at most 1) accepted in one gain step for a root beyond the far radius R: a
+/// passage through infinity (half a great circle, π/2) takes about 16 steps.
+pub const FAR_MOVE: f64 = 0.1;
+
+/// The far radius R: [`FAR_FACTOR`] times the largest finite modulus in `roots` (at least 1).
+pub fn far_radius<'a>(roots: impl IntoIterator<Item = &'a C64>) -> f64 {
+    let r = roots
+        .into_iter()
+        .filter(|z| finite(z))
+        .fold(1.0f64, |m, z| m.max(z.norm()));
+    FAR_FACTOR * r
+}
+
+/// The step control's measure of a root's move from `a` to `b` (both finite), in units of
+/// [`MAX_MOVE`]: the move relative to `1 + |root|` while both lie within the far radius, else
+/// the smaller of that and the chordal distance scaled from [`FAR_MOVE`] to [`MAX_MOVE`].
+fn root_move(a: C64, b: C64, far: f64) -> f64 {
+    let (na, nb) = (a.norm(), b.norm());
+    let d = (a - b).norm();
+    let rel = d / (1.0 + na.min(nb));
+    if na.max(nb) <= far {
+        return rel;
+    }
+    let chord = far * d / ((far * far + na * na).sqrt() * (far * far + nb * nb).sqrt());
+    rel.min(chord * (MAX_MOVE / FAR_MOVE))
+}
 
 /// Asymptotes of the branches that go to infinity.
 #[derive(Clone, Debug, PartialEq)]
@@ -101,13 +139,16 @@ fn roots_padded(p: &Poly, n: usize, prev: Option<&[C64]>) -> CoreResult<Vec<C64>
 }
 
 /// The adaptive gain stepping shared by [`root_locus`] and [`root_locus_ss`]: from `k0` (roots
-/// `first`) to `k1`, landing once exactly on `current_gain` when it is inside the range; a step
-/// is halved while some root moves more than [`MAX_MOVE`] of its scale and doubled (up to
-/// span/40) when all move less than a quarter of that. `roots(k, columns, gains)` gives the
+/// `first`) to `k1`, landing once exactly on `current_gain` and on `at_infinity` (the gain
+/// where a root passes through infinity) when they are inside the range; a step is halved while
+/// some root moves more than [`MAX_MOVE`] by [`root_move`] (far radius `far`) and doubled (up
+/// to span/40) when all move less than a quarter of that. `roots(k, columns, gains)` gives the
 /// roots at `k`, branch-ordered like the last column.
 fn trace_gains(
     gain_range: (f64, f64),
     current_gain: f64,
+    far: f64,
+    at_infinity: Option<f64>,
     first: Vec<C64>,
     mut roots: impl FnMut(f64, &[Vec<C64>], &[f64]) -> CoreResult<Vec<C64>>,
 ) -> CoreResult<(Vec<f64>, Vec<Vec<C64>>)> {
@@ -120,34 +161,45 @@ fn trace_gains(
     let dk_min = span * 1e-7;
     let mut k = k0;
     let mut guard = 0;
-    let inside = (current_gain - k0) * (current_gain - k1) < 0.0;
-    let mut current_done = !inside;
+    let inside = |g: f64| (g - k0) * (g - k1) < 0.0;
+    // The gains to land on exactly, in sweep order.
+    let mut stops: Vec<f64> = [Some(current_gain), at_infinity]
+        .into_iter()
+        .flatten()
+        .filter(|g| inside(*g))
+        .collect();
+    stops.sort_by(|a, b| ((a - b) * span.signum()).total_cmp(&0.0));
+    stops.dedup();
+    let mut next_stop = 0;
     while (k1 - k) * span.signum() > 0.0 && guard < 5000 {
         guard += 1;
         let mut step = dk;
         if (k + step - k1) * span.signum() > 0.0 {
             step = k1 - k;
         }
-        // land exactly on the current gain once
-        if !current_done && (k + step - current_gain) * span.signum() >= 0.0 {
-            step = current_gain - k;
+        // The gain tried: k + step, or exactly the next stop when the step would pass it.
+        let mut target = k + step;
+        let mut landing = false;
+        if let Some(&g) = stops.get(next_stop) {
+            if (target - g) * span.signum() >= 0.0 {
+                (step, target, landing) = (g - k, g, true);
+            }
         }
-        let cand = roots(k + step, &cols, &gains)?;
+        let cand = roots(target, &cols, &gains)?;
         let prev = cols.last().map(|c| c.as_slice()).unwrap_or_default();
         let mv = prev
             .iter()
             .zip(&cand)
             .filter(|(a, b)| finite(a) && finite(b))
-            .map(|(a, b)| (a - b).norm() / (1.0 + a.norm().min(b.norm())))
+            .map(|(a, b)| root_move(*a, *b, far))
             .fold(0.0f64, f64::max);
         if mv > MAX_MOVE && step.abs() > dk_min.abs() {
             dk = step * 0.5;
             continue;
         }
-        k += step;
-        if !current_done && (k - current_gain).abs() <= 1e-15 * (1.0 + current_gain.abs()) {
-            k = current_gain;
-            current_done = true;
+        k = target;
+        if landing {
+            next_stop += 1;
         }
         gains.push(k);
         cols.push(cand);
@@ -189,7 +241,13 @@ pub fn root_locus(
     let n = den.degree().max(num.degree());
     let mut first = roots_padded(&den.add_scaled(num, k0), n, None)?;
     crate::core::lti::linalg::sort_roots(&mut first);
-    let (gains, cols) = trace_gains(gain_range, current_gain, first, |k, cols, _| {
+    let zeros = if num.is_zero() {
+        Vec::new()
+    } else {
+        num.roots()?
+    };
+    let far = far_radius(first.iter().chain(&zeros));
+    let (gains, cols) = trace_gains(gain_range, current_gain, far, None, first, |k, cols, _| {
         let prev = cols.last().cloned().unwrap_or_default();
         roots_padded(&den.add_scaled(num, k), n, Some(&prev))
     })?;
@@ -472,6 +530,35 @@ impl SsLocus {
     /// Roots of `num` (the finite end points, k → ∞).
     pub fn num_roots(&self) -> CoreResult<Vec<C64>> {
         self.roots_of(&self.b_num, self.d_num)
+    }
+
+    /// The gain k* ≠ 0 at which the locus polynomial loses a degree (its leading coefficient,
+    /// `d_den + k·d_num` or else the first Markov parameter `c·Aⁱ·(b_den + k·b_num)` that is
+    /// not zero for both, vanishes) and a root passes through infinity; `None` when den and
+    /// num differ in degree (or neither leading coefficient is found within `c·A·b`).
+    pub fn degree_drop_gain(&self) -> Option<f64> {
+        let scale = self.b_den.amax().max(self.b_num.amax()) * self.c.amax();
+        let drop = |den: f64, num: f64, tol: f64| -> Option<Option<f64>> {
+            let (zd, zn) = (den.abs() <= tol, num.abs() <= tol);
+            match (zd, zn) {
+                (true, true) => None,
+                (false, false) => Some(Some(-den / num)),
+                _ => Some(None),
+            }
+        };
+        if let Some(k) = drop(self.d_den, self.d_num, 1e-13 * scale) {
+            return k;
+        }
+        let mut b = (self.b_den.clone(), self.b_num.clone());
+        let mut tol = 1e-13 * scale;
+        for _ in 0..2 {
+            if let Some(k) = drop(self.c.dot(&b.0), self.c.dot(&b.1), tol) {
+                return k;
+            }
+            b = (&self.a * &b.0, &self.a * &b.1);
+            tol *= self.a.amax() * self.n_states() as f64;
+        }
+        None
     }
 
     fn roots_of(&self, b: &DVector<f64>, d: f64) -> CoreResult<Vec<C64>> {
@@ -778,6 +865,43 @@ fn breakaway_from_branches(
     out
 }
 
+/// The Aberth starting guess at gain `k`: each branch extrapolated linearly from the last two
+/// gains, in `1/s` for a root beyond the far radius `far` (a root growing like `1/(k − k*)`
+/// near a passage through infinity is nearly linear there; a NaN, at infinity, is `1/s = 0`).
+fn predict(cols: &[Vec<C64>], gains: &[f64], k: f64, far: f64) -> Vec<C64> {
+    let (c, g) = (cols.len(), gains.len());
+    let prev = cols.last().map(|c| c.as_slice()).unwrap_or_default();
+    if c < 2 || g < 2 || gains[g - 1] == gains[g - 2] {
+        return prev.to_vec();
+    }
+    let t = (k - gains[g - 1]) / (gains[g - 1] - gains[g - 2]);
+    let inv = |z: &C64| {
+        if finite(z) {
+            z.inv()
+        } else {
+            C64::new(0.0, 0.0)
+        }
+    };
+    prev.iter()
+        .zip(&cols[c - 2])
+        .map(|(a, b)| {
+            let far_a = !finite(a) || a.norm() > far;
+            if far_a && finite(b) && b.norm() > far {
+                let w = inv(a) + (inv(a) - inv(b)) * t;
+                let z = w.inv();
+                if finite(&z) {
+                    return z;
+                }
+            }
+            if finite(a) && finite(b) {
+                a + (a - b) * t
+            } else {
+                *a
+            }
+        })
+        .collect()
+}
+
 /// Pads `r` with NaN (roots at infinity) or truncates it to `n` and matches it to `prev`.
 fn pad_match(mut r: Vec<C64>, n: usize, prev: Option<&[C64]>) -> Vec<C64> {
     while r.len() < n {
@@ -812,32 +936,49 @@ pub fn root_locus_ss(
     let modal = ModalLocus::new(sys);
     let mut first = pad_match(sys.direct_roots(k0)?, n, None);
     crate::core::lti::linalg::sort_roots(&mut first);
-    let (gains, cols) = trace_gains(gain_range, current_gain, first, |k, cols, gains| {
-        let prev = cols.last().map(|c| c.as_slice()).unwrap_or_default();
-        if let Some(m) = &modal {
-            // Predictor: linear extrapolation of each branch from the last two gains.
-            let guess: Vec<C64> = match (cols.len(), gains.len()) {
-                (c, g) if c >= 2 && g >= 2 && gains[g - 1] != gains[g - 2] => {
-                    let t = (k - gains[g - 1]) / (gains[g - 1] - gains[g - 2]);
-                    prev.iter()
-                        .zip(&cols[c - 2])
-                        .map(|(a, b)| {
-                            if finite(a) && finite(b) {
-                                a + (a - b) * t
-                            } else {
-                                *a
-                            }
-                        })
-                        .collect()
+    let far = far_radius(open_loop_poles.iter().chain(&open_loop_zeros).chain(&first));
+    let k_inf = if np == nz {
+        sys.degree_drop_gain()
+    } else {
+        None
+    };
+    let (gains, cols) = trace_gains(
+        gain_range,
+        current_gain,
+        far,
+        k_inf,
+        first,
+        |k, cols, gains| {
+            let prev = cols.last().map(|c| c.as_slice()).unwrap_or_default();
+            if let Some(m) = &modal {
+                let guess = predict(cols, gains, k, far);
+                if Some(k) == k_inf {
+                    // One root is at infinity: the finite ones, that one NaN.
+                    let Some(gone) = (0..guess.len()).max_by(|&i, &j| {
+                        let size = |z: &C64| if finite(z) { z.norm() } else { f64::INFINITY };
+                        size(&guess[i]).total_cmp(&size(&guess[j]))
+                    }) else {
+                        return Ok(Vec::new());
+                    };
+                    let others = |v: &[C64]| -> Vec<C64> {
+                        v.iter()
+                            .enumerate()
+                            .filter(|(i, _)| *i != gone)
+                            .map(|(_, z)| *z)
+                            .collect()
+                    };
+                    if let Some(r) = m.aberth(k, &others(&guess)) {
+                        let mut r = match_to(&others(prev), r);
+                        r.insert(gone, C64::new(f64::NAN, f64::NAN));
+                        return Ok(r);
+                    }
+                } else if let Some(r) = m.aberth(k, &guess) {
+                    return Ok(match_to(prev, r));
                 }
-                _ => prev.to_vec(),
-            };
-            if let Some(r) = m.aberth(k, &guess) {
-                return Ok(match_to(prev, r));
             }
-        }
-        Ok(pad_match(sys.direct_roots(k)?, n, Some(prev)))
-    })?;
+            Ok(pad_match(sys.direct_roots(k)?, n, Some(prev)))
+        },
+    )?;
     let branches: Vec<Vec<C64>> = (0..n)
         .map(|i| cols.iter().map(|c| c[i]).collect())
         .collect();
@@ -984,6 +1125,92 @@ mod tests {
         for b in &rl.branches {
             for w in b.windows(2) {
                 assert!((w[1] - w[0]).norm() < 0.2, "{w:?}");
+            }
+        }
+    }
+
+    /// `φ(s)·(d + c(sI − A)⁻¹b)` for a diagonal `A = diag(λ)`, as a polynomial (independent
+    /// of the state-space locus): `d·Π(s − λⱼ) + Σᵢ cᵢbᵢ·Π_{j≠i}(s − λⱼ)`.
+    fn diag_numerator(lambda: &[f64], b: &[f64], c: &[f64], d: f64) -> Poly {
+        let root = |l: f64| C64::new(l, 0.0);
+        let all: Vec<C64> = lambda.iter().map(|l| root(*l)).collect();
+        let mut p = Poly::from_roots(d, &all);
+        for i in 0..lambda.len() {
+            let others: Vec<C64> = (0..lambda.len())
+                .filter(|j| *j != i)
+                .map(|j| all[j])
+                .collect();
+            p = p.add_scaled(&Poly::from_roots(1.0, &others), c[i] * b[i]);
+        }
+        p
+    }
+
+    #[test]
+    fn a_root_through_infinity_costs_few_gains_and_is_nan_there() {
+        // A = diag(λ); the leading coefficient of the locus polynomial vanishes at k* = 1:
+        // zeros of (A, b_den + k·b_num, c) with c·b_den = 1, c·b_num = −1, and closed-loop
+        // poles of (A, b, c, d = −1) (1 + k·d = 0). A root runs off to infinity as k → k*
+        // (like 1/(k − k*)) and comes back from the other side. Before the far-radius step
+        // control this took ≈ 100 gains per e-fold of |root| beyond R (4 150 gains, 2 596 of
+        // them beyond R, in the first case; now 1 558 and 40).
+        let lambda = [-1.0, -2.0, -3.0, -5.0, -8.0];
+        let c = [1.0, 1.0, 1.0, 1.0, 1.0];
+        let b_den = [0.3, 0.2, 0.1, 0.25, 0.15];
+        let b_num = [-0.1, -0.4, -0.2, -0.1, -0.2];
+        let a = DMatrix::from_diagonal(&DVector::from_column_slice(&lambda));
+        let v = DVector::from_column_slice;
+        let zeros = SsLocus::zeros(&a, &v(&b_den), &v(&b_num), &v(&c));
+        let poles = SsLocus::closed_loop(&a, &v(&b_num), &v(&c), -1.0);
+        let cases = [
+            (zeros, [0.0; 5], [0.0, 0.0], 4),
+            (poles, [0.0; 5], [1.0, -1.0], 5),
+        ];
+        for (sys, b0, d, n) in cases {
+            assert_eq!(sys.degree_drop_gain(), Some(1.0));
+            let rl = root_locus_ss("k", &sys, (0.0, 2.0), 0.5).unwrap();
+            let far = far_radius(rl.open_loop_poles.iter().chain(&rl.open_loop_zeros));
+            // The passage beyond the far radius takes a few dozen gains.
+            let beyond = (0..rl.gains.len())
+                .filter(|&i| rl.branches.iter().any(|b| b[i].norm() > far))
+                .count();
+            assert!(
+                beyond <= 60,
+                "{beyond} of {} gains beyond R = {far}",
+                rl.gains.len()
+            );
+            assert!(rl.gains.len() < 2000, "{} gains", rl.gains.len());
+            assert!(rl.gains.contains(&0.5) && rl.gains.contains(&1.0));
+            let bd: Vec<f64> = if n == 4 { b_den.to_vec() } else { b0.to_vec() };
+            let (den, num) = (
+                diag_numerator(&lambda, &bd, &c, d[0]),
+                diag_numerator(&lambda, &b_num, &c, d[1]),
+            );
+            for (idx, &k) in rl.gains.iter().enumerate() {
+                let col: Vec<C64> = rl.branches.iter().map(|b| b[idx]).collect();
+                let nan = col.iter().filter(|z| !finite(z)).count();
+                if k == 1.0 {
+                    assert_eq!(nan, 1, "one root at infinity at k*: {col:?}");
+                    continue;
+                }
+                assert_eq!(nan, 0, "k = {k}: {col:?}");
+                // Against the roots of den + k·num (companion matrix), as sets.
+                let want = den.add_scaled(&num, k).roots().unwrap();
+                assert_eq!(want.len(), n);
+                let got = match_to(&want, col.clone());
+                for (g, w) in got.iter().zip(&want) {
+                    assert!(
+                        (g - w).norm() <= 1e-7 * (1.0 + w.norm()),
+                        "k = {k}: {g} vs {w}"
+                    );
+                }
+            }
+            // Continuous and smooth within the far radius: consecutive points close.
+            for b in &rl.branches {
+                for w in b.windows(2) {
+                    if finite(&w[0]) && finite(&w[1]) && w[0].norm().max(w[1].norm()) <= far {
+                        assert!((w[1] - w[0]).norm() <= 0.011 * (1.0 + w[0].norm()), "{w:?}");
+                    }
+                }
             }
         }
     }
