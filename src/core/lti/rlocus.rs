@@ -738,9 +738,14 @@ impl ModalLocus {
                 }
                 let lp = sphi + fp / f;
                 let mut rep = C64::new(0.0, 0.0);
+                // The squared distance to the nearest other root.
+                let mut sep2 = f64::INFINITY;
                 for (j, zj) in z.iter().enumerate() {
                     if j != i {
-                        rep += (zi - zj).inv();
+                        let d = zi - zj;
+                        let d2 = d.norm_sqr();
+                        rep += d.conj() / d2;
+                        sep2 = sep2.min(d2);
                     }
                 }
                 let w = (lp - rep).inv();
@@ -749,9 +754,12 @@ impl ModalLocus {
                 }
                 z[i] = zi - w;
                 let (h, size) = (w.norm(), zi.norm() + tiny);
-                // Converged, or at the rounding floor of the evaluation (the step stopped
-                // shrinking while already small).
-                if h <= 1e-13 * size || (h <= 1e-9 * size && h >= 0.5 * last_step[i]) {
+                // Converged: the step is at the tolerance, or so small against the root and its
+                // nearest neighbour that the step just taken (the iteration converges cubically,
+                // the error after it ≈ h³·Σⱼ 1/|zᵢ − zⱼ|²) left it there; or at the rounding
+                // floor of the evaluation (the step stopped shrinking while already small).
+                let cubic = h <= 1e-6 * size && h * h <= 1e-10 * sep2;
+                if h <= 1e-13 * size || cubic || (h <= 1e-9 * size && h >= 0.5 * last_step[i]) {
                     done[i] = true;
                 } else {
                     all = false;
