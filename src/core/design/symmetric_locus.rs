@@ -297,8 +297,10 @@ impl ModalRhoLocus {
         true
     }
 
-    /// `d log p / dw` at `w` (s = √w).
-    fn log_derivative(&self, rho: f64, w: C64) -> C64 {
+    /// `d log p / dw` at `w` (s = √w); `None` where `det M = 0` exactly, i.e. `w` is a root
+    /// to the last bit (the iteration then lands on it: on the 300-state aircraft 37 of 100 ρ
+    /// steps did, and each fell back to a Riccati solve while this returned NaN).
+    fn log_derivative(&self, rho: f64, w: C64) -> Option<C64> {
         let mut s = w.sqrt();
         if s.norm() < 1e-150 {
             s = C64::new(1e-150, 0.0);
@@ -355,19 +357,20 @@ impl ModalRhoLocus {
             [a1[1][0] + a2[1][0], a1[1][1] + a2[1][1]],
         ];
         let det = mm[0][0] * mm[1][1] - mm[0][1] * mm[1][0];
+        if det.re == 0.0 && det.im == 0.0 {
+            return None;
+        }
         // tr(adj(M)·M′)
         let tr =
             mm[1][1] * mp[0][0] - mm[0][1] * mp[1][0] - mm[1][0] * mp[0][1] + mm[0][0] * mp[1][1];
-        (sphi + tr / det) / (s * 2.0)
+        Some((sphi + tr / det) / (s * 2.0))
     }
 
     /// The n roots in w at ρ by the Aberth–Ehrlich iteration from `guess` (in w); `None`
     /// when some root does not converge within `sweeps` sweeps.
     fn aberth_w(&self, rho: f64, guess: &[C64], sweeps: usize) -> Option<Vec<C64>> {
         let tiny = 1e-8 * self.scale * self.scale;
-        crate::core::lti::poly::aberth_by(guess, sweeps, tiny, |w| {
-            Some(self.log_derivative(rho, w))
-        })
+        crate::core::lti::poly::aberth_by(guess, sweeps, tiny, |w| self.log_derivative(rho, w))
     }
 
     /// The closed-loop poles at each ρ of `rho` (each column in the previous column's order),
@@ -487,6 +490,39 @@ mod tests {
                     "ρ = {r}: {g} vs {w}"
                 );
             }
+        }
+    }
+
+    /// On the 96-state aircraft the continuation alone (no LQR fallback) sweeps ρ from 10⁴
+    /// down to 10⁻³: an iterate that lands on a root to the last bit (det M = 0 exactly) is
+    /// a converged root, not a failed step (it was NaN, and on the 300-state model 37 of 100
+    /// steps fell back to a Riccati solve). The last column matches a Riccati solve.
+    #[test]
+    fn the_rho_continuation_needs_no_riccati_fallback_at_96_states() {
+        use crate::core::design::model::Model;
+        use crate::core::design::model_following::{MfParams, MfProblem};
+        use crate::core::design::plant::PlantAnalysis;
+        let model = Model::load(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/assets/models/elastic_transport_96.toml"
+        )))
+        .unwrap();
+        let plant = PlantAnalysis::new(&model).unwrap();
+        let h = model.followed_plant().c;
+        let p = MfProblem::new(&plant, &h, &MfParams::default()).unwrap();
+        let ml = ModalRhoLocus::new(&p.cost_output, p.q_weights).expect("modal form");
+        let rho: Vec<f64> = crate::core::lti::freq::log_grid(1e-3, 1e4, 100)
+            .into_iter()
+            .rev()
+            .collect();
+        let start = p.solve(rho[0]).unwrap().closed_loop_poles;
+        let cols = ml
+            .sweep_with(&rho, &start, |r| panic!("a Riccati fallback at ρ = {r}"))
+            .expect("the continuation");
+        let want = p.solve(rho[99]).unwrap().closed_loop_poles;
+        let got = match_to(&want, cols[99].clone());
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).norm() <= 1e-6 * w.norm().max(1.0), "{g} vs {w}");
         }
     }
 }
