@@ -265,8 +265,11 @@ fn horner2(coeffs: &[f64], z: C64) -> (C64, C64) {
 /// The Aberth–Ehrlich iteration (Aberth 1973; Bini, *Numer. Algorithms* 13, 1996) on any
 /// function given by its logarithmic derivative, Gauss–Seidel sweeps from `guess` (one root
 /// per guess): `log_derivative(z)` is `P′(z)/P(z)`, or `None` where `P(z) = 0` exactly (the
-/// root is then done). A root is done when its correction is below 1e-13 of `|z| + tiny`, or
-/// below 1e-9 and no longer shrinking (the rounding floor of the evaluation); after
+/// root is then done). A root is done when its correction is below 1e-13 of `|z| + tiny`; or
+/// below 1e-6 of it and, squared, below 1e-10 of the squared distance to the nearest other
+/// root (the iteration converges cubically: the error left after that step is
+/// ≈ h³·Σⱼ 1/|zᵢ − zⱼ|², far below the first rule's); or below 1e-9 and no longer shrinking
+/// (the rounding floor of the evaluation); after
 /// `max_sweeps` the roots are accepted when every remaining correction is below 1e-7
 /// relative (a root stalled at a near-double or near-cancelled point: callers check the
 /// result). `None` when a correction is not finite or some root does not get there. The
@@ -293,9 +296,13 @@ pub fn aberth_by(
                 continue;
             };
             let mut rep = C64::new(0.0, 0.0);
+            let mut sep2 = f64::INFINITY;
             for (j, zj) in z.iter().enumerate() {
                 if j != i {
-                    rep += (zi - zj).inv();
+                    let dz = zi - zj;
+                    let d2 = dz.norm_sqr();
+                    rep += dz.conj() / d2;
+                    sep2 = sep2.min(d2);
                 }
             }
             let w = (d - rep).inv();
@@ -304,7 +311,8 @@ pub fn aberth_by(
             }
             z[i] = zi - w;
             let (h, size) = (w.norm(), zi.norm() + tiny);
-            if h <= 1e-13 * size || (h <= 1e-9 * size && h >= 0.5 * last[i]) {
+            let cubic = h <= 1e-6 * size && h * h <= 1e-10 * sep2;
+            if h <= 1e-13 * size || cubic || (h <= 1e-9 * size && h >= 0.5 * last[i]) {
                 done[i] = true;
             } else {
                 all = false;

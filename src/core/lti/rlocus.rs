@@ -694,7 +694,6 @@ impl ModalLocus {
     /// The roots of `P_k` by the Aberth–Ehrlich iteration from `guess`; `None` when some root
     /// does not converge within [`ABERTH_MAX_SWEEPS`] sweeps.
     fn aberth(&self, k: f64, guess: &[C64]) -> Option<Vec<C64>> {
-        let m = guess.len();
         let r: Vec<C64> = self
             .rd
             .iter()
@@ -702,82 +701,28 @@ impl ModalLocus {
             .map(|(a, b)| a + b * k)
             .collect();
         let d = C64::new(self.d_den + k * self.d_num, 0.0);
-        let mut z = guess.to_vec();
-        if z.iter().any(|v| !finite(v)) {
+        if guess.iter().any(|v| !finite(v)) {
             return None;
         }
-        let mut done = vec![false; m];
-        let mut last_step = vec![f64::INFINITY; m];
         let tiny = 1e-8 * self.scale;
-        for _ in 0..ABERTH_MAX_SWEEPS {
-            let mut all = true;
-            for i in 0..m {
-                if done[i] {
-                    continue;
+        super::poly::aberth_by(guess, ABERTH_MAX_SWEEPS, tiny, |zi| {
+            let mut sphi = C64::new(0.0, 0.0);
+            let mut f = d;
+            let mut fp = C64::new(0.0, 0.0);
+            for (l, rj) in self.lambda.iter().zip(&r) {
+                let mut dz = zi - l;
+                if dz.re == 0.0 && dz.im == 0.0 {
+                    // An iterate exactly on an open-loop pole: evaluate a rounding step away.
+                    dz = C64::new(1e-14 * (1.0 + l.norm()), 0.0);
                 }
-                let mut zi = z[i];
-                let mut sphi = C64::new(0.0, 0.0);
-                let mut f = d;
-                let mut fp = C64::new(0.0, 0.0);
-                for (l, rj) in self.lambda.iter().zip(&r) {
-                    let mut dz = zi - l;
-                    if dz.re == 0.0 && dz.im == 0.0 {
-                        zi += C64::new(1e-14 * (1.0 + l.norm()), 0.0);
-                        dz = zi - l;
-                    }
-                    let t = dz.inv();
-                    sphi += t;
-                    let rt = rj * t;
-                    f += rt;
-                    fp -= rt * t;
-                }
-                if f.re == 0.0 && f.im == 0.0 {
-                    z[i] = zi;
-                    done[i] = true;
-                    continue;
-                }
-                let lp = sphi + fp / f;
-                let mut rep = C64::new(0.0, 0.0);
-                // The squared distance to the nearest other root.
-                let mut sep2 = f64::INFINITY;
-                for (j, zj) in z.iter().enumerate() {
-                    if j != i {
-                        let d = zi - zj;
-                        let d2 = d.norm_sqr();
-                        rep += d.conj() / d2;
-                        sep2 = sep2.min(d2);
-                    }
-                }
-                let w = (lp - rep).inv();
-                if !finite(&w) {
-                    return None;
-                }
-                z[i] = zi - w;
-                let (h, size) = (w.norm(), zi.norm() + tiny);
-                // Converged: the step is at the tolerance, or so small against the root and its
-                // nearest neighbour that the step just taken (the iteration converges cubically,
-                // the error after it ≈ h³·Σⱼ 1/|zᵢ − zⱼ|²) left it there; or at the rounding
-                // floor of the evaluation (the step stopped shrinking while already small).
-                let cubic = h <= 1e-6 * size && h * h <= 1e-10 * sep2;
-                if h <= 1e-13 * size || cubic || (h <= 1e-9 * size && h >= 0.5 * last_step[i]) {
-                    done[i] = true;
-                } else {
-                    all = false;
-                }
-                last_step[i] = h;
+                let t = dz.inv();
+                sphi += t;
+                let rt = rj * t;
+                f += rt;
+                fp -= rt * t;
             }
-            if all {
-                return Some(z);
-            }
-        }
-        // Out of sweeps: accept when every remaining step is below 1e-7 relative (a root
-        // stalled at a near-double or near-cancelled point); callers check the result.
-        let ok = z
-            .iter()
-            .zip(&last_step)
-            .zip(&done)
-            .all(|((zi, h), d)| *d || *h <= 1e-7 * (zi.norm() + tiny));
-        ok.then_some(z)
+            (f.re != 0.0 || f.im != 0.0).then(|| sphi + fp / f)
+        })
     }
 
     /// `h(σ) = g_den′·g_num − g_den·g_num′` on the real axis (zero where dk/dσ = 0).
