@@ -46,7 +46,12 @@ impl ClassicalGains {
 
     /// K with u = −K·[q, q′] + P·δ.
     pub fn k_matrix(&self) -> DMatrix<f64> {
-        DMatrix::from_row_slice(2, 2, &[self.k11, 0.0, self.kcf * self.k11, self.k22])
+        DMatrix::from_row_slice(2, 2, &self.k_entries())
+    }
+
+    /// K's entries, row-major: `[k11, 0, kcf·k11, k22]` (the 2×2 form of the design maps).
+    pub fn k_entries(&self) -> [f64; 4] {
+        [self.k11, 0.0, self.kcf * self.k11, self.k22]
     }
 
     /// P (2×1).

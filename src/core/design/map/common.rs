@@ -21,12 +21,12 @@
 
 use super::{MapPoint, MAX_REFINE, REFINE_WITHIN};
 use crate::core::design::plant::modes;
-use crate::core::lti::linalg::{CMatrix, C64};
+use crate::core::lti::linalg::C64;
 use crate::core::lti::margins::{common_delay_of, eigenvalues_2x2};
 use crate::core::lti::poly::damping;
 use crate::core::lti::robustness::{brent_log, refined_min, tau_bound};
 
-pub(super) fn to4(m: &CMatrix) -> [C64; 4] {
+pub(super) fn to4<T: nalgebra::Scalar + Copy>(m: &nalgebra::DMatrix<T>) -> [T; 4] {
     [m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]]
 }
 

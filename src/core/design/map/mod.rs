@@ -47,7 +47,7 @@ pub use common::{
 };
 pub use model_following::{MfMapData, MfModal, MfQ, MfRho};
 pub use poles::{
-    f32_roots_uncertain, k4, modal_aberth, AnchorPlan, ANCHOR_STEP, ANCHOR_SWEEPS, POINT_SWEEPS,
+    f32_roots_uncertain, modal_aberth, AnchorPlan, ANCHOR_STEP, ANCHOR_SWEEPS, POINT_SWEEPS,
 };
 pub use spec::{MapAxis, MapDesign, MapGain, MapSpec};
 pub use sweep::{sweep_cpu, sweep_cpu_with_plant};

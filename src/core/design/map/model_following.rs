@@ -254,18 +254,6 @@ impl MfMapData {
         } else {
             (spec.y.values(), spec.x.values())
         };
-        let mut rho_list = par_map(&rhos, |rho| {
-            let sol = problem.solve(rho)?;
-            let kx = sol.gain.columns(0, nx).into_owned();
-            let poles = eig(&(&problem.az - &problem.bz * &sol.gain))?;
-            Ok(MfRho {
-                rho,
-                a_bk: &sys.a - &sys.b * &kx,
-                kx,
-                poles,
-                modal: None,
-            })
-        })?;
         // The Kalman filter (W = I + q²BBᵀ, V = I) does not depend on K_x.
         let q = par_map(&qs, |q| {
             let w = DMatrix::identity(nx, nx) + &sys.b * sys.b.transpose() * (q * q);
@@ -278,11 +266,30 @@ impl MfMapData {
                 poles: kf.observer_poles,
             })
         })?;
+        // Each compensator's modal form is checked with the extreme Kalman gains of the map.
+        let checks: Vec<&DMatrix<f64>> = match (q.first(), q.last()) {
+            (Some(a), Some(b)) => vec![&a.l, &b.l],
+            _ => Vec::new(),
+        };
+        let rho = par_map(&rhos, |rho| {
+            let sol = problem.solve(rho)?;
+            let kx = sol.gain.columns(0, nx).into_owned();
+            let poles = eig(&(&problem.az - &problem.bz * &sol.gain))?;
+            let a_bk = &sys.a - &sys.b * &kx;
+            let modal = MfModal::new(&a_bk, &kx, cy, &checks);
+            Ok(MfRho {
+                rho,
+                a_bk,
+                kx,
+                poles,
+                modal,
+            })
+        })?;
         // The range from every state-feedback and observer pole of the map, the clusters
         // from the plant's poles and zeros (closed-loop light modes: per point, see
         // [`light_mode_minima`]).
         let mut omega = spec.omega_for(&plant.sweep_features(&[]));
-        let all: Vec<C64> = rho_list
+        let all: Vec<C64> = rho
             .iter()
             .flat_map(|r| r.poles.iter())
             .chain(q.iter().flat_map(|q| q.poles.iter()))
@@ -315,20 +322,6 @@ impl MfMapData {
             g.push(m);
         }
         let modal = modal_form(plant, &omega, &g, &det_g);
-        // The compensators' modal forms, checked with the extreme Kalman gains of the map.
-        let checks: Vec<&DMatrix<f64>> = match (q.first(), q.last()) {
-            (Some(a), Some(b)) => vec![&a.l, &b.l],
-            _ => Vec::new(),
-        };
-        let idx: Vec<f64> = (0..rho_list.len()).map(|i| i as f64).collect();
-        let forms = par_map(&idx, |i| {
-            let r = &rho_list[i as usize];
-            Ok(MfModal::new(&r.a_bk, &r.kx, cy, &checks))
-        })?;
-        for (r, m) in rho_list.iter_mut().zip(forms) {
-            r.modal = m;
-        }
-        let rho = rho_list;
         Ok(MfMapData {
             omega,
             g,

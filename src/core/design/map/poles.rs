@@ -22,6 +22,7 @@
 use nalgebra::DMatrix;
 
 use super::classical::{ClassicalMapData, ModalForm};
+use super::common::to4;
 use super::MapError;
 use crate::core::design::classical::ClassicalGains;
 use crate::core::lti::linalg::{clean_conjugates, mul_2x2, C64};
@@ -35,11 +36,6 @@ pub const ANCHOR_SWEEPS: usize = 64;
 
 /// Aberth sweeps allowed for a point (started from its nearest anchor's roots).
 pub const POINT_SWEEPS: usize = 32;
-
-/// The classical law as a row-major 2×2: `K = [[k11, 0], [kcf·k11, k22]]`.
-pub fn k4(g: &ClassicalGains) -> [f64; 4] {
-    [g.k11, 0.0, g.kcf * g.k11, g.k22]
-}
 
 /// The anchors of one axis of `count` points: `0, S, 2S, …` and `count − 1`
 /// (`S` = [`ANCHOR_STEP`]).
@@ -126,15 +122,16 @@ impl<'a> LoopAt<'a> {
         }
     }
 
-    /// `P′/P` at `s` (`None` where `P(s) = 0` exactly or `s` is an open-loop pole).
+    /// `P′/P` at `s` (`None` where `P(s) = 0` exactly: `s` is a root); at an open-loop pole
+    /// exactly, a rounding step away.
     fn log_derivative(&self, s: C64) -> Option<C64> {
         let mut m = self.m_inf;
         let mut mp = [C64::new(0.0, 0.0); 4];
         let mut sphi = C64::new(0.0, 0.0);
         for (l, kr) in self.form.poles.iter().zip(&self.kr) {
-            let dz = s - l;
+            let mut dz = s - l;
             if dz.re == 0.0 && dz.im == 0.0 {
-                return None;
+                dz = C64::new(1e-14 * (1.0 + l.norm()), 0.0);
             }
             let t = dz.inv();
             let t2 = t * t;
@@ -172,13 +169,12 @@ pub fn modal_aberth(
         return None;
     }
     let lp = LoopAt::new(form, k);
-    let scale = form.poles.iter().fold(1e-300f64, |m, l| m.max(l.norm()));
-    let tiny = 1e-8 * scale;
+    let tiny = 1e-8 * crate::core::lti::linalg::modulus_band(&form.poles).1;
     let mut z = guess.to_vec();
-    // Separate exact duplicates and exact open-loop poles (the correction is undefined there).
+    // Separate exact duplicates (the Aberth correction is undefined there).
     for i in 0..n {
-        let nudge = C64::new(1e-9, 1e-9) * (z[i].norm() + tiny);
-        if z[..i].contains(&z[i]) || form.poles.contains(&z[i]) {
+        if z[..i].contains(&z[i]) {
+            let nudge = C64::new(1e-9, 1e-9) * (z[i].norm() + tiny);
             z[i] += nudge;
         }
     }
@@ -200,10 +196,6 @@ pub struct PowerSums {
     d: [f64; 4],
 }
 
-fn to2(m: &DMatrix<f64>) -> [f64; 4] {
-    [m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]]
-}
-
 impl PowerSums {
     /// From the feedback plant (2 inputs, 2 measurements).
     pub fn new(a: &DMatrix<f64>, b: &DMatrix<f64>, c: &DMatrix<f64>, d: &DMatrix<f64>) -> Self {
@@ -212,9 +204,9 @@ impl PowerSums {
         PowerSums {
             tr_a: a.trace(),
             tr_a2: (a * a).trace(),
-            cb: to2(&cb),
-            cab: to2(&cab),
-            d: to2(d),
+            cb: to4(&cb),
+            cab: to4(&cab),
+            d: to4(d),
         }
     }
 
@@ -275,7 +267,7 @@ impl ClassicalMapData {
         max_sweeps: usize,
     ) -> Result<Vec<C64>, MapError> {
         if let Some(form) = &self.modal {
-            let k = k4(gains);
+            let k = gains.k_entries();
             if let Some(z) = modal_aberth(form, &k, guess, max_sweeps) {
                 if self.sums.matches(&k, &z, 1e-9) {
                     return Ok(z);
@@ -287,7 +279,7 @@ impl ClassicalMapData {
 
     /// Whether `roots` have the closed loop's power sums at `gains` to `tol` ([`PowerSums`]).
     pub fn power_sums_match(&self, gains: &ClassicalGains, roots: &[C64], tol: f64) -> bool {
-        self.sums.matches(&k4(gains), roots, tol)
+        self.sums.matches(&gains.k_entries(), roots, tol)
     }
 
     /// The closed-loop poles of every anchor of `plan` on the grid `xs × ys` of `spec`
@@ -302,9 +294,8 @@ impl ClassicalMapData {
     ) -> Result<Vec<Vec<C64>>, MapError> {
         let anchors = plan.anchors();
         let reference = self.closed_loop_poles(&gains_at(anchors[plan.central()]))?;
-        let idx: Vec<f64> = (0..anchors.len()).map(|a| a as f64).collect();
-        super::sweep::par_map(&idx, |a| {
-            self.poles_from(&gains_at(anchors[a as usize]), &reference, ANCHOR_SWEEPS)
+        super::sweep::par_map(&anchors, |a| {
+            self.poles_from(&gains_at(a), &reference, ANCHOR_SWEEPS)
         })
     }
 }
@@ -316,6 +307,17 @@ mod tests {
     use crate::core::design::model::Model;
     use crate::core::design::plant::PlantAnalysis;
     use crate::core::lti::linalg::sort_roots;
+
+    /// The classical map data of `model` on a 3×3 k22 × k11 grid.
+    fn map_data(model: &Model) -> ClassicalMapData {
+        let plant = PlantAnalysis::new(model).unwrap();
+        let spec = MapSpec::new(
+            MapDesign::Classical,
+            MapAxis::parse("k22:0:0.2:3").unwrap(),
+            MapAxis::parse("k11:-0.2:0:3").unwrap(),
+        );
+        ClassicalMapData::new(&plant, &spec).unwrap()
+    }
 
     #[test]
     fn anchors_cover_the_grid() {
@@ -344,13 +346,7 @@ mod tests {
             Model::load(&root.join("tests/models/d_nonzero_stable.toml")).unwrap(),
             Model::load(&root.join("tests/models/elastic_transport_24.toml")).unwrap(),
         ] {
-            let plant = PlantAnalysis::new(&model).unwrap();
-            let spec = MapSpec::new(
-                MapDesign::Classical,
-                MapAxis::parse("k22:0:0.2:3").unwrap(),
-                MapAxis::parse("k11:-0.2:0:3").unwrap(),
-            );
-            let data = ClassicalMapData::new(&plant, &spec).unwrap();
+            let data = map_data(&model);
             for g in [
                 ClassicalGains::PAPER,
                 ClassicalGains {
@@ -359,7 +355,7 @@ mod tests {
                     ..ClassicalGains::PAPER
                 },
             ] {
-                let k = k4(&g);
+                let k = g.k_entries();
                 let mut z = data.closed_loop_poles(&g).unwrap();
                 assert!(data.sums.matches(&k, &z, 1e-9), "{g:?}");
                 sort_roots(&mut z);
@@ -391,20 +387,14 @@ mod tests {
                 None => Model::elastic_transport(),
                 Some(f) => Model::load(&root.join(f)).unwrap(),
             };
-            let plant = PlantAnalysis::new(&model).unwrap();
-            let spec = MapSpec::new(
-                MapDesign::Classical,
-                MapAxis::parse("k22:0:0.2:3").unwrap(),
-                MapAxis::parse("k11:-0.2:0:3").unwrap(),
-            );
-            let data = ClassicalMapData::new(&plant, &spec).unwrap();
+            let data = map_data(&model);
             assert!(data.modal.is_some(), "{file:?}: modal form");
             let start = ClassicalGains::PAPER;
             let guess = data.closed_loop_poles(&start).unwrap();
             for (k22, k11) in [(0.0, -0.2), (0.2, 0.0), (0.12, -0.15), (0.05, -0.05)] {
                 let g = ClassicalGains { k22, k11, ..start };
                 let form = data.modal.as_ref().unwrap();
-                let mut got = modal_aberth(form, &k4(&g), &guess, ANCHOR_SWEEPS)
+                let mut got = modal_aberth(form, &g.k_entries(), &guess, ANCHOR_SWEEPS)
                     .unwrap_or_else(|| panic!("{file:?}: no convergence at {g:?}"));
                 let mut want = data.closed_loop_poles(&g).unwrap();
                 sort_roots(&mut got);

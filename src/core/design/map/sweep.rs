@@ -95,9 +95,9 @@ pub fn sweep_cpu_with_plant(
 }
 
 /// `f` over `v` in parallel natively (rayon), in order; serially on wasm32.
-pub(super) fn par_map<T: Send>(
-    v: &[f64],
-    f: impl Fn(f64) -> Result<T, MapError> + Sync + Send,
+pub(super) fn par_map<I: Copy + Sync, T: Send>(
+    v: &[I],
+    f: impl Fn(I) -> Result<T, MapError> + Sync + Send,
 ) -> Result<Vec<T>, MapError> {
     #[cfg(not(target_arch = "wasm32"))]
     {
