@@ -17,7 +17,7 @@ use super::model::Derivatives;
 use crate::core::error::{numerical, CoreResult};
 use crate::core::lti::linalg::{fro, C64};
 use crate::core::lti::poly::{Poly, Zpk};
-use crate::core::lti::statespace::StateSpace;
+use crate::core::lti::statespace::{FreqEvaluator, StateSpace};
 
 /// Numerator polynomials of a 2×2 transfer matrix over a common denominator.
 #[derive(Clone, Debug, PartialEq)]
@@ -209,9 +209,23 @@ pub fn sigma_approximation(
     omega_rad_s: &[f64],
     exact: &[f64],
 ) -> CoreResult<SigmaApprox> {
+    sigma_approximation_with(k, g, None, closed_loop_poles, omega_rad_s, exact)
+}
+
+/// [`sigma_approximation`] with the evaluator of `L = K·G` when the caller has one (the
+/// loop's shared [`crate::core::lti::robustness::LoopEvaluator`]); used only above
+/// [`APPROX_MAX_STATES`], where the approximation is sampled from L on the grid.
+pub fn sigma_approximation_with(
+    k: &StateSpace,
+    g: &StateSpace,
+    loop_ev: Option<&FreqEvaluator>,
+    closed_loop_poles: &[C64],
+    omega_rad_s: &[f64],
+    exact: &[f64],
+) -> CoreResult<SigmaApprox> {
     Ok(
-        try_sigma_approximation(k, g, closed_loop_poles, omega_rad_s, exact).unwrap_or_else(|e| {
-            SigmaApprox {
+        try_sigma_approximation(k, g, loop_ev, closed_loop_poles, omega_rad_s, exact)
+            .unwrap_or_else(|e| SigmaApprox {
                 n: Default::default(),
                 phi_cl: Poly::from_roots(1.0, closed_loop_poles),
                 form: Zpk {
@@ -225,21 +239,21 @@ pub fn sigma_approximation(
                 closed_form: false,
                 warning: Some(format!("not available: {e}")),
                 unavailable: Some(e.to_string()),
-            }
-        }),
+            }),
     )
 }
 
 fn try_sigma_approximation(
     k: &StateSpace,
     g: &StateSpace,
+    loop_ev: Option<&FreqEvaluator>,
     closed_loop_poles: &[C64],
     omega_rad_s: &[f64],
     exact: &[f64],
 ) -> CoreResult<SigmaApprox> {
     let n_states = k.n_states() + g.n_states();
     if n_states > APPROX_MAX_STATES {
-        return grid_approximation(k, g, closed_loop_poles, omega_rad_s, exact);
+        return grid_approximation(k, g, loop_ev, closed_loop_poles, omega_rad_s, exact);
     }
     let kp = PolyMatrix2::from_state_space(k)?;
     let gp = PolyMatrix2::from_state_space(g)?;
@@ -337,12 +351,20 @@ fn max_rel(approx: &[f64], exact: &[f64]) -> f64 {
 fn grid_approximation(
     k: &StateSpace,
     g: &StateSpace,
+    loop_ev: Option<&FreqEvaluator>,
     closed_loop_poles: &[C64],
     omega_rad_s: &[f64],
     exact: &[f64],
 ) -> CoreResult<SigmaApprox> {
-    let l = g.series(k)?;
-    let ev = crate::core::lti::statespace::FreqEvaluator::new_sweep(&l);
+    let n_states = k.n_states() + g.n_states();
+    let own;
+    let ev = match loop_ev {
+        Some(ev) => ev,
+        None => {
+            own = FreqEvaluator::new_sweep(&g.series(k)?);
+            &own
+        }
+    };
     let one = C64::new(1.0, 0.0);
     let approx: Vec<f64> = omega_rad_s
         .iter()
@@ -364,7 +386,6 @@ fn grid_approximation(
         })
         .collect();
     let max_rel_error = max_rel(&approx, exact);
-    let n_states = l.n_states();
     let zero = || [[Poly::zero(), Poly::zero()], [Poly::zero(), Poly::zero()]];
     Ok(SigmaApprox {
         n: zero(),

@@ -10,15 +10,15 @@
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
-use super::analytic::{is_zero_channel, sigma_approximation, SigmaApprox};
+use super::analytic::{is_zero_channel, sigma_approximation_with, SigmaApprox};
 use super::plant::{modes, ChannelTf, Mode, PlantAnalysis};
 use crate::core::error::{CoreError, CoreResult};
 use crate::core::lti::linalg::{eig, C64};
-use crate::core::lti::poly::Zpk;
+use crate::core::lti::poly::{Poly, Zpk};
 use crate::core::lti::rlocus::{
     root_locus, root_locus_ss, root_locus_uniform, RootLocus, SsLocus, POLY_LOCUS_MAX_N,
 };
-use crate::core::lti::robustness::{analyze, Robustness};
+use crate::core::lti::robustness::{analyze_with, LoopEvaluator, Robustness};
 use crate::core::lti::statespace::StateSpace;
 
 /// Classical gains (rad/rad/s for k22, k11; rad/rad for kcf, p).
@@ -320,6 +320,36 @@ impl ClassicalLocus {
         }
     }
 
+    /// This locus's own gain (its variable; the markers sit at it).
+    pub fn own(self, g: &ClassicalGains) -> f64 {
+        match self {
+            ClassicalLocus::K22 => g.k22,
+            ClassicalLocus::Kcf => g.kcf,
+            ClassicalLocus::K11 => g.k11,
+        }
+    }
+
+    /// The gains the locus itself depends on: [`ClassicalLocus::gains_read`] without its own
+    /// (zero), so moving that gain inside the range leaves the locus as it is.
+    pub fn shape_gains(self, g: &ClassicalGains) -> ClassicalGains {
+        let mut r = self.gains_read(g);
+        match self {
+            ClassicalLocus::K22 => r.k22 = 0.0,
+            ClassicalLocus::Kcf => r.kcf = 0.0,
+            ClassicalLocus::K11 => r.k11 = 0.0,
+        }
+        r
+    }
+
+    /// The gain's name (`k22`, `kcf`, `k11`).
+    pub fn name(self) -> &'static str {
+        match self {
+            ClassicalLocus::K22 => "k22",
+            ClassicalLocus::Kcf => "kcf",
+            ClassicalLocus::K11 => "k11",
+        }
+    }
+
     /// This locus's gain range.
     pub fn range(self, r: &LocusRanges) -> (f64, f64) {
         match self {
@@ -330,7 +360,8 @@ impl ClassicalLocus {
     }
 }
 
-/// One of the three classical root loci at the current gains.
+/// One of the three classical root loci at the current gains: [`locus_shape`] over `range`
+/// extended to the current gain, with the markers of [`locus_at`].
 pub fn classical_locus(
     plant: &PlantAnalysis,
     which: ClassicalLocus,
@@ -338,43 +369,108 @@ pub fn classical_locus(
     range: (f64, f64),
     grid: LocusGains,
 ) -> CoreResult<RootLocus> {
-    if plant.sys.n_states() > POLY_LOCUS_MAX_N {
-        return locus_state_space(plant, which, gains, range);
-    }
-    let n = &plant.n;
-    let d = &plant.d;
-    let (n11, n12, n22) = (&n[0][0], &n[0][1], &n[1][1]);
-    let den2 = || n11.add_scaled(&plant.psi_g.numerator(), gains.k22);
-    let (name, den, num, current) = match which {
-        ClassicalLocus::K22 => ("k22", d.clone(), n22.clone(), gains.k22),
-        ClassicalLocus::Kcf => ("kcf", den2(), n12.clone(), gains.kcf),
-        ClassicalLocus::K11 => (
-            "k11",
-            d.add_scaled(n22, gains.k22),
-            den2().add_scaled(n12, gains.kcf),
-            gains.k11,
-        ),
-    };
-    match grid {
-        LocusGains::Adaptive => root_locus(name, &den, &num, include(range, current), current),
-        LocusGains::Uniform(points) => root_locus_uniform(name, &den, &num, range, points, current),
+    let range = locus_range(plant, which, gains, range, grid);
+    locus_at(
+        plant,
+        which,
+        gains,
+        &locus_shape(plant, which, gains, range, grid)?,
+    )
+}
+
+/// The range a locus is drawn over: `range` extended to include the current gain, except on a
+/// fixed grid of gains ([`LocusGains::Uniform`], honoured up to [`POLY_LOCUS_MAX_N`] states),
+/// which is drawn over `range` as given.
+pub fn locus_range(
+    plant: &PlantAnalysis,
+    which: ClassicalLocus,
+    gains: &ClassicalGains,
+    range: (f64, f64),
+    grid: LocusGains,
+) -> (f64, f64) {
+    let fixed = matches!(grid, LocusGains::Uniform(_));
+    if fixed && plant.sys.n_states() <= POLY_LOCUS_MAX_N {
+        range
+    } else {
+        include(range, which.own(gains))
     }
 }
 
-/// One of the three loci of Eqs. 2–7 on the state space ([`root_locus_ss`], no polynomial of
-/// degree n; adaptive gains over `range` extended to the current gain): with the feedback plant
-/// `(A, [b₁ b₂], [c₁; c₂], D)`,
+/// The locus proper over `range` (no extension): it reads the gains of
+/// [`ClassicalLocus::gains_read`] but not its own, so its markers
+/// ([`RootLocus::current_poles`]) are those at the start of the range; [`locus_at`] moves them.
+pub fn locus_shape(
+    plant: &PlantAnalysis,
+    which: ClassicalLocus,
+    gains: &ClassicalGains,
+    range: (f64, f64),
+    grid: LocusGains,
+) -> CoreResult<RootLocus> {
+    let (name, at) = (which.name(), range.0);
+    match locus_system(plant, which, gains)? {
+        LocusSystem::Poly { den, num } => match grid {
+            LocusGains::Adaptive => root_locus(name, &den, &num, range, at),
+            LocusGains::Uniform(points) => root_locus_uniform(name, &den, &num, range, points, at),
+        },
+        LocusSystem::Ss(sys) => root_locus_ss(name, &sys, range, at),
+    }
+}
+
+/// `shape` (from [`locus_shape`]) with its markers at the current gain of `gains`: the
+/// closed-loop roots there (one root solve; the locus is not traced again).
+pub fn locus_at(
+    plant: &PlantAnalysis,
+    which: ClassicalLocus,
+    gains: &ClassicalGains,
+    shape: &RootLocus,
+) -> CoreResult<RootLocus> {
+    let k = which.own(gains);
+    let current_poles = match locus_system(plant, which, gains)? {
+        LocusSystem::Poly { den, num } => den.add_scaled(&num, k).roots()?,
+        LocusSystem::Ss(sys) => sys.direct_roots(k)?,
+    };
+    Ok(RootLocus {
+        current_gain: k,
+        current_poles,
+        ..shape.clone()
+    })
+}
+
+/// The system whose roots a locus follows: `den + k·num` (at most [`POLY_LOCUS_MAX_N`]
+/// states) or its state-space form.
+enum LocusSystem {
+    Poly { den: Poly, num: Poly },
+    Ss(SsLocus),
+}
+
+/// The system of one of the three loci (Eqs. 2–7): the polynomials `den`, `num` of
+/// `1 + k·num/den` for small plants; above [`POLY_LOCUS_MAX_N`] states the same loop on the
+/// state space (no polynomial of degree n): with the feedback plant `(A, [b₁ b₂], [c₁; c₂], D)`,
 /// * k22: closed-loop poles of `(A, b₂, c₂, d₂₂)` under `δC = −k22·q′`;
 /// * kcf: zeros of the δE → q channel with the inner loop closed and `δC = kcf·δE − k22·q′`
 ///   (`α = 1/(1 + k22·d₂₂)`): `A′ = A − αk22·b₂c₂`, `b′ = b₁ − αk22·d₂₁b₂ + kcf·αb₂`,
 ///   `c′ = c₁ − αk22·d₁₂c₂`, `d′ = d₁₁ − αk22·d₂₁d₁₂ + kcf·αd₁₂`;
 /// * k11: closed-loop poles of that channel `(A′, b′, c′, d′)` at the current kcf.
-fn locus_state_space(
+fn locus_system(
     plant: &PlantAnalysis,
     which: ClassicalLocus,
     gains: &ClassicalGains,
-    range: (f64, f64),
-) -> CoreResult<RootLocus> {
+) -> CoreResult<LocusSystem> {
+    if plant.sys.n_states() <= POLY_LOCUS_MAX_N {
+        let n = &plant.n;
+        let d = &plant.d;
+        let (n11, n12, n22) = (&n[0][0], &n[0][1], &n[1][1]);
+        let den2 = || n11.add_scaled(&plant.psi_g.numerator(), gains.k22);
+        let (den, num) = match which {
+            ClassicalLocus::K22 => (d.clone(), n22.clone()),
+            ClassicalLocus::Kcf => (den2(), n12.clone()),
+            ClassicalLocus::K11 => (
+                d.add_scaled(n22, gains.k22),
+                den2().add_scaled(n12, gains.kcf),
+            ),
+        };
+        return Ok(LocusSystem::Poly { den, num });
+    }
     let g = &plant.g;
     let a = &g.a;
     let (b1, b2) = (g.b.column(0).into_owned(), g.b.column(1).into_owned());
@@ -385,8 +481,12 @@ fn locus_state_space(
     let d = &g.d;
     let k22 = gains.k22;
     if which == ClassicalLocus::K22 {
-        let sys = SsLocus::closed_loop(a, &b2, &c2, d[(1, 1)]);
-        return root_locus_ss("k22", &sys, include(range, k22), k22);
+        return Ok(LocusSystem::Ss(SsLocus::closed_loop(
+            a,
+            &b2,
+            &c2,
+            d[(1, 1)],
+        )));
     }
     let alpha = 1.0 / (1.0 + k22 * d[(1, 1)]);
     if !alpha.is_finite() {
@@ -404,13 +504,13 @@ fn locus_state_space(
     let d_den = d[(0, 0)] - ak * d[(1, 0)] * d[(0, 1)];
     let d_num = alpha * d[(0, 1)];
     if which == ClassicalLocus::Kcf {
-        let sys = SsLocus::new(&a1, &b_den, &b_num, &c_q, d_den, d_num);
-        return root_locus_ss("kcf", &sys, include(range, gains.kcf), gains.kcf);
+        return Ok(LocusSystem::Ss(SsLocus::new(
+            &a1, &b_den, &b_num, &c_q, d_den, d_num,
+        )));
     }
     let b3 = &b_den + &b_num * gains.kcf;
     let d3 = d_den + d_num * gains.kcf;
-    let sys = SsLocus::closed_loop(&a1, &b3, &c_q, d3);
-    root_locus_ss("k11", &sys, include(range, gains.k11), gains.k11)
+    Ok(LocusSystem::Ss(SsLocus::closed_loop(&a1, &b3, &c_q, d3)))
 }
 
 /// The classical loop at the feedback gains k22, kcf, k11 (the prefilter p does not enter).
@@ -477,9 +577,20 @@ pub fn loop_robustness(
     closed_loop_poles: &[C64],
     sweep: &SweepOptions,
 ) -> CoreResult<Robustness> {
+    let lev = LoopEvaluator::new(loop_ss);
+    loop_robustness_with(plant, &lev, closed_loop_poles, sweep)
+}
+
+/// [`loop_robustness`] on the loop's shared evaluator `lev`.
+pub fn loop_robustness_with(
+    plant: &PlantAnalysis,
+    lev: &LoopEvaluator,
+    closed_loop_poles: &[C64],
+    sweep: &SweepOptions,
+) -> CoreResult<Robustness> {
     let features = plant.sweep_features(closed_loop_poles);
-    analyze(
-        loop_ss,
+    analyze_with(
+        lev,
         sweep.omega_range_rad_s,
         sweep.n_base,
         &features,
@@ -491,6 +602,7 @@ pub fn loop_robustness(
 pub fn classical_approximation(
     plant: &PlantAnalysis,
     k: &DMatrix<f64>,
+    lev: &LoopEvaluator,
     closed_loop_poles: &[C64],
     robustness: &Robustness,
     sweep: &SweepOptions,
@@ -502,7 +614,8 @@ pub fn classical_approximation(
         Some(k.clone()),
     )?;
     let (w_plot, s_plot) = robustness.within(sweep.omega_range_rad_s);
-    sigma_approximation(&k_ss, &plant.g, closed_loop_poles, &w_plot, &s_plot)
+    let ev = Some(&**lev.loop_evaluator());
+    sigma_approximation_with(&k_ss, &plant.g, ev, closed_loop_poles, &w_plot, &s_plot)
 }
 
 /// Synthesises the classical design (the stages of
@@ -522,9 +635,16 @@ pub fn design_classical(
     let locus_k11 = locus(ClassicalLocus::K11)?;
     let lp = classical_loop(plant, gains)?;
     let ch = classical_channels(plant, outputs, gains)?;
-    let robustness = loop_robustness(plant, &lp.loop_ss, &lp.closed_loop_poles, sweep)?;
-    let analytic =
-        classical_approximation(plant, &lp.k, &lp.closed_loop_poles, &robustness, sweep)?;
+    let lev = LoopEvaluator::new(&lp.loop_ss);
+    let robustness = loop_robustness_with(plant, &lev, &lp.closed_loop_poles, sweep)?;
+    let analytic = classical_approximation(
+        plant,
+        &lp.k,
+        &lev,
+        &lp.closed_loop_poles,
+        &robustness,
+        sweep,
+    )?;
     Ok(ClassicalDesign::assemble(
         *gains,
         [locus_k22, locus_kcf, locus_k11],
@@ -559,6 +679,71 @@ impl ClassicalDesign {
             loop_ss: lp.loop_ss,
             robustness,
             analytic,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::design::model::Model;
+    use crate::core::lti::poly::match_to;
+
+    fn plant_96() -> PlantAnalysis {
+        let model = Model::repo_file("assets/models/elastic_transport_96.toml");
+        PlantAnalysis::new(&model).unwrap()
+    }
+
+    /// A locus is traced once per range: its own gain moves only the markers, which are the
+    /// closed-loop roots there (the k11 locus's are the classical loop's poles).
+    #[test]
+    fn a_locus_does_not_depend_on_its_own_gain_at_96_states() {
+        let plant = plant_96();
+        let g = ClassicalGains::default();
+        let ranges = LocusRanges::default();
+        let which = ClassicalLocus::K11;
+        let range = locus_range(
+            &plant,
+            which,
+            &g,
+            which.range(&ranges),
+            LocusGains::Adaptive,
+        );
+        let moved = ClassicalGains {
+            k11: 0.5 * (g.k11 + range.1),
+            ..g
+        };
+        assert_eq!(
+            range,
+            locus_range(
+                &plant,
+                which,
+                &moved,
+                which.range(&ranges),
+                LocusGains::Adaptive
+            )
+        );
+        let a = classical_locus(
+            &plant,
+            which,
+            &g,
+            which.range(&ranges),
+            LocusGains::Adaptive,
+        );
+        let b = classical_locus(
+            &plant,
+            which,
+            &moved,
+            which.range(&ranges),
+            LocusGains::Adaptive,
+        );
+        let (a, b) = (a.unwrap(), b.unwrap());
+        assert_eq!((&a.gains, &a.branches), (&b.gains, &b.branches));
+        assert_eq!(b.current_gain, moved.k11);
+        let want = classical_loop(&plant, &moved).unwrap().closed_loop_poles;
+        assert_eq!(want.len(), b.current_poles.len());
+        for (got, w) in match_to(&want, b.current_poles.clone()).iter().zip(&want) {
+            assert!((got - w).norm() <= 1e-8 * w.norm().max(1.0), "{got} vs {w}");
         }
     }
 }

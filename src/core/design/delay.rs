@@ -226,19 +226,26 @@ pub fn delay_steps(
     } else {
         lo
     };
-    let mut steps = Vec::with_capacity(cases.len());
-    for ((case, tau_s), growth_rate_per_s) in cases.into_iter().zip(rates) {
-        // A delay shorter than the sample time shortens the step to τ: keep ≤ 20 000 steps.
+    // A delay shorter than the sample time shortens the step to τ: keep ≤ 20 000 steps.
+    let horizon = |tau_s: f64| {
         let dt = if tau_s > 0.0 {
             DELAY_DT_S.min(tau_s)
         } else {
             DELAY_DT_S
         };
-        let horizon = t_final.min(20_000.0 * dt);
+        t_final.min(20_000.0 * dt)
+    };
+    // All the delays in one call: those of one sample time are simulated together.
+    let runs: Vec<(f64, f64)> = cases.iter().map(|&(_, t)| (t, horizon(t))).collect();
+    let responses = dl.steps(&runs, DELAY_DT_S)?;
+    let mut steps = Vec::with_capacity(cases.len());
+    for (((case, tau_s), growth_rate_per_s), response) in
+        cases.into_iter().zip(rates).zip(responses)
+    {
         steps.push(DelayedStep {
             case,
             tau_s,
-            response: dl.step(tau_s, horizon, DELAY_DT_S)?,
+            response,
             growth_rate_per_s,
         });
     }
@@ -263,6 +270,78 @@ mod tests {
             }
         }
         d
+    }
+
+    /// Delays simulated together (one discretization per sample time, Φ applied to all
+    /// states at once) give each delay's own simulation, whatever the mix of sample times.
+    #[test]
+    fn delays_simulated_together_equal_one_at_a_time() {
+        let model = Model::elastic_transport();
+        let s = run(&model, &DesignInputs::default()).expect("design");
+        let dl = classical_delayed_loop(&s.plant, &model, &s.inputs.classical).expect("loop");
+        let taus = [0.3, 0.0, 0.004, 0.125, 0.3155, 0.004];
+        let runs: Vec<(f64, f64)> = taus.iter().map(|&t| (t, 8.0)).collect();
+        let together = dl.steps(&runs, DELAY_DT_S).expect("together");
+        assert_eq!(together.len(), taus.len());
+        for (tau, r) in taus.iter().zip(&together) {
+            let alone = dl.step(*tau, 8.0, DELAY_DT_S).expect("alone");
+            assert_eq!(r.time_s, alone.time_s, "τ = {tau}");
+            let scale = alone
+                .outputs
+                .iter()
+                .flatten()
+                .fold(1.0f64, |m, v| m.max(v.abs()));
+            let diff = max_diff(r, &alone);
+            assert!(diff <= 1e-12 * scale, "τ = {tau}: {diff}");
+        }
+    }
+
+    /// The 96-state LTR loop (192 states with the compensator) is simulated in modal
+    /// coordinates, and agrees with the simulation by Φ at the σ bound, the exact margin and
+    /// beyond it (growing).
+    #[test]
+    fn the_96_state_ltr_delay_steps_in_modal_coordinates_match_phi() {
+        let model = Model::repo_file("assets/models/elastic_transport_96.toml");
+        let s = run(&model, &DesignInputs::default()).expect("design");
+        let params = s.inputs.mf;
+        let pr = crate::core::design::model_following::MfProblem::new(
+            &s.plant,
+            &model.followed_plant().c,
+            &params,
+        )
+        .unwrap();
+        let lqr = pr.solve(params.rho).unwrap();
+        let lp = crate::core::design::model_following::mf_loop(&s.plant, &model.outputs, &pr, &lqr)
+            .unwrap();
+        let l = crate::core::design::model_following::ltr(
+            &s.plant,
+            &lp.kx,
+            params.ltr_q,
+            params.cancel_tol,
+        )
+        .unwrap();
+        let dl = ltr_delayed_loop(&s.plant, &model, &lp, &l).expect("loop");
+        assert!(dl.f.nrows() > crate::core::lti::margins::MODAL_SIM_MIN_STATES);
+        assert!(dl.simulates_modally(DELAY_DT_S), "F's basis refused");
+        let d = &s.mf_delay;
+        let taus: Vec<f64> = d
+            .steps
+            .iter()
+            .map(|s| s.tau_s)
+            .filter(|t| *t > 0.0)
+            .collect();
+        assert!(taus.len() >= 2, "{taus:?}");
+        let modal = dl.simulate_by(&taus, 20.0, DELAY_DT_S, true).unwrap();
+        let dense = dl.simulate_by(&taus, 20.0, DELAY_DT_S, false).unwrap();
+        for ((a, b), tau) in modal.iter().zip(&dense).zip(&taus) {
+            let scale = b
+                .outputs
+                .iter()
+                .flatten()
+                .fold(1.0f64, |m, v| m.max(v.abs()));
+            let diff = max_diff(a, b);
+            assert!(diff <= 1e-7 * scale, "τ = {tau}: {diff} of {scale}");
+        }
     }
 
     /// τ = 0: both delayed loops reproduce the pipeline's closed-loop step responses (the LTR

@@ -382,6 +382,14 @@ impl Model {
             .unwrap_or_else(|e| panic!("embedded model is invalid: {e}"))
     }
 
+    /// The repository's model file at `rel_path` (e.g. `assets/models/elastic_transport_96.toml`),
+    /// for the unit tests; panics when it does not load.
+    #[cfg(test)]
+    pub fn repo_file(rel_path: &str) -> Model {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(rel_path);
+        Model::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    }
+
     /// Loads a model file: a regular file of at most [`MAX_FILE_BYTES`] of UTF-8 text.
     ///
     /// The path is checked before it is opened for reading, and opened non-blocking, so a

@@ -14,8 +14,8 @@
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
-use super::analytic::{sigma_approximation, SigmaApprox};
-use super::classical::{closed_loop_channels, hurwitz, loop_robustness, SweepOptions};
+use super::analytic::{sigma_approximation_with, SigmaApprox};
+use super::classical::{closed_loop_channels, hurwitz, loop_robustness_with, SweepOptions};
 use super::inputs::InputField;
 use super::plant::{modes, ChannelTf, Mode, PlantAnalysis};
 use super::symmetric_locus::{ModalRhoLocus, SymmetricLocus};
@@ -24,7 +24,7 @@ use crate::core::lti::linalg::{eig, sigma_min_real, C64};
 use crate::core::lti::poly::{match_to, Zpk};
 use crate::core::lti::riccati::{care, care_warm, kalman, CareSolution};
 use crate::core::lti::rlocus::{ParametricLocus, POLY_LOCUS_MAX_N};
-use crate::core::lti::robustness::{analyze, Robustness};
+use crate::core::lti::robustness::{analyze_with, LoopEvaluator, Robustness};
 use crate::core::lti::statespace::StateSpace;
 
 /// The followed model of Eq. 14: α_m/δ = k_α/(s² + 2ζωn s + ωn²),
@@ -314,12 +314,21 @@ impl MfProblem {
 
     /// The part of [`MfProblem::rho_locus`] that does not depend on the current ρ: the ρ
     /// values, and the symmetric locus over them when it can be formed and reproduces a
-    /// Riccati solve at the smallest ρ.
+    /// Riccati solve at the smallest ρ; above [`POLY_LOCUS_MAX_N`] states the modal
+    /// continuation's columns instead (from an LQR solve at the middle ρ of the sweep), so a
+    /// move of ρ only moves the markers.
     pub fn rho_sweep(&self, range: (f64, f64), points: usize) -> CoreResult<RhoSweep> {
         let values = rho_values(range, points)?;
+        let modal = (self.cost_output.n_states() > POLY_LOCUS_MAX_N)
+            .then(|| {
+                let mid = values.get(values.len() / 2).copied()?;
+                let start = self.solve(mid).ok()?;
+                self.modal_columns(&values, &start, mid)
+            })
+            .flatten();
         let symmetric = (|| {
             if self.cost_output.n_states() > POLY_LOCUS_MAX_N {
-                return None; // no degree-n polynomial: the modal continuation in rho_locus_on
+                return None; // no degree-n polynomial: the modal continuation above
             }
             let sl = SymmetricLocus::new(&self.cost_output, self.q_weights).ok()?;
             let cols = sl.sweep(&values).ok()?;
@@ -339,7 +348,11 @@ impl MfProblem {
                 (sl, locus)
             })
         })();
-        Ok(RhoSweep { values, symmetric })
+        Ok(RhoSweep {
+            values,
+            symmetric,
+            modal,
+        })
     }
 
     /// The ρ locus of `sweep` with its markers at the current ρ: the symmetric locus when it
@@ -363,13 +376,8 @@ impl MfProblem {
                 return Ok(locus);
             }
         }
-        let modal = if self.cost_output.n_states() > POLY_LOCUS_MAX_N {
-            self.modal_columns(&sweep.values, current, rho)
-        } else {
-            None
-        };
-        let cols = match modal {
-            Some(cols) => cols,
+        let cols = match &sweep.modal {
+            Some(cols) => cols.clone(),
             None => self.riccati_columns(&sweep.values)?,
         };
         Ok(ParametricLocus::from_columns(
@@ -428,7 +436,7 @@ impl MfProblem {
     }
 
     /// The columns by the modal return-difference continuation ([`ModalRhoLocus`]): from the
-    /// current LQR poles to the nearest swept ρ, then along the sweep both ways (an LQR solve
+    /// LQR poles `current` at `rho` to the nearest swept ρ, then along the sweep both ways (an LQR solve
     /// at a point where it does not converge); accepted when
     /// it reproduces a Riccati solve at the smallest ρ to [`LOCUS_CHECK_TOL`].
     fn modal_columns(
@@ -501,6 +509,9 @@ pub struct RhoSweep {
     /// The symmetric locus and its poles at `values` (markers unset), when it could be formed
     /// and agreed with the LQR at the smallest ρ.
     pub symmetric: Option<(SymmetricLocus, ParametricLocus)>,
+    /// Above [`POLY_LOCUS_MAX_N`] states: the poles at `values` by the modal continuation
+    /// ([`ModalRhoLocus`]), when it converged and reproduced a Riccati solve at the smallest ρ.
+    pub modal: Option<Vec<Vec<C64>>>,
 }
 
 /// `got` matches `want` pole for pole to [`LOCUS_CHECK_TOL`].
@@ -703,6 +714,11 @@ pub fn ltr_closed_loop_poles(lp: &MfLoop, ltr: &Ltr) -> Vec<C64> {
     all_cl
 }
 
+/// The loop with the LTR compensator, L = K(s)G(s) (Fig. 12), at the plant input.
+pub fn ltr_loop(plant: &PlantAnalysis, ltr: &Ltr) -> CoreResult<StateSpace> {
+    plant.g.series(&ltr.compensator.ss)
+}
+
 /// σ_min and τ_max with the LTR compensator, L = K(s)G(s) (Fig. 12); the grid is refined at
 /// the features of the state-feedback closed loop.
 pub fn ltr_robustness(
@@ -711,10 +727,21 @@ pub fn ltr_robustness(
     ltr: &Ltr,
     sweep: &SweepOptions,
 ) -> CoreResult<Robustness> {
-    let ltr_loop = plant.g.series(&ltr.compensator.ss)?;
+    let lev = LoopEvaluator::new(&ltr_loop(plant, ltr)?);
+    ltr_robustness_with(plant, lp, ltr, &lev, sweep)
+}
+
+/// [`ltr_robustness`] on the evaluator `lev` of [`ltr_loop`].
+pub fn ltr_robustness_with(
+    plant: &PlantAnalysis,
+    lp: &MfLoop,
+    ltr: &Ltr,
+    lev: &LoopEvaluator,
+    sweep: &SweepOptions,
+) -> CoreResult<Robustness> {
     let features = plant.sweep_features(&lp.closed_loop_poles);
-    analyze(
-        &ltr_loop,
+    analyze_with(
+        lev,
         sweep.omega_range_rad_s,
         sweep.n_base,
         &features,
@@ -722,18 +749,21 @@ pub fn ltr_robustness(
     )
 }
 
-/// The Eq. 30/42 approximation of σ_min with the LTR compensator.
+/// The Eq. 30/42 approximation of σ_min with the LTR compensator (`lev`: the evaluator of
+/// [`ltr_loop`]).
 pub fn ltr_approximation(
     plant: &PlantAnalysis,
     lp: &MfLoop,
     ltr: &Ltr,
+    lev: &LoopEvaluator,
     robustness: &Robustness,
     sweep: &SweepOptions,
 ) -> CoreResult<SigmaApprox> {
     let (w_plot, s_plot) = robustness.within(sweep.omega_range_rad_s);
-    sigma_approximation(
+    sigma_approximation_with(
         &ltr.compensator.ss,
         &plant.g,
+        Some(lev.loop_evaluator()),
         &ltr_closed_loop_poles(lp, ltr),
         &w_plot,
         &s_plot,
@@ -753,11 +783,13 @@ pub fn design_model_following(
     let lqr = problem.solve(params.rho)?;
     let rho_locus = problem.rho_locus(params.rho_range, params.rho_points, &lqr, params.rho)?;
     let lp = mf_loop(plant, outputs, &problem, &lqr)?;
+    let sf_lev = LoopEvaluator::new(&lp.sf_loop);
     let robustness_state_feedback =
-        loop_robustness(plant, &lp.sf_loop, &lp.closed_loop_poles, sweep)?;
+        loop_robustness_with(plant, &sf_lev, &lp.closed_loop_poles, sweep)?;
     let l = ltr(plant, &lp.kx, params.ltr_q, params.cancel_tol)?;
-    let robustness = ltr_robustness(plant, &lp, &l, sweep)?;
-    let analytic = ltr_approximation(plant, &lp, &l, &robustness, sweep)?;
+    let lev = LoopEvaluator::new(&ltr_loop(plant, &l)?);
+    let robustness = ltr_robustness_with(plant, &lp, &l, &lev, sweep)?;
+    let analytic = ltr_approximation(plant, &lp, &l, &lev, &robustness, sweep)?;
     Ok(MfDesign::assemble(
         *params,
         lqr,
@@ -798,6 +830,41 @@ impl MfDesign {
             observer_poles: ltr.observer_poles,
             compensator: ltr.compensator,
             analytic,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::design::model::Model;
+    use crate::core::lti::statespace::FreqEvaluator;
+
+    /// The 96-state LTR loop K(s)G(s) evaluates block by block (no O(n³) solve of the
+    /// 192-state whole): its poles are the eigenvalues of the whole, and its values those of
+    /// the Hessenberg solve of the whole.
+    #[test]
+    fn the_96_state_ltr_loop_evaluates_as_a_cascade() {
+        let model = Model::repo_file("assets/models/elastic_transport_96.toml");
+        let plant = PlantAnalysis::new(&model).unwrap();
+        let params = MfParams::default();
+        let pr = MfProblem::new(&plant, &model.followed_plant().c, &params).unwrap();
+        let lqr = pr.solve(params.rho).unwrap();
+        let lp = mf_loop(&plant, &model.outputs, &pr, &lqr).unwrap();
+        let l = ltr(&plant, &lp.kx, params.ltr_q, params.cancel_tol).unwrap();
+        let sys = ltr_loop(&plant, &l).unwrap();
+        let ev = FreqEvaluator::new_series(&sys);
+        assert_eq!(ev.form(), "cascade");
+        let want = eig(&sys.a).unwrap();
+        let got = match_to(&want, ev.poles().expect("the blocks' poles"));
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).norm() <= 1e-7 * w.norm().max(1.0), "{g} vs {w}");
+        }
+        let hess = FreqEvaluator::new(&sys);
+        for w in [0.01, 0.3, 1.3, 6.0, 40.0, 300.0] {
+            let s = C64::new(0.0, w);
+            let (a, b) = (ev.eval(s).unwrap(), hess.eval(s).unwrap());
+            assert!((&a - &b).norm() <= 1e-7 * b.norm(), "ω = {w}: {a} vs {b}");
         }
     }
 }

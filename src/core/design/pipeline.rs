@@ -7,15 +7,19 @@
 //! Dependencies (an arrow: "is read by"):
 //!
 //! ```text
-//! model → plant → locus_k22 (k22) · locus_kcf (k22, kcf) · locus_k11 (k22, kcf, k11)
-//!               → classical_loop (k22, kcf, k11) → classical_sigma → classical_approx
-//!                                                                  → classical_margins
+//! model → plant → locus_k22 (–) · locus_kcf (k22) · locus_k11 (k22, kcf)
+//!                 (each over its range extended to its own gain) → locus_markers (own gain)
+//!               → classical_loop (k22, kcf, k11) → classical_forms → classical_sigma
+//!                                      classical_forms, classical_sigma → classical_approx
+//!                                                                      → classical_margins
 //!               → classical_channels (k22, kcf, k11, p)
-//!               → mf_problem (Q, followed model) → mf_lqr (ρ) → mf_loop → mf_sf_sigma
-//!                                                                          → mf_sf_margins
+//!               → mf_problem (Q, followed model) → mf_lqr (ρ) → mf_loop → mf_sf_forms
+//!                                                  mf_sf_forms → mf_sf_sigma → mf_sf_margins
 //!                                                 → rho_sweep (ρ range, points) → rho_locus (ρ)
-//!                                       mf_loop → mf_ltr (q_ltr) → mf_sigma → mf_approx
-//!                                                                          → mf_margins
+//!                                       mf_loop → mf_ltr (q_ltr) → mf_forms → mf_sigma
+//!                                                        mf_forms, mf_sigma → mf_approx
+//!                                                                           → mf_margins
+//!   (a *_forms stage: the loop's evaluators of L and T, built once and shared)
 //!   loops → responses (grid) · steps;  model, plant → literal (Eqs. 37–38)
 //!   classical (k22, kcf, k11, p), classical_sigma, classical_margins → delay_steps
 //!   mf_loop, mf_ltr, mf_sigma, mf_margins                          → delay_steps
@@ -31,24 +35,25 @@ use super::analytic::{literal_dipole, LiteralDipole, SigmaApprox};
 pub use super::inputs::DesignInputs;
 
 use super::classical::{
-    check_classical, classical_approximation, classical_channels, classical_locus, classical_loop,
-    loop_robustness, ClassicalChannels, ClassicalDesign, ClassicalGains, ClassicalLocus,
-    ClassicalLoop, LocusGains, SweepOptions,
+    check_classical, classical_approximation, classical_channels, classical_loop, locus_at,
+    locus_range, locus_shape, loop_robustness_with, ClassicalChannels, ClassicalDesign,
+    ClassicalGains, ClassicalLocus, ClassicalLoop, LocusGains, SweepOptions,
 };
 use super::delay::{classical_delayed_loop, delay_steps, ltr_delayed_loop, DelaySteps};
 use super::model::{Derivatives, DipoleDerivatives, Model, ELASTIC_TRANSPORT_DERIVATIVES_TOML};
 use super::model_following::{
-    ltr, ltr_approximation, ltr_robustness, mf_loop, Ltr, MfDesign, MfLoop, MfParams, MfProblem,
-    RhoSweep,
+    ltr, ltr_approximation, ltr_loop, ltr_robustness_with, mf_loop, Ltr, MfDesign, MfLoop,
+    MfParams, MfProblem, RhoSweep,
 };
 use super::plant::PlantAnalysis;
 use crate::core::error::CoreResult;
-use crate::core::lti::freq::{adaptive_grid, log_grid, responses_from_input, FrequencyResponse};
+use crate::core::lti::freq::{adaptive_grid, log_grid, responses_of, FrequencyResponse};
 use crate::core::lti::linalg::C64;
-use crate::core::lti::margins::{loop_margins, LoopMargins};
+use crate::core::lti::margins::{loop_margins_with, LoopMargins};
 use crate::core::lti::riccati::CareSolution;
 use crate::core::lti::rlocus::{ParametricLocus, RootLocus};
-use crate::core::lti::robustness::Robustness;
+use crate::core::lti::robustness::{LoopEvaluator, Robustness};
+use crate::core::lti::statespace::FreqEvaluator;
 use crate::core::lti::step::{step_response, StepResponse};
 
 /// Which syntheses a pipeline runs.
@@ -162,10 +167,16 @@ pub enum Stage {
     LocusKcf,
     /// Root locus versus k11 (Fig. 6).
     LocusK11,
+    /// The three loci's markers at the current gains ([`locus_at`]; the loci themselves do not
+    /// depend on their own gain inside its range).
+    LocusMarkers,
     /// Classical loop poles and the loop at the plant input ([`classical_loop`]).
     ClassicalLoop,
     /// Classical closed loop from δ and its channels ([`classical_channels`]).
     ClassicalChannels,
+    /// The classical loop's evaluators of L and T ([`LoopEvaluator`]), shared by its σ, its
+    /// approximation and its margins.
+    ClassicalForms,
     /// Classical σ_min and τ_max.
     ClassicalSigma,
     /// Eq. 33 approximation.
@@ -183,12 +194,16 @@ pub enum Stage {
     RhoLocus,
     /// The state-feedback closed loop ([`mf_loop`]).
     MfLoop,
+    /// The state-feedback loop's evaluators (as [`Stage::ClassicalForms`]).
+    MfSfForms,
     /// σ_min and τ_max of the state-feedback loop.
     MfSfSigma,
     /// Exact and disk margins of the state-feedback loop.
     MfSfMargins,
     /// The LTR Kalman filter and compensator ([`ltr`]).
     MfLtr,
+    /// The LTR loop's evaluators (as [`Stage::ClassicalForms`]).
+    MfForms,
     /// σ_min and τ_max with the LTR compensator.
     MfSigma,
     /// Eq. 42 approximation.
@@ -209,13 +224,15 @@ pub enum Stage {
 
 impl Stage {
     /// All stages, in run order.
-    pub const ALL: [Stage; 25] = [
+    pub const ALL: [Stage; 29] = [
         Stage::Plant,
         Stage::LocusK22,
         Stage::LocusKcf,
         Stage::LocusK11,
+        Stage::LocusMarkers,
         Stage::ClassicalLoop,
         Stage::ClassicalChannels,
+        Stage::ClassicalForms,
         Stage::ClassicalSigma,
         Stage::ClassicalApprox,
         Stage::ClassicalMargins,
@@ -224,9 +241,11 @@ impl Stage {
         Stage::RhoSweep,
         Stage::RhoLocus,
         Stage::MfLoop,
+        Stage::MfSfForms,
         Stage::MfSfSigma,
         Stage::MfSfMargins,
         Stage::MfLtr,
+        Stage::MfForms,
         Stage::MfSigma,
         Stage::MfApprox,
         Stage::MfMargins,
@@ -244,8 +263,10 @@ impl Stage {
             Stage::LocusK22 => "locus_k22",
             Stage::LocusKcf => "locus_kcf",
             Stage::LocusK11 => "locus_k11",
+            Stage::LocusMarkers => "locus_markers",
             Stage::ClassicalLoop => "classical_loop",
             Stage::ClassicalChannels => "classical_channels",
+            Stage::ClassicalForms => "classical_forms",
             Stage::ClassicalSigma => "classical_sigma",
             Stage::ClassicalApprox => "classical_approx",
             Stage::ClassicalMargins => "classical_margins",
@@ -254,9 +275,11 @@ impl Stage {
             Stage::RhoSweep => "rho_sweep",
             Stage::RhoLocus => "rho_locus",
             Stage::MfLoop => "mf_loop",
+            Stage::MfSfForms => "mf_sf_forms",
             Stage::MfSfSigma => "mf_sf_sigma",
             Stage::MfSfMargins => "mf_sf_margins",
             Stage::MfLtr => "mf_ltr",
+            Stage::MfForms => "mf_forms",
             Stage::MfSigma => "mf_sigma",
             Stage::MfApprox => "mf_approx",
             Stage::MfMargins => "mf_margins",
@@ -528,6 +551,8 @@ mod clock {
 }
 
 type P = Dep<PlantAnalysis>;
+/// A loop's shared evaluators as a memo key.
+type Forms = Dep<LoopEvaluator>;
 type M = Dep<Model>;
 
 /// The memoized stages (see the module docs for what each reads). Each memo's key type spells
@@ -537,23 +562,38 @@ type M = Dep<Model>;
 struct Memos {
     plant: Memo<M, PlantAnalysis>,
     loci: [Memo<(P, ClassicalGains, (f64, f64), LocusGains), RootLocus>; 3],
+    locus_markers: [Memo<(P, Dep<RootLocus>, ClassicalGains), RootLocus>; 3],
     classical_loop: Memo<(P, ClassicalGains), ClassicalLoop>,
     classical_channels: Memo<(P, M, ClassicalGains), ClassicalChannels>,
-    classical_sigma: Memo<(P, Dep<ClassicalLoop>, SweepOptions), Robustness>,
-    classical_approx: Memo<(P, Dep<ClassicalLoop>, Dep<Robustness>, SweepOptions), SigmaApprox>,
+    classical_forms: Memo<Dep<ClassicalLoop>, LoopEvaluator>,
+    classical_sigma: Memo<(P, Dep<ClassicalLoop>, Dep<LoopEvaluator>, SweepOptions), Robustness>,
+    classical_approx:
+        Memo<(P, Dep<ClassicalLoop>, Forms, Dep<Robustness>, SweepOptions), SigmaApprox>,
     classical: Memo<ClassicalParts, ClassicalDesign>,
-    classical_margins: Memo<(Dep<ClassicalLoop>, Dep<Robustness>), Option<LoopMargins>>,
-    mf_sf_margins: Memo<(Dep<MfLoop>, Dep<Robustness>), Option<LoopMargins>>,
-    mf_margins: Memo<(P, Dep<Ltr>, Dep<Robustness>), Option<LoopMargins>>,
+    classical_margins: Memo<(Forms, Dep<Robustness>), Option<LoopMargins>>,
+    mf_sf_margins: Memo<(Forms, Dep<Robustness>), Option<LoopMargins>>,
+    mf_margins: Memo<(Forms, Dep<Robustness>), Option<LoopMargins>>,
     mf_problem: Memo<(P, M, [f64; 2], super::model_following::FollowedModel), MfProblem>,
     mf_lqr: Memo<(Dep<MfProblem>, f64), CareSolution>,
     rho_sweep: Memo<(Dep<MfProblem>, (f64, f64), usize), RhoSweep>,
     rho_locus: Memo<(Dep<MfProblem>, Dep<RhoSweep>, Dep<CareSolution>, f64), ParametricLocus>,
     mf_loop: Memo<(P, M, Dep<MfProblem>, Dep<CareSolution>), MfLoop>,
-    mf_sf_sigma: Memo<(P, Dep<MfLoop>, SweepOptions), Robustness>,
+    mf_sf_forms: Memo<Dep<MfLoop>, LoopEvaluator>,
+    mf_sf_sigma: Memo<(P, Dep<MfLoop>, Forms, SweepOptions), Robustness>,
     mf_ltr: Memo<(P, Dep<MfLoop>, f64, f64), Ltr>,
-    mf_sigma: Memo<(P, Dep<MfLoop>, Dep<Ltr>, SweepOptions), Robustness>,
-    mf_approx: Memo<(P, Dep<MfLoop>, Dep<Ltr>, Dep<Robustness>, SweepOptions), SigmaApprox>,
+    mf_forms: Memo<(P, Dep<Ltr>), LoopEvaluator>,
+    mf_sigma: Memo<(P, Dep<MfLoop>, Dep<Ltr>, Forms, SweepOptions), Robustness>,
+    mf_approx: Memo<
+        (
+            P,
+            Dep<MfLoop>,
+            Dep<Ltr>,
+            Forms,
+            Dep<Robustness>,
+            SweepOptions,
+        ),
+        SigmaApprox,
+    >,
     model_following: Memo<MfParts, MfDesign>,
     grid: Memo<(Vec<C64>, SweepOptions, ResponseGrid), Vec<f64>>,
     responses: ResponseMemos,
@@ -565,6 +605,11 @@ struct Memos {
 #[allow(clippy::type_complexity)]
 #[derive(Debug, Default)]
 struct ResponseMemos {
+    /// Each system's evaluator, built once per system (the adaptive grid moves with the
+    /// closed-loop poles, so any gain moves it and every response is sampled again).
+    open_loop_ev: Memo<P, FreqEvaluator>,
+    classical_ev: Memo<Dep<ClassicalChannels>, FreqEvaluator>,
+    model_following_ev: Memo<Dep<MfLoop>, FreqEvaluator>,
     open_loop: Memo<(P, Dep<Vec<f64>>), Vec<FrequencyResponse>>,
     classical: Memo<(Dep<ClassicalChannels>, Dep<Vec<f64>>), Vec<FrequencyResponse>>,
     model_following: Memo<(Dep<MfLoop>, Dep<Vec<f64>>), Vec<FrequencyResponse>>,
@@ -666,17 +711,18 @@ impl Pipeline {
                     (ClassicalLocus::K11, Stage::LocusK11),
                 ];
                 let mut locus = Vec::with_capacity(3);
-                for ((which, stage), memo) in loci.into_iter().zip(mem.loci.iter_mut()) {
-                    let key = (
-                        p.clone(),
-                        which.gains_read(&g),
-                        which.range(&inputs.ranges),
-                        opts.locus_gains,
-                    );
-                    locus.push(Dep(memo.get(
-                        key,
-                        times.slot(stage),
-                        |(p, g, r, grid)| classical_locus(p, which, g, *r, *grid),
+                let memos = mem.loci.iter_mut().zip(mem.locus_markers.iter_mut());
+                for ((which, stage), (memo, markers)) in loci.into_iter().zip(memos) {
+                    let grid = opts.locus_gains;
+                    let range = locus_range(&plant, which, &g, which.range(&inputs.ranges), grid);
+                    let key = (p.clone(), which.shape_gains(&g), range, grid);
+                    let shape = Dep(memo.get(key, times.slot(stage), |(p, g, r, grid)| {
+                        locus_shape(p, which, g, *r, *grid)
+                    })?);
+                    locus.push(Dep(markers.get(
+                        (p.clone(), shape, which.gains_read(&g)),
+                        times.slot(Stage::LocusMarkers),
+                        |(p, shape, g)| locus_at(p, which, g, shape),
                     )?));
                 }
                 let feedback_gains = ClassicalGains { p: 0.0, ..g };
@@ -690,22 +736,33 @@ impl Pipeline {
                     times.slot(Stage::ClassicalChannels),
                     |(p, m, g)| classical_channels(p, &m.outputs, g),
                 )?);
+                let forms = Dep(mem.classical_forms.get(
+                    lp.clone(),
+                    times.slot(Stage::ClassicalForms),
+                    |lp| Ok(LoopEvaluator::new(&lp.loop_ss)),
+                )?);
                 let rob = Dep(mem.classical_sigma.get(
-                    (p.clone(), lp.clone(), inputs.sweep),
+                    (p.clone(), lp.clone(), forms.clone(), inputs.sweep),
                     times.slot(Stage::ClassicalSigma),
-                    |(p, lp, sweep)| loop_robustness(p, &lp.loop_ss, &lp.closed_loop_poles, sweep),
+                    |(p, lp, f, sweep)| loop_robustness_with(p, f, &lp.closed_loop_poles, sweep),
                 )?);
                 let approx = Dep(mem.classical_approx.get(
-                    (p.clone(), lp.clone(), rob.clone(), inputs.sweep),
+                    (
+                        p.clone(),
+                        lp.clone(),
+                        forms.clone(),
+                        rob.clone(),
+                        inputs.sweep,
+                    ),
                     times.slot(Stage::ClassicalApprox),
-                    |(p, lp, rob, sweep)| {
-                        classical_approximation(p, &lp.k, &lp.closed_loop_poles, rob, sweep)
+                    |(p, lp, f, rob, sweep)| {
+                        classical_approximation(p, &lp.k, f, &lp.closed_loop_poles, rob, sweep)
                     },
                 )?);
                 let cm = mem.classical_margins.get(
-                    (lp.clone(), rob.clone()),
+                    (forms, rob.clone()),
                     times.slot(Stage::ClassicalMargins),
-                    |(lp, rob)| loop_margins(&lp.loop_ss, &rob.omega_rad_s, rob.nominal_stable),
+                    |(f, rob)| loop_margins_with(f, &rob.omega_rad_s, rob.nominal_stable),
                 )?;
                 margin = Some(cm.clone());
                 let [l22, lcf, l11]: [Dep<RootLocus>; 3] = locus.try_into().map_err(|_| {
@@ -763,40 +820,60 @@ impl Pipeline {
                         times.slot(Stage::MfLoop),
                         |(p, m, pr, lqr)| mf_loop(p, &m.outputs, pr, lqr),
                     )?);
+                    let sf_forms = Dep(mem.mf_sf_forms.get(
+                        lp.clone(),
+                        times.slot(Stage::MfSfForms),
+                        |lp| Ok(LoopEvaluator::new(&lp.sf_loop)),
+                    )?);
                     let sf_rob = Dep(mem.mf_sf_sigma.get(
-                        (p.clone(), lp.clone(), inputs.sweep),
+                        (p.clone(), lp.clone(), sf_forms.clone(), inputs.sweep),
                         times.slot(Stage::MfSfSigma),
-                        |(p, lp, sweep)| {
-                            loop_robustness(p, &lp.sf_loop, &lp.closed_loop_poles, sweep)
+                        |(p, lp, f, sweep)| {
+                            loop_robustness_with(p, f, &lp.closed_loop_poles, sweep)
                         },
                     )?);
                     let sf_margin = mem.mf_sf_margins.get(
-                        (lp.clone(), sf_rob.clone()),
+                        (sf_forms, sf_rob.clone()),
                         times.slot(Stage::MfSfMargins),
-                        |(lp, rob)| loop_margins(&lp.sf_loop, &rob.omega_rad_s, rob.nominal_stable),
+                        |(f, rob)| loop_margins_with(f, &rob.omega_rad_s, rob.nominal_stable),
                     )?;
                     let l = Dep(mem.mf_ltr.get(
                         (p.clone(), lp.clone(), mf.ltr_q, mf.cancel_tol),
                         times.slot(Stage::MfLtr),
                         |(p, lp, q, tol)| ltr(p, &lp.kx, *q, *tol),
                     )?);
+                    let forms = Dep(mem.mf_forms.get(
+                        (p.clone(), l.clone()),
+                        times.slot(Stage::MfForms),
+                        |(p, l)| Ok(LoopEvaluator::new(&ltr_loop(p, l)?)),
+                    )?);
                     let rob = Dep(mem.mf_sigma.get(
-                        (p.clone(), lp.clone(), l.clone(), inputs.sweep),
+                        (
+                            p.clone(),
+                            lp.clone(),
+                            l.clone(),
+                            forms.clone(),
+                            inputs.sweep,
+                        ),
                         times.slot(Stage::MfSigma),
-                        |(p, lp, l, sweep)| ltr_robustness(p, lp, l, sweep),
+                        |(p, lp, l, f, sweep)| ltr_robustness_with(p, lp, l, f, sweep),
                     )?);
                     let approx = Dep(mem.mf_approx.get(
-                        (p.clone(), lp.clone(), l.clone(), rob.clone(), inputs.sweep),
+                        (
+                            p.clone(),
+                            lp.clone(),
+                            l.clone(),
+                            forms.clone(),
+                            rob.clone(),
+                            inputs.sweep,
+                        ),
                         times.slot(Stage::MfApprox),
-                        |(p, lp, l, rob, sweep)| ltr_approximation(p, lp, l, rob, sweep),
+                        |(p, lp, l, f, rob, sweep)| ltr_approximation(p, lp, l, f, rob, sweep),
                     )?);
                     let lm = mem.mf_margins.get(
-                        (p.clone(), l.clone(), rob.clone()),
+                        (forms, rob.clone()),
                         times.slot(Stage::MfMargins),
-                        |(p, l, rob)| {
-                            let ltr_loop = p.g.series(&l.compensator.ss)?;
-                            loop_margins(&ltr_loop, &rob.omega_rad_s, rob.nominal_stable)
-                        },
+                        |(f, rob)| loop_margins_with(f, &rob.omega_rad_s, rob.nominal_stable),
                     )?;
                     Ok((times, lp, sf_rob, sf_margin, l, rob, approx, lm))
                 };
@@ -857,16 +934,25 @@ impl Pipeline {
                     },
                 )?);
                 let r = &mut mem.responses;
-                let open_loop = r.open_loop.get((p.clone(), omega.clone()), t, |(p, w)| {
-                    responses_from_input(&p.sys, 0, w)
+                let ev_ol = r
+                    .open_loop_ev
+                    .get(p.clone(), t, |p| Ok(FreqEvaluator::new_sweep(&p.sys)))?;
+                let ev_c = r.classical_ev.get(ch.clone(), t, |ch| {
+                    Ok(FreqEvaluator::new_sweep(&ch.closed_loop))
                 })?;
-                let classical = r.classical.get((ch.clone(), omega.clone()), t, |(ch, w)| {
-                    responses_from_input(&ch.closed_loop, 0, w)
+                let ev_mf = r.model_following_ev.get(mfl.clone(), t, |lp| {
+                    Ok(FreqEvaluator::new_sweep(&lp.closed_loop))
+                })?;
+                let open_loop = r.open_loop.get((p.clone(), omega.clone()), t, |(_, w)| {
+                    responses_of(&ev_ol, 0, w)
+                })?;
+                let classical = r.classical.get((ch.clone(), omega.clone()), t, |(_, w)| {
+                    responses_of(&ev_c, 0, w)
                 })?;
                 let model_following =
                     r.model_following
-                        .get((mfl.clone(), omega.clone()), t, |(lp, w)| {
-                            responses_from_input(&lp.closed_loop, 0, w)
+                        .get((mfl.clone(), omega.clone()), t, |(_, w)| {
+                            responses_of(&ev_mf, 0, w)
                         })?;
                 Some(BodeSet {
                     omega_rad_s: omega.0,
@@ -1079,6 +1165,7 @@ mod tests {
             recomputed(&d),
             [
                 "mf_ltr",
+                "mf_forms",
                 "mf_sigma",
                 "mf_approx",
                 "mf_margins",
@@ -1098,11 +1185,35 @@ mod tests {
             assert!(!recomputed(&d).contains(&s), "{s} recomputed for ρ");
         }
         assert!(recomputed(&d).contains(&"rho_locus"));
+        // A gain inside its locus range moves that locus's markers, not the locus.
         inp.classical.kcf *= 1.1;
         let d = p.update(&model, &inp).expect("kcf");
-        assert!(!recomputed(&d).contains(&"locus_k22"));
-        assert!(recomputed(&d).contains(&"locus_kcf"));
-        assert!(!recomputed(&d).contains(&"mf_lqr"));
+        let r = recomputed(&d);
+        assert!(
+            !r.contains(&"locus_k22") && !r.contains(&"locus_kcf"),
+            "{r:?}"
+        );
+        assert!(
+            r.contains(&"locus_k11") && r.contains(&"locus_markers"),
+            "{r:?}"
+        );
+        assert!(!r.contains(&"mf_lqr"));
+        inp.classical.k11 *= 1.1;
+        let d = p.update(&model, &inp).expect("k11");
+        let r = recomputed(&d);
+        assert!(r.iter().all(|s| !s.starts_with("locus_k")), "{r:?}");
+        assert!(
+            r.contains(&"locus_markers") && r.contains(&"classical_sigma"),
+            "{r:?}"
+        );
+        assert_eq!(
+            d.classical.as_ref().map(|c| c.locus_k11.current_gain),
+            Some(inp.classical.k11)
+        );
+        // Outside the range the locus is extended to the gain: traced again.
+        inp.classical.k11 = 1.5 * base.ranges.k11.1;
+        let d = p.update(&model, &inp).expect("k11 outside");
+        assert!(recomputed(&d).contains(&"locus_k11"));
     }
 
     #[test]

@@ -502,11 +502,7 @@ mod tests {
         use crate::core::design::model::Model;
         use crate::core::design::model_following::{MfParams, MfProblem};
         use crate::core::design::plant::PlantAnalysis;
-        let model = Model::load(std::path::Path::new(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/assets/models/elastic_transport_96.toml"
-        )))
-        .unwrap();
+        let model = Model::repo_file("assets/models/elastic_transport_96.toml");
         let plant = PlantAnalysis::new(&model).unwrap();
         let h = model.followed_plant().c;
         let p = MfProblem::new(&plant, &h, &MfParams::default()).unwrap();

@@ -238,10 +238,19 @@ pub fn responses_from_input(
     inp: usize,
     omega_rad_s: &[f64],
 ) -> CoreResult<Vec<FrequencyResponse>> {
-    let ev = FreqEvaluator::new_sweep(sys);
-    let p = sys.n_outputs();
+    responses_of(&FreqEvaluator::new_sweep(sys), inp, omega_rad_s)
+}
+
+/// [`responses_from_input`] through an evaluator built once ([`FreqEvaluator::new_sweep`]), so
+/// a new grid costs O(n) per frequency and output, not another eigen-decomposition.
+pub fn responses_of(
+    ev: &FreqEvaluator,
+    inp: usize,
+    omega_rad_s: &[f64],
+) -> CoreResult<Vec<FrequencyResponse>> {
+    let (p, m) = ev.feedthrough().shape();
     let mut samples = vec![Vec::with_capacity(omega_rad_s.len()); p];
-    let mut g = CMatrix::zeros(p, sys.n_inputs());
+    let mut g = CMatrix::zeros(p, m);
     let mut work = Vec::new();
     for &w in omega_rad_s {
         ev.eval_into(C64::new(0.0, w), &mut g, &mut work)?;

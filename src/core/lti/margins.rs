@@ -57,12 +57,12 @@
 
 use std::borrow::Cow;
 use std::f64::consts::{PI, TAU};
-use std::sync::{Arc, OnceLock};
+use std::sync::Arc;
 
 use nalgebra::{DMatrix, DVector};
 
 use super::linalg::{CMatrix, C64};
-use super::robustness::{brent_log, complementary, refined_min};
+use super::robustness::{brent_log, refined_min, LoopEvaluator};
 use super::statespace::{FreqEvaluator, StateSpace};
 use super::step::{step_response, StepResponse};
 use crate::core::error::{numerical, CoreError, CoreResult};
@@ -227,6 +227,16 @@ pub fn loop_margins(
     omega_rad_s: &[f64],
     nominal_stable: bool,
 ) -> CoreResult<Option<LoopMargins>> {
+    loop_margins_with(&LoopEvaluator::new(loop_ss), omega_rad_s, nominal_stable)
+}
+
+/// [`loop_margins`] on the loop's shared evaluator (its L and T forms, [`LoopEvaluator`]).
+pub fn loop_margins_with(
+    lev: &LoopEvaluator,
+    omega_rad_s: &[f64],
+    nominal_stable: bool,
+) -> CoreResult<Option<LoopMargins>> {
+    let loop_ss = lev.loop_ss();
     let m = loop_ss.n_inputs();
     if loop_ss.n_outputs() != m {
         return Err(CoreError::Dimension {
@@ -238,7 +248,7 @@ pub fn loop_margins(
     if !nominal_stable || m == 0 {
         return Ok(None);
     }
-    let sl = Sampled::new(loop_ss, omega_rad_s);
+    let sl = Sampled::new(lev, omega_rad_s);
     let delay = sl.common_delay();
     let mut loop_at_a_time = Vec::with_capacity(m);
     if m == 1 {
@@ -514,30 +524,15 @@ pub fn common_delay_of<E: AsRef<[C64]>>(
     }
 }
 
-/// A realization whose evaluator is built when first needed.
-struct LazyEvaluator {
-    sys: Option<StateSpace>,
-    ev: OnceLock<FreqEvaluator>,
-}
-
-impl LazyEvaluator {
-    fn get(&self) -> Option<&FreqEvaluator> {
-        let sys = self.sys.as_ref()?;
-        Some(self.ev.get_or_init(|| FreqEvaluator::new(sys)))
-    }
-}
-
 /// A loop sampled on a grid, with its evaluators: the MIMO loop, or one channel of it with
 /// the other channels closed, computed from the MIMO loop's values (so a channel costs no
 /// evaluation of the state space of its own: at 96 plant states the LTR loop has 192, and
 /// the evaluations are the cost).
 struct Sampled {
     ev: Arc<FreqEvaluator>,
-    /// `T = L(I + L)⁻¹` of the MIMO loop (closed-loop realization), when it is well posed;
-    /// its evaluator (Hessenberg only) is built on first use: S comes from L except where
-    /// I + L is near singular, so most loops never need it (at 192 states it costs an O(n³)
-    /// reduction).
-    t_ev: Arc<LazyEvaluator>,
+    /// `T = L(I + L)⁻¹` of the MIMO loop (closed-loop realization), when it is well posed:
+    /// S comes from L except where I + L is near singular.
+    t_ev: Option<Arc<FreqEvaluator>>,
     /// `Some(i)`: this is channel i of the MIMO loop `ev`.
     channel: Option<usize>,
     omega: Arc<Vec<f64>>,
@@ -551,8 +546,8 @@ struct Sampled {
 }
 
 impl Sampled {
-    fn new(loop_ss: &StateSpace, omega: &[f64]) -> Self {
-        let ev = FreqEvaluator::new_sweep(loop_ss);
+    fn new(lev: &LoopEvaluator, omega: &[f64]) -> Self {
+        let ev = lev.loop_evaluator();
         let full: Arc<Vec<Option<CMatrix>>> = Arc::new(
             omega
                 .iter()
@@ -565,11 +560,8 @@ impl Sampled {
                 .collect(),
         );
         Sampled {
-            t_ev: Arc::new(LazyEvaluator {
-                sys: complementary(loop_ss),
-                ev: OnceLock::new(),
-            }),
-            ev: Arc::new(ev),
+            t_ev: lev.complementary_evaluator().cloned(),
+            ev: ev.clone(),
             channel: None,
             omega: Arc::new(omega.to_vec()),
             l: full.clone(),
@@ -813,7 +805,7 @@ impl Sampled {
         }
         let full_m = self.ev.feedthrough().nrows();
         let eye = CMatrix::identity(full_m, full_m);
-        match self.t_ev.get() {
+        match self.t_ev.as_deref() {
             Some(t) => t.eval(C64::new(0.0, w)).ok().map(|t| eye - t),
             None => l.and_then(|l| (eye + l).try_inverse()),
         }
@@ -975,6 +967,165 @@ pub struct DelayedLoop {
     pub d_y: DMatrix<f64>,
 }
 
+/// Loops above this many states (plant and compensator) are simulated in modal coordinates
+/// when their eigenvector basis passes [`MODAL_SIM_TOL`] (below it, or failing it, by Φ).
+pub const MODAL_SIM_MIN_STATES: usize = 32;
+
+/// Accepted `‖V⁻¹‖_F·‖ΦV − V·e^{ΛΔt}‖_F ≤ MODAL_SIM_TOL·‖Φ‖_F·√n` (a bound on
+/// `‖V⁻¹ΦV − e^{ΛΔt}‖_F`) for the modal simulation: the
+/// diagonal recurrence then reproduces Φ's to that relative accuracy per sample (a step
+/// response is shown, not differentiated; the loop's stability is read from the margins and
+/// the growth rate, not from these samples).
+pub const MODAL_SIM_TOL: f64 = 1e-9;
+
+/// The state update of [`DelayedLoop::simulate_by`] for several delays at once: by Φ (O(n²) per
+/// sample and delay, Φ streamed once per sample for all of them), or in the eigenvector basis
+/// of F, where Φ is the diagonal e^{ΛΔt} (O(n·m) per sample: at 192 states ≈ 100× fewer
+/// operations; the O(n³) basis, its inverse and the check cost one matrix exponential's worth).
+enum Propagation {
+    Dense {
+        phi: DMatrix<f64>,
+        ga: DMatrix<f64>,
+        gb: DMatrix<f64>,
+        gr: DVector<f64>,
+        /// Column j: the state of delay j.
+        x: DMatrix<f64>,
+    },
+    Modal {
+        mu: Vec<C64>,
+        /// V⁻¹Γ_a, V⁻¹Γ_b (n×m, row-major) and V⁻¹Γ_r.
+        ga: Vec<C64>,
+        gb: Vec<C64>,
+        gr: Vec<C64>,
+        /// H·V and C_y·V (row-major).
+        hv: Vec<C64>,
+        cv: Vec<C64>,
+        /// `z[j]`: the modal state V⁻¹x of delay j.
+        z: Vec<Vec<C64>>,
+    },
+}
+
+impl Propagation {
+    fn new(dl: &DelayedLoop, dt: f64, cases: usize, allow_modal: bool) -> CoreResult<Self> {
+        let [phi, ga, gb, gr] = dl.discretize(dt)?;
+        let nb = phi.nrows();
+        if allow_modal && nb > MODAL_SIM_MIN_STATES {
+            if let Some(modal) = Self::modal(dl, &phi, [&ga, &gb, &gr], dt, cases) {
+                return Ok(modal);
+            }
+        }
+        Ok(Propagation::Dense {
+            gr: gr.column(0).into_owned(),
+            phi,
+            ga,
+            gb,
+            x: DMatrix::zeros(nb, cases),
+        })
+    }
+
+    /// The modal form, when F's eigenvector basis reproduces Φ ([`MODAL_SIM_TOL`]).
+    fn modal(
+        dl: &DelayedLoop,
+        phi: &DMatrix<f64>,
+        [ga, gb, gr]: [&DMatrix<f64>; 3],
+        dt: f64,
+        cases: usize,
+    ) -> Option<Self> {
+        let eig = super::eigen::Eigen::new(&dl.f).ok()?;
+        let v = eig.vectors();
+        let w = eig.inverse_vectors().ok()?;
+        let mu: Vec<C64> = eig.values().iter().map(|l| (l * dt).exp()).collect();
+        let to_c = super::linalg::to_complex;
+        // ‖V⁻¹ΦV − e^{ΛΔt}‖ ≤ ‖V⁻¹‖·‖ΦV − V·e^{ΛΔt}‖ (one product instead of two).
+        let mut resid = to_c(phi) * v;
+        for (j, m) in mu.iter().enumerate() {
+            for i in 0..resid.nrows() {
+                resid[(i, j)] -= v[(i, j)] * m;
+            }
+        }
+        let n = phi.nrows() as f64;
+        let ok = w.norm() * resid.norm() <= MODAL_SIM_TOL * phi.norm() * n.sqrt();
+        if !ok || mu.iter().any(|m| !(m.re.is_finite() && m.im.is_finite())) {
+            return None;
+        }
+        let row_major = |m: CMatrix| -> Vec<C64> { m.transpose().as_slice().to_vec() };
+        Some(Propagation::Modal {
+            ga: row_major(&w * to_c(ga)),
+            gb: row_major(&w * to_c(gb)),
+            gr: row_major(&w * to_c(gr)),
+            hv: row_major(to_c(&dl.h) * v),
+            cv: row_major(to_c(&dl.c_y) * v),
+            z: vec![vec![C64::new(0.0, 0.0); mu.len()]; cases],
+            mu,
+        })
+    }
+
+    /// `(H·x, C_y·x)` of every delay (m×cases, p×cases) of the loop `dl`.
+    fn observe(&self, dl: &DelayedLoop) -> (DMatrix<f64>, DMatrix<f64>) {
+        match self {
+            Propagation::Dense { x, .. } => (&dl.h * x, &dl.c_y * x),
+            Propagation::Modal { hv, cv, z, mu, .. } => {
+                let n = mu.len();
+                // Re(row·z), the real part only.
+                let re = |rows: &[C64]| {
+                    DMatrix::from_fn(rows.len() / n.max(1), z.len(), |r, j| {
+                        rows[r * n..(r + 1) * n]
+                            .iter()
+                            .zip(&z[j])
+                            .map(|(a, b)| a.re * b.re - a.im * b.im)
+                            .sum::<f64>()
+                    })
+                };
+                (re(hv), re(cv))
+            }
+        }
+    }
+
+    /// `x ← Φx + Γ_a u_d + Γ_b u_d1 + Γ_r r` (r = 1) for every delay.
+    fn advance(&mut self, ud: &DMatrix<f64>, ud1: &DMatrix<f64>) {
+        match self {
+            Propagation::Dense {
+                phi, ga, gb, gr, x, ..
+            } => {
+                // The inputs' terms first, then Φx column by column of Φ (an axpy into every
+                // delay's state: Φ is streamed once per sample).
+                let nb = phi.nrows();
+                let mut next = &*ga * ud + &*gb * ud1;
+                for mut col in next.column_iter_mut() {
+                    col += &*gr;
+                }
+                let (xs, out) = (x.as_slice(), next.as_mut_slice());
+                for (kk, col) in phi.as_slice().chunks_exact(nb).enumerate() {
+                    for j in 0..ud.ncols() {
+                        let a = xs[j * nb + kk];
+                        if a != 0.0 {
+                            for (o, c) in out[j * nb..(j + 1) * nb].iter_mut().zip(col) {
+                                *o += a * c;
+                            }
+                        }
+                    }
+                }
+                *x = next;
+            }
+            Propagation::Modal {
+                mu, ga, gb, gr, z, ..
+            } => {
+                let m = ud.nrows();
+                for (j, zj) in z.iter_mut().enumerate() {
+                    let (a, b) = (ud.column(j), ud1.column(j));
+                    for (i, zi) in zj.iter_mut().enumerate() {
+                        let mut v = mu[i] * *zi + gr[i];
+                        for q in 0..m {
+                            v += ga[i * m + q] * a[q] + gb[i * m + q] * b[q];
+                        }
+                        *zi = v;
+                    }
+                }
+            }
+        }
+    }
+}
+
 impl DelayedLoop {
     /// A plant `(A, B, C_fb, D_fb)` (feedback outputs) with outputs `(C_y, D_y)` shown, under a
     /// dynamic output-feedback law `ξ̇ = A_k ξ + B_k y_fb`, `u = C_k ξ + D_k y_fb + N r`
@@ -1095,20 +1246,87 @@ impl DelayedLoop {
         if tau_s == 0.0 {
             return step_response(&self.undelayed()?, 0, t_final_s, dt_s);
         }
-        let (d, frac, dt) = Self::line(tau_s, dt_s);
-        let [phi, ga, gb, gr] = self.discretize(dt)?;
+        let mut r = self.simulate_by(&[tau_s], t_final_s, dt_s, true)?;
+        r.pop()
+            .ok_or_else(|| numerical("delayed step response", "no response simulated"))
+    }
+
+    /// [`DelayedLoop::step`] for several `(τ, t_final)` runs (the responses in their order).
+    /// The runs that share a sample time and a horizon share one discretization and are
+    /// simulated in lockstep: each sample's state update serves all their states (at 192 states
+    /// the update is the cost; Φ is read once per sample instead of once per delay, and the
+    /// matrix exponential is formed once).
+    pub fn steps(&self, runs_s: &[(f64, f64)], dt_s: f64) -> CoreResult<Vec<StepResponse>> {
+        let mut out: Vec<Option<StepResponse>> = vec![None; runs_s.len()];
+        // (sample time, horizon) → the runs simulated together.
+        let mut groups: Vec<((f64, f64), Vec<usize>)> = Vec::new();
+        for (i, &(tau_s, t_final_s)) in runs_s.iter().enumerate() {
+            if tau_s == 0.0 || !(tau_s > 0.0 && tau_s.is_finite()) {
+                out[i] = Some(self.step(tau_s, t_final_s, dt_s)?);
+                continue;
+            }
+            let key = (Self::line(tau_s, dt_s).2, t_final_s);
+            match groups.iter_mut().find(|g| g.0 == key) {
+                Some(g) => g.1.push(i),
+                None => groups.push((key, vec![i])),
+            }
+        }
+        for ((_, t_final_s), idx) in groups {
+            let taus: Vec<f64> = idx.iter().map(|&i| runs_s[i].0).collect();
+            let rs = self.simulate_by(&taus, t_final_s, dt_s, true)?;
+            for (i, r) in idx.into_iter().zip(rs) {
+                out[i] = Some(r);
+            }
+        }
+        out.into_iter()
+            .map(|r| {
+                r.ok_or_else(|| numerical("delayed step response", "a delay was not simulated"))
+            })
+            .collect()
+    }
+
+    /// Whether the simulations at sample time `dt` use the modal state update (F's basis
+    /// passed [`MODAL_SIM_TOL`]).
+    #[cfg(test)]
+    pub(crate) fn simulates_modally(&self, dt: f64) -> bool {
+        matches!(
+            Propagation::new(self, dt, 1, true),
+            Ok(Propagation::Modal { .. })
+        )
+    }
+
+    /// The delayed responses at `taus_s` (all > 0, one sample time) over one horizon, in
+    /// lockstep, with the modal state update allowed or not (`modal`; the test of the modal
+    /// path compares the two).
+    pub(crate) fn simulate_by(
+        &self,
+        taus_s: &[f64],
+        t_final_s: f64,
+        dt_s: f64,
+        modal: bool,
+    ) -> CoreResult<Vec<StepResponse>> {
+        if !(dt_s > 0.0 && t_final_s > 0.0 && t_final_s / dt_s < 1e7) {
+            return Err(numerical(
+                "delayed step response",
+                format!("invalid time grid: t_final {t_final_s} s, dt {dt_s} s"),
+            ));
+        }
+        let lines: Vec<(usize, f64, f64)> = taus_s.iter().map(|&t| Self::line(t, dt_s)).collect();
+        let Some(&(_, _, dt)) = lines.first() else {
+            return Ok(Vec::new());
+        };
         let m = self.g.ncols();
-        let nb = self.f.nrows();
+        let cases = lines.len();
+        let mut state = Propagation::new(self, dt, cases, modal)?;
         let steps = (t_final_s / dt).round() as usize;
         let p = self.c_y.nrows();
-        let mut time_s = Vec::with_capacity(steps + 1);
-        let mut outputs = vec![Vec::with_capacity(steps + 1); p];
-        let mut x = DVector::<f64>::zeros(nb);
-        // The delay line: u_hist[k] = u_k (u_k = 0 for k < 0).
-        let mut u_hist: Vec<DVector<f64>> = Vec::with_capacity(steps + 2);
+        let time_s: Vec<f64> = (0..=steps).map(|k| k as f64 * dt).collect();
+        let mut outputs = vec![vec![Vec::with_capacity(steps + 1); p]; cases];
+        // The delay lines: u_hist[j][k] = u_k of delay j (u_k = 0 for k < 0).
+        let mut u_hist: Vec<Vec<DVector<f64>>> = vec![Vec::with_capacity(steps + 2); cases];
         let zero = DVector::<f64>::zeros(m);
         // u((k − d − f)Δt), linear between the samples.
-        let delayed = |hist: &[DVector<f64>], k: i64| -> DVector<f64> {
+        let delayed = |hist: &[DVector<f64>], (d, frac, _): (usize, f64, f64), k: i64| {
             let at = |i: i64| {
                 if i < 0 {
                     zero.clone()
@@ -1125,22 +1343,38 @@ impl DelayedLoop {
                 a * (1.0 - frac) + at(k - d as i64 - 1) * frac
             }
         };
-        let r = DVector::from_element(1, 1.0);
+        let n_r = self.n.column(0).into_owned();
+        let mut ud = DMatrix::<f64>::zeros(m, cases);
+        let mut ud1 = DMatrix::<f64>::zeros(m, cases);
         for k in 0..=steps {
             let k = k as i64;
-            time_s.push(k as f64 * dt);
-            let ud = delayed(&u_hist, k);
-            let u = &self.h * &x + &self.j * &ud + &self.n * &r;
-            let y = &self.c_y * &x + &self.d_y * &ud;
-            for (i, out) in outputs.iter_mut().enumerate() {
-                out.push(y[i]);
+            for j in 0..cases {
+                ud.set_column(j, &delayed(&u_hist[j], lines[j], k));
             }
-            u_hist.push(u);
+            let (hx, cx) = state.observe(self);
+            let mut u = hx + &self.j * &ud;
+            let y = cx + &self.d_y * &ud;
+            for j in 0..cases {
+                let mut uj = u.column_mut(j);
+                uj += &n_r;
+                for (i, out) in outputs[j].iter_mut().enumerate() {
+                    out.push(y[(i, j)]);
+                }
+                u_hist[j].push(uj.into_owned());
+            }
             // d ≥ 1, so u_d at the next sample only needs samples up to u_k.
-            let ud1 = delayed(&u_hist, k + 1);
-            x = &phi * &x + &ga * &ud + &gb * &ud1 + &gr * &r;
+            for j in 0..cases {
+                ud1.set_column(j, &delayed(&u_hist[j], lines[j], k + 1));
+            }
+            state.advance(&ud, &ud1);
         }
-        Ok(StepResponse { time_s, outputs })
+        Ok(outputs
+            .into_iter()
+            .map(|outputs| StepResponse {
+                time_s: time_s.clone(),
+                outputs,
+            })
+            .collect())
     }
 
     /// The loop without delay as one system from the command r to the outputs:
@@ -1245,7 +1479,7 @@ mod tests {
         let w: Vec<f64> = (0..60)
             .map(|i| 10f64.powf(-2.0 + i as f64 / 15.0))
             .collect();
-        let sl = Sampled::new(&l, &w);
+        let sl = Sampled::new(&LoopEvaluator::new(&l), &w);
         for i in 0..2 {
             let reference = FreqEvaluator::new_sweep(&loop_at_channel(&l, i).unwrap());
             let ch = sl.channel(i);

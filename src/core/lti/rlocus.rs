@@ -98,7 +98,9 @@ pub struct Breakaway {
 pub struct RootLocus {
     /// The gain's name (e.g. `k22`).
     pub parameter: String,
-    /// The gains, monotone from the start to the end of the range (current gain included).
+    /// The gains, monotone from the start to the end of the range. The current gain is not
+    /// one of them: the locus depends only on the range, so moving that gain inside it moves
+    /// the markers ([`RootLocus::current_poles`]) and recomputes nothing else.
     pub gains: Vec<f64>,
     /// `branches[i][k]`: root i at `gains[k]` (NaN while it is at infinity).
     pub branches: Vec<Vec<C64>>,
@@ -139,14 +141,13 @@ fn roots_padded(p: &Poly, n: usize, prev: Option<&[C64]>) -> CoreResult<Vec<C64>
 }
 
 /// The adaptive gain stepping shared by [`root_locus`] and [`root_locus_ss`]: from `k0` (roots
-/// `first`) to `k1`, landing once exactly on `current_gain` and on `at_infinity` (the gain
-/// where a root passes through infinity) when they are inside the range; a step is halved while
+/// `first`) to `k1`, landing exactly on `at_infinity` (the gain where a root passes through
+/// infinity) when it is inside the range; a step is halved while
 /// some root moves more than [`MAX_MOVE`] by [`root_move`] (far radius `far`) and doubled (up
 /// to span/40) when all move less than a quarter of that. `roots(k, columns, gains)` gives the
 /// roots at `k`, branch-ordered like the last column.
 fn trace_gains(
     gain_range: (f64, f64),
-    current_gain: f64,
     far: f64,
     at_infinity: Option<f64>,
     first: Vec<C64>,
@@ -163,13 +164,7 @@ fn trace_gains(
     let mut guard = 0;
     let inside = |g: f64| (g - k0) * (g - k1) < 0.0;
     // The gains to land on exactly, in sweep order.
-    let mut stops: Vec<f64> = [Some(current_gain), at_infinity]
-        .into_iter()
-        .flatten()
-        .filter(|g| inside(*g))
-        .collect();
-    stops.sort_by(|a, b| ((a - b) * span.signum()).total_cmp(&0.0));
-    stops.dedup();
+    let stops: Vec<f64> = at_infinity.into_iter().filter(|g| inside(*g)).collect();
     let mut next_stop = 0;
     while (k1 - k) * span.signum() > 0.0 && guard < 5000 {
         guard += 1;
@@ -219,8 +214,8 @@ fn trace_gains(
 }
 
 /// The root locus of `den + k·num` for k from `gain_range.0` to `gain_range.1`,
-/// with the closed-loop poles at `current_gain` (which is added to the swept gains when
-/// inside the range).
+/// with the closed-loop poles at `current_gain` (not added to the swept gains, so the locus
+/// itself does not depend on it).
 pub fn root_locus(
     parameter: &str,
     den: &Poly,
@@ -247,7 +242,7 @@ pub fn root_locus(
         num.roots()?
     };
     let far = far_radius(first.iter().chain(&zeros));
-    let (gains, cols) = trace_gains(gain_range, current_gain, far, None, first, |k, cols, _| {
+    let (gains, cols) = trace_gains(gain_range, far, None, first, |k, cols, _| {
         let prev = cols.last().cloned().unwrap_or_default();
         roots_padded(&den.add_scaled(num, k), n, Some(&prev))
     })?;
@@ -887,7 +882,8 @@ pub fn root_locus_ss(
     let (np, nz) = (open_loop_poles.len(), open_loop_zeros.len());
     let n = np.max(nz);
     let modal = ModalLocus::new(sys);
-    let mut first = pad_match(sys.direct_roots(k0)?, n, None);
+    let at_k0 = sys.direct_roots(k0)?;
+    let mut first = pad_match(at_k0.clone(), n, None);
     crate::core::lti::linalg::sort_roots(&mut first);
     let far = far_radius(open_loop_poles.iter().chain(&open_loop_zeros).chain(&first));
     let k_inf = if np == nz {
@@ -895,43 +891,36 @@ pub fn root_locus_ss(
     } else {
         None
     };
-    let (gains, cols) = trace_gains(
-        gain_range,
-        current_gain,
-        far,
-        k_inf,
-        first,
-        |k, cols, gains| {
-            let prev = cols.last().map(|c| c.as_slice()).unwrap_or_default();
-            if let Some(m) = &modal {
-                let guess = predict(cols, gains, k, far);
-                if Some(k) == k_inf {
-                    // One root is at infinity: the finite ones, that one NaN.
-                    let Some(gone) = (0..guess.len()).max_by(|&i, &j| {
-                        let size = |z: &C64| if finite(z) { z.norm() } else { f64::INFINITY };
-                        size(&guess[i]).total_cmp(&size(&guess[j]))
-                    }) else {
-                        return Ok(Vec::new());
-                    };
-                    let others = |v: &[C64]| -> Vec<C64> {
-                        v.iter()
-                            .enumerate()
-                            .filter(|(i, _)| *i != gone)
-                            .map(|(_, z)| *z)
-                            .collect()
-                    };
-                    if let Some(r) = m.aberth(k, &others(&guess)) {
-                        let mut r = match_to(&others(prev), r);
-                        r.insert(gone, C64::new(f64::NAN, f64::NAN));
-                        return Ok(r);
-                    }
-                } else if let Some(r) = m.aberth(k, &guess) {
-                    return Ok(match_to(prev, r));
+    let (gains, cols) = trace_gains(gain_range, far, k_inf, first, |k, cols, gains| {
+        let prev = cols.last().map(|c| c.as_slice()).unwrap_or_default();
+        if let Some(m) = &modal {
+            let guess = predict(cols, gains, k, far);
+            if Some(k) == k_inf {
+                // One root is at infinity: the finite ones, that one NaN.
+                let Some(gone) = (0..guess.len()).max_by(|&i, &j| {
+                    let size = |z: &C64| if finite(z) { z.norm() } else { f64::INFINITY };
+                    size(&guess[i]).total_cmp(&size(&guess[j]))
+                }) else {
+                    return Ok(Vec::new());
+                };
+                let others = |v: &[C64]| -> Vec<C64> {
+                    v.iter()
+                        .enumerate()
+                        .filter(|(i, _)| *i != gone)
+                        .map(|(_, z)| *z)
+                        .collect()
+                };
+                if let Some(r) = m.aberth(k, &others(&guess)) {
+                    let mut r = match_to(&others(prev), r);
+                    r.insert(gone, C64::new(f64::NAN, f64::NAN));
+                    return Ok(r);
                 }
+            } else if let Some(r) = m.aberth(k, &guess) {
+                return Ok(match_to(prev, r));
             }
-            Ok(pad_match(sys.direct_roots(k)?, n, Some(prev)))
-        },
-    )?;
+        }
+        Ok(pad_match(sys.direct_roots(k)?, n, Some(prev)))
+    })?;
     let branches: Vec<Vec<C64>> = (0..n)
         .map(|i| cols.iter().map(|c| c[i]).collect())
         .collect();
@@ -971,7 +960,13 @@ pub fn root_locus_ss(
         None
     };
     let breakaway = breakaway_from_branches(modal.as_ref(), &gains, &cols, gain_range);
-    let current_poles = sys.direct_roots(current_gain)?;
+    // The markers at the start of the range are its first roots (one O(n³) solve, not two:
+    // a locus traced without its own gain is asked for exactly that).
+    let current_poles = if current_gain == k0 {
+        at_k0
+    } else {
+        sys.direct_roots(current_gain)?
+    };
     Ok(RootLocus {
         parameter: parameter.to_string(),
         gains,
@@ -1070,7 +1065,11 @@ mod tests {
         let asy = rl.asymptotes.unwrap();
         assert!((asy.centroid + 1.0).abs() < 1e-12);
         assert!((asy.angles_rad[0] - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
-        assert!(rl.gains.contains(&2.0));
+        // The current gain marks the poles there; it is not a swept gain (the locus does not
+        // depend on it), and the locus is the same for another current gain.
+        assert!(!rl.gains.contains(&2.0));
+        let other = root_locus("k", &den, &num, (0.0, 5.0), 3.0).unwrap();
+        assert_eq!((&other.gains, &other.branches), (&rl.gains, &rl.branches));
         for r in &rl.current_poles {
             assert!((r.re + 1.0).abs() < 1e-9 && (r.im.abs() - 1.0).abs() < 1e-9);
         }
@@ -1132,7 +1131,10 @@ mod tests {
                 rl.gains.len()
             );
             assert!(rl.gains.len() < 2000, "{} gains", rl.gains.len());
-            assert!(rl.gains.contains(&0.5) && rl.gains.contains(&1.0));
+            assert!(
+                rl.gains.contains(&1.0),
+                "the locus lands on the gain at infinity"
+            );
             let bd: Vec<f64> = if n == 4 { b_den.to_vec() } else { b0.to_vec() };
             let (den, num) = (
                 diag_numerator(&lambda, &bd, &c, d[0]),

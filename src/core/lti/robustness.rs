@@ -14,6 +14,7 @@
 use super::freq::{adaptive_grid, log_grid};
 use crate::core::error::CoreResult;
 use std::cell::RefCell;
+use std::sync::Arc;
 
 use super::linalg::eig;
 use super::linalg::{sigma_max, sigma_max_2x2, svd2, CMatrix, C64};
@@ -75,10 +76,16 @@ pub const CERT_MAX_COND: f64 = 1e6;
 /// `σ_min[I + L⁻¹] = 1/σ_max[T(jω)]`. Its poles are the closed-loop poles, so T is finite at
 /// open-loop poles on the jω axis (integrators, ω = 0 included) where L is not. When `I + D` is
 /// singular (a loop that is not well posed) L itself is used.
+///
+/// It is built once per loop and shared: σ ([`analyze_with`]), the margins
+/// ([`super::margins::loop_margins_with`]) and the Eq. 30 approximation on the grid evaluate
+/// L and T through it (at 96 plant states one loop's forms cost 10–70 ms, an evaluation on the
+/// whole grid ≈ 1 ms).
 #[derive(Clone, Debug)]
 pub struct LoopEvaluator {
-    ev: FreqEvaluator,
-    t_ev: Option<FreqEvaluator>,
+    loop_ss: StateSpace,
+    ev: Arc<FreqEvaluator>,
+    t_ev: Option<Arc<FreqEvaluator>>,
     m: usize,
     /// σ is sampled from L (falling back to T at poles of L) because the closed-loop
     /// realization is much stiffer than the loop's ([`STIFF_RATIO`]), or because T evaluates
@@ -98,8 +105,17 @@ pub struct LoopEvaluator {
 /// every shipped and test model (their ratios are ≤ 20).
 pub const STIFF_RATIO: f64 = 100.0;
 
+/// Evaluators of equal loops are equal (they are a deterministic function of the loop).
+impl PartialEq for LoopEvaluator {
+    fn eq(&self, other: &Self) -> bool {
+        self.loop_ss == other.loop_ss
+    }
+}
+
 impl LoopEvaluator {
-    /// The loop `L` (square, m×m) in state-space form.
+    /// The loop `L` (square, m×m) in state-space form: L's fast form (cascade or modal,
+    /// [`FreqEvaluator::new_series`]) and T's ([`FreqEvaluator::new_sweep_cond`] to
+    /// [`CERT_MAX_COND`]).
     pub fn new(loop_ss: &StateSpace) -> Self {
         let t = complementary(loop_ss);
         let a_l = loop_ss.a.norm();
@@ -108,21 +124,19 @@ impl LoopEvaluator {
             .is_some_and(|t| loop_ss.n_states() > 0 && t.a.norm() > STIFF_RATIO * a_l);
         let t_ev = t.map(|t| FreqEvaluator::new_sweep_cond(&t, CERT_MAX_COND));
         let t_fast = t_ev.as_ref().is_some_and(FreqEvaluator::is_fast);
-        // σ comes from T where it exists and evaluates fast: L then needs no modal form of
-        // its own. Where T has only the O(n²) Hessenberg solve but L a fast form (the
-        // 96-state LTR loop: T's modal form misses MODAL_TOL, L = K·G splits into its two
-        // blocks), σ comes from L: nothing is lost, a sweep is certified only from T's modal
-        // form, and the sweep costs O(n) per frequency instead of O(n²).
-        let (ev, via_loop) = if t_ev.is_some() && !via_loop && t_fast {
-            (FreqEvaluator::new(loop_ss), false)
-        } else {
-            let ev = FreqEvaluator::new_sweep(loop_ss);
-            let slow_t = t_ev.is_some() && !t_fast && ev.is_fast();
-            (ev, via_loop || slow_t)
-        };
+        // σ comes from T where it exists and evaluates fast. Where T has only the O(n²)
+        // Hessenberg solve but L a fast form (the 96-state LTR loop: T's modal form misses
+        // MODAL_TOL, L = K·G splits into its two blocks), σ comes from L: nothing is lost, a
+        // sweep is certified only from T's modal form, and the sweep costs O(n) per frequency
+        // instead of O(n²). L's fast form is built either way: the margins and the Eq. 30
+        // approximation sample L.
+        let ev = FreqEvaluator::new_series(loop_ss);
+        let slow_t = t_ev.is_some() && !t_fast && ev.is_fast();
+        let via_loop = via_loop || slow_t;
         LoopEvaluator {
-            ev,
-            t_ev,
+            loop_ss: loop_ss.clone(),
+            ev: Arc::new(ev),
+            t_ev: t_ev.map(Arc::new),
             m: loop_ss.n_inputs(),
             via_loop,
         }
@@ -147,8 +161,18 @@ impl LoopEvaluator {
     }
 
     /// The evaluator of `T = L(I + L)⁻¹`, when the loop is well posed.
-    pub fn complementary_evaluator(&self) -> Option<&FreqEvaluator> {
+    pub fn complementary_evaluator(&self) -> Option<&Arc<FreqEvaluator>> {
         self.t_ev.as_ref()
+    }
+
+    /// The evaluator of L itself (its fast form where it has one).
+    pub fn loop_evaluator(&self) -> &Arc<FreqEvaluator> {
+        &self.ev
+    }
+
+    /// The loop's state space.
+    pub fn loop_ss(&self) -> &StateSpace {
+        &self.loop_ss
     }
 
     /// σ_min[I + L⁻¹] at one frequency (`f64::INFINITY` where L(I+L)⁻¹ vanishes, 0 at a
@@ -513,9 +537,21 @@ pub fn analyze(
     nominal_stable: bool,
 ) -> CoreResult<Robustness> {
     let ev = LoopEvaluator::new(loop_ss);
+    analyze_with(&ev, omega_range_rad_s, n_base, features, nominal_stable)
+}
+
+/// [`analyze`] on a loop's shared evaluator ([`LoopEvaluator`]).
+pub fn analyze_with(
+    ev: &LoopEvaluator,
+    omega_range_rad_s: (f64, f64),
+    n_base: usize,
+    features: &[C64],
+    nominal_stable: bool,
+) -> CoreResult<Robustness> {
+    let loop_ss = &ev.loop_ss;
     let mut roots: Vec<C64> = features.to_vec();
-    match ev.ev.modal_residues() {
-        Some(r) => roots.extend(r.iter().map(|x| x.0)),
+    match ev.ev.poles() {
+        Some(p) => roots.extend(p),
         None => roots.extend(eig(&loop_ss.a).unwrap_or_default()),
     }
     if let Some(t) = &ev.t_ev {
@@ -545,7 +581,7 @@ pub fn analyze(
         // a coarse grid there (the light-root clusters kept), densified afterwards around
         // the binding frequencies for the plots.
         let r = sweep(
-            &ev,
+            ev,
             omega_range_rad_s,
             per_decade,
             COARSE_POINTS_PER_DECADE,
@@ -553,11 +589,11 @@ pub fn analyze(
             true,
         )?;
         if r.certified {
-            return densify_around_minima(&ev, r, omega_range_rad_s, per_decade);
+            return densify_around_minima(ev, r, omega_range_rad_s, per_decade);
         }
     }
     sweep(
-        &ev,
+        ev,
         omega_range_rad_s,
         per_decade,
         per_decade,

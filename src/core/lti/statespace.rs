@@ -500,6 +500,33 @@ impl FreqEvaluator {
         ev
     }
 
+    /// [`FreqEvaluator::new_sweep`] for a series connection (a loop `K(s)G(s)`): where `A` is
+    /// block triangular the block-by-block [`Cascade`] is tried first and the modal form of
+    /// the whole only without one. Why: the cascade is exact algebra given its blocks, and the
+    /// whole's eigen-decomposition, which loses the zero block to rounding, is refused on the
+    /// 96-state LTR loop anyway after an O(n³) solve at twice the blocks' order (40 ms of the
+    /// loop's 70). Not for a plant: the design maps need its modal residues.
+    pub fn new_series(sys: &StateSpace) -> Self {
+        let mut ev = FreqEvaluator::new(sys);
+        ev.cascade = Cascade::new(sys, MODAL_MAX_COND).map(Box::new);
+        if ev.cascade.is_none() {
+            ev.modal = Modal::new(sys, MODAL_MAX_COND).filter(|md| ev.modal_agrees(md, MODAL_TOL));
+        }
+        ev
+    }
+
+    /// The poles of the fast form in use (the modal form's eigenvalues, or both blocks' of a
+    /// [`Cascade`]); `None` for the Hessenberg evaluation.
+    pub fn poles(&self) -> Option<Vec<C64>> {
+        if let Some(md) = &self.modal {
+            return Some(md.lambda.clone());
+        }
+        let c = self.cascade.as_ref()?;
+        let mut p = c.first.poles()?;
+        p.extend(c.second.poles()?);
+        Some(p)
+    }
+
     /// The evaluation in use: `"modal"` (the modal form of the whole), `"cascade"` (block by
     /// block, [`Cascade`]) or `"hessenberg"` (an O(n²) solve per frequency).
     pub fn form(&self) -> &'static str {
