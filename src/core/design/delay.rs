@@ -30,8 +30,8 @@ use super::model_following::{Ltr, MfLoop};
 use super::plant::PlantAnalysis;
 use crate::core::error::{CoreError, CoreResult};
 use crate::core::lti::margins::{DelayedLoop, LoopMargins};
-use crate::core::lti::statespace::StateSpace;
-use crate::core::lti::step::StepResponse;
+use crate::core::lti::statespace::{FreqEvaluator, StateSpace};
+use crate::core::lti::step::{step_response_with, StepResponse};
 
 /// Sample time of the delayed simulations (s; shortened to τ when 0 < τ is smaller).
 pub const DELAY_DT_S: f64 = 0.01;
@@ -184,10 +184,17 @@ pub fn growth(dl: &DelayedLoop, tau_s: f64) -> CoreResult<Option<f64>> {
 /// The delayed responses of `dl` at the delays of the module docs, from the loop's σ bound
 /// and margins (`margins` `None`: the nominal loop is unstable, and only τ = 0 is shown).
 ///
+/// `undelayed`: the loop without delay as a system from the command to the outputs with its
+/// evaluator (the design's closed loop, whose evaluator the Bode plot built), from which the
+/// τ = 0 response is taken by [`step_response_with`] (its modal form, O(n) per sample);
+/// `None`: from [`DelayedLoop::undelayed`] by Φ. For the LTR loop it is the state-feedback
+/// closed loop — the same response by the separation principle (unit test), at half the order.
+///
 /// # Errors
 /// A failed discretization (overflow) or growth-rate eigenvalue solve.
 pub fn delay_steps(
     dl: &DelayedLoop,
+    undelayed: Option<(&StateSpace, &FreqEvaluator)>,
     sigma_bound_s: Option<f64>,
     margins: Option<&LoopMargins>,
 ) -> CoreResult<DelaySteps> {
@@ -237,7 +244,28 @@ pub fn delay_steps(
     };
     // All the delays in one call: those of one sample time are simulated together.
     let runs: Vec<(f64, f64)> = cases.iter().map(|&(_, t)| (t, horizon(t))).collect();
-    let responses = dl.steps(&runs, DELAY_DT_S)?;
+    let responses = match undelayed {
+        Some((sys, _)) if sys.n_outputs() != dl.c_y.nrows() || sys.n_inputs() == 0 => {
+            return Err(CoreError::Dimension {
+                what: "undelayed loop of a delayed loop".into(),
+                expected: format!("{} outputs and a command input", dl.c_y.nrows()),
+                got: format!("{} outputs, {} inputs", sys.n_outputs(), sys.n_inputs()),
+            });
+        }
+        Some((sys, ev)) => {
+            // The delays > 0 by the delay line, τ = 0 (first: the cases are sorted) from the
+            // given system.
+            let delayed = runs.iter().skip_while(|r| r.0 == 0.0).copied();
+            let delayed: Vec<(f64, f64)> = delayed.collect();
+            let mut out = Vec::with_capacity(runs.len());
+            for &(_, t_final_s) in runs.iter().take_while(|r| r.0 == 0.0) {
+                out.push(step_response_with(sys, ev, 0, t_final_s, DELAY_DT_S)?);
+            }
+            out.extend(dl.steps(&delayed, DELAY_DT_S)?);
+            out
+        }
+        None => dl.steps(&runs, DELAY_DT_S)?,
+    };
     let mut steps = Vec::with_capacity(cases.len());
     for (((case, tau_s), growth_rate_per_s), response) in
         cases.into_iter().zip(rates).zip(responses)
@@ -341,6 +369,24 @@ mod tests {
                 .fold(1.0f64, |m, v| m.max(v.abs()));
             let diff = max_diff(a, b);
             assert!(diff <= 1e-7 * scale, "τ = {tau}: {diff} of {scale}");
+        }
+        // τ = 0: the pipeline takes the responses from the designs' closed loops in modal form
+        // (the state-feedback loop for LTR: separation principle); each is the delayed loop's
+        // own undelayed response by Φ over the whole horizon.
+        let cl = classical_delayed_loop(&s.plant, &model, &s.inputs.classical).expect("loop");
+        for (own_loop, d) in [(&dl, &s.mf_delay), (&cl, &s.classical_delay)] {
+            let first = &d.steps[0];
+            assert_eq!(first.case, DelayCase::None);
+            let t_final = *first.response.time_s.last().expect("samples");
+            let own = own_loop.step(0.0, t_final, DELAY_DT_S).expect("Φ");
+            assert_eq!(own.time_s.len(), first.response.time_s.len());
+            let scale = own
+                .outputs
+                .iter()
+                .flatten()
+                .fold(1.0f64, |m, v| m.max(v.abs()));
+            let diff = max_diff(&first.response, &own);
+            assert!(diff <= 1e-7 * scale, "τ = 0: {diff} of {scale}");
         }
     }
 

@@ -719,6 +719,67 @@ pub fn ltr_loop(plant: &PlantAnalysis, ltr: &Ltr) -> CoreResult<StateSpace> {
     plant.g.series(&ltr.compensator.ss)
 }
 
+/// The LTR loop's complementary sensitivity `T = L(I + L)⁻¹` (L = K(s)G(s) at the plant
+/// input) realized in the coordinates `(e, x)`, `e = x − x̂` the observer error:
+///
+/// ```text
+/// A_T = [A − L C_fb      0    ]   B_T = [B − L D_fb]   C_T = [−K_x  K_x]   D_T = 0
+///       [  B K_x     A − B K_x]         [    B     ]
+/// ```
+///
+/// Derivation: with w injected at the plant input, `x′ = Ax + B(w − K_x x̂)`,
+/// `x̂′ = A_k x̂ + L(C_fb x + D_fb(w − K_x x̂))` and `A_k = A − BK_x − LC_fb + LD_fb K_x`
+/// ([`ltr_state_space`]), so `e′ = (A − LC_fb)e + (B − LD_fb)w` and
+/// `x′ = (A − BK_x)x + BK_x e + Bw`; T's output is the compensator's, `K_x x̂ = K_x(x − e)`.
+/// Why: the state matrix is block lower triangular (the observer, then the state-feedback
+/// closed loop), so its evaluator splits into two well-conditioned modal forms instead of the
+/// whole 2n-state closed loop, whose eigen-decomposition the near pole–zero cancellations of
+/// the recovery defeat (then an O(n²) Hessenberg solve per frequency). Only the compensator's
+/// own form: `K(s)` with no feedthrough and output matrix K_x (it is built that way).
+///
+/// # Errors
+/// Dimension mismatches (a compensator not of [`ltr_state_space`]'s form).
+pub fn ltr_complementary(plant: &PlantAnalysis, ltr: &Ltr) -> CoreResult<StateSpace> {
+    let g = &plant.g;
+    let k = &ltr.compensator.ss;
+    let (nx, m) = (g.n_states(), g.n_inputs());
+    let kx = &k.c;
+    let l = &ltr.kalman_gain;
+    if k.n_states() != nx || kx.nrows() != m || kx.ncols() != nx || l.nrows() != nx {
+        return Err(CoreError::Dimension {
+            what: "LTR compensator (observer form)".into(),
+            expected: format!("{nx} states, {m} outputs, Kalman gain with {nx} rows"),
+            got: format!(
+                "{} states, {} outputs, Kalman gain {}×{}",
+                k.n_states(),
+                kx.nrows(),
+                l.nrows(),
+                l.ncols()
+            ),
+        });
+    }
+    let bk = &g.b * kx;
+    let mut a = DMatrix::zeros(2 * nx, 2 * nx);
+    a.view_mut((0, 0), (nx, nx)).copy_from(&(&g.a - l * &g.c));
+    a.view_mut((nx, 0), (nx, nx)).copy_from(&bk);
+    a.view_mut((nx, nx), (nx, nx)).copy_from(&(&g.a - &bk));
+    let mut b = DMatrix::zeros(2 * nx, m);
+    b.view_mut((0, 0), (nx, m)).copy_from(&(&g.b - l * &g.d));
+    b.view_mut((nx, 0), (nx, m)).copy_from(&g.b);
+    let mut c = DMatrix::zeros(m, 2 * nx);
+    c.view_mut((0, 0), (m, nx)).copy_from(&(-kx));
+    c.view_mut((0, nx), (m, nx)).copy_from(kx);
+    StateSpace::new(a, b, c, None)
+}
+
+/// The evaluators of the LTR loop ([`ltr_loop`]) with T from [`ltr_complementary`].
+pub fn ltr_loop_evaluator(plant: &PlantAnalysis, ltr: &Ltr) -> CoreResult<LoopEvaluator> {
+    Ok(LoopEvaluator::with_complementary(
+        &ltr_loop(plant, ltr)?,
+        ltr_complementary(plant, ltr)?,
+    ))
+}
+
 /// σ_min and τ_max with the LTR compensator, L = K(s)G(s) (Fig. 12); the grid is refined at
 /// the features of the state-feedback closed loop.
 pub fn ltr_robustness(
@@ -727,7 +788,7 @@ pub fn ltr_robustness(
     ltr: &Ltr,
     sweep: &SweepOptions,
 ) -> CoreResult<Robustness> {
-    let lev = LoopEvaluator::new(&ltr_loop(plant, ltr)?);
+    let lev = ltr_loop_evaluator(plant, ltr)?;
     ltr_robustness_with(plant, lp, ltr, &lev, sweep)
 }
 
@@ -787,7 +848,7 @@ pub fn design_model_following(
     let robustness_state_feedback =
         loop_robustness_with(plant, &sf_lev, &lp.closed_loop_poles, sweep)?;
     let l = ltr(plant, &lp.kx, params.ltr_q, params.cancel_tol)?;
-    let lev = LoopEvaluator::new(&ltr_loop(plant, &l)?);
+    let lev = ltr_loop_evaluator(plant, &l)?;
     let robustness = ltr_robustness_with(plant, &lp, &l, &lev, sweep)?;
     let analytic = ltr_approximation(plant, &lp, &l, &lev, &robustness, sweep)?;
     Ok(MfDesign::assemble(
@@ -838,6 +899,7 @@ impl MfDesign {
 mod tests {
     use super::*;
     use crate::core::design::model::Model;
+    use crate::core::lti::linalg::CMatrix;
     use crate::core::lti::statespace::FreqEvaluator;
 
     /// The 96-state LTR loop K(s)G(s) evaluates block by block (no O(n³) solve of the
@@ -865,6 +927,51 @@ mod tests {
             let s = C64::new(0.0, w);
             let (a, b) = (ev.eval(s).unwrap(), hess.eval(s).unwrap());
             assert!((&a - &b).norm() <= 1e-7 * b.norm(), "ω = {w}: {a} vs {b}");
+        }
+    }
+
+    /// T of the LTR loop in observer-error coordinates ([`ltr_complementary`]) is the loop's
+    /// `L(I + L)⁻¹` — computed from L's own evaluator, 2×2 algebra per frequency — on the
+    /// paper's model and the 24- and 96-state ones; above [`SERIES_T_MIN_STATES`] it
+    /// evaluates block by block, and the paper's LTR loop stays certifiable.
+    #[test]
+    fn ltr_complementary_is_the_loops_t() {
+        use crate::core::lti::robustness::SERIES_T_MIN_STATES;
+        for file in [
+            None,
+            Some("tests/models/elastic_transport_24.toml"),
+            Some("assets/models/elastic_transport_96.toml"),
+        ] {
+            let model = file.map_or_else(Model::elastic_transport, Model::repo_file);
+            let plant = PlantAnalysis::new(&model).unwrap();
+            let params = MfParams::default();
+            let pr = MfProblem::new(&plant, &model.followed_plant().c, &params).unwrap();
+            let lqr = pr.solve(params.rho).unwrap();
+            let lp = mf_loop(&plant, &model.outputs, &pr, &lqr).unwrap();
+            let l = ltr(&plant, &lp.kx, params.ltr_q, params.cancel_tol).unwrap();
+            let lev = ltr_loop_evaluator(&plant, &l).unwrap();
+            let t_ev = lev.complementary_evaluator().expect("T").clone();
+            let n_t = 2 * plant.g.n_states();
+            if n_t > SERIES_T_MIN_STATES {
+                assert_eq!(t_ev.form(), "cascade", "{file:?}");
+            } else {
+                assert!(
+                    lev.certifiable(),
+                    "{file:?}: the paper's LTR loop is certifiable"
+                );
+            }
+            let eye = CMatrix::identity(2, 2);
+            for w in [0.01, 0.3, 1.3, 6.0, 40.0, 300.0, 5e3] {
+                let s = C64::new(0.0, w);
+                let lw = lev.loop_evaluator().eval(s).unwrap();
+                let want = &lw * (&eye + &lw).try_inverse().expect("I + L invertible");
+                let got = t_ev.eval(s).unwrap();
+                let err = (&got - &want).norm();
+                assert!(
+                    err <= 1e-8 * want.norm(),
+                    "{file:?} ω = {w}: {got} vs {want}"
+                );
+            }
         }
     }
 }

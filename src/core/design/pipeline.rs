@@ -42,8 +42,8 @@ use super::classical::{
 use super::delay::{classical_delayed_loop, delay_steps, ltr_delayed_loop, DelaySteps};
 use super::model::{Derivatives, DipoleDerivatives, Model, ELASTIC_TRANSPORT_DERIVATIVES_TOML};
 use super::model_following::{
-    ltr, ltr_approximation, ltr_loop, ltr_robustness_with, mf_loop, Ltr, MfDesign, MfLoop,
-    MfParams, MfProblem, RhoSweep,
+    ltr, ltr_approximation, ltr_loop_evaluator, ltr_robustness_with, mf_loop, Ltr, MfDesign,
+    MfLoop, MfParams, MfProblem, RhoSweep,
 };
 use super::plant::PlantAnalysis;
 use crate::core::error::CoreResult;
@@ -54,7 +54,7 @@ use crate::core::lti::riccati::CareSolution;
 use crate::core::lti::rlocus::{ParametricLocus, RootLocus};
 use crate::core::lti::robustness::{LoopEvaluator, Robustness};
 use crate::core::lti::statespace::FreqEvaluator;
-use crate::core::lti::step::{step_response, StepResponse};
+use crate::core::lti::step::{step_response_with, StepResponse};
 
 /// Which syntheses a pipeline runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -596,6 +596,7 @@ struct Memos {
     >,
     model_following: Memo<MfParts, MfDesign>,
     grid: Memo<(Vec<C64>, SweepOptions, ResponseGrid), Vec<f64>>,
+    evaluators: EvaluatorMemos,
     responses: ResponseMemos,
     steps: StepMemos,
     literal: Memo<(M, P), Literal>,
@@ -605,14 +606,19 @@ struct Memos {
 #[allow(clippy::type_complexity)]
 #[derive(Debug, Default)]
 struct ResponseMemos {
-    /// Each system's evaluator, built once per system (the adaptive grid moves with the
-    /// closed-loop poles, so any gain moves it and every response is sampled again).
-    open_loop_ev: Memo<P, FreqEvaluator>,
-    classical_ev: Memo<Dep<ClassicalChannels>, FreqEvaluator>,
-    model_following_ev: Memo<Dep<MfLoop>, FreqEvaluator>,
     open_loop: Memo<(P, Dep<Vec<f64>>), Vec<FrequencyResponse>>,
     classical: Memo<(Dep<ClassicalChannels>, Dep<Vec<f64>>), Vec<FrequencyResponse>>,
     model_following: Memo<(Dep<MfLoop>, Dep<Vec<f64>>), Vec<FrequencyResponse>>,
+}
+
+/// Each system's evaluator, built once per system (the adaptive grid moves with the closed-loop
+/// poles, so any gain moves it and every response is sampled again) and shared by its Bode and
+/// step responses.
+#[derive(Debug, Default)]
+struct EvaluatorMemos {
+    open_loop: Memo<P, FreqEvaluator>,
+    classical: Memo<Dep<ClassicalChannels>, FreqEvaluator>,
+    model_following: Memo<Dep<MfLoop>, FreqEvaluator>,
 }
 
 /// The step responses' memos: each on its system's stage (the delayed ones also on the σ
@@ -845,7 +851,7 @@ impl Pipeline {
                     let forms = Dep(mem.mf_forms.get(
                         (p.clone(), l.clone()),
                         times.slot(Stage::MfForms),
-                        |(p, l)| Ok(LoopEvaluator::new(&ltr_loop(p, l)?)),
+                        |(p, l)| ltr_loop_evaluator(p, l),
                     )?);
                     let rob = Dep(mem.mf_sigma.get(
                         (
@@ -902,6 +908,30 @@ impl Pipeline {
 
         // Responses need both closed loops.
         let both = classical_parts.as_ref().zip(mf_parts.as_ref());
+        // Each system's evaluator (with its modal form), built once per system and shared by
+        // its Bode response, its step response and the delayed loop's undelayed response
+        // (timed with the Bode responses when they are computed, else with the steps).
+        let evs = match (opts.responses.is_some() || opts.steps, both) {
+            (true, Some((c, f))) => {
+                let stage = match opts.responses {
+                    Some(_) => Stage::Responses,
+                    None => Stage::Steps,
+                };
+                let t = times.slot(stage);
+                let r = &mut mem.evaluators;
+                let ol = r
+                    .open_loop
+                    .get(p.clone(), t, |p| Ok(FreqEvaluator::new_sweep(&p.sys)))?;
+                let cl = r.classical.get(c.3.clone(), t, |ch| {
+                    Ok(FreqEvaluator::new_sweep(&ch.closed_loop))
+                })?;
+                let mf = r.model_following.get(f.2.clone(), t, |lp| {
+                    Ok(FreqEvaluator::new_sweep(&lp.closed_loop))
+                })?;
+                Some((ol, cl, mf))
+            }
+            _ => None,
+        };
         let bode = match (opts.responses, both) {
             (Some(grid), Some((c, f))) => {
                 let (ch, lp, mfl) = (&c.3, &c.2, &f.2);
@@ -933,26 +963,23 @@ impl Pipeline {
                         })
                     },
                 )?);
+                let (ev_ol, ev_c, ev_mf) = evs.as_ref().ok_or_else(|| {
+                    crate::core::error::numerical(
+                        "Bode responses",
+                        "the systems' evaluators were not built",
+                    )
+                })?;
                 let r = &mut mem.responses;
-                let ev_ol = r
-                    .open_loop_ev
-                    .get(p.clone(), t, |p| Ok(FreqEvaluator::new_sweep(&p.sys)))?;
-                let ev_c = r.classical_ev.get(ch.clone(), t, |ch| {
-                    Ok(FreqEvaluator::new_sweep(&ch.closed_loop))
-                })?;
-                let ev_mf = r.model_following_ev.get(mfl.clone(), t, |lp| {
-                    Ok(FreqEvaluator::new_sweep(&lp.closed_loop))
-                })?;
                 let open_loop = r.open_loop.get((p.clone(), omega.clone()), t, |(_, w)| {
-                    responses_of(&ev_ol, 0, w)
+                    responses_of(ev_ol, 0, w)
                 })?;
                 let classical = r.classical.get((ch.clone(), omega.clone()), t, |(_, w)| {
-                    responses_of(&ev_c, 0, w)
+                    responses_of(ev_c, 0, w)
                 })?;
                 let model_following =
                     r.model_following
                         .get((mfl.clone(), omega.clone()), t, |(_, w)| {
-                            responses_of(&ev_mf, 0, w)
+                            responses_of(ev_mf, 0, w)
                         })?;
                 Some(BodeSet {
                     omega_rad_s: omega.0,
@@ -963,19 +990,22 @@ impl Pipeline {
             }
             _ => None,
         };
-        let steps = match (opts.steps, both) {
-            (true, Some((c, f))) => {
+        // The step responses from the evaluators' modal forms where they have one
+        // ([`step_response_with`]; the evaluators are functions of the same systems as the
+        // memo keys).
+        let steps = match (opts.steps, both, &evs) {
+            (true, Some((c, f)), Some((ev_ol, ev_c, ev_mf))) => {
                 let t = times.slot(Stage::Steps);
                 let (tf, dt) = STEP_TIME_S;
                 let r = &mut mem.steps;
-                let open_loop = r
-                    .open_loop
-                    .get(p.clone(), t, |p| step_response(&p.sys, 0, tf, dt))?;
+                let open_loop = r.open_loop.get(p.clone(), t, |p| {
+                    step_response_with(&p.sys, ev_ol, 0, tf, dt)
+                })?;
                 let classical = r.classical.get(c.3.clone(), t, |ch| {
-                    step_response(&ch.closed_loop, 0, tf, dt)
+                    step_response_with(&ch.closed_loop, ev_c, 0, tf, dt)
                 })?;
                 let model_following = r.model_following.get(f.2.clone(), t, |lp| {
-                    step_response(&lp.closed_loop, 0, tf, dt)
+                    step_response_with(&lp.closed_loop, ev_mf, 0, tf, dt)
                 })?;
                 Some(StepSet {
                     open_loop,
@@ -995,7 +1025,10 @@ impl Pipeline {
                     t,
                     |(p, m, g, rob, cm)| {
                         let dl = classical_delayed_loop(p, m, g)?;
-                        delay_steps(&dl, rob.tau_max_s, cm.0.as_ref().as_ref())
+                        // τ = 0: the design's closed loop (the same system; a function of
+                        // the key's plant, model and gains).
+                        let undelayed = evs.as_ref().map(|e| (&c.3.closed_loop, &*e.1));
+                        delay_steps(&dl, undelayed, rob.tau_max_s, cm.0.as_ref().as_ref())
                     },
                 )?);
             }
@@ -1010,7 +1043,11 @@ impl Pipeline {
                 );
                 delay.ltr = Some(mem.steps.mf_delay.get(key, t, |(p, m, lp, l, rob, lm)| {
                     let dl = ltr_delayed_loop(p, m, lp, l)?;
-                    delay_steps(&dl, rob.tau_max_s, lm.0.as_ref().as_ref())
+                    // τ = 0: the state-feedback closed loop (separation principle: the
+                    // observer error is never excited), of 96 states where the LTR loop has
+                    // 192, without the Kalman gains' ≈ 2e6 in its matrices.
+                    let undelayed = evs.as_ref().map(|e| (&lp.closed_loop, &*e.2));
+                    delay_steps(&dl, undelayed, rob.tau_max_s, lm.0.as_ref().as_ref())
                 })?);
             }
         }

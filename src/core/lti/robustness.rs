@@ -105,6 +105,13 @@ pub struct LoopEvaluator {
 /// every shipped and test model (their ratios are ≤ 20).
 pub const STIFF_RATIO: f64 = 100.0;
 
+/// Largest order of a given series realization of T ([`LoopEvaluator::with_complementary`])
+/// whose modal form is tried first (for the certificate): the paper's 8-state LTR loop is
+/// certified that way, while the 48-, 96- and 192-state LTR loops of the 24-, 48- and
+/// 96-state models never were (their modal forms miss the tolerance after an O(n³) solve: 40
+/// ms at 192 states).
+pub const SERIES_T_MIN_STATES: usize = 16;
+
 /// Evaluators of equal loops are equal (they are a deterministic function of the loop).
 impl PartialEq for LoopEvaluator {
     fn eq(&self, other: &Self) -> bool {
@@ -117,12 +124,35 @@ impl LoopEvaluator {
     /// [`FreqEvaluator::new_series`]) and T's ([`FreqEvaluator::new_sweep_cond`] to
     /// [`CERT_MAX_COND`]).
     pub fn new(loop_ss: &StateSpace) -> Self {
-        let t = complementary(loop_ss);
+        Self::from_parts(loop_ss, complementary(loop_ss), false)
+    }
+
+    /// [`LoopEvaluator::new`] with T's realization given: a realization of `L(I + L)⁻¹` in
+    /// coordinates where its state matrix is block lower triangular (a series connection, such
+    /// as the LTR loop's closed loop in observer-error coordinates,
+    /// [`crate::core::design::model_following::ltr_complementary`]). Above
+    /// [`SERIES_T_MIN_STATES`] T's block split ([`FreqEvaluator::new_series`]) is tried before
+    /// the modal form of the whole (which the certificate needs, and which such loops' near
+    /// pole–zero cancellations defeat at 24 plant states and above); at or below it, the modal
+    /// form first, as [`LoopEvaluator::new`].
+    ///
+    /// The caller vouches that `t` realizes T of `loop_ss` (the LTR unit tests compare them).
+    pub fn with_complementary(loop_ss: &StateSpace, t: StateSpace) -> Self {
+        Self::from_parts(loop_ss, Some(t), true)
+    }
+
+    fn from_parts(loop_ss: &StateSpace, t: Option<StateSpace>, t_series: bool) -> Self {
         let a_l = loop_ss.a.norm();
         let via_loop = t
             .as_ref()
             .is_some_and(|t| loop_ss.n_states() > 0 && t.a.norm() > STIFF_RATIO * a_l);
-        let t_ev = t.map(|t| FreqEvaluator::new_sweep_cond(&t, CERT_MAX_COND));
+        let t_ev = t.map(|t| {
+            if t_series && t.n_states() > SERIES_T_MIN_STATES {
+                FreqEvaluator::new_series(&t)
+            } else {
+                FreqEvaluator::new_sweep_cond(&t, CERT_MAX_COND)
+            }
+        });
         let t_fast = t_ev.as_ref().is_some_and(FreqEvaluator::is_fast);
         // σ comes from T where it exists and evaluates fast. Where T has only the O(n²)
         // Hessenberg solve but L a fast form (the 96-state LTR loop: T's modal form misses
