@@ -18,6 +18,14 @@
 //!    eigenvectors, `‖AV − VΛ‖ ≤ tol·‖A‖`), since a QR iteration that ran out of sweeps does
 //!    not otherwise report it.
 //!
+//! [`Eigen::new`] remembers the decompositions of the last [`CACHE_ENTRIES`] matrices of order
+//! ≥ [`CACHE_MIN_N`] (at most [`CACHE_BYTES`]) and answers a bit-identical matrix from that memory: the pipeline forms
+//! the same closed loop in several places (the state-feedback loop `A − BK_x` is the Bode
+//! plot's system, T's state matrix of the state-feedback loop and the second block of the LTR
+//! loop's T; `A − BKC` of the classical loop the Bode plot's and T's), each of which used to
+//! pay its own O(n³) decomposition. Pure memoization: the answer is the one a recomputation
+//! gives, bit for bit (unit test).
+//!
 //! Complex eigenvalues of a real matrix come as exact conjugate pairs `a + jb, a − jb`
 //! (`b > 0` first) with exactly conjugate eigenvector columns. [`eigenvalues`] returns them
 //! in the order of [`sort_roots`](super::linalg::sort_roots) after
@@ -32,6 +40,29 @@ use faer::{Mat, MatRef, Par};
 
 use super::linalg::{clean_conjugates, sort_roots, CMatrix, C64};
 use crate::core::error::{numerical, CoreError, CoreResult};
+
+/// Smallest order whose decomposition [`Eigen::new`] remembers (below it a decomposition costs
+/// less than the comparison is worth bothering with).
+pub const CACHE_MIN_N: usize = 24;
+
+/// How many decompositions [`Eigen::new`] remembers at most.
+pub const CACHE_ENTRIES: usize = 8;
+
+/// The most memory the remembered decompositions hold (matrix and eigenvectors: 24 bytes per
+/// entry, ≈ 0.9 MB at 192 states, 8.6 MB at 600); the oldest go first.
+pub const CACHE_BYTES: usize = 32 << 20;
+
+/// The remembered decompositions, most recent last.
+static CACHE: std::sync::Mutex<Vec<(DMatrix<f64>, Eigen)>> = std::sync::Mutex::new(Vec::new());
+
+/// Whether two matrices are bit-identical (NaNs included).
+fn same_bits(a: &DMatrix<f64>, b: &DMatrix<f64>) -> bool {
+    a.shape() == b.shape()
+        && a.as_slice()
+            .iter()
+            .zip(b.as_slice())
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+}
 
 /// Largest order for which eigenvalues (without vectors) go through nalgebra's Francis QR
 /// first: measured faster than faer's code up to n ≈ 96 (`cargo bench --bench kernels`).
@@ -63,6 +94,31 @@ impl Eigen {
     /// has conjugate columns), sorted by modulus, then real part, then imaginary part
     /// descending (a conjugate pair adjacent, `Im > 0` first).
     pub fn new(a: &DMatrix<f64>) -> CoreResult<Self> {
+        if a.nrows() < CACHE_MIN_N {
+            return Self::compute(a);
+        }
+        if let Ok(cache) = CACHE.lock() {
+            if let Some((_, e)) = cache.iter().rev().find(|(m, _)| same_bits(m, a)) {
+                return Ok(e.clone());
+            }
+        }
+        let e = Self::compute(a)?;
+        let bytes = |m: &DMatrix<f64>| 24 * m.len();
+        if bytes(a) <= CACHE_BYTES {
+            if let Ok(mut cache) = CACHE.lock() {
+                cache.push((a.clone(), e.clone()));
+                while cache.len() > CACHE_ENTRIES
+                    || cache.iter().map(|(m, _)| bytes(m)).sum::<usize>() > CACHE_BYTES
+                {
+                    cache.remove(0);
+                }
+            }
+        }
+        Ok(e)
+    }
+
+    /// [`Eigen::new`] without the memory.
+    fn compute(a: &DMatrix<f64>) -> CoreResult<Self> {
         let (values, vectors) = raw(a, true)?;
         let vectors = vectors.unwrap_or_else(|| CMatrix::zeros(0, 0));
         let n = values.len();
@@ -342,5 +398,29 @@ mod tests {
         let w = ed.inverse_vectors().unwrap();
         let id = &w * v;
         assert!((id - CMatrix::identity(3, 3)).norm() < 1e-12);
+    }
+
+    /// The remembered decomposition is the computed one, bit for bit; a matrix one bit away
+    /// gets its own.
+    #[test]
+    fn remembered_decompositions_are_the_computed_ones() {
+        let n = CACHE_MIN_N + 6;
+        let a = DMatrix::from_fn(n, n, |i, j| {
+            ((i * 7 + j * 3) % 11) as f64 - 5.0 + (i == j) as u8 as f64 * 0.25
+        });
+        let fresh = Eigen::compute(&a).unwrap();
+        let first = Eigen::new(&a).unwrap();
+        let again = Eigen::new(&a).unwrap();
+        for e in [&first, &again] {
+            assert_eq!(e.values(), fresh.values());
+            assert_eq!(e.vectors(), fresh.vectors());
+        }
+        let mut b = a.clone();
+        b[(3, 4)] = f64::from_bits(b[(3, 4)].to_bits() + 1);
+        let other = Eigen::new(&b).unwrap();
+        let want = Eigen::compute(&b).unwrap();
+        assert_eq!(other.values(), want.values());
+        assert_eq!(other.vectors(), want.vectors());
+        assert!(!same_bits(&a, &b));
     }
 }

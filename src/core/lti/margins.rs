@@ -991,16 +991,19 @@ enum Propagation {
         /// Column j: the state of delay j.
         x: DMatrix<f64>,
     },
+    /// Only one eigenvalue of each conjugate pair is kept (its modal state is the conjugate of
+    /// the other's, the inputs being real): the output rows carry the pair's factor 2, and
+    /// the real part is taken.
     Modal {
         mu: Vec<C64>,
-        /// V⁻¹Γ_a, V⁻¹Γ_b (n×m, row-major) and V⁻¹Γ_r.
+        /// V⁻¹Γ_a, V⁻¹Γ_b (kept×m, row-major) and V⁻¹Γ_r.
         ga: Vec<C64>,
         gb: Vec<C64>,
         gr: Vec<C64>,
-        /// H·V and C_y·V (row-major).
+        /// H·V and C_y·V (row-major, kept columns, each pair's column doubled).
         hv: Vec<C64>,
         cv: Vec<C64>,
-        /// `z[j]`: the modal state V⁻¹x of delay j.
+        /// `z[j]`: the modal state V⁻¹x of delay j (kept eigenvalues).
         z: Vec<Vec<C64>>,
     },
 }
@@ -1048,15 +1051,39 @@ impl Propagation {
         if !ok || mu.iter().any(|m| !(m.re.is_finite() && m.im.is_finite())) {
             return None;
         }
-        let row_major = |m: CMatrix| -> Vec<C64> { m.transpose().as_slice().to_vec() };
+        // The kept eigenvalues with their weights: a real one, or the first of an exact
+        // conjugate pair (weight 2; its partner dropped).
+        let lam = eig.values();
+        let mut keep: Vec<(usize, f64)> = Vec::with_capacity(lam.len());
+        let mut k = 0;
+        while k < lam.len() {
+            let pair = lam[k].im > 0.0 && k + 1 < lam.len() && lam[k + 1] == lam[k].conj();
+            keep.push((k, if pair { 2.0 } else { 1.0 }));
+            k += if pair { 2 } else { 1 };
+        }
+        // Rows of W·Γ (kept rows, row-major) and columns of H·V, C_y·V (kept, weighted).
+        let rows = |m: CMatrix| -> Vec<C64> {
+            keep.iter()
+                .flat_map(|&(i, _)| m.row(i).iter().copied().collect::<Vec<_>>())
+                .collect()
+        };
+        let cols = |m: CMatrix| -> Vec<C64> {
+            (0..m.nrows())
+                .flat_map(|r| {
+                    keep.iter()
+                        .map(|&(i, wt)| m[(r, i)] * wt)
+                        .collect::<Vec<_>>()
+                })
+                .collect()
+        };
         Some(Propagation::Modal {
-            ga: row_major(&w * to_c(ga)),
-            gb: row_major(&w * to_c(gb)),
-            gr: row_major(&w * to_c(gr)),
-            hv: row_major(to_c(&dl.h) * v),
-            cv: row_major(to_c(&dl.c_y) * v),
-            z: vec![vec![C64::new(0.0, 0.0); mu.len()]; cases],
-            mu,
+            ga: rows(&w * to_c(ga)),
+            gb: rows(&w * to_c(gb)),
+            gr: rows(&w * to_c(gr)),
+            hv: cols(to_c(&dl.h) * v),
+            cv: cols(to_c(&dl.c_y) * v),
+            z: vec![vec![C64::new(0.0, 0.0); keep.len()]; cases],
+            mu: keep.iter().map(|&(i, _)| mu[i]).collect(),
         })
     }
 
