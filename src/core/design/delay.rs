@@ -331,24 +331,8 @@ mod tests {
     fn the_96_state_ltr_delay_steps_in_modal_coordinates_match_phi() {
         let model = Model::repo_file("assets/models/elastic_transport_96.toml");
         let s = run(&model, &DesignInputs::default()).expect("design");
-        let params = s.inputs.mf;
-        let pr = crate::core::design::model_following::MfProblem::new(
-            &s.plant,
-            &model.followed_plant().c,
-            &params,
-        )
-        .unwrap();
-        let lqr = pr.solve(params.rho).unwrap();
-        let lp = crate::core::design::model_following::mf_loop(&s.plant, &model.outputs, &pr, &lqr)
-            .unwrap();
-        let l = crate::core::design::model_following::ltr(
-            &s.plant,
-            &lp.kx,
-            params.ltr_q,
-            params.cancel_tol,
-        )
-        .unwrap();
-        let dl = ltr_delayed_loop(&s.plant, &model, &lp, &l).expect("loop");
+        let (plant, lp, l) = crate::core::design::model_following::tests::ltr_design(&model);
+        let dl = ltr_delayed_loop(&plant, &model, &lp, &l).expect("loop");
         assert!(dl.f.nrows() > crate::core::lti::margins::MODAL_SIM_MIN_STATES);
         assert!(dl.simulates_modally(DELAY_DT_S), "F's basis refused");
         let d = &s.mf_delay;

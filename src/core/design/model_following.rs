@@ -896,11 +896,22 @@ impl MfDesign {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::core::design::model::Model;
     use crate::core::lti::linalg::CMatrix;
     use crate::core::lti::statespace::FreqEvaluator;
+
+    /// The default model-following design of `model` up to the LTR compensator.
+    pub(crate) fn ltr_design(model: &Model) -> (PlantAnalysis, MfLoop, Ltr) {
+        let plant = PlantAnalysis::new(model).unwrap();
+        let params = MfParams::default();
+        let pr = MfProblem::new(&plant, &model.followed_plant().c, &params).unwrap();
+        let lqr = pr.solve(params.rho).unwrap();
+        let lp = mf_loop(&plant, &model.outputs, &pr, &lqr).unwrap();
+        let l = ltr(&plant, &lp.kx, params.ltr_q, params.cancel_tol).unwrap();
+        (plant, lp, l)
+    }
 
     /// The 96-state LTR loop K(s)G(s) evaluates block by block (no O(n³) solve of the
     /// 192-state whole): its poles are the eigenvalues of the whole, and its values those of
@@ -908,12 +919,7 @@ mod tests {
     #[test]
     fn the_96_state_ltr_loop_evaluates_as_a_cascade() {
         let model = Model::repo_file("assets/models/elastic_transport_96.toml");
-        let plant = PlantAnalysis::new(&model).unwrap();
-        let params = MfParams::default();
-        let pr = MfProblem::new(&plant, &model.followed_plant().c, &params).unwrap();
-        let lqr = pr.solve(params.rho).unwrap();
-        let lp = mf_loop(&plant, &model.outputs, &pr, &lqr).unwrap();
-        let l = ltr(&plant, &lp.kx, params.ltr_q, params.cancel_tol).unwrap();
+        let (plant, _, l) = ltr_design(&model);
         let sys = ltr_loop(&plant, &l).unwrap();
         let ev = FreqEvaluator::new_series(&sys);
         assert_eq!(ev.form(), "cascade");
@@ -943,12 +949,7 @@ mod tests {
             Some("assets/models/elastic_transport_96.toml"),
         ] {
             let model = file.map_or_else(Model::elastic_transport, Model::repo_file);
-            let plant = PlantAnalysis::new(&model).unwrap();
-            let params = MfParams::default();
-            let pr = MfProblem::new(&plant, &model.followed_plant().c, &params).unwrap();
-            let lqr = pr.solve(params.rho).unwrap();
-            let lp = mf_loop(&plant, &model.outputs, &pr, &lqr).unwrap();
-            let l = ltr(&plant, &lp.kx, params.ltr_q, params.cancel_tol).unwrap();
+            let (plant, _, l) = ltr_design(&model);
             let lev = ltr_loop_evaluator(&plant, &l).unwrap();
             let t_ev = lev.complementary_evaluator().expect("T").clone();
             let n_t = 2 * plant.g.n_states();

@@ -98,7 +98,8 @@ fn check_step_args(sys: &StateSpace, input: usize, t_final_s: f64, dt_s: f64) ->
 /// [`step_response`] of `sys`, from the modal form of `ev` (an evaluator of `sys`) when `sys`
 /// has more than [`MODAL_STEP_MIN_STATES`] states and `ev` has a modal form that passes the
 /// Markov check (module docs); by Φ otherwise. The same samples either way, to the modal
-/// form's accuracy (unit tests: 1e-9 of the peak at 96 states).
+/// form's accuracy (unit tests: 2.5e-13 of the peak on a 42-state flexible system; the
+/// 96-state model's closed loops within 1e-7 of Φ over 60 s).
 pub fn step_response_with(
     sys: &StateSpace,
     ev: &FreqEvaluator,
