@@ -570,6 +570,51 @@ pub fn classical_channels(
     })
 }
 
+/// The ZPK forms of the classical closed loop's channels at the same gains with p = 1 (what
+/// [`classical_channels_from_unit`] rescales).
+pub fn unit_channel_tfs(
+    plant: &PlantAnalysis,
+    outputs: &[String],
+    gains: &ClassicalGains,
+) -> CoreResult<Vec<ChannelTf>> {
+    let unit = ClassicalGains { p: 1.0, ..*gains };
+    Ok(classical_channels(plant, outputs, &unit)?.closed_loop_tfs)
+}
+
+/// [`classical_channels`] with the channels' ZPK forms rescaled from `unit`
+/// ([`unit_channel_tfs`] of the same gains): the closed loop from δ is linear in the prefilter
+/// P = p·[1, kcf]ᵀ, so its poles and zeros do not depend on p and each channel's gain is p
+/// times the unit one. Why: the zeros cost one QZ per channel (19 ms of a 96-state p move's
+/// 36). At p = 0 (every channel zero), or when `unit` is not one per output, they are computed.
+pub fn classical_channels_from_unit(
+    plant: &PlantAnalysis,
+    outputs: &[String],
+    gains: &ClassicalGains,
+    unit: &[ChannelTf],
+) -> CoreResult<ClassicalChannels> {
+    if gains.p == 0.0 || !gains.p.is_finite() || unit.len() != outputs.len() {
+        return classical_channels(plant, outputs, gains);
+    }
+    let k = gains.k_matrix();
+    let prefilter = gains.prefilter();
+    let (closed_loop, _) = classical_loops(&plant.sys, &plant.g, &k, &prefilter)?;
+    let closed_loop_tfs = unit
+        .iter()
+        .map(|t| ChannelTf {
+            zpk: Zpk {
+                gain: t.zpk.gain * gains.p,
+                ..t.zpk.clone()
+            },
+            ..t.clone()
+        })
+        .collect();
+    Ok(ClassicalChannels {
+        prefilter,
+        closed_loop,
+        closed_loop_tfs,
+    })
+}
+
 /// σ_min[I + L⁻¹] and τ_max of a loop `loop_ss` whose closed loop has `closed_loop_poles`.
 pub fn loop_robustness(
     plant: &PlantAnalysis,
@@ -688,6 +733,44 @@ mod tests {
     use super::*;
     use crate::core::design::model::Model;
     use crate::core::lti::poly::match_to;
+
+    /// The channels rescaled from p = 1 are the channels computed at p: the same gains to
+    /// rounding, the same zeros and poles (paper and 24-state models, p of either sign); p = 0
+    /// is computed.
+    #[test]
+    fn channels_rescaled_from_unit_p_are_the_computed_ones() {
+        for file in [None, Some("tests/models/elastic_transport_24.toml")] {
+            let model = file.map_or_else(Model::elastic_transport, Model::repo_file);
+            let plant = PlantAnalysis::new(&model).unwrap();
+            for p in [0.6, -2.3, 0.0] {
+                let g = ClassicalGains {
+                    p,
+                    ..ClassicalGains::PAPER
+                };
+                let unit = unit_channel_tfs(&plant, &model.outputs, &g).unwrap();
+                let got = classical_channels_from_unit(&plant, &model.outputs, &g, &unit).unwrap();
+                let want = classical_channels(&plant, &model.outputs, &g).unwrap();
+                assert_eq!(got.closed_loop, want.closed_loop);
+                assert_eq!(got.prefilter, want.prefilter);
+                for (a, b) in got.closed_loop_tfs.iter().zip(&want.closed_loop_tfs) {
+                    let (za, zb) = (&a.zpk, &b.zpk);
+                    assert!(
+                        (za.gain - zb.gain).abs() <= 1e-10 * zb.gain.abs(),
+                        "{file:?} p = {p} {}: gain {} vs {}",
+                        a.output,
+                        za.gain,
+                        zb.gain
+                    );
+                    assert_eq!(za.zeros.len(), zb.zeros.len(), "{file:?} p = {p}");
+                    let m = match_to(&zb.zeros, za.zeros.clone());
+                    for (x, y) in m.iter().zip(&zb.zeros) {
+                        assert!((x - y).norm() <= 1e-7 * y.norm().max(1.0), "{x} vs {y}");
+                    }
+                    assert_eq!(za.poles, zb.poles);
+                }
+            }
+        }
+    }
 
     fn plant_96() -> PlantAnalysis {
         let model = Model::repo_file("assets/models/elastic_transport_96.toml");

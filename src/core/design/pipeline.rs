@@ -35,9 +35,9 @@ use super::analytic::{literal_dipole, LiteralDipole, SigmaApprox};
 pub use super::inputs::DesignInputs;
 
 use super::classical::{
-    check_classical, classical_approximation, classical_channels, classical_loop, locus_at,
-    locus_range, locus_shape, loop_robustness_with, ClassicalChannels, ClassicalDesign,
-    ClassicalGains, ClassicalLocus, ClassicalLoop, LocusGains, SweepOptions,
+    check_classical, classical_approximation, classical_channels_from_unit, classical_loop,
+    locus_at, locus_range, locus_shape, loop_robustness_with, unit_channel_tfs, ClassicalChannels,
+    ClassicalDesign, ClassicalGains, ClassicalLocus, ClassicalLoop, LocusGains, SweepOptions,
 };
 use super::delay::{classical_delayed_loop, delay_steps, ltr_delayed_loop, DelaySteps};
 use super::model::{Derivatives, DipoleDerivatives, Model, ELASTIC_TRANSPORT_DERIVATIVES_TOML};
@@ -45,7 +45,7 @@ use super::model_following::{
     ltr, ltr_approximation, ltr_loop_evaluator, ltr_robustness_with, mf_loop, Ltr, MfDesign,
     MfLoop, MfParams, MfProblem, RhoSweep,
 };
-use super::plant::PlantAnalysis;
+use super::plant::{ChannelTf, PlantAnalysis};
 use crate::core::error::CoreResult;
 use crate::core::lti::freq::{adaptive_grid, log_grid, responses_of, FrequencyResponse};
 use crate::core::lti::linalg::C64;
@@ -564,6 +564,7 @@ struct Memos {
     loci: [Memo<(P, ClassicalGains, (f64, f64), LocusGains), RootLocus>; 3],
     locus_markers: [Memo<(P, Dep<RootLocus>, ClassicalGains), RootLocus>; 3],
     classical_loop: Memo<(P, ClassicalGains), ClassicalLoop>,
+    classical_unit_tfs: Memo<(P, M, ClassicalGains), Vec<ChannelTf>>,
     classical_channels: Memo<(P, M, ClassicalGains), ClassicalChannels>,
     classical_forms: Memo<Dep<ClassicalLoop>, LoopEvaluator>,
     classical_sigma: Memo<(P, Dep<ClassicalLoop>, Dep<LoopEvaluator>, SweepOptions), Robustness>,
@@ -737,10 +738,16 @@ impl Pipeline {
                     times.slot(Stage::ClassicalLoop),
                     |(p, g)| classical_loop(p, g),
                 )?);
+                // The channels' zeros at p = 1, rescaled by p (a p move costs no QZ).
+                let unit = mem.classical_unit_tfs.get(
+                    (p.clone(), m.clone(), ClassicalGains { p: 1.0, ..g }),
+                    times.slot(Stage::ClassicalChannels),
+                    |(p, m, g)| unit_channel_tfs(p, &m.outputs, g),
+                )?;
                 let ch = Dep(mem.classical_channels.get(
                     (p.clone(), m.clone(), g),
                     times.slot(Stage::ClassicalChannels),
-                    |(p, m, g)| classical_channels(p, &m.outputs, g),
+                    |(p, m, g)| classical_channels_from_unit(p, &m.outputs, g, &unit),
                 )?);
                 let forms = Dep(mem.classical_forms.get(
                     lp.clone(),
