@@ -559,15 +559,23 @@ pub fn classical_channels(
     outputs: &[String],
     gains: &ClassicalGains,
 ) -> CoreResult<ClassicalChannels> {
-    let k = gains.k_matrix();
-    let prefilter = gains.prefilter();
-    let (closed_loop, _) = classical_loops(&plant.sys, &plant.g, &k, &prefilter)?;
+    let (prefilter, closed_loop) = delta_loop(plant, gains)?;
     let closed_loop_tfs = closed_loop_channels(&closed_loop, outputs, "delta")?;
     Ok(ClassicalChannels {
         prefilter,
         closed_loop,
         closed_loop_tfs,
     })
+}
+
+/// The prefilter P and the classical closed loop from δ ([`classical_loops`]) at `gains`.
+fn delta_loop(
+    plant: &PlantAnalysis,
+    gains: &ClassicalGains,
+) -> CoreResult<(DMatrix<f64>, StateSpace)> {
+    let prefilter = gains.prefilter();
+    let (closed_loop, _) = classical_loops(&plant.sys, &plant.g, &gains.k_matrix(), &prefilter)?;
+    Ok((prefilter, closed_loop))
 }
 
 /// The ZPK forms of the classical closed loop's channels at the same gains with p = 1 (what
@@ -595,9 +603,7 @@ pub fn classical_channels_from_unit(
     if gains.p == 0.0 || !gains.p.is_finite() || unit.len() != outputs.len() {
         return classical_channels(plant, outputs, gains);
     }
-    let k = gains.k_matrix();
-    let prefilter = gains.prefilter();
-    let (closed_loop, _) = classical_loops(&plant.sys, &plant.g, &k, &prefilter)?;
+    let (prefilter, closed_loop) = delta_loop(plant, gains)?;
     let closed_loop_tfs = unit
         .iter()
         .map(|t| ChannelTf {

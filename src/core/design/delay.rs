@@ -255,8 +255,8 @@ pub fn delay_steps(
         Some((sys, ev)) => {
             // The delays > 0 by the delay line, τ = 0 (first: the cases are sorted) from the
             // given system.
-            let delayed = runs.iter().skip_while(|r| r.0 == 0.0).copied();
-            let delayed: Vec<(f64, f64)> = delayed.collect();
+            let delayed: Vec<(f64, f64)> =
+                runs.iter().skip_while(|r| r.0 == 0.0).copied().collect();
             let mut out = Vec::with_capacity(runs.len());
             for &(_, t_final_s) in runs.iter().take_while(|r| r.0 == 0.0) {
                 out.push(step_response_with(sys, ev, 0, t_final_s, DELAY_DT_S)?);

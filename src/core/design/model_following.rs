@@ -319,35 +319,37 @@ impl MfProblem {
     /// move of ρ only moves the markers.
     pub fn rho_sweep(&self, range: (f64, f64), points: usize) -> CoreResult<RhoSweep> {
         let values = rho_values(range, points)?;
-        let modal = (self.cost_output.n_states() > POLY_LOCUS_MAX_N)
-            .then(|| {
+        // Above POLY_LOCUS_MAX_N states no degree-n polynomial is formed: the modal
+        // continuation (from an LQR solve at the middle ρ) instead of the symmetric locus.
+        let (symmetric, modal) = if self.cost_output.n_states() > POLY_LOCUS_MAX_N {
+            let modal = (|| {
                 let mid = values.get(values.len() / 2).copied()?;
                 let start = self.solve(mid).ok()?;
                 self.modal_columns(&values, &start, mid)
-            })
-            .flatten();
-        let symmetric = (|| {
-            if self.cost_output.n_states() > POLY_LOCUS_MAX_N {
-                return None; // no degree-n polynomial: the modal continuation above
-            }
-            let sl = SymmetricLocus::new(&self.cost_output, self.q_weights).ok()?;
-            let cols = sl.sweep(&values).ok()?;
-            let last = values.last().copied()?;
-            let at_last = self.solve(last).ok()?;
-            let ok = cols
-                .last()
-                .is_some_and(|c| poles_agree(c, &at_last.closed_loop_poles));
-            ok.then(|| {
-                let locus = ParametricLocus::from_columns(
-                    "rho",
-                    values.clone(),
-                    cols,
-                    f64::NAN,
-                    Vec::new(),
-                );
-                (sl, locus)
-            })
-        })();
+            })();
+            (None, modal)
+        } else {
+            let symmetric = (|| {
+                let sl = SymmetricLocus::new(&self.cost_output, self.q_weights).ok()?;
+                let cols = sl.sweep(&values).ok()?;
+                let last = values.last().copied()?;
+                let at_last = self.solve(last).ok()?;
+                let ok = cols
+                    .last()
+                    .is_some_and(|c| poles_agree(c, &at_last.closed_loop_poles));
+                ok.then(|| {
+                    let locus = ParametricLocus::from_columns(
+                        "rho",
+                        values.clone(),
+                        cols,
+                        f64::NAN,
+                        Vec::new(),
+                    );
+                    (sl, locus)
+                })
+            })();
+            (symmetric, None)
+        };
         Ok(RhoSweep {
             values,
             symmetric,

@@ -567,7 +567,7 @@ struct Memos {
     classical_unit_tfs: Memo<(P, M, ClassicalGains), Vec<ChannelTf>>,
     classical_channels: Memo<(P, M, ClassicalGains), ClassicalChannels>,
     classical_forms: Memo<Dep<ClassicalLoop>, LoopEvaluator>,
-    classical_sigma: Memo<(P, Dep<ClassicalLoop>, Dep<LoopEvaluator>, SweepOptions), Robustness>,
+    classical_sigma: Memo<(P, Dep<ClassicalLoop>, Forms, SweepOptions), Robustness>,
     classical_approx:
         Memo<(P, Dep<ClassicalLoop>, Forms, Dep<Robustness>, SweepOptions), SigmaApprox>,
     classical: Memo<ClassicalParts, ClassicalDesign>,
@@ -939,8 +939,8 @@ impl Pipeline {
             }
             _ => None,
         };
-        let bode = match (opts.responses, both) {
-            (Some(grid), Some((c, f))) => {
+        let bode = match (opts.responses, both, &evs) {
+            (Some(grid), Some((c, f)), Some((ev_ol, ev_c, ev_mf))) => {
                 let (ch, lp, mfl) = (&c.3, &c.2, &f.2);
                 let features: Vec<C64> = match grid {
                     ResponseGrid::Adaptive => plant
@@ -970,12 +970,6 @@ impl Pipeline {
                         })
                     },
                 )?);
-                let (ev_ol, ev_c, ev_mf) = evs.as_ref().ok_or_else(|| {
-                    crate::core::error::numerical(
-                        "Bode responses",
-                        "the systems' evaluators were not built",
-                    )
-                })?;
                 let r = &mut mem.responses;
                 let open_loop = r.open_loop.get((p.clone(), omega.clone()), t, |(_, w)| {
                     responses_of(ev_ol, 0, w)

@@ -106,6 +106,22 @@ pub fn modulus_band(lambda: &[C64]) -> (f64, f64) {
     (if lo.is_finite() { lo } else { 1.0 }, hi)
 }
 
+/// The terms of eigenvalues whose conjugate pairs are adjacent (`Im > 0` first, exactly
+/// conjugate, as [`super::eigen::Eigen`] returns them): `(k, pair)` for each real or unpaired
+/// eigenvalue `k` (`pair` false) and for the first of each pair (`pair` true: its partner is
+/// `k + 1`), in order.
+pub fn conjugate_terms(lambda: &[C64]) -> Vec<(usize, bool)> {
+    let n = lambda.len();
+    let mut terms = Vec::with_capacity(n);
+    let mut k = 0;
+    while k < n {
+        let pair = lambda[k].im > 0.0 && k + 1 < n && lambda[k + 1] == lambda[k].conj();
+        terms.push((k, pair));
+        k += if pair { 2 } else { 1 };
+    }
+    terms
+}
+
 /// Sorts roots by magnitude, then by imaginary part descending (so a pair is `a+jb, a−jb`).
 pub fn sort_roots(roots: &mut [C64]) {
     roots.sort_by(|x, y| {

@@ -1053,14 +1053,10 @@ impl Propagation {
         }
         // The kept eigenvalues with their weights: a real one, or the first of an exact
         // conjugate pair (weight 2; its partner dropped).
-        let lam = eig.values();
-        let mut keep: Vec<(usize, f64)> = Vec::with_capacity(lam.len());
-        let mut k = 0;
-        while k < lam.len() {
-            let pair = lam[k].im > 0.0 && k + 1 < lam.len() && lam[k + 1] == lam[k].conj();
-            keep.push((k, if pair { 2.0 } else { 1.0 }));
-            k += if pair { 2 } else { 1 };
-        }
+        let keep: Vec<(usize, f64)> = super::linalg::conjugate_terms(eig.values())
+            .into_iter()
+            .map(|(k, pair)| (k, if pair { 2.0 } else { 1.0 }))
+            .collect();
         // Rows of W·Γ (kept rows, row-major) and columns of H·V, C_y·V (kept, weighted).
         let rows = |m: CMatrix| -> Vec<C64> {
             keep.iter()

@@ -131,7 +131,8 @@ impl LoopEvaluator {
     /// coordinates where its state matrix is block lower triangular (a series connection, such
     /// as the LTR loop's closed loop in observer-error coordinates,
     /// [`crate::core::design::model_following::ltr_complementary`]). Above
-    /// [`SERIES_T_MIN_STATES`] T's block split ([`FreqEvaluator::new_series`]) is tried before
+    /// [`SERIES_T_MIN_STATES`] T's block split ([`FreqEvaluator::new_series_cond`], to
+    /// [`CERT_MAX_COND`] as [`LoopEvaluator::new`]'s T) is tried before
     /// the modal form of the whole (which the certificate needs, and which such loops' near
     /// pole–zero cancellations defeat at 24 plant states and above); at or below it, the modal
     /// form first, as [`LoopEvaluator::new`].
@@ -148,7 +149,7 @@ impl LoopEvaluator {
             .is_some_and(|t| loop_ss.n_states() > 0 && t.a.norm() > STIFF_RATIO * a_l);
         let t_ev = t.map(|t| {
             if t_series && t.n_states() > SERIES_T_MIN_STATES {
-                FreqEvaluator::new_series(&t)
+                FreqEvaluator::new_series_cond(&t, CERT_MAX_COND)
             } else {
                 FreqEvaluator::new_sweep_cond(&t, CERT_MAX_COND)
             }
@@ -252,16 +253,30 @@ impl LoopEvaluator {
 /// singular.
 pub fn complementary(l: &StateSpace) -> Option<StateSpace> {
     let m = l.n_inputs();
-    let e = DMatrix::<f64>::identity(m, m) + &l.d;
-    let einv = e.try_inverse()?;
-    if einv.iter().any(|v| !v.is_finite()) {
-        return None;
-    }
+    let einv = feedthrough_inverse(l)?;
     let a = &l.a - &l.b * &einv * &l.c;
     let b = &l.b * &einv;
     let c = &einv * &l.c;
     let d = DMatrix::<f64>::identity(m, m) - &einv;
     StateSpace::new(a, b, c, Some(d)).ok()
+}
+
+/// `(I + D)⁻¹` of a loop, when it exists and is finite (the loop is well posed).
+fn feedthrough_inverse(l: &StateSpace) -> Option<DMatrix<f64>> {
+    let m = l.n_inputs();
+    let einv = (DMatrix::<f64>::identity(m, m) + &l.d).try_inverse()?;
+    einv.iter().all(|v| v.is_finite()).then_some(einv)
+}
+
+/// σ_max of T's first Markov parameter `C_T·B_T = (I + D)⁻¹C·B(I + D)⁻¹` (the products of
+/// [`complementary`]'s C and B, without forming its state matrix); `None` when the loop is not
+/// well posed or it is not finite.
+fn complementary_markov_sigma(l: &StateSpace) -> Option<f64> {
+    let einv = feedthrough_inverse(l)?;
+    let cb = sigma_max(&super::linalg::to_complex(
+        &((&einv * &l.c) * (&l.b * &einv)),
+    ));
+    cb.is_finite().then_some(cb)
 }
 
 /// σ_min[I + L⁻¹] = 1/σ_max[T] from `T = L(I + L)⁻¹` at one frequency.
@@ -592,11 +607,8 @@ pub fn analyze_with(
     // The high-frequency crossover: for ω above every pole, L(jω) ≈ D + CB/(jω), so σ rises
     // like ω/σ_max(CB) and stays below 2 up to ≈ 2·σ_max(CB), which can lie far above the
     // poles (a large state-feedback gain). Treated as one more root.
-    if let Some(t) = complementary(loop_ss) {
-        let cb = sigma_max(&super::linalg::to_complex(&(&t.c * &t.b)));
-        if cb.is_finite() && cb > 0.0 {
-            roots.push(C64::new(-2.0 * cb, 0.0));
-        }
+    if let Some(cb) = complementary_markov_sigma(loop_ss).filter(|cb| *cb > 0.0) {
+        roots.push(C64::new(-2.0 * cb, 0.0));
     }
     let (w0, w1) = omega_range_rad_s;
     let decades = if w0 > 0.0 && w1 > w0 {

@@ -507,10 +507,17 @@ impl FreqEvaluator {
     /// 96-state LTR loop anyway after an O(n³) solve at twice the blocks' order (40 ms of the
     /// loop's 70). Not for a plant: the design maps need its modal residues.
     pub fn new_series(sys: &StateSpace) -> Self {
+        Self::new_series_cond(sys, MODAL_MAX_COND)
+    }
+
+    /// [`FreqEvaluator::new_series`] accepting eigenvector bases up to condition number
+    /// `max_cond` (as [`FreqEvaluator::new_sweep_cond`]; T of a loop uses the certificate's
+    /// bound, so that the block order changes only which form is tried first).
+    pub fn new_series_cond(sys: &StateSpace, max_cond: f64) -> Self {
         let mut ev = FreqEvaluator::new(sys);
-        ev.cascade = Cascade::new(sys, MODAL_MAX_COND).map(Box::new);
+        ev.cascade = Cascade::new(sys, max_cond).map(Box::new);
         if ev.cascade.is_none() {
-            ev.modal = Modal::new(sys, MODAL_MAX_COND).filter(|md| ev.modal_agrees(md, MODAL_TOL));
+            ev.modal = Modal::new(sys, max_cond).filter(|md| ev.modal_agrees(md, MODAL_TOL));
         }
         ev
     }
@@ -837,23 +844,19 @@ impl Modal {
         let residues = (0..n).flat_map(residue).collect();
         let mut terms = Vec::with_capacity(n);
         let mut coef = Vec::with_capacity(n * p * m);
-        let mut k = 0;
-        while k < n {
+        for (k, pair) in super::linalg::conjugate_terms(&lambda) {
             let lam = lambda[k];
-            if lam.im > 0.0 && k + 1 < n && lambda[k + 1] == lam.conj() {
+            if pair {
                 // R/(s − λ) + R̄/(s − λ̄) = (2Re R·s − 2Re(R λ̄))/((s − λ)(s − λ̄)).
                 coef.extend(
                     residue(k)
                         .into_iter()
                         .map(|r| C64::new(2.0 * r.re, -2.0 * (r * lam.conj()).re)),
                 );
-                terms.push(ModalTerm { lam, pair: true });
-                k += 2;
             } else {
                 coef.extend(residue(k));
-                terms.push(ModalTerm { lam, pair: false });
-                k += 1;
             }
+            terms.push(ModalTerm { lam, pair });
         }
         Some(Modal {
             lambda,
@@ -876,10 +879,8 @@ fn polish_eigenvectors(a: &DMatrix<f64>, lambda: &[C64], v: &mut CMatrix) {
     let n = a.nrows();
     let ac = super::linalg::to_complex(a);
     let anorm = a.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
-    let mut k = 0;
-    while k < n {
+    for (k, pair) in super::linalg::conjugate_terms(lambda) {
         let lam = lambda[k];
-        let pair = lam.im > 0.0 && k + 1 < n && lambda[k + 1] == lam.conj();
         let mu = lam + C64::new(1e-13 * anorm, 1e-13 * anorm);
         let shifted = &ac - CMatrix::identity(n, n) * mu;
         if let Some(y) = shifted.lu().solve(&v.column(k).into_owned()) {
@@ -895,7 +896,6 @@ fn polish_eigenvectors(a: &DMatrix<f64>, lambda: &[C64], v: &mut CMatrix) {
                 }
             }
         }
-        k += if pair { 2 } else { 1 };
     }
 }
 

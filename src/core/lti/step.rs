@@ -19,7 +19,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::linalg::C64;
+use super::linalg::{conjugate_terms, C64};
 use super::statespace::{FreqEvaluator, StateSpace};
 use crate::core::error::{numerical, CoreResult};
 
@@ -139,14 +139,10 @@ fn modal_step(
     }
     // Terms: a real pole, or a conjugate pair folded into twice the real part of one.
     let (mut lam, mut r) = (Vec::with_capacity(n), Vec::with_capacity(n * p));
-    let mut k = 0;
-    while k < n {
-        let l = lambda[k];
-        let pair = l.im > 0.0 && k + 1 < n && lambda[k + 1] == l.conj();
+    for (k, pair) in conjugate_terms(lambda) {
         let w = if pair { 2.0 } else { 1.0 };
-        lam.push(l);
+        lam.push(lambda[k]);
         r.extend((0..p).map(|i| res[k * p * m + input * p + i] * w));
-        k += if pair { 2 } else { 1 };
     }
     // The first Markov parameter: Σ Re Rₖ = CB.
     let cb = &sys.c * sys.b.column(input);
