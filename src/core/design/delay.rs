@@ -29,7 +29,7 @@ use super::model::Model;
 use super::model_following::{Ltr, MfLoop};
 use super::plant::PlantAnalysis;
 use crate::core::error::{CoreError, CoreResult};
-use crate::core::lti::margins::{DelayedLoop, LoopMargins};
+use crate::core::lti::margins::{DelayedLoop, Discretized, LoopMargins};
 use crate::core::lti::statespace::{FreqEvaluator, StateSpace};
 use crate::core::lti::step::{step_response_with, StepResponse};
 
@@ -169,6 +169,11 @@ pub fn ltr_delayed_loop(
 
 /// The growth rate when its companion matrix is small enough ([`MAX_GROWTH_ORDER`]).
 pub fn growth(dl: &DelayedLoop, tau_s: f64) -> CoreResult<Option<f64>> {
+    growth_with(dl, tau_s, &[])
+}
+
+/// [`growth`] with discretizations already formed ([`DelayedLoop::growth_rate_with`]).
+fn growth_with(dl: &DelayedLoop, tau_s: f64, known: &[Discretized]) -> CoreResult<Option<f64>> {
     if tau_s <= 0.0 {
         return Ok(None);
     }
@@ -178,7 +183,7 @@ pub fn growth(dl: &DelayedLoop, tau_s: f64) -> CoreResult<Option<f64>> {
     if order > MAX_GROWTH_ORDER {
         return Ok(None);
     }
-    dl.growth_rate(tau_s, DELAY_DT_S).map(Some)
+    dl.growth_rate_with(tau_s, DELAY_DT_S, known).map(Some)
 }
 
 /// The delayed responses of `dl` at the delays of the module docs, from the loop's σ bound
@@ -219,10 +224,18 @@ pub fn delay_steps(
         }
     }
     cases.sort_by(|a, b| a.1.total_cmp(&b.1));
+    // One discretization per sample time, shared by the growth rate and the simulations.
+    let mut known: Vec<Discretized> = Vec::new();
+    for &(_, t) in cases.iter().filter(|c| c.1 > 0.0) {
+        let dt = DelayedLoop::sample_time(t, DELAY_DT_S);
+        if !known.iter().any(|d| d.dt_s.to_bits() == dt.to_bits()) {
+            known.push(dl.discretized(dt)?);
+        }
+    }
     let rates = cases
         .iter()
         .map(|(case, t)| match case {
-            DelayCase::BeyondMargin => growth(dl, *t),
+            DelayCase::BeyondMargin => growth_with(dl, *t, &known),
             _ => Ok(None),
         })
         .collect::<CoreResult<Vec<_>>>()?;
@@ -261,10 +274,10 @@ pub fn delay_steps(
             for &(_, t_final_s) in runs.iter().take_while(|r| r.0 == 0.0) {
                 out.push(step_response_with(sys, ev, 0, t_final_s, DELAY_DT_S)?);
             }
-            out.extend(dl.steps(&delayed, DELAY_DT_S)?);
+            out.extend(dl.steps_with(&delayed, DELAY_DT_S, &known)?);
             out
         }
-        None => dl.steps(&runs, DELAY_DT_S)?,
+        None => dl.steps_with(&runs, DELAY_DT_S, &known)?,
     };
     let mut steps = Vec::with_capacity(cases.len());
     for (((case, tau_s), growth_rate_per_s), response) in
@@ -343,8 +356,8 @@ mod tests {
             .filter(|t| *t > 0.0)
             .collect();
         assert!(taus.len() >= 2, "{taus:?}");
-        let modal = dl.simulate_by(&taus, 20.0, DELAY_DT_S, true).unwrap();
-        let dense = dl.simulate_by(&taus, 20.0, DELAY_DT_S, false).unwrap();
+        let modal = dl.simulate_by(&taus, 20.0, DELAY_DT_S, true, &[]).unwrap();
+        let dense = dl.simulate_by(&taus, 20.0, DELAY_DT_S, false, &[]).unwrap();
         for ((a, b), tau) in modal.iter().zip(&dense).zip(&taus) {
             let scale = b
                 .outputs

@@ -235,7 +235,7 @@ impl ModalRhoLocus {
         if !(cond.is_finite() && cond <= RHO_MAX_COND) {
             return None;
         }
-        let mv = crate::core::lti::linalg::to_complex(&t.c) * v;
+        let mv = crate::core::lti::linalg::real_times_complex(&t.c, v);
         let vb = &vinv * crate::core::lti::linalg::to_complex(&t.b);
         let lambda = e.values().to_vec();
         let scale = lambda.iter().fold(1e-300f64, |m, l| m.max(l.norm()));

@@ -148,23 +148,34 @@ impl Eigen {
         &self.vectors
     }
 
-    /// `V⁻¹` (its rows are the left eigenvectors scaled so that `V⁻¹·V = I`), by LU with
-    /// partial pivoting; an error when `V` is numerically singular (a defective matrix).
+    /// `V⁻¹` (its rows are the left eigenvectors scaled so that `V⁻¹·V = I`), by faer's LU with
+    /// partial pivoting (for norms and the rows themselves: to apply it, solve with
+    /// [`Eigen::factored_vectors`]); an error when `V` is numerically singular (a defective
+    /// matrix).
     pub fn inverse_vectors(&self) -> CoreResult<CMatrix> {
+        self.factored_vectors()?
+            .inverse()
+            .ok_or_else(|| self.singular())
+    }
+
+    /// The eigenvector matrix factored (LU), to solve `V·X = B` with.
+    ///
+    /// # Errors
+    /// A singular (defective) basis.
+    pub fn factored_vectors(&self) -> CoreResult<super::linalg::ComplexLu> {
+        super::linalg::ComplexLu::new(&self.vectors).ok_or_else(|| self.singular())
+    }
+
+    /// The error of a singular basis.
+    fn singular(&self) -> crate::core::error::CoreError {
         let n = self.vectors.nrows();
-        let inv = self.vectors.clone().lu().try_inverse().ok_or_else(|| {
-            numerical(
-                "eigenvector basis inverse",
-                format!("the {n}×{n} eigenvector matrix is singular (defective matrix)"),
-            )
-        })?;
-        if inv.iter().any(|v| !v.re.is_finite() || !v.im.is_finite()) {
-            return Err(numerical(
-                "eigenvector basis inverse",
-                "the eigenvector matrix is numerically singular (defective matrix)",
-            ));
-        }
-        Ok(inv)
+        numerical(
+            "eigenvector basis inverse",
+            format!(
+                "the {n}×{n} eigenvector matrix is singular or numerically singular \
+                 (defective matrix)"
+            ),
+        )
     }
 
     /// Splits into `(values, vectors)`.
@@ -334,8 +345,7 @@ fn raw(a: &DMatrix<f64>, vectors: bool) -> CoreResult<(Vec<C64>, Option<CMatrix>
         }
     }
     // Residual check ‖AV − VΛ‖_F ≤ tol·n·‖A‖_F.
-    let ac = super::linalg::to_complex(a);
-    let mut r = &ac * &v;
+    let mut r = super::linalg::real_times_complex(a, &v);
     for j in 0..n {
         let lam = values[j];
         for i in 0..n {

@@ -2,7 +2,11 @@
 //!
 //! * eigenvalues of a real matrix: [`eig`], a thin wrapper of [`super::eigen`] (balancing,
 //!   then faer's multishift real Schur QR);
-//! * complex linear solves by partial-pivoting LU;
+//! * complex linear solves by partial-pivoting LU; faer's blocked complex LU
+//!   ([`ComplexLu`], [`complex_inverse`]) and real × complex products as two real GEMMs
+//!   ([`real_times_complex`]): nalgebra's LU and products over
+//!   `Complex<f64>` take its generic, unblocked path (at 192 states 5–10× slower), and these
+//!   serve every eigenvector basis of the crate;
 //! * 2×2 complex singular values in closed form ([`sigma_max_2x2`]: the largest eigenvalue of
 //!   the 2×2 Hermitian `MMᴴ`, scaled; [`svd2`]);
 //! * the singular value decomposition of larger matrices by faer ([`svd_real`],
@@ -141,6 +145,120 @@ pub fn csolve(m: &CMatrix, b: &CMatrix) -> CoreResult<CMatrix> {
         .lu()
         .solve(b)
         .ok_or_else(|| numerical("complex LU solve", "matrix is singular"))
+}
+
+/// Order from which [`ComplexLu`] factors with faer's blocked LU; below it with nalgebra's
+/// (as fast at that size, and bit for bit the numbers the paper's and the small models'
+/// references were checked with).
+pub const FAER_LU_MIN_N: usize = 32;
+
+/// A complex square matrix factored by LU with partial pivoting ([`ComplexLu::new`]): faer's
+/// blocked LU from [`FAER_LU_MIN_N`], nalgebra's below.
+///
+/// Solve with it rather than multiply by an explicit inverse formed from triangular inverses:
+/// on the 96-state LTR loop's eigenvector basis (condition ≈ 200), `V⁻¹·B` from faer's
+/// `inverse()` put the modal frequency response 2e-9 off the Hessenberg one where the solve
+/// gives 1e-11 (the residues of nearly uncontrollable modes are small differences).
+pub enum ComplexLu {
+    /// nalgebra's LU (small orders).
+    Small(nalgebra::LU<C64, nalgebra::Dyn, nalgebra::Dyn>),
+    /// faer's blocked LU.
+    Blocked(faer::linalg::solvers::PartialPivLu<C64>),
+}
+
+impl ComplexLu {
+    /// Factors `m`; `None` when it is not square, a pivot is zero or not finite (singular).
+    pub fn new(m: &CMatrix) -> Option<Self> {
+        let n = m.nrows();
+        if n != m.ncols() {
+            return None;
+        }
+        let bad = |p: C64| p == C64::new(0.0, 0.0) || !(p.re.is_finite() && p.im.is_finite());
+        if n < FAER_LU_MIN_N {
+            let lu = m.clone().lu();
+            let u = lu.u();
+            return (!(0..n).any(|k| bad(u[(k, k)]))).then_some(ComplexLu::Small(lu));
+        }
+        let lu = faer::MatRef::from_column_major_slice(m.as_slice(), n, n).partial_piv_lu();
+        let udiag = lu.U().diagonal().column_vector();
+        (!(0..n).any(|k| bad(udiag[k]))).then_some(ComplexLu::Blocked(lu))
+    }
+
+    /// The order.
+    fn order(&self) -> usize {
+        match self {
+            ComplexLu::Small(lu) => lu.l().nrows(),
+            ComplexLu::Blocked(lu) => lu.U().nrows(),
+        }
+    }
+
+    /// `M⁻¹·B`; `None` when the dimensions differ or the solution is not finite.
+    pub fn solve(&self, b: &CMatrix) -> Option<CMatrix> {
+        let n = self.order();
+        if b.nrows() != n {
+            return None;
+        }
+        if n == 0 {
+            return Some(CMatrix::zeros(0, b.ncols()));
+        }
+        match self {
+            ComplexLu::Small(lu) => finite(lu.solve(b)?),
+            ComplexLu::Blocked(lu) => {
+                use faer::linalg::solvers::Solve;
+                let x = lu.solve(faer::MatRef::from_column_major_slice(
+                    b.as_slice(),
+                    n,
+                    b.ncols(),
+                ));
+                finite(CMatrix::from_fn(n, b.ncols(), |i, j| x[(i, j)]))
+            }
+        }
+    }
+
+    /// `M⁻¹·B` for a real `B`.
+    pub fn solve_real(&self, b: &DMatrix<f64>) -> Option<CMatrix> {
+        self.solve(&to_complex(b))
+    }
+
+    /// The explicit inverse, as the solve of `M·X = I` (as nalgebra's `try_inverse`: faer's
+    /// own `inverse()`, by triangular inverses, was the one 2e-9 off above); `None` when not
+    /// finite.
+    pub fn inverse(&self) -> Option<CMatrix> {
+        let n = self.order();
+        self.solve(&CMatrix::identity(n, n))
+    }
+}
+
+/// `m` when every entry is finite.
+fn finite(m: CMatrix) -> Option<CMatrix> {
+    m.iter()
+        .all(|z| z.re.is_finite() && z.im.is_finite())
+        .then_some(m)
+}
+
+/// The inverse of a complex square matrix by faer's LU ([`ComplexLu`]); `None` when it is
+/// singular or numerically singular (a zero pivot, or an inverse that is not finite).
+pub fn complex_inverse(m: &CMatrix) -> Option<CMatrix> {
+    ComplexLu::new(m)?.inverse()
+}
+
+/// The real and imaginary parts of a complex matrix.
+fn split(v: &CMatrix) -> (DMatrix<f64>, DMatrix<f64>) {
+    (v.map(|z| z.re), v.map(|z| z.im))
+}
+
+/// Joins real and imaginary parts.
+fn join(re: &DMatrix<f64>, im: &DMatrix<f64>) -> CMatrix {
+    re.zip_map(im, C64::new)
+}
+
+/// `A·V` for real `A` and complex `V`: `A·Re V + j A·Im V` (two real GEMMs).
+///
+/// # Panics
+/// When the inner dimensions differ (as nalgebra's product does).
+pub fn real_times_complex(a: &DMatrix<f64>, v: &CMatrix) -> CMatrix {
+    let (re, im) = split(v);
+    join(&(a * re), &(a * im))
 }
 
 /// Converts a real matrix to complex.
@@ -311,6 +429,45 @@ pub fn fro(m: &DMatrix<f64>) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// faer's LU (inverse, solve) and the real-GEMM product agree with nalgebra's complex
+    /// arithmetic (a deterministic 37×37 complex matrix, non-symmetric, and rectangular
+    /// factors); a
+    /// singular matrix gives `None`.
+    #[test]
+    fn complex_inverse_and_mixed_products_match_nalgebra() {
+        let n = 37;
+        let f = |i: usize, j: usize, s: f64| ((i * 31 + j * 17) as f64 * s).sin();
+        let m = CMatrix::from_fn(n, n, |i, j| {
+            C64::new(
+                f(i, j, 0.37) + if i == j { 3.0 } else { 0.0 },
+                f(j, i, 0.91),
+            )
+        });
+        let inv = complex_inverse(&m).expect("regular");
+        let eye = &m * &inv;
+        let err = (eye - CMatrix::identity(n, n)).norm();
+        assert!(err < 1e-12, "‖M·M⁻¹ − I‖ = {err}");
+        let reference = m.clone().lu().try_inverse().expect("nalgebra");
+        assert!((&inv - &reference).norm() < 1e-12 * reference.norm());
+        let a = DMatrix::from_fn(5, n, |i, j| f(i, j, 1.3));
+        let b = DMatrix::from_fn(n, 3, |i, j| f(i, j, 0.7));
+        let rc = real_times_complex(&a, &m) - to_complex(&a) * &m;
+        let lu = ComplexLu::new(&m).expect("regular");
+        let cr = lu.solve_real(&b).expect("finite")
+            - m.clone().lu().solve(&to_complex(&b)).expect("nalgebra");
+        assert!(rc.norm() < 1e-13 * m.norm() * a.norm(), "{}", rc.norm());
+        assert!(cr.norm() < 1e-12 * inv.norm() * b.norm(), "{}", cr.norm());
+        let mut singular = m.clone();
+        let row = singular.row(3).into_owned();
+        singular.set_row(7, &row);
+        let s = complex_inverse(&singular);
+        assert!(
+            s.is_none_or(|s| s.norm() > 1e12),
+            "a singular matrix inverted"
+        );
+        assert!(complex_inverse(&CMatrix::zeros(4, 4)).is_none());
+    }
 
     #[test]
     fn eig_of_companion_like_matrix() {

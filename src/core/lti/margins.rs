@@ -971,83 +971,150 @@ pub struct DelayedLoop {
 /// when their eigenvector basis passes [`MODAL_SIM_TOL`] (below it, or failing it, by Φ).
 pub const MODAL_SIM_MIN_STATES: usize = 32;
 
-/// Accepted `‖V⁻¹‖_F·‖ΦV − V·e^{ΛΔt}‖_F ≤ MODAL_SIM_TOL·‖Φ‖_F·√n` (a bound on
-/// `‖V⁻¹ΦV − e^{ΛΔt}‖_F`) for the modal simulation: the
+/// Accepted `‖V⁻¹(ΦV − V·e^{ΛΔt})‖_F = ‖V⁻¹ΦV − e^{ΛΔt}‖_F ≤ MODAL_SIM_TOL·‖Φ‖_F·√n` (by
+/// an LU solve with V) for the modal simulation: the
 /// diagonal recurrence then reproduces Φ's to that relative accuracy per sample (a step
 /// response is shown, not differentiated; the loop's stability is read from the margins and
 /// the growth rate, not from these samples).
 pub const MODAL_SIM_TOL: f64 = 1e-9;
 
+/// The exact discretization of a [`DelayedLoop`] for one sample time:
+/// `X⁺ = ΦX + Γ_a u_d(t) + Γ_b u_d(t + Δt) + Γ_r r` for a control linear over the step
+/// ([`DelayedLoop::discretized`]); [`DelayedLoop::steps_with`] and
+/// [`DelayedLoop::growth_rate_with`] share it (one matrix exponential of order N + 2m + 1).
+#[derive(Clone, Debug)]
+pub struct Discretized {
+    /// The sample time Δt (s).
+    pub dt_s: f64,
+    /// Φ = e^{FΔt}.
+    pub phi: DMatrix<f64>,
+    /// Γ_a (N×m).
+    pub ga: DMatrix<f64>,
+    /// Γ_b (N×m).
+    pub gb: DMatrix<f64>,
+    /// Γ_r (N×1).
+    pub gr: DMatrix<f64>,
+}
+
+/// One real vector per row of a complex matrix's kept columns, real and imaginary parts
+/// apart (structure of arrays: the per-sample loops over the modes vectorise).
+#[derive(Clone, Default)]
+struct SplitRows {
+    re: Vec<Vec<f64>>,
+    im: Vec<Vec<f64>>,
+}
+
+impl SplitRows {
+    /// Row r of the result: `m[(r, k)]·w` over the kept `(k, w)`.
+    fn of_rows(m: &CMatrix, keep: &[(usize, f64)]) -> Self {
+        let row =
+            |r: usize, f: fn(C64) -> f64| keep.iter().map(|&(k, w)| f(m[(r, k)]) * w).collect();
+        SplitRows {
+            re: (0..m.nrows()).map(|r| row(r, |z| z.re)).collect(),
+            im: (0..m.nrows()).map(|r| row(r, |z| z.im)).collect(),
+        }
+    }
+
+    /// Row q of the result: column q of `m` at the kept rows (`m` is kept×inputs).
+    fn of_columns(m: &CMatrix, keep: &[(usize, f64)]) -> Self {
+        let col = |q: usize, f: fn(C64) -> f64| keep.iter().map(|&(k, _)| f(m[(k, q)])).collect();
+        SplitRows {
+            re: (0..m.ncols()).map(|q| col(q, |z| z.re)).collect(),
+            im: (0..m.ncols()).map(|q| col(q, |z| z.im)).collect(),
+        }
+    }
+
+    /// `Re(row_r · z)` for `z = zr + j zi`, in four interleaved partial sums (a sequential
+    /// f64 sum does not vectorise: at 192 states this dot product was the simulation's cost).
+    fn re_dot(&self, r: usize, zr: &[f64], zi: &[f64]) -> f64 {
+        let (a, b) = (&self.re[r], &self.im[r]);
+        let mut acc = [0.0f64; 4];
+        let n4 = a.len().min(b.len()).min(zr.len()).min(zi.len()) / 4 * 4;
+        for (((ca, cb), cr), ci) in a[..n4]
+            .chunks_exact(4)
+            .zip(b[..n4].chunks_exact(4))
+            .zip(zr[..n4].chunks_exact(4))
+            .zip(zi[..n4].chunks_exact(4))
+        {
+            for l in 0..4 {
+                acc[l] += ca[l] * cr[l] - cb[l] * ci[l];
+            }
+        }
+        let tail: f64 = (n4..a.len()).map(|k| a[k] * zr[k] - b[k] * zi[k]).sum();
+        (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+    }
+}
+
 /// The state update of [`DelayedLoop::simulate_by`] for several delays at once: by Φ (O(n²) per
 /// sample and delay, Φ streamed once per sample for all of them), or in the eigenvector basis
 /// of F, where Φ is the diagonal e^{ΛΔt} (O(n·m) per sample: at 192 states ≈ 100× fewer
-/// operations; the O(n³) basis, its inverse and the check cost one matrix exponential's worth).
-enum Propagation {
+/// operations; the O(n³) basis, its LU and the check cost one matrix exponential's worth).
+// One value per simulation, never moved in a loop: the variants' sizes do not matter.
+#[allow(clippy::large_enum_variant)]
+enum Propagation<'a> {
     Dense {
-        phi: DMatrix<f64>,
-        ga: DMatrix<f64>,
-        gb: DMatrix<f64>,
+        disc: &'a Discretized,
         gr: DVector<f64>,
         /// Column j: the state of delay j.
         x: DMatrix<f64>,
+        /// Scratch for the next states.
+        next: DMatrix<f64>,
     },
     /// Only one eigenvalue of each conjugate pair is kept (its modal state is the conjugate of
     /// the other's, the inputs being real): the output rows carry the pair's factor 2, and
     /// the real part is taken.
     Modal {
-        mu: Vec<C64>,
-        /// V⁻¹Γ_a, V⁻¹Γ_b (kept×m, row-major) and V⁻¹Γ_r.
-        ga: Vec<C64>,
-        gb: Vec<C64>,
-        gr: Vec<C64>,
-        /// H·V and C_y·V (row-major, kept columns, each pair's column doubled).
-        hv: Vec<C64>,
-        cv: Vec<C64>,
-        /// `z[j]`: the modal state V⁻¹x of delay j (kept eigenvalues).
-        z: Vec<Vec<C64>>,
+        mu_re: Vec<f64>,
+        mu_im: Vec<f64>,
+        /// V⁻¹Γ_a, V⁻¹Γ_b by input (kept rows) and V⁻¹Γ_r.
+        ga: SplitRows,
+        gb: SplitRows,
+        gr: SplitRows,
+        /// H·V and C_y·V by row (kept columns, each pair's column doubled).
+        hv: SplitRows,
+        cv: SplitRows,
+        /// The modal states V⁻¹x of the delays (kept eigenvalues), by delay.
+        z_re: Vec<Vec<f64>>,
+        z_im: Vec<Vec<f64>>,
     },
 }
 
-impl Propagation {
-    fn new(dl: &DelayedLoop, dt: f64, cases: usize, allow_modal: bool) -> CoreResult<Self> {
-        let [phi, ga, gb, gr] = dl.discretize(dt)?;
-        let nb = phi.nrows();
+impl<'a> Propagation<'a> {
+    fn new(dl: &DelayedLoop, disc: &'a Discretized, cases: usize, allow_modal: bool) -> Self {
+        let nb = disc.phi.nrows();
         if allow_modal && nb > MODAL_SIM_MIN_STATES {
-            if let Some(modal) = Self::modal(dl, &phi, [&ga, &gb, &gr], dt, cases) {
-                return Ok(modal);
+            if let Some(modal) = Self::modal(dl, disc, cases) {
+                return modal;
             }
         }
-        Ok(Propagation::Dense {
-            gr: gr.column(0).into_owned(),
-            phi,
-            ga,
-            gb,
+        Propagation::Dense {
+            gr: disc.gr.column(0).into_owned(),
+            disc,
             x: DMatrix::zeros(nb, cases),
-        })
+            next: DMatrix::zeros(nb, cases),
+        }
     }
 
     /// The modal form, when F's eigenvector basis reproduces Φ ([`MODAL_SIM_TOL`]).
-    fn modal(
-        dl: &DelayedLoop,
-        phi: &DMatrix<f64>,
-        [ga, gb, gr]: [&DMatrix<f64>; 3],
-        dt: f64,
-        cases: usize,
-    ) -> Option<Self> {
+    fn modal(dl: &DelayedLoop, disc: &Discretized, cases: usize) -> Option<Self> {
+        let phi = &disc.phi;
+        let dt = disc.dt_s;
         let eig = super::eigen::Eigen::new(&dl.f).ok()?;
         let v = eig.vectors();
-        let w = eig.inverse_vectors().ok()?;
+        let lu = eig.factored_vectors().ok()?;
         let mu: Vec<C64> = eig.values().iter().map(|l| (l * dt).exp()).collect();
-        let to_c = super::linalg::to_complex;
-        // ‖V⁻¹ΦV − e^{ΛΔt}‖ ≤ ‖V⁻¹‖·‖ΦV − V·e^{ΛΔt}‖ (one product instead of two).
-        let mut resid = to_c(phi) * v;
+        let rc = super::linalg::real_times_complex;
+        // V⁻¹(ΦV − V·e^{ΛΔt}) = V⁻¹ΦV − e^{ΛΔt}, by a solve.
+        let mut resid = rc(phi, v);
         for (j, m) in mu.iter().enumerate() {
             for i in 0..resid.nrows() {
                 resid[(i, j)] -= v[(i, j)] * m;
             }
         }
         let n = phi.nrows() as f64;
-        let ok = w.norm() * resid.norm() <= MODAL_SIM_TOL * phi.norm() * n.sqrt();
+        let ok = lu
+            .solve(&resid)
+            .is_some_and(|e| e.norm() <= MODAL_SIM_TOL * phi.norm() * n.sqrt());
         if !ok || mu.iter().any(|m| !(m.re.is_finite() && m.im.is_finite())) {
             return None;
         }
@@ -1057,49 +1124,38 @@ impl Propagation {
             .into_iter()
             .map(|(k, pair)| (k, if pair { 2.0 } else { 1.0 }))
             .collect();
-        // Rows of W·Γ (kept rows, row-major) and columns of H·V, C_y·V (kept, weighted).
-        let rows = |m: CMatrix| -> Vec<C64> {
-            keep.iter()
-                .flat_map(|&(i, _)| m.row(i).iter().copied().collect::<Vec<_>>())
-                .collect()
-        };
-        let cols = |m: CMatrix| -> Vec<C64> {
-            (0..m.nrows())
-                .flat_map(|r| {
-                    keep.iter()
-                        .map(|&(i, wt)| m[(r, i)] * wt)
-                        .collect::<Vec<_>>()
-                })
-                .collect()
-        };
+        let kept = keep.len();
         Some(Propagation::Modal {
-            ga: rows(&w * to_c(ga)),
-            gb: rows(&w * to_c(gb)),
-            gr: rows(&w * to_c(gr)),
-            hv: cols(to_c(&dl.h) * v),
-            cv: cols(to_c(&dl.c_y) * v),
-            z: vec![vec![C64::new(0.0, 0.0); keep.len()]; cases],
-            mu: keep.iter().map(|&(i, _)| mu[i]).collect(),
+            ga: SplitRows::of_columns(&lu.solve_real(&disc.ga)?, &keep),
+            gb: SplitRows::of_columns(&lu.solve_real(&disc.gb)?, &keep),
+            gr: SplitRows::of_columns(&lu.solve_real(&disc.gr)?, &keep),
+            hv: SplitRows::of_rows(&rc(&dl.h, v), &keep),
+            cv: SplitRows::of_rows(&rc(&dl.c_y, v), &keep),
+            z_re: vec![vec![0.0; kept]; cases],
+            z_im: vec![vec![0.0; kept]; cases],
+            mu_re: keep.iter().map(|&(i, _)| mu[i].re).collect(),
+            mu_im: keep.iter().map(|&(i, _)| mu[i].im).collect(),
         })
     }
 
-    /// `(H·x, C_y·x)` of every delay (m×cases, p×cases) of the loop `dl`.
-    fn observe(&self, dl: &DelayedLoop) -> (DMatrix<f64>, DMatrix<f64>) {
+    /// `(H·x, C_y·x)` of every delay into `hx` (m×cases) and `cx` (p×cases).
+    fn observe(&self, dl: &DelayedLoop, hx: &mut DMatrix<f64>, cx: &mut DMatrix<f64>) {
         match self {
-            Propagation::Dense { x, .. } => (&dl.h * x, &dl.c_y * x),
-            Propagation::Modal { hv, cv, z, mu, .. } => {
-                let n = mu.len();
-                // Re(row·z), the real part only.
-                let re = |rows: &[C64]| {
-                    DMatrix::from_fn(rows.len() / n.max(1), z.len(), |r, j| {
-                        rows[r * n..(r + 1) * n]
-                            .iter()
-                            .zip(&z[j])
-                            .map(|(a, b)| a.re * b.re - a.im * b.im)
-                            .sum::<f64>()
-                    })
-                };
-                (re(hv), re(cv))
+            Propagation::Dense { x, .. } => {
+                hx.gemm(1.0, &dl.h, x, 0.0);
+                cx.gemm(1.0, &dl.c_y, x, 0.0);
+            }
+            Propagation::Modal {
+                hv, cv, z_re, z_im, ..
+            } => {
+                for (j, (zr, zi)) in z_re.iter().zip(z_im).enumerate() {
+                    for r in 0..hx.nrows() {
+                        hx[(r, j)] = hv.re_dot(r, zr, zi);
+                    }
+                    for r in 0..cx.nrows() {
+                        cx[(r, j)] = cv.re_dot(r, zr, zi);
+                    }
+                }
             }
         }
     }
@@ -1107,18 +1163,17 @@ impl Propagation {
     /// `x ← Φx + Γ_a u_d + Γ_b u_d1 + Γ_r r` (r = 1) for every delay.
     fn advance(&mut self, ud: &DMatrix<f64>, ud1: &DMatrix<f64>) {
         match self {
-            Propagation::Dense {
-                phi, ga, gb, gr, x, ..
-            } => {
+            Propagation::Dense { disc, gr, x, next } => {
                 // The inputs' terms first, then Φx column by column of Φ (an axpy into every
                 // delay's state: Φ is streamed once per sample).
-                let nb = phi.nrows();
-                let mut next = &*ga * ud + &*gb * ud1;
+                let nb = disc.phi.nrows();
+                next.gemm(1.0, &disc.ga, ud, 0.0);
+                next.gemm(1.0, &disc.gb, ud1, 1.0);
                 for mut col in next.column_iter_mut() {
                     col += &*gr;
                 }
                 let (xs, out) = (x.as_slice(), next.as_mut_slice());
-                for (kk, col) in phi.as_slice().chunks_exact(nb).enumerate() {
+                for (kk, col) in disc.phi.as_slice().chunks_exact(nb).enumerate() {
                     for j in 0..ud.ncols() {
                         let a = xs[j * nb + kk];
                         if a != 0.0 {
@@ -1128,20 +1183,45 @@ impl Propagation {
                         }
                     }
                 }
-                *x = next;
+                std::mem::swap(x, next);
             }
             Propagation::Modal {
-                mu, ga, gb, gr, z, ..
+                mu_re,
+                mu_im,
+                ga,
+                gb,
+                gr,
+                z_re,
+                z_im,
+                ..
             } => {
-                let m = ud.nrows();
-                for (j, zj) in z.iter_mut().enumerate() {
-                    let (a, b) = (ud.column(j), ud1.column(j));
-                    for (i, zi) in zj.iter_mut().enumerate() {
-                        let mut v = mu[i] * *zi + gr[i];
-                        for q in 0..m {
-                            v += ga[i * m + q] * a[q] + gb[i * m + q] * b[q];
+                for (j, (zr, zi)) in z_re.iter_mut().zip(z_im.iter_mut()).enumerate() {
+                    // z ← μ z + Γ_r (one pass), then each input's column (one pass each).
+                    for ((((r, i), (mr, mi)), gre), gim) in zr
+                        .iter_mut()
+                        .zip(zi.iter_mut())
+                        .zip(mu_re.iter().zip(mu_im.iter()))
+                        .zip(&gr.re[0])
+                        .zip(&gr.im[0])
+                    {
+                        let (a, b) = (*r, *i);
+                        *r = mr * a - mi * b + gre;
+                        *i = mr * b + mi * a + gim;
+                    }
+                    for q in 0..ud.nrows() {
+                        let (a, b) = (ud[(q, j)], ud1[(q, j)]);
+                        if a == 0.0 && b == 0.0 {
+                            continue;
                         }
-                        *zi = v;
+                        for (((r, i), (ar, ai)), (br, bi)) in zr
+                            .iter_mut()
+                            .zip(zi.iter_mut())
+                            .zip(ga.re[q].iter().zip(&ga.im[q]))
+                            .zip(gb.re[q].iter().zip(&gb.im[q]))
+                        {
+                            *r += ar * a + br * b;
+                            *i += ai * a + bi * b;
+                        }
                     }
                 }
             }
@@ -1215,16 +1295,19 @@ impl DelayedLoop {
         })
     }
 
-    /// `(Φ, Γ_a, Γ_b, Γ_r)` for step `dt`: `X⁺ = ΦX + Γ_a u_d(t) + Γ_b u_d(t + Δt) + Γ_r r` for a
-    /// control linear over the step (Van Loan's block exponential with a ramp input).
-    fn discretize(&self, dt: f64) -> CoreResult<[DMatrix<f64>; 4]> {
+    /// `(Φ, Γ_a, Γ_b, Γ_r)` for step `dt_s` ([`Discretized`]; Van Loan's block exponential
+    /// with a ramp input).
+    ///
+    /// # Errors
+    /// The exponential overflows.
+    pub fn discretized(&self, dt_s: f64) -> CoreResult<Discretized> {
         let (nb, m) = (self.f.nrows(), self.g.ncols());
         let size = nb + 2 * m + 1;
         let mut blk = DMatrix::zeros(size, size);
-        blk.view_mut((0, 0), (nb, nb)).copy_from(&(&self.f * dt));
-        blk.view_mut((0, nb), (nb, m)).copy_from(&(&self.g * dt));
+        blk.view_mut((0, 0), (nb, nb)).copy_from(&(&self.f * dt_s));
+        blk.view_mut((0, nb), (nb, m)).copy_from(&(&self.g * dt_s));
         blk.view_mut((0, nb + 2 * m), (nb, 1))
-            .copy_from(&(&self.e * dt));
+            .copy_from(&(&self.e * dt_s));
         for i in 0..m {
             blk[(nb + i, nb + m + i)] = 1.0;
         }
@@ -1232,11 +1315,33 @@ impl DelayedLoop {
         if ex.iter().any(|v| !v.is_finite()) {
             return Err(numerical("delayed loop (matrix exponential)", "overflow"));
         }
-        let phi = ex.view((0, 0), (nb, nb)).into_owned();
         let g0 = ex.view((0, nb), (nb, m)).into_owned();
         let g1 = ex.view((0, nb + m), (nb, m)).into_owned();
-        let gr = ex.view((0, nb + 2 * m), (nb, 1)).into_owned();
-        Ok([phi, &g0 - &g1, g1, gr])
+        Ok(Discretized {
+            dt_s,
+            phi: ex.view((0, 0), (nb, nb)).into_owned(),
+            ga: &g0 - &g1,
+            gb: g1,
+            gr: ex.view((0, nb + 2 * m), (nb, 1)).into_owned(),
+        })
+    }
+
+    /// The sample time the delay `tau_s` is simulated with at step `dt_s` (shortened to τ when
+    /// 0 < τ < Δt).
+    pub fn sample_time(tau_s: f64, dt_s: f64) -> f64 {
+        Self::line(tau_s, dt_s).2
+    }
+
+    /// `known`'s discretization at `dt_s` (the same bits), or a new one.
+    fn discretized_from<'a>(
+        &self,
+        dt_s: f64,
+        known: &'a [Discretized],
+    ) -> CoreResult<Cow<'a, Discretized>> {
+        match known.iter().find(|d| d.dt_s.to_bits() == dt_s.to_bits()) {
+            Some(d) if d.phi.nrows() == self.f.nrows() => Ok(Cow::Borrowed(d)),
+            _ => Ok(Cow::Owned(self.discretized(dt_s)?)),
+        }
     }
 
     /// Whole steps and fraction of the delay for step `dt` (a step shortened to τ when
@@ -1269,7 +1374,7 @@ impl DelayedLoop {
         if tau_s == 0.0 {
             return step_response(&self.undelayed()?, 0, t_final_s, dt_s);
         }
-        let mut r = self.simulate_by(&[tau_s], t_final_s, dt_s, true)?;
+        let mut r = self.simulate_by(&[tau_s], t_final_s, dt_s, true, &[])?;
         r.pop()
             .ok_or_else(|| numerical("delayed step response", "no response simulated"))
     }
@@ -1280,6 +1385,17 @@ impl DelayedLoop {
     /// the update is the cost; Φ is read once per sample instead of once per delay, and the
     /// matrix exponential is formed once).
     pub fn steps(&self, runs_s: &[(f64, f64)], dt_s: f64) -> CoreResult<Vec<StepResponse>> {
+        self.steps_with(runs_s, dt_s, &[])
+    }
+
+    /// [`DelayedLoop::steps`] with discretizations already formed (`known`, matched by
+    /// sample time; the others are formed here).
+    pub fn steps_with(
+        &self,
+        runs_s: &[(f64, f64)],
+        dt_s: f64,
+        known: &[Discretized],
+    ) -> CoreResult<Vec<StepResponse>> {
         let mut out: Vec<Option<StepResponse>> = vec![None; runs_s.len()];
         // (sample time, horizon) → the runs simulated together.
         let mut groups: Vec<((f64, f64), Vec<usize>)> = Vec::new();
@@ -1296,7 +1412,7 @@ impl DelayedLoop {
         }
         for ((_, t_final_s), idx) in groups {
             let taus: Vec<f64> = idx.iter().map(|&i| runs_s[i].0).collect();
-            let rs = self.simulate_by(&taus, t_final_s, dt_s, true)?;
+            let rs = self.simulate_by(&taus, t_final_s, dt_s, true, known)?;
             for (i, r) in idx.into_iter().zip(rs) {
                 out[i] = Some(r);
             }
@@ -1312,21 +1428,24 @@ impl DelayedLoop {
     /// passed [`MODAL_SIM_TOL`]).
     #[cfg(test)]
     pub(crate) fn simulates_modally(&self, dt: f64) -> bool {
-        matches!(
-            Propagation::new(self, dt, 1, true),
-            Ok(Propagation::Modal { .. })
-        )
+        self.discretized(dt).is_ok_and(|d| {
+            matches!(
+                Propagation::new(self, &d, 1, true),
+                Propagation::Modal { .. }
+            )
+        })
     }
 
     /// The delayed responses at `taus_s` (all > 0, one sample time) over one horizon, in
     /// lockstep, with the modal state update allowed or not (`modal`; the test of the modal
-    /// path compares the two).
+    /// path compares the two) and discretizations already formed (`known`).
     pub(crate) fn simulate_by(
         &self,
         taus_s: &[f64],
         t_final_s: f64,
         dt_s: f64,
         modal: bool,
+        known: &[Discretized],
     ) -> CoreResult<Vec<StepResponse>> {
         if !(dt_s > 0.0 && t_final_s > 0.0 && t_final_s / dt_s < 1e7) {
             return Err(numerical(
@@ -1338,56 +1457,57 @@ impl DelayedLoop {
         let Some(&(_, _, dt)) = lines.first() else {
             return Ok(Vec::new());
         };
-        let m = self.g.ncols();
+        let (m, p) = (self.g.ncols(), self.c_y.nrows());
         let cases = lines.len();
-        let mut state = Propagation::new(self, dt, cases, modal)?;
+        let disc = self.discretized_from(dt, known)?;
+        let mut state = Propagation::new(self, &disc, cases, modal);
         let steps = (t_final_s / dt).round() as usize;
-        let p = self.c_y.nrows();
         let time_s: Vec<f64> = (0..=steps).map(|k| k as f64 * dt).collect();
         let mut outputs = vec![vec![Vec::with_capacity(steps + 1); p]; cases];
-        // The delay lines: u_hist[j][k] = u_k of delay j (u_k = 0 for k < 0).
-        let mut u_hist: Vec<Vec<DVector<f64>>> = vec![Vec::with_capacity(steps + 2); cases];
-        let zero = DVector::<f64>::zeros(m);
-        // u((k − d − f)Δt), linear between the samples.
-        let delayed = |hist: &[DVector<f64>], (d, frac, _): (usize, f64, f64), k: i64| {
-            let at = |i: i64| {
+        // The delay lines: u_hist[j][k·m..(k+1)·m] = u_k of delay j (u_k = 0 for k < 0).
+        let mut u_hist: Vec<Vec<f64>> = vec![Vec::with_capacity(m * (steps + 1)); cases];
+        // u((k − d − f)Δt), linear between the samples, into column j of `out`.
+        let delayed = |hist: &[f64], (d, frac, _): (usize, f64, f64), k: i64, out: &mut [f64]| {
+            let at = |i: i64, q: usize| {
                 if i < 0 {
-                    zero.clone()
+                    0.0
                 } else {
-                    hist.get(i as usize)
-                        .cloned()
-                        .unwrap_or_else(|| zero.clone())
+                    hist.get(i as usize * m + q).copied().unwrap_or(0.0)
                 }
             };
-            let a = at(k - d as i64);
-            if frac == 0.0 {
-                a
-            } else {
-                a * (1.0 - frac) + at(k - d as i64 - 1) * frac
+            let i = k - d as i64;
+            for (q, o) in out.iter_mut().enumerate() {
+                *o = if frac == 0.0 {
+                    at(i, q)
+                } else {
+                    at(i, q) * (1.0 - frac) + at(i - 1, q) * frac
+                };
             }
         };
-        let n_r = self.n.column(0).into_owned();
+        let n_r = self.n.column(0);
         let mut ud = DMatrix::<f64>::zeros(m, cases);
         let mut ud1 = DMatrix::<f64>::zeros(m, cases);
+        let (mut hx, mut cx) = (DMatrix::zeros(m, cases), DMatrix::zeros(p, cases));
         for k in 0..=steps {
             let k = k as i64;
-            for j in 0..cases {
-                ud.set_column(j, &delayed(&u_hist[j], lines[j], k));
+            for (j, col) in ud.as_mut_slice().chunks_exact_mut(m.max(1)).enumerate() {
+                delayed(&u_hist[j], lines[j], k, col);
             }
-            let (hx, cx) = state.observe(self);
-            let mut u = hx + &self.j * &ud;
-            let y = cx + &self.d_y * &ud;
+            state.observe(self, &mut hx, &mut cx);
+            // u = H x + J u_d + N r, y = C_y x + D_y u_d.
+            hx.gemm(1.0, &self.j, &ud, 1.0);
+            cx.gemm(1.0, &self.d_y, &ud, 1.0);
             for j in 0..cases {
-                let mut uj = u.column_mut(j);
-                uj += &n_r;
                 for (i, out) in outputs[j].iter_mut().enumerate() {
-                    out.push(y[(i, j)]);
+                    out.push(cx[(i, j)]);
                 }
-                u_hist[j].push(uj.into_owned());
+                for q in 0..m {
+                    u_hist[j].push(hx[(q, j)] + n_r[q]);
+                }
             }
             // d ≥ 1, so u_d at the next sample only needs samples up to u_k.
-            for j in 0..cases {
-                ud1.set_column(j, &delayed(&u_hist[j], lines[j], k + 1));
+            for (j, col) in ud1.as_mut_slice().chunks_exact_mut(m.max(1)).enumerate() {
+                delayed(&u_hist[j], lines[j], k + 1, col);
             }
             state.advance(&ud, &ud1);
         }
@@ -1421,6 +1541,17 @@ impl DelayedLoop {
     /// ln ρ(M)/Δt with M the companion matrix on `[X_k, u_{k−1}, …, u_{k−d−1}]` (positive:
     /// unstable).
     pub fn growth_rate(&self, tau_s: f64, dt_s: f64) -> CoreResult<f64> {
+        self.growth_rate_with(tau_s, dt_s, &[])
+    }
+
+    /// [`DelayedLoop::growth_rate`] with discretizations already formed (`known`, matched by
+    /// sample time).
+    pub fn growth_rate_with(
+        &self,
+        tau_s: f64,
+        dt_s: f64,
+        known: &[Discretized],
+    ) -> CoreResult<f64> {
         let (d, frac, dt) = Self::line(tau_s, dt_s);
         if d == 0 {
             return Err(numerical(
@@ -1428,7 +1559,8 @@ impl DelayedLoop {
                 "the delay must be positive",
             ));
         }
-        let [phi, ga, gb, _] = self.discretize(dt)?;
+        let disc = self.discretized_from(dt, known)?;
+        let (phi, ga, gb) = (&disc.phi, &disc.ga, &disc.gb);
         let (nb, m) = (self.f.nrows(), self.g.ncols());
         // Slots: X (nb), then u_{k-1}, ..., u_{k-L} with L = d + 1.
         let lag = d + 1;
@@ -1464,10 +1596,10 @@ impl DelayedLoop {
         }
         let mut t = DMatrix::<f64>::zeros(size, size);
         // X_{k+1} = Φ X_k + Γa u_d(k) + Γb u_d(k+1)
-        let mut xrow = &ga * &ud_k + &gb * &ud_k1;
+        let mut xrow = ga * &ud_k + gb * &ud_k1;
         {
             let mut v = xrow.view_mut((0, 0), (nb, nb));
-            v += &phi;
+            v += phi;
         }
         t.view_mut((0, 0), (nb, size)).copy_from(&xrow);
         // new u_{(k+1)-1} = u_k

@@ -609,8 +609,10 @@ impl ModalLocus {
         if !(cond.is_finite() && cond <= LOCUS_MAX_COND) {
             return None;
         }
-        let cv = v.transpose()
-            * super::linalg::to_complex(&DMatrix::from_column_slice(n, 1, sys.c.as_slice()));
+        let cv = super::linalg::real_times_complex(
+            &DMatrix::from_column_slice(1, n, sys.c.as_slice()),
+            v,
+        );
         let res = |b: &DVector<f64>| -> Vec<C64> {
             let vb =
                 &vinv * super::linalg::to_complex(&DMatrix::from_column_slice(n, 1, b.as_slice()));

@@ -820,14 +820,17 @@ impl Modal {
                 }
             }
         }
-        let vinv = v.clone().lu().try_inverse()?;
+        let vinv = super::linalg::complex_inverse(&v)?;
         // ‖V‖_F·‖V⁻¹‖_F ≥ n (unit columns): divide by n for a size-independent measure.
         let cond = v.norm() * vinv.norm() / n as f64;
         if !(cond.is_finite() && cond <= max_cond) {
             return None;
         }
-        let bm = &vinv * super::linalg::to_complex(&sys.b); // V⁻¹B, n×m
-        let cm = super::linalg::to_complex(&sys.c) * &v; // p×n
+        // V⁻¹B, n×m, from the explicit inverse (as before faer's LU: the stiff hf_mode_850
+        // loop's σ at 0.01 rad/s is 5e-10 off its 60-digit value this way, 3.5e-9 by a solve
+        // with B — rounding of a modal sum that cancels; tests/fuzz.rs allows 1e-9).
+        let bm = &vinv * super::linalg::to_complex(&sys.b);
+        let cm = super::linalg::real_times_complex(&sys.c, &v); // p×n
         let (m, p) = (sys.n_inputs(), sys.n_outputs());
         let residue = |k: usize| -> Vec<C64> {
             (0..p * m)

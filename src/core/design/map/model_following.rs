@@ -95,7 +95,7 @@ impl MfModal {
             return None;
         }
         let out = DMatrix::from_fn(4, n, |i, j| if i < 2 { kx[(i, j)] } else { cy[(i - 2, j)] });
-        let uv = crate::core::lti::linalg::to_complex(&out) * v;
+        let uv = crate::core::lti::linalg::real_times_complex(&out, v);
         let m = MfModal {
             lambda: e.values().to_vec(),
             u: (0..n)
