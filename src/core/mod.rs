@@ -11,7 +11,9 @@
 //!   source of numbers for the report, the app, the snapshots and the bench) and
 //!   [`design::map`] (design-space sweeps).
 //!
-//! [`error`] holds the typed errors both share.
+//! [`error`] holds the typed errors both share; [`par`] the fork–join both use for independent
+//! pieces of one computation.
 pub mod design;
 pub mod error;
 pub mod lti;
+pub mod par;

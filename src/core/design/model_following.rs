@@ -19,7 +19,7 @@ use super::classical::{closed_loop_channels, hurwitz, loop_robustness_with, Swee
 use super::inputs::InputField;
 use super::plant::{modes, ChannelTf, Mode, PlantAnalysis};
 use super::symmetric_locus::{ModalRhoLocus, SymmetricLocus};
-use crate::core::error::{CoreError, CoreResult};
+use crate::core::error::{numerical, CoreError, CoreResult};
 use crate::core::lti::linalg::{eig, sigma_min_real, C64};
 use crate::core::lti::poly::{match_to, Zpk};
 use crate::core::lti::riccati::{care, care_warm, kalman, CareSolution};
@@ -585,6 +585,18 @@ pub fn ltr_compensator(
 ) -> CoreResult<(Compensator, DMatrix<f64>, Vec<C64>)> {
     let (ss, l, observer_poles) = ltr_state_space(plant, kx, q)?;
     let poles = ss.poles()?;
+    // The entries' zeros and ψ_K (one QZ each) side by side.
+    let pairs: Vec<(usize, usize)> = (0..ss.n_outputs())
+        .flat_map(|i| (0..ss.n_inputs()).map(move |j| (i, j)))
+        .collect();
+    let (computed, psi) = crate::core::par::join(
+        || {
+            crate::core::par::map(&pairs, &|&(i, j)| {
+                ss.siso_zpk_with_poles(i, j, poles.clone())
+            })
+        },
+        || ss.zero_polynomial(),
+    );
     let mut unavailable = None;
     let mut fallback = |e: CoreError| {
         unavailable.get_or_insert_with(|| e.to_string());
@@ -596,12 +608,14 @@ pub fn ltr_compensator(
     };
     let mut entries = Vec::new();
     let mut cancelled = Vec::new();
-    for i in 0..ss.n_outputs() {
+    let mut computed = computed.into_iter();
+    for _ in 0..ss.n_outputs() {
         let mut row = Vec::new();
         let mut crow = Vec::new();
-        for j in 0..ss.n_inputs() {
-            let mut z = ss
-                .siso_zpk_with_poles(i, j, poles.clone())
+        for _ in 0..ss.n_inputs() {
+            let mut z = computed
+                .next()
+                .unwrap_or_else(|| Err(numerical("LTR compensator entries", "entry missing")))
                 .unwrap_or_else(&mut fallback);
             crow.push(if z.gain.is_nan() {
                 0
@@ -613,7 +627,7 @@ pub fn ltr_compensator(
         entries.push(row);
         cancelled.push(crow);
     }
-    let psi_k = ss.zero_polynomial().unwrap_or_else(|e| {
+    let psi_k = psi.unwrap_or_else(|e| {
         let mut z = fallback(e);
         z.poles.clear();
         z

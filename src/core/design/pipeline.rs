@@ -55,6 +55,7 @@ use crate::core::lti::rlocus::{ParametricLocus, RootLocus};
 use crate::core::lti::robustness::{LoopEvaluator, Robustness};
 use crate::core::lti::statespace::FreqEvaluator;
 use crate::core::lti::step::{step_response_with, StepResponse};
+use crate::core::par::join;
 
 /// Which syntheses a pipeline runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -320,19 +321,6 @@ impl StageTimes {
         for (a, b) in self.0.iter_mut().zip(other.0) {
             *a += b;
         }
-    }
-}
-
-/// `a` and `b` side by side: on two threads natively (rayon), one after the other on wasm32
-/// (no threads in the browser build).
-fn join<A: Send, B: Send>(a: impl FnOnce() -> A + Send, b: impl FnOnce() -> B + Send) -> (A, B) {
-    #[cfg(not(target_arch = "wasm32"))]
-    {
-        rayon::join(a, b)
-    }
-    #[cfg(target_arch = "wasm32")]
-    {
-        (a(), b())
     }
 }
 
@@ -712,71 +700,89 @@ impl Pipeline {
             if opts.designs.classical() {
                 let g = inputs.classical;
                 check_classical(&plant, &g)?;
-                let loci = [
-                    (ClassicalLocus::K22, Stage::LocusK22),
-                    (ClassicalLocus::Kcf, Stage::LocusKcf),
-                    (ClassicalLocus::K11, Stage::LocusK11),
-                ];
-                let mut locus = Vec::with_capacity(3);
-                let memos = mem.loci.iter_mut().zip(mem.locus_markers.iter_mut());
-                for ((which, stage), (memo, markers)) in loci.into_iter().zip(memos) {
-                    let grid = opts.locus_gains;
-                    let range = locus_range(&plant, which, &g, which.range(&inputs.ranges), grid);
-                    let key = (p.clone(), which.shape_gains(&g), range, grid);
-                    let shape = Dep(memo.get(key, times.slot(stage), |(p, g, r, grid)| {
-                        locus_shape(p, which, g, *r, *grid)
-                    })?);
-                    locus.push(Dep(markers.get(
-                        (p.clone(), shape, which.gains_read(&g)),
-                        times.slot(Stage::LocusMarkers),
-                        |(p, shape, g)| locus_at(p, which, g, shape),
-                    )?));
-                }
-                let feedback_gains = ClassicalGains { p: 0.0, ..g };
-                let lp = Dep(mem.classical_loop.get(
-                    (p.clone(), feedback_gains),
-                    times.slot(Stage::ClassicalLoop),
-                    |(p, g)| classical_loop(p, g),
-                )?);
-                // The channels' zeros at p = 1, rescaled by p (a p move costs no QZ).
-                let unit = mem.classical_unit_tfs.get(
-                    (p.clone(), m.clone(), ClassicalGains { p: 1.0, ..g }),
-                    times.slot(Stage::ClassicalChannels),
-                    |(p, m, g)| unit_channel_tfs(p, &m.outputs, g),
-                )?;
-                let ch = Dep(mem.classical_channels.get(
-                    (p.clone(), m.clone(), g),
-                    times.slot(Stage::ClassicalChannels),
-                    |(p, m, g)| classical_channels_from_unit(p, &m.outputs, g, &unit),
-                )?);
-                let forms = Dep(mem.classical_forms.get(
-                    lp.clone(),
-                    times.slot(Stage::ClassicalForms),
-                    |lp| Ok(LoopEvaluator::new(&lp.loop_ss)),
-                )?);
-                let rob = Dep(mem.classical_sigma.get(
-                    (p.clone(), lp.clone(), forms.clone(), inputs.sweep),
-                    times.slot(Stage::ClassicalSigma),
-                    |(p, lp, f, sweep)| loop_robustness_with(p, f, &lp.closed_loop_poles, sweep),
-                )?);
-                let approx = Dep(mem.classical_approx.get(
-                    (
-                        p.clone(),
+                // The three loci and the loop chain (loop, channels, σ, margins) both start
+                // from the gains: side by side.
+                let loci_part = || -> CoreResult<_> {
+                    let mut times = StageTimes::default();
+                    let loci = [
+                        (ClassicalLocus::K22, Stage::LocusK22),
+                        (ClassicalLocus::Kcf, Stage::LocusKcf),
+                        (ClassicalLocus::K11, Stage::LocusK11),
+                    ];
+                    let mut locus = Vec::with_capacity(3);
+                    let memos = mem.loci.iter_mut().zip(mem.locus_markers.iter_mut());
+                    for ((which, stage), (memo, markers)) in loci.into_iter().zip(memos) {
+                        let grid = opts.locus_gains;
+                        let range =
+                            locus_range(&plant, which, &g, which.range(&inputs.ranges), grid);
+                        let key = (p.clone(), which.shape_gains(&g), range, grid);
+                        let shape = Dep(memo.get(key, times.slot(stage), |(p, g, r, grid)| {
+                            locus_shape(p, which, g, *r, *grid)
+                        })?);
+                        locus.push(Dep(markers.get(
+                            (p.clone(), shape, which.gains_read(&g)),
+                            times.slot(Stage::LocusMarkers),
+                            |(p, shape, g)| locus_at(p, which, g, shape),
+                        )?));
+                    }
+                    Ok((times, locus))
+                };
+                let loop_part = || -> CoreResult<_> {
+                    let mut times = StageTimes::default();
+                    let feedback_gains = ClassicalGains { p: 0.0, ..g };
+                    let lp = Dep(mem.classical_loop.get(
+                        (p.clone(), feedback_gains),
+                        times.slot(Stage::ClassicalLoop),
+                        |(p, g)| classical_loop(p, g),
+                    )?);
+                    // The channels' zeros at p = 1, rescaled by p (a p move costs no QZ).
+                    let unit = mem.classical_unit_tfs.get(
+                        (p.clone(), m.clone(), ClassicalGains { p: 1.0, ..g }),
+                        times.slot(Stage::ClassicalChannels),
+                        |(p, m, g)| unit_channel_tfs(p, &m.outputs, g),
+                    )?;
+                    let ch = Dep(mem.classical_channels.get(
+                        (p.clone(), m.clone(), g),
+                        times.slot(Stage::ClassicalChannels),
+                        |(p, m, g)| classical_channels_from_unit(p, &m.outputs, g, &unit),
+                    )?);
+                    let forms = Dep(mem.classical_forms.get(
                         lp.clone(),
-                        forms.clone(),
-                        rob.clone(),
-                        inputs.sweep,
-                    ),
-                    times.slot(Stage::ClassicalApprox),
-                    |(p, lp, f, rob, sweep)| {
-                        classical_approximation(p, &lp.k, f, &lp.closed_loop_poles, rob, sweep)
-                    },
-                )?);
-                let cm = mem.classical_margins.get(
-                    (forms, rob.clone()),
-                    times.slot(Stage::ClassicalMargins),
-                    |(f, rob)| loop_margins_with(f, &rob.omega_rad_s, rob.nominal_stable),
-                )?;
+                        times.slot(Stage::ClassicalForms),
+                        |lp| Ok(LoopEvaluator::new(&lp.loop_ss)),
+                    )?);
+                    let rob = Dep(mem.classical_sigma.get(
+                        (p.clone(), lp.clone(), forms.clone(), inputs.sweep),
+                        times.slot(Stage::ClassicalSigma),
+                        |(p, lp, f, sweep)| {
+                            loop_robustness_with(p, f, &lp.closed_loop_poles, sweep)
+                        },
+                    )?);
+                    let approx = Dep(mem.classical_approx.get(
+                        (
+                            p.clone(),
+                            lp.clone(),
+                            forms.clone(),
+                            rob.clone(),
+                            inputs.sweep,
+                        ),
+                        times.slot(Stage::ClassicalApprox),
+                        |(p, lp, f, rob, sweep)| {
+                            classical_approximation(p, &lp.k, f, &lp.closed_loop_poles, rob, sweep)
+                        },
+                    )?);
+                    let cm = mem.classical_margins.get(
+                        (forms, rob.clone()),
+                        times.slot(Stage::ClassicalMargins),
+                        |(f, rob)| loop_margins_with(f, &rob.omega_rad_s, rob.nominal_stable),
+                    )?;
+                    Ok((times, lp, ch, rob, approx, cm))
+                };
+                let (loci_out, loop_out) = join(loci_part, loop_part);
+                let (t_loci, locus) = loci_out?;
+                let (t_loop, lp, ch, rob, approx, cm) = loop_out?;
+                times.add(&t_loci);
+                times.add(&t_loop);
                 margin = Some(cm.clone());
                 let [l22, lcf, l11]: [Dep<RootLocus>; 3] = locus.try_into().map_err(|_| {
                     crate::core::error::numerical("pipeline", "three loci expected")
@@ -833,61 +839,94 @@ impl Pipeline {
                         times.slot(Stage::MfLoop),
                         |(p, m, pr, lqr)| mf_loop(p, &m.outputs, pr, lqr),
                     )?);
-                    let sf_forms = Dep(mem.mf_sf_forms.get(
-                        lp.clone(),
-                        times.slot(Stage::MfSfForms),
-                        |lp| Ok(LoopEvaluator::new(&lp.sf_loop)),
-                    )?);
-                    let sf_rob = Dep(mem.mf_sf_sigma.get(
-                        (p.clone(), lp.clone(), sf_forms.clone(), inputs.sweep),
-                        times.slot(Stage::MfSfSigma),
-                        |(p, lp, f, sweep)| {
-                            loop_robustness_with(p, f, &lp.closed_loop_poles, sweep)
-                        },
-                    )?);
-                    let sf_margin = mem.mf_sf_margins.get(
-                        (sf_forms, sf_rob.clone()),
-                        times.slot(Stage::MfSfMargins),
-                        |(f, rob)| loop_margins_with(f, &rob.omega_rad_s, rob.nominal_stable),
-                    )?;
-                    let l = Dep(mem.mf_ltr.get(
-                        (p.clone(), lp.clone(), mf.ltr_q, mf.cancel_tol),
-                        times.slot(Stage::MfLtr),
-                        |(p, lp, q, tol)| ltr(p, &lp.kx, *q, *tol),
-                    )?);
-                    let forms = Dep(mem.mf_forms.get(
-                        (p.clone(), l.clone()),
-                        times.slot(Stage::MfForms),
-                        |(p, l)| ltr_loop_evaluator(p, l),
-                    )?);
-                    let rob = Dep(mem.mf_sigma.get(
-                        (
-                            p.clone(),
+                    // The state-feedback loop's σ and margins and the LTR chain both start
+                    // from the loop: side by side.
+                    let sf_part = || -> CoreResult<_> {
+                        let mut times = StageTimes::default();
+                        let sf_forms = Dep(mem.mf_sf_forms.get(
                             lp.clone(),
-                            l.clone(),
-                            forms.clone(),
-                            inputs.sweep,
-                        ),
-                        times.slot(Stage::MfSigma),
-                        |(p, lp, l, f, sweep)| ltr_robustness_with(p, lp, l, f, sweep),
-                    )?);
-                    let approx = Dep(mem.mf_approx.get(
-                        (
-                            p.clone(),
-                            lp.clone(),
-                            l.clone(),
-                            forms.clone(),
-                            rob.clone(),
-                            inputs.sweep,
-                        ),
-                        times.slot(Stage::MfApprox),
-                        |(p, lp, l, f, rob, sweep)| ltr_approximation(p, lp, l, f, rob, sweep),
-                    )?);
-                    let lm = mem.mf_margins.get(
-                        (forms, rob.clone()),
-                        times.slot(Stage::MfMargins),
-                        |(f, rob)| loop_margins_with(f, &rob.omega_rad_s, rob.nominal_stable),
-                    )?;
+                            times.slot(Stage::MfSfForms),
+                            |lp| Ok(LoopEvaluator::new(&lp.sf_loop)),
+                        )?);
+                        let sf_rob = Dep(mem.mf_sf_sigma.get(
+                            (p.clone(), lp.clone(), sf_forms.clone(), inputs.sweep),
+                            times.slot(Stage::MfSfSigma),
+                            |(p, lp, f, sweep)| {
+                                loop_robustness_with(p, f, &lp.closed_loop_poles, sweep)
+                            },
+                        )?);
+                        let sf_margin = mem.mf_sf_margins.get(
+                            (sf_forms, sf_rob.clone()),
+                            times.slot(Stage::MfSfMargins),
+                            |(f, rob)| loop_margins_with(f, &rob.omega_rad_s, rob.nominal_stable),
+                        )?;
+                        Ok((times, sf_rob, sf_margin))
+                    };
+                    let ltr_part = || -> CoreResult<_> {
+                        let mut times = StageTimes::default();
+                        let l = Dep(mem.mf_ltr.get(
+                            (p.clone(), lp.clone(), mf.ltr_q, mf.cancel_tol),
+                            times.slot(Stage::MfLtr),
+                            |(p, lp, q, tol)| ltr(p, &lp.kx, *q, *tol),
+                        )?);
+                        let forms = Dep(mem.mf_forms.get(
+                            (p.clone(), l.clone()),
+                            times.slot(Stage::MfForms),
+                            |(p, l)| ltr_loop_evaluator(p, l),
+                        )?);
+                        let rob = Dep(mem.mf_sigma.get(
+                            (
+                                p.clone(),
+                                lp.clone(),
+                                l.clone(),
+                                forms.clone(),
+                                inputs.sweep,
+                            ),
+                            times.slot(Stage::MfSigma),
+                            |(p, lp, l, f, sweep)| ltr_robustness_with(p, lp, l, f, sweep),
+                        )?);
+                        // The approximation and the margins read σ: side by side.
+                        let approx_part = || -> CoreResult<_> {
+                            let mut times = StageTimes::default();
+                            let approx = Dep(mem.mf_approx.get(
+                                (
+                                    p.clone(),
+                                    lp.clone(),
+                                    l.clone(),
+                                    forms.clone(),
+                                    rob.clone(),
+                                    inputs.sweep,
+                                ),
+                                times.slot(Stage::MfApprox),
+                                |(p, lp, l, f, rob, sweep)| {
+                                    ltr_approximation(p, lp, l, f, rob, sweep)
+                                },
+                            )?);
+                            Ok((times, approx))
+                        };
+                        let margins_part = || -> CoreResult<_> {
+                            let mut times = StageTimes::default();
+                            let lm = mem.mf_margins.get(
+                                (forms.clone(), rob.clone()),
+                                times.slot(Stage::MfMargins),
+                                |(f, rob)| {
+                                    loop_margins_with(f, &rob.omega_rad_s, rob.nominal_stable)
+                                },
+                            )?;
+                            Ok((times, lm))
+                        };
+                        let (approx_out, margins_out) = join(approx_part, margins_part);
+                        let (t_a, approx) = approx_out?;
+                        let (t_m, lm) = margins_out?;
+                        times.add(&t_a);
+                        times.add(&t_m);
+                        Ok((times, l, rob, approx, lm))
+                    };
+                    let (sf_out, ltr_out) = join(sf_part, ltr_part);
+                    let (t_s, sf_rob, sf_margin) = sf_out?;
+                    let (t_l, l, rob, approx, lm) = ltr_out?;
+                    times.add(&t_s);
+                    times.add(&t_l);
                     Ok((times, lp, sf_rob, sf_margin, l, rob, approx, lm))
                 };
                 let (rho_out, chain_out) = join(rho_part, chain);

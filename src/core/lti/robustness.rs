@@ -147,13 +147,19 @@ impl LoopEvaluator {
         let via_loop = t
             .as_ref()
             .is_some_and(|t| loop_ss.n_states() > 0 && t.a.norm() > STIFF_RATIO * a_l);
-        let t_ev = t.map(|t| {
-            if t_series && t.n_states() > SERIES_T_MIN_STATES {
-                FreqEvaluator::new_series_cond(&t, CERT_MAX_COND)
-            } else {
-                FreqEvaluator::new_sweep_cond(&t, CERT_MAX_COND)
-            }
-        });
+        // T's form and L's (below) are independent: built side by side.
+        let (t_ev, ev) = crate::core::par::join(
+            || {
+                t.map(|t| {
+                    if t_series && t.n_states() > SERIES_T_MIN_STATES {
+                        FreqEvaluator::new_series_cond(&t, CERT_MAX_COND)
+                    } else {
+                        FreqEvaluator::new_sweep_cond(&t, CERT_MAX_COND)
+                    }
+                })
+            },
+            || FreqEvaluator::new_series(loop_ss),
+        );
         let t_fast = t_ev.as_ref().is_some_and(FreqEvaluator::is_fast);
         // σ comes from T where it exists and evaluates fast. Where T has only the O(n²)
         // Hessenberg solve but L a fast form (the 96-state LTR loop: T's modal form misses
@@ -161,7 +167,6 @@ impl LoopEvaluator {
         // sweep is certified only from T's modal form, and the sweep costs O(n) per frequency
         // instead of O(n²). L's fast form is built either way: the margins and the Eq. 30
         // approximation sample L.
-        let ev = FreqEvaluator::new_series(loop_ss);
         let slow_t = t_ev.is_some() && !t_fast && ev.is_fast();
         let via_loop = via_loop || slow_t;
         LoopEvaluator {
