@@ -337,6 +337,32 @@ mod tests {
         }
     }
 
+    /// A discretization formed once and handed to the growth rate and the simulations gives
+    /// their own results bit for bit; one of another sample time is not used.
+    #[test]
+    fn a_shared_discretization_changes_nothing() {
+        let model = Model::elastic_transport();
+        let mut inputs = DesignInputs::default();
+        inputs.classical.k22 = 0.12;
+        inputs.classical.kcf = -0.5;
+        inputs.classical.k11 = -0.15;
+        let s = run(&model, &inputs).expect("design");
+        let dl = classical_delayed_loop(&s.plant, &model, &s.inputs.classical).expect("loop");
+        let known = [dl.discretized(DELAY_DT_S).expect("Φ")];
+        let other = [dl.discretized(0.004).expect("Φ")];
+        let runs = [(0.125, 8.0), (0.3155, 8.0), (0.004, 2.0)];
+        let alone = dl.steps(&runs, DELAY_DT_S).expect("alone");
+        for k in [&known[..], &other[..]] {
+            assert_eq!(dl.steps_with(&runs, DELAY_DT_S, k).expect("shared"), alone);
+            for tau in [0.3155, 0.004] {
+                assert_eq!(
+                    dl.growth_rate_with(tau, DELAY_DT_S, k).expect("rate").to_bits(),
+                    dl.growth_rate(tau, DELAY_DT_S).expect("rate").to_bits()
+                );
+            }
+        }
+    }
+
     /// The 96-state LTR loop (192 states with the compensator) is simulated in modal
     /// coordinates, and agrees with the simulation by Φ at the σ bound, the exact margin and
     /// beyond it (growing).
