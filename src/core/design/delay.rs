@@ -356,7 +356,9 @@ mod tests {
             assert_eq!(dl.steps_with(&runs, DELAY_DT_S, k).expect("shared"), alone);
             for tau in [0.3155, 0.004] {
                 assert_eq!(
-                    dl.growth_rate_with(tau, DELAY_DT_S, k).expect("rate").to_bits(),
+                    dl.growth_rate_with(tau, DELAY_DT_S, k)
+                        .expect("rate")
+                        .to_bits(),
                     dl.growth_rate(tau, DELAY_DT_S).expect("rate").to_bits()
                 );
             }

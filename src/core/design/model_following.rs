@@ -22,7 +22,7 @@ use super::symmetric_locus::{ModalRhoLocus, SymmetricLocus};
 use crate::core::error::{numerical, CoreError, CoreResult};
 use crate::core::lti::linalg::{eig, sigma_min_real, C64};
 use crate::core::lti::poly::{match_to, Zpk};
-use crate::core::lti::riccati::{care, care_warm, kalman, CareSolution};
+use crate::core::lti::riccati::{care, care_warm, kalman, CareSolution, KalmanSolution};
 use crate::core::lti::rlocus::{ParametricLocus, POLY_LOCUS_MAX_N};
 use crate::core::lti::robustness::{analyze_with, LoopEvaluator, Robustness};
 use crate::core::lti::statespace::StateSpace;
@@ -547,14 +547,12 @@ fn check_rho(rho: f64) -> CoreResult<()> {
     Ok(())
 }
 
-/// The LTR compensator's state space `K(s) = K_x(sI − A + BK_x + LC_y)⁻¹L` (Kalman filter on
-/// the feedback measurements with `W = I + q²BBᵀ`, `V = I`), the Kalman gain L and the
-/// observer poles.
-pub fn ltr_state_space(
-    plant: &PlantAnalysis,
-    kx: &DMatrix<f64>,
-    q: f64,
-) -> CoreResult<(StateSpace, DMatrix<f64>, Vec<C64>)> {
+/// The LTR Kalman filter on the feedback measurements for recovery gain `q`: `W = I + q²BBᵀ`,
+/// `V = I` (a function of the plant and q only: a ρ move reuses it).
+///
+/// # Errors
+/// q negative or not finite; a failed Riccati solve.
+pub fn ltr_kalman(plant: &PlantAnalysis, q: f64) -> CoreResult<KalmanSolution> {
     if !(q.is_finite() && q >= 0.0) {
         return Err(CoreError::InvalidParameter {
             name: InputField::LtrQ.name().into(),
@@ -567,12 +565,39 @@ pub fn ltr_state_space(
     let (nx, ny) = (sys.n_states(), cy.nrows());
     let w = DMatrix::identity(nx, nx) + &sys.b * sys.b.transpose() * (q * q);
     let v = DMatrix::identity(ny, ny);
-    let kf = kalman(&sys.a, cy, &w, &v)?;
-    let l = kf.gain;
+    Ok(kalman(&sys.a, cy, &w, &v)?)
+}
+
+/// The LTR compensator's state space `K(s) = K_x(sI − A + BK_x + LC_y)⁻¹L` (Kalman filter on
+/// the feedback measurements with `W = I + q²BBᵀ`, `V = I`), the Kalman gain L and the
+/// observer poles.
+///
+/// # Errors
+/// As [`ltr_kalman`].
+pub fn ltr_state_space(
+    plant: &PlantAnalysis,
+    kx: &DMatrix<f64>,
+    q: f64,
+) -> CoreResult<(StateSpace, DMatrix<f64>, Vec<C64>)> {
+    ltr_state_space_with(plant, kx, &ltr_kalman(plant, q)?)
+}
+
+/// [`ltr_state_space`] with the Kalman filter `kf` of [`ltr_kalman`].
+///
+/// # Errors
+/// Dimension mismatches.
+pub fn ltr_state_space_with(
+    plant: &PlantAnalysis,
+    kx: &DMatrix<f64>,
+    kf: &KalmanSolution,
+) -> CoreResult<(StateSpace, DMatrix<f64>, Vec<C64>)> {
+    let sys = &plant.sys;
+    let cy = &plant.g.c;
+    let l = kf.gain.clone();
     // With y_fb = C_fb·x + D_fb·u the observer subtracts D_fb·u = −D_fb·K_x·x̂.
     let ak = &sys.a - &sys.b * kx - &l * cy + &l * &plant.g.d * kx;
     let ss = StateSpace::new(ak, l.clone(), kx.clone(), None)?;
-    Ok((ss, l, kf.observer_poles))
+    Ok((ss, l, kf.observer_poles.clone()))
 }
 
 /// The LTR compensator for state-feedback gain `kx` and recovery gain `q`, with its entries in
@@ -583,7 +608,20 @@ pub fn ltr_compensator(
     q: f64,
     cancel_tol: f64,
 ) -> CoreResult<(Compensator, DMatrix<f64>, Vec<C64>)> {
-    let (ss, l, observer_poles) = ltr_state_space(plant, kx, q)?;
+    ltr_compensator_with(plant, kx, &ltr_kalman(plant, q)?, cancel_tol)
+}
+
+/// [`ltr_compensator`] with the Kalman filter `kf` of [`ltr_kalman`].
+///
+/// # Errors
+/// Dimension mismatches; a failed eigenvalue solve of the compensator.
+pub fn ltr_compensator_with(
+    plant: &PlantAnalysis,
+    kx: &DMatrix<f64>,
+    kf: &KalmanSolution,
+    cancel_tol: f64,
+) -> CoreResult<(Compensator, DMatrix<f64>, Vec<C64>)> {
+    let (ss, l, observer_poles) = ltr_state_space_with(plant, kx, kf)?;
     let poles = ss.poles()?;
     // The entries' zeros and ψ_K (one QZ each) side by side.
     let pairs: Vec<(usize, usize)> = (0..ss.n_outputs())
@@ -714,7 +752,21 @@ pub struct Ltr {
 
 /// [`ltr_compensator`] as one stage result.
 pub fn ltr(plant: &PlantAnalysis, kx: &DMatrix<f64>, q: f64, cancel_tol: f64) -> CoreResult<Ltr> {
-    let (compensator, kalman_gain, observer_poles) = ltr_compensator(plant, kx, q, cancel_tol)?;
+    ltr_with(plant, kx, &ltr_kalman(plant, q)?, cancel_tol)
+}
+
+/// [`ltr`] with the Kalman filter `kf` of [`ltr_kalman`] (the pipeline keeps it while ρ moves).
+///
+/// # Errors
+/// As [`ltr_compensator_with`].
+pub fn ltr_with(
+    plant: &PlantAnalysis,
+    kx: &DMatrix<f64>,
+    kf: &KalmanSolution,
+    cancel_tol: f64,
+) -> CoreResult<Ltr> {
+    let (compensator, kalman_gain, observer_poles) =
+        ltr_compensator_with(plant, kx, kf, cancel_tol)?;
     Ok(Ltr {
         compensator,
         kalman_gain,

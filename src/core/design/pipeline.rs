@@ -42,15 +42,15 @@ use super::classical::{
 use super::delay::{classical_delayed_loop, delay_steps, ltr_delayed_loop, DelaySteps};
 use super::model::{Derivatives, DipoleDerivatives, Model, ELASTIC_TRANSPORT_DERIVATIVES_TOML};
 use super::model_following::{
-    ltr, ltr_approximation, ltr_loop_evaluator, ltr_robustness_with, mf_loop, Ltr, MfDesign,
-    MfLoop, MfParams, MfProblem, RhoSweep,
+    ltr_approximation, ltr_kalman, ltr_loop_evaluator, ltr_robustness_with, ltr_with, mf_loop, Ltr,
+    MfDesign, MfLoop, MfParams, MfProblem, RhoSweep,
 };
 use super::plant::{ChannelTf, PlantAnalysis};
 use crate::core::error::CoreResult;
 use crate::core::lti::freq::{adaptive_grid, log_grid, responses_of, FrequencyResponse};
 use crate::core::lti::linalg::C64;
 use crate::core::lti::margins::{loop_margins_with, LoopMargins};
-use crate::core::lti::riccati::CareSolution;
+use crate::core::lti::riccati::{CareSolution, KalmanSolution};
 use crate::core::lti::rlocus::{ParametricLocus, RootLocus};
 use crate::core::lti::robustness::{LoopEvaluator, Robustness};
 use crate::core::lti::statespace::FreqEvaluator;
@@ -569,7 +569,8 @@ struct Memos {
     mf_loop: Memo<(P, M, Dep<MfProblem>, Dep<CareSolution>), MfLoop>,
     mf_sf_forms: Memo<Dep<MfLoop>, LoopEvaluator>,
     mf_sf_sigma: Memo<(P, Dep<MfLoop>, Forms, SweepOptions), Robustness>,
-    mf_ltr: Memo<(P, Dep<MfLoop>, f64, f64), Ltr>,
+    mf_kalman: Memo<(P, f64), KalmanSolution>,
+    mf_ltr: Memo<(P, Dep<MfLoop>, Dep<KalmanSolution>, f64), Ltr>,
     mf_forms: Memo<(P, Dep<Ltr>), LoopEvaluator>,
     mf_sigma: Memo<(P, Dep<MfLoop>, Dep<Ltr>, Forms, SweepOptions), Robustness>,
     mf_approx: Memo<
@@ -864,10 +865,16 @@ impl Pipeline {
                     };
                     let ltr_part = || -> CoreResult<_> {
                         let mut times = StageTimes::default();
-                        let l = Dep(mem.mf_ltr.get(
-                            (p.clone(), lp.clone(), mf.ltr_q, mf.cancel_tol),
+                        // The Kalman filter depends on q only (a ρ move keeps it).
+                        let kf = Dep(mem.mf_kalman.get(
+                            (p.clone(), mf.ltr_q),
                             times.slot(Stage::MfLtr),
-                            |(p, lp, q, tol)| ltr(p, &lp.kx, *q, *tol),
+                            |(p, q)| ltr_kalman(p, *q),
+                        )?);
+                        let l = Dep(mem.mf_ltr.get(
+                            (p.clone(), lp.clone(), kf, mf.cancel_tol),
+                            times.slot(Stage::MfLtr),
+                            |(p, lp, kf, tol)| ltr_with(p, &lp.kx, kf, *tol),
                         )?);
                         let forms = Dep(mem.mf_forms.get(
                             (p.clone(), l.clone()),
@@ -1250,8 +1257,16 @@ mod tests {
                 "assemble"
             ]
         );
+        let kalman = |p: &Pipeline| p.memos.mf_kalman.0.as_ref().map(|(_, v)| v.clone());
+        let before = kalman(&p).expect("the Kalman filter computed");
         inp.mf.rho *= 1.1;
         let d = p.update(&model, &inp).expect("ρ");
+        // The LTR compensator is rebuilt from the Kalman filter of the same q.
+        assert!(recomputed(&d).contains(&"mf_ltr"));
+        assert!(
+            Arc::ptr_eq(&before, &kalman(&p).expect("kept")),
+            "Kalman recomputed for ρ"
+        );
         for s in [
             "plant",
             "locus_k22",

@@ -226,7 +226,7 @@ pub struct CareSolution {
 }
 
 /// Steady-state Kalman–Bucy filter.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct KalmanSolution {
     /// Stabilizing error covariance `P`.
     pub p: DMatrix<f64>,
