@@ -301,7 +301,19 @@ pub fn delay_steps(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::design::pipeline::{run, DesignInputs, STEP_TIME_S};
+    use crate::core::design::pipeline::{run, DesignInputs, Studio, STEP_TIME_S};
+
+    /// The paper's model with the classical design of issue #14 (k22 = 0.12, kcf = −0.5,
+    /// k11 = −0.15), whose exact delay margin is finite.
+    fn issue_design() -> (Model, Studio) {
+        let model = Model::elastic_transport();
+        let mut inputs = DesignInputs::default();
+        inputs.classical.k22 = 0.12;
+        inputs.classical.kcf = -0.5;
+        inputs.classical.k11 = -0.15;
+        let s = run(&model, &inputs).expect("design");
+        (model, s)
+    }
 
     fn max_diff(a: &StepResponse, b: &StepResponse) -> f64 {
         let mut d = 0.0f64;
@@ -341,12 +353,7 @@ mod tests {
     /// their own results bit for bit; one of another sample time is not used.
     #[test]
     fn a_shared_discretization_changes_nothing() {
-        let model = Model::elastic_transport();
-        let mut inputs = DesignInputs::default();
-        inputs.classical.k22 = 0.12;
-        inputs.classical.kcf = -0.5;
-        inputs.classical.k11 = -0.15;
-        let s = run(&model, &inputs).expect("design");
+        let (model, s) = issue_design();
         let dl = classical_delayed_loop(&s.plant, &model, &s.inputs.classical).expect("loop");
         let known = [dl.discretized(DELAY_DT_S).expect("Φ")];
         let other = [dl.discretized(0.004).expect("Φ")];
@@ -473,12 +480,7 @@ mod tests {
     /// margin's 0.97×, growing at 1.05×, and the horizon long enough to show it.
     #[test]
     fn beyond_the_exact_margin_the_loop_grows() {
-        let model = Model::elastic_transport();
-        let mut inputs = DesignInputs::default();
-        inputs.classical.k22 = 0.12;
-        inputs.classical.kcf = -0.5;
-        inputs.classical.k11 = -0.15;
-        let s = run(&model, &inputs).expect("design");
+        let (model, s) = issue_design();
         let d = &s.classical_delay;
         let exact = d.exact_margin_s.expect("bounded");
         assert!((exact - 0.3038).abs() < 5e-4, "{exact}");
