@@ -21,14 +21,28 @@ pub fn join<A: Send, B: Send>(
 /// `items.iter().map(f)` with the items split in halves recursively by [`join`] (for a few
 /// expensive items; the order is kept).
 pub fn map<T: Sync, R: Send>(items: &[T], f: &(impl Fn(&T) -> R + Sync)) -> Vec<R> {
-    if items.len() <= 1 {
+    map_in_runs(items, 1, f)
+}
+
+/// [`map`] over runs of at least `run` items (many cheap items: the samples of a frequency
+/// sweep), split in halves while a half holds `run` or more.
+pub fn map_in_runs<T: Sync, R: Send>(
+    items: &[T],
+    run: usize,
+    f: &(impl Fn(&T) -> R + Sync),
+) -> Vec<R> {
+    if items.len() < 2 * run.max(1) {
         return items.iter().map(f).collect();
     }
     let (a, b) = items.split_at(items.len() / 2);
-    let (mut ra, rb) = join(|| map(a, f), || map(b, f));
+    let (mut ra, rb) = join(|| map_in_runs(a, run, f), || map_in_runs(b, run, f));
     ra.extend(rb);
     ra
 }
+
+/// The run length [`map_in_runs`] is given for frequency samples (an O(n) modal evaluation
+/// each: long enough that a fork costs nothing beside it).
+pub const SAMPLE_RUN: usize = 64;
 
 #[cfg(test)]
 mod tests {
@@ -39,5 +53,8 @@ mod tests {
         let want: Vec<u64> = items.iter().map(|x| x * x + 1).collect();
         assert_eq!(out, want);
         assert!(super::map(&[] as &[u64], &|x| *x).is_empty());
+        for run in [1, 5, 64, 100] {
+            assert_eq!(super::map_in_runs(&items, run, &|x| x * x + 1), want);
+        }
     }
 }

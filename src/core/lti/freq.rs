@@ -6,7 +6,7 @@
 //! and the ±180° phase swing are each resolved by ~8 points). Phase is unwrapped along the grid
 //! (jumps over 180° are taken modulo 360°, as in `numpy.unwrap`), stored in radians.
 
-use super::linalg::{CMatrix, C64};
+use super::linalg::C64;
 use super::poly::damping;
 use super::statespace::{FreqEvaluator, StateSpace};
 use crate::core::error::CoreResult;
@@ -248,14 +248,16 @@ pub fn responses_of(
     inp: usize,
     omega_rad_s: &[f64],
 ) -> CoreResult<Vec<FrequencyResponse>> {
-    let (p, m) = ev.feedthrough().shape();
+    let p = ev.feedthrough().nrows();
+    // Runs of frequencies side by side ([`crate::core::par`]), each sample G(jω)'s column.
+    let columns = crate::core::par::map_in_runs(omega_rad_s, crate::core::par::SAMPLE_RUN, &|&w| {
+        ev.eval(C64::new(0.0, w))
+            .map(|g| (0..p).map(|i| g[(i, inp)]).collect::<Vec<C64>>())
+    });
     let mut samples = vec![Vec::with_capacity(omega_rad_s.len()); p];
-    let mut g = CMatrix::zeros(p, m);
-    let mut work = Vec::new();
-    for &w in omega_rad_s {
-        ev.eval_into(C64::new(0.0, w), &mut g, &mut work)?;
-        for (i, s) in samples.iter_mut().enumerate() {
-            s.push(g[(i, inp)]);
+    for column in columns {
+        for (s, v) in samples.iter_mut().zip(column?) {
+            s.push(v);
         }
     }
     Ok(samples

@@ -548,12 +548,11 @@ struct Sampled {
 impl Sampled {
     fn new(lev: &LoopEvaluator, omega: &[f64]) -> Self {
         let ev = lev.loop_evaluator();
-        let full: Arc<Vec<Option<CMatrix>>> = Arc::new(
-            omega
-                .iter()
-                .map(|&w| ev.eval(C64::new(0.0, w)).ok())
-                .collect(),
-        );
+        let full: Arc<Vec<Option<CMatrix>>> = Arc::new(crate::core::par::map_in_runs(
+            omega,
+            crate::core::par::SAMPLE_RUN,
+            &|&w| ev.eval(C64::new(0.0, w)).ok(),
+        ));
         let full_s = Arc::new(
             full.iter()
                 .map(|l| l.as_ref().and_then(Self::sensitivity_from))

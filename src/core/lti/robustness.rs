@@ -670,10 +670,10 @@ fn sweep(
         outside,
         roots,
     );
-    let mut sigma = Vec::with_capacity(omega.len());
-    for &w in &omega {
-        sigma.push(ev.sigma(w)?);
-    }
+    let sigma =
+        crate::core::par::map_in_runs(&omega, crate::core::par::SAMPLE_RUN, &|&w| ev.sigma(w))
+            .into_iter()
+            .collect::<CoreResult<Vec<f64>>>()?;
     analyze_samples(ev, omega, sigma, nominal_stable, outside)
 }
 
