@@ -177,10 +177,7 @@ fn growth_with(dl: &DelayedLoop, tau_s: f64, known: &[Discretized]) -> CoreResul
     if tau_s <= 0.0 {
         return Ok(None);
     }
-    let dt = DELAY_DT_S.min(tau_s);
-    let lag = (tau_s / dt + 1e-9).floor() as usize + 1;
-    let order = dl.f.nrows() + dl.g.ncols() * lag;
-    if order > MAX_GROWTH_ORDER {
+    if dl.growth_order(tau_s, DELAY_DT_S) > MAX_GROWTH_ORDER {
         return Ok(None);
     }
     dl.growth_rate_with(tau_s, DELAY_DT_S, known).map(Some)
@@ -350,7 +347,8 @@ mod tests {
     }
 
     /// A discretization formed once and handed to the growth rate and the simulations gives
-    /// their own results bit for bit; one of another sample time is not used.
+    /// their own results bit for bit; it serves only the runs of its own sample time (the
+    /// 4 ms one the τ = 4 ms run, the 10 ms one the others), the rest are formed anew.
     #[test]
     fn a_shared_discretization_changes_nothing() {
         let (model, s) = issue_design();

@@ -19,7 +19,7 @@ use super::classical::{closed_loop_channels, hurwitz, loop_robustness_with, Swee
 use super::inputs::InputField;
 use super::plant::{modes, ChannelTf, Mode, PlantAnalysis};
 use super::symmetric_locus::{ModalRhoLocus, SymmetricLocus};
-use crate::core::error::{numerical, CoreError, CoreResult};
+use crate::core::error::{CoreError, CoreResult};
 use crate::core::lti::linalg::{eig, sigma_min_real, C64};
 use crate::core::lti::poly::{match_to, Zpk};
 use crate::core::lti::riccati::{care, care_warm, kalman, CareSolution, KalmanSolution};
@@ -600,22 +600,12 @@ pub fn ltr_state_space_with(
     Ok((ss, l, kf.observer_poles.clone()))
 }
 
-/// The LTR compensator for state-feedback gain `kx` and recovery gain `q`, with its entries in
-/// ZPK form (pairs within `cancel_tol` cancelled) and ψ_K.
-pub fn ltr_compensator(
-    plant: &PlantAnalysis,
-    kx: &DMatrix<f64>,
-    q: f64,
-    cancel_tol: f64,
-) -> CoreResult<(Compensator, DMatrix<f64>, Vec<C64>)> {
-    ltr_compensator_with(plant, kx, &ltr_kalman(plant, q)?, cancel_tol)
-}
-
-/// [`ltr_compensator`] with the Kalman filter `kf` of [`ltr_kalman`].
+/// The LTR compensator for state-feedback gain `kx` and the Kalman filter `kf` of
+/// [`ltr_kalman`], with its entries in ZPK form (pairs within `cancel_tol` cancelled) and ψ_K.
 ///
 /// # Errors
 /// Dimension mismatches; a failed eigenvalue solve of the compensator.
-pub fn ltr_compensator_with(
+pub fn ltr_compensator(
     plant: &PlantAnalysis,
     kx: &DMatrix<f64>,
     kf: &KalmanSolution,
@@ -650,11 +640,8 @@ pub fn ltr_compensator_with(
     for _ in 0..ss.n_outputs() {
         let mut row = Vec::new();
         let mut crow = Vec::new();
-        for _ in 0..ss.n_inputs() {
-            let mut z = computed
-                .next()
-                .unwrap_or_else(|| Err(numerical("LTR compensator entries", "entry missing")))
-                .unwrap_or_else(&mut fallback);
+        for z in computed.by_ref().take(ss.n_inputs()) {
+            let mut z = z.unwrap_or_else(&mut fallback);
             crow.push(if z.gain.is_nan() {
                 0
             } else {
@@ -758,15 +745,14 @@ pub fn ltr(plant: &PlantAnalysis, kx: &DMatrix<f64>, q: f64, cancel_tol: f64) ->
 /// [`ltr`] with the Kalman filter `kf` of [`ltr_kalman`] (the pipeline keeps it while ρ moves).
 ///
 /// # Errors
-/// As [`ltr_compensator_with`].
+/// As [`ltr_compensator`].
 pub fn ltr_with(
     plant: &PlantAnalysis,
     kx: &DMatrix<f64>,
     kf: &KalmanSolution,
     cancel_tol: f64,
 ) -> CoreResult<Ltr> {
-    let (compensator, kalman_gain, observer_poles) =
-        ltr_compensator_with(plant, kx, kf, cancel_tol)?;
+    let (compensator, kalman_gain, observer_poles) = ltr_compensator(plant, kx, kf, cancel_tol)?;
     Ok(Ltr {
         compensator,
         kalman_gain,

@@ -148,8 +148,8 @@ impl Eigen {
         &self.vectors
     }
 
-    /// `V⁻¹` (its rows are the left eigenvectors scaled so that `V⁻¹·V = I`), by faer's LU with
-    /// partial pivoting (for norms and the rows themselves: to apply it, solve with
+    /// `V⁻¹` (its rows are the left eigenvectors scaled so that `V⁻¹·V = I`), by
+    /// [`super::linalg::ComplexLu`] (for norms and the rows themselves: to apply it, solve with
     /// [`Eigen::factored_vectors`]); an error when `V` is numerically singular (a defective
     /// matrix).
     pub fn inverse_vectors(&self) -> CoreResult<CMatrix> {

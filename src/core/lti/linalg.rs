@@ -2,8 +2,8 @@
 //!
 //! * eigenvalues of a real matrix: [`eig`], a thin wrapper of [`super::eigen`] (balancing,
 //!   then faer's multishift real Schur QR);
-//! * complex linear solves by partial-pivoting LU; faer's blocked complex LU
-//!   ([`ComplexLu`], [`complex_inverse`]) and real × complex products as two real GEMMs
+//! * complex linear solves by partial-pivoting LU: [`ComplexLu`] and [`complex_inverse`]
+//!   (faer's blocked LU from [`FAER_LU_MIN_N`] states, nalgebra's below), and real × complex products as two real GEMMs
 //!   ([`real_times_complex`]): nalgebra's LU and products over
 //!   `Complex<f64>` take its generic, unblocked path (at 192 states 5–10× slower), and these
 //!   serve every eigenvector basis of the crate;
@@ -236,8 +236,8 @@ fn finite(m: CMatrix) -> Option<CMatrix> {
         .then_some(m)
 }
 
-/// The inverse of a complex square matrix by faer's LU ([`ComplexLu`]); `None` when it is
-/// singular or numerically singular (a zero pivot, or an inverse that is not finite).
+/// The inverse of a complex square matrix by [`ComplexLu`]; `None` when it is singular or
+/// numerically singular (a zero pivot, or an inverse that is not finite).
 pub fn complex_inverse(m: &CMatrix) -> Option<CMatrix> {
     ComplexLu::new(m)?.inverse()
 }
@@ -430,10 +430,9 @@ pub fn fro(m: &DMatrix<f64>) -> f64 {
 mod tests {
     use super::*;
 
-    /// faer's LU (inverse, solve) and the real-GEMM product agree with nalgebra's complex
-    /// arithmetic (a deterministic 37×37 complex matrix, non-symmetric, and rectangular
-    /// factors); a
-    /// singular matrix gives `None`.
+    /// [`ComplexLu`] (inverse, solve; faer's from 32 states) and the real-GEMM product agree
+    /// with nalgebra's complex arithmetic (a deterministic 37×37 complex matrix, non-symmetric,
+    /// and rectangular factors); a singular matrix gives `None`.
     #[test]
     fn complex_inverse_and_mixed_products_match_nalgebra() {
         let n = 37;

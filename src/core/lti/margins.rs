@@ -59,7 +59,7 @@ use std::borrow::Cow;
 use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 
 use super::linalg::{CMatrix, C64};
 use super::robustness::{brent_log, refined_min, LoopEvaluator};
@@ -997,7 +997,6 @@ pub struct Discretized {
 
 /// One real vector per row of a complex matrix's kept columns, real and imaginary parts
 /// apart (structure of arrays: the per-sample loops over the modes vectorise).
-#[derive(Clone, Default)]
 struct SplitRows {
     re: Vec<Vec<f64>>,
     im: Vec<Vec<f64>>,
@@ -1053,7 +1052,6 @@ impl SplitRows {
 enum Propagation<'a> {
     Dense {
         disc: &'a Discretized,
-        gr: DVector<f64>,
         /// Column j: the state of delay j.
         x: DMatrix<f64>,
         /// Scratch for the next states.
@@ -1087,7 +1085,6 @@ impl<'a> Propagation<'a> {
             }
         }
         Propagation::Dense {
-            gr: disc.gr.column(0).into_owned(),
             disc,
             x: DMatrix::zeros(nb, cases),
             next: DMatrix::zeros(nb, cases),
@@ -1162,14 +1159,14 @@ impl<'a> Propagation<'a> {
     /// `x ← Φx + Γ_a u_d + Γ_b u_d1 + Γ_r r` (r = 1) for every delay.
     fn advance(&mut self, ud: &DMatrix<f64>, ud1: &DMatrix<f64>) {
         match self {
-            Propagation::Dense { disc, gr, x, next } => {
+            Propagation::Dense { disc, x, next } => {
                 // The inputs' terms first, then Φx column by column of Φ (an axpy into every
                 // delay's state: Φ is streamed once per sample).
                 let nb = disc.phi.nrows();
                 next.gemm(1.0, &disc.ga, ud, 0.0);
                 next.gemm(1.0, &disc.gb, ud1, 1.0);
                 for mut col in next.column_iter_mut() {
-                    col += &*gr;
+                    col += disc.gr.column(0);
                 }
                 let (xs, out) = (x.as_slice(), next.as_mut_slice());
                 for (kk, col) in disc.phi.as_slice().chunks_exact(nb).enumerate() {
@@ -1225,6 +1222,18 @@ impl<'a> Propagation<'a> {
                 }
             }
         }
+    }
+}
+
+/// A delayed simulation's time grid: Δt and the horizon positive, fewer than 10⁷ samples.
+fn check_grid(t_final_s: f64, dt_s: f64) -> CoreResult<()> {
+    if dt_s > 0.0 && t_final_s > 0.0 && t_final_s / dt_s < 1e7 {
+        Ok(())
+    } else {
+        Err(numerical(
+            "delayed step response",
+            format!("invalid time grid: t_final {t_final_s} s, dt {dt_s} s"),
+        ))
     }
 }
 
@@ -1331,6 +1340,12 @@ impl DelayedLoop {
         Self::line(tau_s, dt_s).2
     }
 
+    /// The order of [`DelayedLoop::growth_rate`]'s companion matrix for delay `tau_s` > 0 at
+    /// step `dt_s`: the loop's states plus the inputs × (delay steps + 1).
+    pub fn growth_order(&self, tau_s: f64, dt_s: f64) -> usize {
+        self.f.nrows() + self.g.ncols() * (Self::line(tau_s, dt_s).0 + 1)
+    }
+
     /// `known`'s discretization at `dt_s` (the same bits), or a new one.
     fn discretized_from<'a>(
         &self,
@@ -1364,12 +1379,7 @@ impl DelayedLoop {
                 format!("invalid delay {tau_s} s"),
             ));
         }
-        if !(dt_s > 0.0 && t_final_s > 0.0 && t_final_s / dt_s < 1e7) {
-            return Err(numerical(
-                "delayed step response",
-                format!("invalid time grid: t_final {t_final_s} s, dt {dt_s} s"),
-            ));
-        }
+        check_grid(t_final_s, dt_s)?;
         if tau_s == 0.0 {
             return step_response(&self.undelayed()?, 0, t_final_s, dt_s);
         }
@@ -1446,12 +1456,7 @@ impl DelayedLoop {
         modal: bool,
         known: &[Discretized],
     ) -> CoreResult<Vec<StepResponse>> {
-        if !(dt_s > 0.0 && t_final_s > 0.0 && t_final_s / dt_s < 1e7) {
-            return Err(numerical(
-                "delayed step response",
-                format!("invalid time grid: t_final {t_final_s} s, dt {dt_s} s"),
-            ));
-        }
+        check_grid(t_final_s, dt_s)?;
         let lines: Vec<(usize, f64, f64)> = taus_s.iter().map(|&t| Self::line(t, dt_s)).collect();
         let Some(&(_, _, dt)) = lines.first() else {
             return Ok(Vec::new());
