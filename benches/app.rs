@@ -259,6 +259,11 @@ fn drag_frame_rate(_c: &mut Criterion) {
             .with_size(egui::vec2(w, hgt))
             .with_pixels_per_point(1.0)
             .with_max_steps(100_000)
+            // What eframe's native wgpu painter uses (`RendererOptions::default()` with the
+            // app's default `NativeOptions`: dithering, hardware texture filtering), not
+            // kittest's `PREDICTABLE` (software bilinear filtering in the fragment shader);
+            // set before `wgpu()`, which builds the renderer.
+            .with_render_options(egui_wgpu::RendererOptions::default())
             .wgpu()
             .with_render_every_step(true)
             .build_eframe(|_| app);
