@@ -150,6 +150,13 @@ pub fn failed_count(req: &Requirements, x: f64, y: f64) -> u8 {
 /// `background` with `fill` composited over it once per failed requirement
 /// ([`failed_count`]; premultiplied, as egui blends), so overlapping regions shade darker
 /// exactly as the vector regions do, and the edges are anti-aliased.
+///
+/// Each row of samples is cut at the x where a requirement's boundary crosses it
+/// ([`row_crossings`]); between two cuts the count cannot change, so [`failed_count`] is
+/// evaluated only within two samples of a cut (and once per stretch between cuts): the same
+/// image as evaluating every sample (tested), at a small fraction of the cost. The image is
+/// redrawn whenever the plot's view moves, e.g. each frame of a slider drag that moves the
+/// other loci's fit (issue #13 point 6: ≈ 10 ms of a 1400×860 frame before).
 pub fn shading_image(
     req: &Requirements,
     (x0, x1, y0, y1): (f64, f64, f64, f64),
@@ -164,24 +171,95 @@ pub fn shading_image(
     for n in 1..5 {
         levels[n] = std::array::from_fn(|k| f[k] + levels[n - 1][k] * (1.0 - f[3] / 255.0));
     }
+    // The texel for each count of its four samples (at (¼, ¼), (¾, ¼), (¼, ¾), (¾, ¾) of
+    // the texel), summed in that order.
+    let texel = |counts: [u8; 4]| {
+        let mut sum = [0.0f32; 4];
+        for n in counts {
+            let c = levels[usize::from(n)];
+            for k in 0..4 {
+                sum[k] += c[k];
+            }
+        }
+        let [r, g, b, a] = sum.map(|v| (v / 4.0).round().clamp(0.0, 255.0) as u8);
+        egui::Color32::from_rgba_premultiplied(r, g, b, a)
+    };
+    let mut table = [egui::Color32::TRANSPARENT; 625];
+    for (k, t) in table.iter_mut().enumerate() {
+        let d = |p: u32| (k / 5usize.pow(p) % 5) as u8;
+        *t = texel([d(3), d(2), d(1), d(0)]);
+    }
     let (dx, dy) = ((x1 - x0) / width as f64, (y1 - y0) / height as f64);
+    let mut rows = [vec![0u8; 2 * width], vec![0u8; 2 * width]];
     let mut pixels = Vec::with_capacity(width * height);
     for j in 0..height {
-        for i in 0..width {
-            let mut sum = [0.0f32; 4];
-            for (si, sj) in [(0.25, 0.25), (0.75, 0.25), (0.25, 0.75), (0.75, 0.75)] {
-                let x = x0 + (i as f64 + si) * dx;
-                let y = y1 - (j as f64 + sj) * dy;
-                let c = levels[usize::from(failed_count(req, x, y).min(4))];
-                for k in 0..4 {
-                    sum[k] += c[k];
-                }
-            }
-            let [r, g, b, a] = sum.map(|v| (v / 4.0).round().clamp(0.0, 255.0) as u8);
-            pixels.push(egui::Color32::from_rgba_premultiplied(r, g, b, a));
+        for (row, sj) in rows.iter_mut().zip([0.25, 0.75]) {
+            sample_row(req, x0, dx, y1 - (j as f64 + sj) * dy, row);
         }
+        let [a, b] = &rows;
+        pixels.extend((0..width).map(|i| {
+            let k = ((usize::from(a[2 * i]) * 5 + usize::from(a[2 * i + 1])) * 5
+                + usize::from(b[2 * i]))
+                * 5
+                + usize::from(b[2 * i + 1]);
+            table[k]
+        }));
     }
     egui::ColorImage::new([width, height], pixels)
+}
+
+/// The x (plot units) where a boundary of `req`'s regions crosses the line Im s = `y`
+/// (see [`failed_count`]): the ζ_min ray and the imaginary axis, the ωn circles, the
+/// settling line. Between two of them every requirement's verdict is constant.
+fn row_crossings(req: &Requirements, y: f64) -> Vec<f64> {
+    let mut out = Vec::with_capacity(6);
+    if let Some(z) = req.zeta_min {
+        out.push(0.0);
+        if z > 0.0 && z < 1.0 {
+            // −x = z·|s| ⇔ x = −z·|y|/√(1 − z²).
+            out.push(-z * y.abs() / (1.0 - z * z).sqrt());
+        }
+    }
+    for w in [req.wn_min_rad_s, req.wn_max_rad_s].into_iter().flatten() {
+        if w.abs() > y.abs() {
+            let x = (w * w - y * y).sqrt();
+            out.extend([-x, x]);
+        }
+    }
+    out.extend(req.settling_re_max());
+    out.retain(|x| x.is_finite());
+    out
+}
+
+/// [`failed_count`] at `x0 + (i/2 + 0.25)·dx`, Im s = `y`, for each sample `i` of `row` (two
+/// per texel, at a quarter and three quarters of its width): exactly within two samples of
+/// a [`row_crossings`] cut, once per stretch between cuts elsewhere.
+fn sample_row(req: &Requirements, x0: f64, dx: f64, y: f64, row: &mut [u8]) {
+    let x_at = |i: usize| x0 + ((i / 2) as f64 + if i % 2 == 0 { 0.25 } else { 0.75 }) * dx;
+    let n = row.len();
+    // Which samples lie near a cut (evaluated one by one).
+    let mut near = vec![false; n];
+    for c in row_crossings(req, y) {
+        // The sample index of x = c, in samples of dx/2 from x0 + dx/4.
+        let s = 2.0 * (c - x0) / dx - 0.5;
+        if !s.is_finite() || s < -3.0 || s > n as f64 + 2.0 {
+            continue;
+        }
+        let lo = (s.floor() - 2.0).max(0.0) as usize;
+        let hi = ((s.ceil() + 2.0) as usize).min(n.saturating_sub(1));
+        for v in near.iter_mut().take(hi + 1).skip(lo) {
+            *v = true;
+        }
+    }
+    let mut stretch: Option<u8> = None;
+    for (i, v) in row.iter_mut().enumerate() {
+        *v = if near[i] {
+            stretch = None;
+            failed_count(req, x_at(i), y)
+        } else {
+            *stretch.get_or_insert_with(|| failed_count(req, x_at(i), y))
+        };
+    }
 }
 
 /// Shades the regions that [`ViewStyle::requirements`] rules out on a root-locus plot
@@ -670,6 +748,118 @@ mod tests {
         }
         let none = shading_image(&Requirements::NONE, view, [8, 8], fill, bg);
         assert!(none.pixels.iter().all(|p| *p == bg));
+    }
+
+    /// The shading image with [`failed_count`] at every sample (the definition).
+    fn shading_image_every_sample(
+        req: &Requirements,
+        (x0, x1, y0, y1): (f64, f64, f64, f64),
+        [width, height]: [usize; 2],
+        fill: egui::Color32,
+        background: egui::Color32,
+    ) -> egui::ColorImage {
+        let rgba = |c: egui::Color32| c.to_array().map(f32::from);
+        let (f, bg) = (rgba(fill), rgba(background));
+        let mut levels = [bg; 5];
+        for n in 1..5 {
+            levels[n] = std::array::from_fn(|k| f[k] + levels[n - 1][k] * (1.0 - f[3] / 255.0));
+        }
+        let (dx, dy) = ((x1 - x0) / width as f64, (y1 - y0) / height as f64);
+        let mut pixels = Vec::with_capacity(width * height);
+        for j in 0..height {
+            for i in 0..width {
+                let mut sum = [0.0f32; 4];
+                for (si, sj) in [(0.25, 0.25), (0.75, 0.25), (0.25, 0.75), (0.75, 0.75)] {
+                    let x = x0 + (i as f64 + si) * dx;
+                    let y = y1 - (j as f64 + sj) * dy;
+                    let c = levels[usize::from(failed_count(req, x, y).min(4))];
+                    for k in 0..4 {
+                        sum[k] += c[k];
+                    }
+                }
+                let [r, g, b, a] = sum.map(|v| (v / 4.0).round().clamp(0.0, 255.0) as u8);
+                pixels.push(egui::Color32::from_rgba_premultiplied(r, g, b, a));
+            }
+        }
+        egui::ColorImage::new([width, height], pixels)
+    }
+
+    /// Cutting the sample rows at the boundaries ([`row_crossings`]) gives the image that
+    /// evaluating every sample gives, texel for texel: every requirement alone and together,
+    /// ζ_min ≤ 0, ≥ 1 and between, negative or zero radii, views that contain the origin or
+    /// not, a far zoom onto one boundary, odd sizes, a view whose top row is Im s = 0.
+    #[test]
+    fn the_shading_image_cut_at_boundaries_is_the_sampled_one() {
+        let base = Requirements::NONE;
+        let reqs = [
+            Requirements {
+                zeta_min: Some(0.35),
+                wn_min_rad_s: Some(1.0),
+                wn_max_rad_s: Some(8.0),
+                settling_s: Some(10.0),
+                ..base
+            },
+            Requirements {
+                zeta_min: Some(0.0),
+                ..base
+            },
+            Requirements {
+                zeta_min: Some(-0.2),
+                wn_max_rad_s: Some(0.5),
+                ..base
+            },
+            Requirements {
+                zeta_min: Some(1.0),
+                ..base
+            },
+            Requirements {
+                zeta_min: Some(1.3),
+                settling_s: Some(0.7),
+                ..base
+            },
+            Requirements {
+                zeta_min: Some(0.999),
+                wn_min_rad_s: Some(-2.0),
+                wn_max_rad_s: Some(0.0),
+                ..base
+            },
+            Requirements {
+                zeta_min: Some(0.05),
+                wn_min_rad_s: Some(40.0),
+                settling_s: Some(100.0),
+                ..base
+            },
+        ];
+        let views = [
+            (-14.0, 10.0, -9.0, 9.0),
+            (-2.0, 0.5, -6.5, 6.5),
+            (-0.7, -0.3, 0.5, 1.9),
+            (3.0, 5.0, 1.0, 2.0),
+            (-60.0, 5.0, -35.0, 35.0),
+            (-8.0, 8.0, -3.0, 0.0),
+            // A far zoom onto the ζ = 0.35 ray at Im s = 1.
+            (-0.373_6, -0.373_4, 0.999_9, 1.000_1),
+        ];
+        let fill = egui::Color32::from_rgba_unmultiplied(255, 190, 70, 30);
+        let bg = egui::Color32::from_rgb(10, 10, 10);
+        for req in &reqs {
+            for view in views {
+                for size in [[97, 61], [1, 1], [2, 300], [470, 291]] {
+                    let want = shading_image_every_sample(req, view, size, fill, bg);
+                    let got = shading_image(req, view, size, fill, bg);
+                    assert_eq!(got.size, want.size);
+                    let bad = got
+                        .pixels
+                        .iter()
+                        .zip(&want.pixels)
+                        .position(|(a, b)| a != b);
+                    assert!(
+                        bad.is_none(),
+                        "{req:?} view {view:?} size {size:?}: texel {bad:?} differs"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
