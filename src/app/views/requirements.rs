@@ -235,7 +235,8 @@ fn row_crossings(req: &Requirements, y: f64) -> Vec<f64> {
 /// per texel, at a quarter and three quarters of its width): exactly within two samples of
 /// a [`row_crossings`] cut, once per stretch between cuts elsewhere.
 fn sample_row(req: &Requirements, x0: f64, dx: f64, y: f64, row: &mut [u8]) {
-    let x_at = |i: usize| x0 + ((i / 2) as f64 + if i % 2 == 0 { 0.25 } else { 0.75 }) * dx;
+    let x_at =
+        |i: usize| x0 + ((i / 2) as f64 + if i.is_multiple_of(2) { 0.25 } else { 0.75 }) * dx;
     let n = row.len();
     // Which samples lie near a cut (evaluated one by one).
     let mut near = vec![false; n];
