@@ -9,7 +9,10 @@
 //! The page also gets a small probe object, `window.__aeroservo`, updated every frame:
 //! `frames` (passes run so far), `paints` (frames painted so far: egui's frame count, a
 //! frame being one or more passes) and `firstFrameMs` (`performance.now()` when the first frame
-//! was laid out). With `?testhooks` in the page URL the probe also turns on egui's
+//! was laid out), `passMs` (the time spent in egui passes so far, `performance.now()` from the
+//! pass's input to its output: the app's layout and drawing, not tessellation, the WebGL calls
+//! or the rasteriser) and `renderer` (the WebGL renderer's name, when the page can read it).
+//! With `?testhooks` in the page URL the probe also turns on egui's
 //! AccessKit tree and publishes `widgets`: a JSON list of the labelled widgets with their role,
 //! label, value and bounds in CSS pixels relative to the canvas — the browser test finds the
 //! k22 slider with it (eframe's web backend does not expose AccessKit to the browser itself).
@@ -46,6 +49,7 @@ pub async fn start(canvas_id: String) -> Result<(), JsValue> {
         .ok_or_else(|| format!("no element with id {canvas_id:?}"))?
         .dyn_into()
         .map_err(|_| format!("element {canvas_id:?} is not a <canvas>"))?;
+    let renderer = claim_webgl2_without_msaa(&canvas);
     let test_hooks = window
         .location()
         .search()
@@ -63,13 +67,55 @@ pub async fn start(canvas_id: String) -> Result<(), JsValue> {
                 cc.egui_ctx.add_plugin(Probe {
                     frames: 0,
                     widgets: test_hooks,
+                    pass_started_ms: None,
+                    pass_ms: 0.0,
+                    renderer: renderer.clone(),
                 });
-                Ok(Box::new(StudioApp::new(cc)))
+                let app = StudioApp::new(cc);
+                Ok(Box::new(match &renderer {
+                    Some(name) => app.with_renderer_name(name),
+                    None => app,
+                }))
             }),
         )
         .await?;
     RUNNER.with(|r| *r.borrow_mut() = Some(runner));
     Ok(())
+}
+
+/// Creates the canvas's WebGL2 context without multisampling and without a depth buffer,
+/// before eframe asks for it: a canvas keeps the attributes of its first `getContext` call, and
+/// eframe asks with none, i.e. WebGL's default `antialias: true` — a multisampled drawing
+/// buffer, resolved every frame, that egui does not need (it anti-aliases its own shapes by
+/// feathering). On a software rasteriser (Chromium's SwiftShader) the multisampled buffer was
+/// most of a frame: dragging k22 at 1400×860 went from ≈ 11 to ≈ 20 frames/s without it (issue
+/// #13 point 6). Without WebGL2 nothing is created and eframe falls back as before.
+///
+/// Returns the renderer's name: `WEBGL_debug_renderer_info`'s unmasked renderer where the
+/// browser offers it, else WebGL's own `RENDERER` string.
+fn claim_webgl2_without_msaa(canvas: &web_sys::HtmlCanvasElement) -> Option<String> {
+    let attributes = js_sys::Object::new();
+    set(&attributes, "antialias", &JsValue::FALSE);
+    set(&attributes, "depth", &JsValue::FALSE);
+    set(&attributes, "stencil", &JsValue::FALSE);
+    let gl: JsValue = canvas
+        .get_context_with_context_options("webgl2", &attributes)
+        .ok()??
+        .into();
+    let call = |method: &str, arg: &JsValue| -> Option<JsValue> {
+        let f: js_sys::Function = js_sys::Reflect::get(&gl, &method.into())
+            .ok()?
+            .dyn_into()
+            .ok()?;
+        f.call1(&gl, arg).ok()
+    };
+    /// `UNMASKED_RENDERER_WEBGL` of `WEBGL_debug_renderer_info`; WebGL's `RENDERER`.
+    const UNMASKED_RENDERER: f64 = 37446.0;
+    const RENDERER: f64 = 7937.0;
+    let debug = call("getExtension", &"WEBGL_debug_renderer_info".into())
+        .is_some_and(|ext| ext.is_object());
+    let param = if debug { UNMASKED_RENDERER } else { RENDERER };
+    call("getParameter", &JsValue::from_f64(param))?.as_string()
 }
 
 /// The panic message if the app has panicked (the page shows it instead of a frozen canvas).
@@ -89,6 +135,17 @@ struct Probe {
     frames: u64,
     /// Whether to publish the AccessKit widgets.
     widgets: bool,
+    /// `performance.now()` when the current pass began.
+    pass_started_ms: Option<f64>,
+    /// Time spent in passes so far (ms).
+    pass_ms: f64,
+    /// The WebGL renderer's name, if the page could read it (published as `renderer`).
+    renderer: Option<String>,
+}
+
+/// `performance.now()` (ms), if the page has a clock.
+fn now_ms() -> Option<f64> {
+    web_sys::window()?.performance().map(|p| p.now())
 }
 
 impl egui::Plugin for Probe {
@@ -96,17 +153,28 @@ impl egui::Plugin for Probe {
         "aeroservo web probe"
     }
 
+    fn input_hook(&mut self, _ctx: &egui::Context, _input: &mut egui::RawInput) {
+        self.pass_started_ms = now_ms();
+    }
+
     fn output_hook(&mut self, ctx: &egui::Context, output: &mut egui::FullOutput) {
         self.frames += 1;
+        if let (Some(t0), Some(t1)) = (self.pass_started_ms.take(), now_ms()) {
+            self.pass_ms += t1 - t0;
+        }
         let Some(window) = web_sys::window() else {
             return;
         };
         let probe = probe_object(&window);
         set(&probe, "frames", &JsValue::from_f64(self.frames as f64));
+        set(&probe, "passMs", &JsValue::from_f64(self.pass_ms));
         // Counted at the end of the frame, after this hook: this pass's frame included.
         let paints = ctx.cumulative_frame_nr() + 1;
         set(&probe, "paints", &JsValue::from_f64(paints as f64));
         if self.frames == 1 {
+            if let Some(name) = &self.renderer {
+                set(&probe, "renderer", &name.into());
+            }
             if let Some(perf) = window.performance() {
                 set(&probe, "firstFrameMs", &JsValue::from_f64(perf.now()));
             }

@@ -132,8 +132,7 @@ pub struct StudioApp {
 
 /// Whether a renderer's name is a software rasteriser's (SwiftShader, llvmpipe, lavapipe,
 /// softpipe, WARP).
-#[cfg(not(target_arch = "wasm32"))]
-fn software_renderer_name(name: &str) -> bool {
+pub fn software_renderer_name(name: &str) -> bool {
     let name = name.to_ascii_lowercase();
     [
         "swiftshader",
@@ -156,8 +155,9 @@ fn frame_is_software(frame: &eframe::Frame) -> bool {
     })
 }
 
-/// In the browser (glow on WebGL2) the renderer's name needs an `unsafe` GL query (this crate
-/// has none) or the WebGL context's debug extension: not done, the renderer counts as hardware.
+/// In the browser (glow on WebGL2) eframe's frame does not name the renderer (that needs an
+/// `unsafe` GL query): the page's entry point reads it from the WebGL context's debug
+/// extension and tells the app ([`StudioApp::with_renderer_name`]); without that, hardware.
 #[cfg(target_arch = "wasm32")]
 fn frame_is_software(_frame: &eframe::Frame) -> bool {
     false
@@ -256,6 +256,14 @@ impl StudioApp {
         // The opened design is where the history starts.
         app.history = history::History::new(app.edited());
         app
+    }
+
+    /// The app told which renderer rasterises its frames (`name` as the graphics API reports
+    /// it), for when the frame cannot say (the browser): on a software rasteriser
+    /// ([`software_renderer_name`]) drags are drawn without the anti-aliasing feather.
+    pub fn with_renderer_name(mut self, name: &str) -> Self {
+        self.software = Some(software_renderer_name(name));
+        self
     }
 
     /// The app with `requirements` in place of its own (the `gui` requirement flags): where

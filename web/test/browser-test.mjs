@@ -435,24 +435,28 @@ async function frameRate(context, origin) {
   const y = box.y + (k22.y0 + k22.y1) / 2;
   const x = (f) => box.x + k22.x0 + f * (k22.x1 - k22.x0);
   const nextFrame = () => page.evaluate(() => new Promise((r) => requestAnimationFrame(() => r())));
-  const counts = () => page.evaluate(() => [window.__aeroservo.paints, window.__aeroservo.frames]);
+  const counts = () => page.evaluate(() => [window.__aeroservo.paints, window.__aeroservo.frames,
+    window.__aeroservo.passMs]);
   await page.mouse.move(x(0.1), y);
   await page.mouse.down();
   await nextFrame();
-  const [p0, f0] = await counts();
+  const [p0, f0, ms0] = await counts();
   const t0 = Date.now();
   for (let k = 1; k <= DRAG_MOVES; k++) {
     await page.mouse.move(x(0.1 + (0.8 * k) / DRAG_MOVES), y);
     await nextFrame();
   }
   const dt = Date.now() - t0;
-  const [p1, f1] = await counts();
+  const [p1, f1, ms1] = await counts();
+  const renderer = await page.evaluate(() => window.__aeroservo.renderer || 'unknown');
   await page.mouse.up();
   const fps = ((p1 - p0) * 1000) / dt;
   const status = (await widgetList(page)).find((w) => /recompute/.test(w.label));
   console.log(`drag frame rate at 1400×860: ${fps.toFixed(1)} frames/s (${p1 - p0} frames painted, ` +
     `${f1 - f0} passes, in ${dt} ms; ${((DRAG_MOVES * 1000) / dt).toFixed(1)} pointer moves/s; ` +
-    `headless Chromium, WebGL2 on SwiftShader; status line: ${status ? JSON.stringify(status.label) : '?'})`);
+    `${((ms1 - ms0) / Math.max(1, f1 - f0)).toFixed(1)} ms per pass in the app's layout and drawing; ` +
+    `headless Chromium, WebGL2 renderer ${JSON.stringify(renderer)}; ` +
+    `status line: ${status ? JSON.stringify(status.label) : '?'})`);
   check(p1 - p0 >= DRAG_MOVES / 2, `the app kept painting during the drag (${p1 - p0} frames for ${DRAG_MOVES} moves)`);
   await page.close();
 }
