@@ -9,7 +9,8 @@
 # target/release/aeroservo). Usage: bench/drag-fps-xvfb.sh [runs] — prints one line per run.
 # The k22 slider's track is where the 1400×860 layout puts it (x 8–108, y 142–162 px in the
 # window; tests/app_interaction.rs finds it the same way through AccessKit): 60 moves across
-# 80 px of it, one every MOVE_S seconds (default 0.016, a 60 Hz mouse).
+# 80 px of it, one every MOVE_S seconds (default 0.016, a 60 Hz mouse). APP_ARGS: more `gui`
+# flags (e.g. APP_ARGS="--model assets/models/elastic_transport_96.toml").
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 BIN=${BIN:-target/release/aeroservo}
@@ -21,10 +22,12 @@ for tool in Xvfb xdotool; do
 done
 [ -x "$BIN" ] || { echo "drag-fps-xvfb: no $BIN (cargo build --release)" >&2; exit 2; }
 
+# A server of an earlier run may still be going away.
+for _ in $(seq 50); do [ -e "/tmp/.X$DISPLAY_NR-lock" ] || break; sleep 0.1; done
 Xvfb ":$DISPLAY_NR" -screen 0 1600x1000x24 -nolisten tcp >/dev/null 2>&1 &
 XVFB=$!
 work=$(mktemp -d)
-trap 'kill $XVFB 2>/dev/null || true; rm -rf "$work"' EXIT
+trap 'kill $XVFB 2>/dev/null || true; wait $XVFB 2>/dev/null || true; rm -rf "$work"' EXIT
 export DISPLAY=":$DISPLAY_NR"
 for _ in $(seq 50); do xdotool getmouselocation >/dev/null 2>&1 && break; sleep 0.1; done
 
@@ -32,7 +35,8 @@ now_ms() { date +%s%3N; }
 for run in $(seq "$RUNS"); do
   log="$work/frames-$run.txt"
   # A fresh design each run (no autosaved one from an earlier run).
-  XDG_DATA_HOME="$work/data-$run" "$BIN" gui --frame-log "$log" >"$work/app-$run.txt" 2>&1 &
+  # shellcheck disable=SC2086 # APP_ARGS: more `gui` flags, e.g. "--model FILE"
+  XDG_DATA_HOME="$work/data-$run" "$BIN" gui --frame-log "$log" ${APP_ARGS:-} >"$work/app-$run.txt" 2>&1 &
   app=$!
   wid=$(xdotool search --sync --onlyvisible --name 'aeroservo' | head -1)
   # Wait until the app is idle (no frame for 1.5 s): the first design computed and drawn.

@@ -97,7 +97,7 @@ fn harness(mode: Mode) -> Harness<'static, StudioApp> {
         .with_pixels_per_point(1.0)
         .with_max_steps(100_000);
     if matches!(mode, Mode::Wgpu) {
-        b = b.wgpu().with_render_every_step(true);
+        b = rendered_as_in_a_window(b);
     }
     // As eframe runs it (`eframe::App::ui`, the window cleared with the panel colour), not
     // inside kittest's own central-panel frame, which would paint one more full-window layer.
@@ -113,6 +113,18 @@ fn harness(mode: Mode) -> Harness<'static, StudioApp> {
         std::thread::sleep(Duration::from_millis(1));
     }
     panic!("the first computation did not finish");
+}
+
+/// Every frame rendered by egui-wgpu with what eframe's native painter uses
+/// (`RendererOptions::default()` with the app's default `NativeOptions`: dithering, hardware
+/// texture filtering), not kittest's `PREDICTABLE` (the manual 4-tap filter of snapshots).
+/// The options are set before `wgpu()`, which builds the renderer.
+fn rendered_as_in_a_window(
+    b: egui_kittest::HarnessBuilder<StudioApp>,
+) -> egui_kittest::HarnessBuilder<StudioApp> {
+    b.with_render_options(egui_wgpu::RendererOptions::default())
+        .wgpu()
+        .with_render_every_step(true)
 }
 
 /// Every pole of `a` has a partner in `b` (same count).
@@ -255,18 +267,11 @@ fn drag_frame_rate(_c: &mut Criterion) {
             },
             None,
         );
-        let mut h = Harness::builder()
+        let h = Harness::builder()
             .with_size(egui::vec2(w, hgt))
             .with_pixels_per_point(1.0)
-            .with_max_steps(100_000)
-            // What eframe's native wgpu painter uses (`RendererOptions::default()` with the
-            // app's default `NativeOptions`: dithering, hardware texture filtering), not
-            // kittest's `PREDICTABLE` (software bilinear filtering in the fragment shader);
-            // set before `wgpu()`, which builds the renderer.
-            .with_render_options(egui_wgpu::RendererOptions::default())
-            .wgpu()
-            .with_render_every_step(true)
-            .build_eframe(|_| app);
+            .with_max_steps(100_000);
+        let mut h = rendered_as_in_a_window(h).build_eframe(|_| app);
         for _ in 0..10_000 {
             h.step();
             if !h.state().state().is_busy() && h.state().state().computed.is_some() {

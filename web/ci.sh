@@ -7,7 +7,7 @@
 # (its wasm-opt, for web/build.sh) (npm ci in web/test).
 # With the tools present it takes the wasm build (web/build.sh: the wasm dependencies clean,
 # then ≈2–2.5 min of LTO and ≈1.5 min of wasm-opt on 2 cores, also when only this crate
-# changed) plus ≈1–1.5 min of test (≈30 s of it the frame-rate drag).
+# changed) plus ≈1–1.5 min of test (≈10 s of it the frame-rate drag).
 set -euo pipefail
 
 WASM_BINDGEN_VERSION=0.2.130   # = the wasm-bindgen pin in Cargo.toml and web/build.sh
