@@ -640,15 +640,11 @@ mod tests {
         assert!(band_pieces(&Requirements::NONE, r).is_empty());
     }
 
-    /// The window's shading image ([`shading_image`]) is the vector shading
-    /// ([`band_pieces`], an independent construction): at every texel whose four samples lie
-    /// in the same number of regions, the texel is the background with the fill composited
-    /// that many times; for each requirement alone and in combinations (ζ_min ≤ 0, a steep
-    /// ray, an ωn_min circle beyond the view whose corners pass).
-    #[test]
-    fn the_shading_image_is_the_vector_shading() {
+    /// Pole requirements alone and in combinations (ζ_min ≤ 0, a steep ray, an ωn_min circle
+    /// beyond a view whose corners pass).
+    fn pole_requirement_cases() -> Vec<Requirements> {
         let base = Requirements::NONE;
-        let cases = [
+        vec![
             Requirements {
                 zeta_min: Some(0.35),
                 wn_min_rad_s: Some(1.0),
@@ -688,7 +684,17 @@ mod tests {
                 wn_max_rad_s: Some(10.0),
                 ..base
             },
-        ];
+        ]
+    }
+
+    /// The window's shading image ([`shading_image`]) is the vector shading
+    /// ([`band_pieces`], an independent construction): at every texel whose four samples lie
+    /// in the same number of regions, the texel is the background with the fill composited
+    /// that many times; for each requirement alone and in combinations (ζ_min ≤ 0, a steep
+    /// ray, an ωn_min circle beyond the view whose corners pass).
+    #[test]
+    fn the_shading_image_is_the_vector_shading() {
+        let cases = pole_requirement_cases();
         let fill = egui::Color32::from_rgba_unmultiplied(255, 190, 70, 30);
         let bg = egui::Color32::from_rgb(10, 10, 10);
         let over = |c: egui::Color32| {
@@ -792,14 +798,8 @@ mod tests {
     #[test]
     fn the_shading_image_cut_at_boundaries_is_the_sampled_one() {
         let base = Requirements::NONE;
-        let reqs = [
-            Requirements {
-                zeta_min: Some(0.35),
-                wn_min_rad_s: Some(1.0),
-                wn_max_rad_s: Some(8.0),
-                settling_s: Some(10.0),
-                ..base
-            },
+        let mut reqs = pole_requirement_cases();
+        reqs.extend([
             Requirements {
                 zeta_min: Some(0.0),
                 ..base
@@ -830,7 +830,7 @@ mod tests {
                 settling_s: Some(100.0),
                 ..base
             },
-        ];
+        ]);
         let views = [
             (-14.0, 10.0, -9.0, 9.0),
             (-2.0, 0.5, -6.5, 6.5),
