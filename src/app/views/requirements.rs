@@ -164,13 +164,7 @@ pub fn shading_image(
     fill: egui::Color32,
     background: egui::Color32,
 ) -> egui::ColorImage {
-    let rgba = |c: egui::Color32| c.to_array().map(f32::from);
-    let (f, bg) = (rgba(fill), rgba(background));
-    // The colour after n failed requirements (n ≤ 4).
-    let mut levels = [bg; 5];
-    for n in 1..5 {
-        levels[n] = std::array::from_fn(|k| f[k] + levels[n - 1][k] * (1.0 - f[3] / 255.0));
-    }
+    let levels = composite_levels(fill, background);
     // The texel for each count of its four samples (at (¼, ¼), (¾, ¼), (¼, ¾), (¾, ¾) of
     // the texel), summed in that order.
     let texel = |counts: [u8; 4]| {
@@ -206,6 +200,18 @@ pub fn shading_image(
         }));
     }
     egui::ColorImage::new([width, height], pixels)
+}
+
+/// `background` with `fill` composited over it n times (premultiplied RGBA, 0–255), for
+/// n = 0…4 failed requirements.
+fn composite_levels(fill: egui::Color32, background: egui::Color32) -> [[f32; 4]; 5] {
+    let rgba = |c: egui::Color32| c.to_array().map(f32::from);
+    let (f, bg) = (rgba(fill), rgba(background));
+    let mut levels = [bg; 5];
+    for n in 1..5 {
+        levels[n] = std::array::from_fn(|k| f[k] + levels[n - 1][k] * (1.0 - f[3] / 255.0));
+    }
+    levels
 }
 
 /// The x (plot units) where a boundary of `req`'s regions crosses the line Im s = `y`
@@ -765,12 +771,7 @@ mod tests {
         fill: egui::Color32,
         background: egui::Color32,
     ) -> egui::ColorImage {
-        let rgba = |c: egui::Color32| c.to_array().map(f32::from);
-        let (f, bg) = (rgba(fill), rgba(background));
-        let mut levels = [bg; 5];
-        for n in 1..5 {
-            levels[n] = std::array::from_fn(|k| f[k] + levels[n - 1][k] * (1.0 - f[3] / 255.0));
-        }
+        let levels = composite_levels(fill, background);
         let (dx, dy) = ((x1 - x0) / width as f64, (y1 - y0) / height as f64);
         let mut pixels = Vec::with_capacity(width * height);
         for j in 0..height {
