@@ -595,3 +595,53 @@ fn software_rendering_drops_the_feather_only_while_dragging() {
     h.step();
     assert!(feather(&h), "feathered again after the release");
 }
+
+/// The browser names its renderer to the app (`StudioApp::with_renderer_name`, from WebGL's
+/// debug extension): SwiftShader's name drops the feather while a drag is under way, as the
+/// wgpu adapter's device type does natively; a hardware name keeps it.
+#[test]
+fn a_named_software_renderer_drops_the_feather_while_dragging() {
+    let swiftshader = "ANGLE (Google, Vulkan 1.3.0 (SwiftShader Device (Subzero) (0x0000C0DE)), \
+                       SwiftShader driver)";
+    for (name, software) in [
+        (swiftshader, true),
+        (
+            "ANGLE (NVIDIA, NVIDIA GeForce RTX 3060 Direct3D11 vs_5_0 ps_5_0)",
+            false,
+        ),
+    ] {
+        let app = StudioApp::with_design(
+            Model::elastic_transport(),
+            "elastic_transport.toml".into(),
+            aeroservo::app::state::with_studio_ranges(
+                aeroservo::core::design::pipeline::DesignInputs::default(),
+            ),
+            aeroservo::app::AppOptions {
+                background: false,
+                persist: false,
+            },
+            None,
+        )
+        .with_renderer_name(name);
+        let mut h = Harness::builder()
+            .with_size(egui::vec2(1400.0, 860.0))
+            .build_eframe(|_| app);
+        settle(&mut h);
+        let feather =
+            |h: &Harness<'static, StudioApp>| h.ctx.tessellation_options(|o| o.feathering);
+        assert!(feather(&h), "{name}: feathered before the drag");
+        let r = slider(&h, "k22");
+        let at = |f: f32| egui::pos2(r.left() + r.width() * f, r.center().y);
+        h.hover_at(at(0.2));
+        h.step();
+        h.drag_at(at(0.2));
+        h.step();
+        h.hover_at(at(0.4));
+        h.step();
+        assert_eq!(!feather(&h), software, "{name}: feather while dragging");
+        h.drop_at(at(0.4));
+        h.step();
+        h.step();
+        assert!(feather(&h), "{name}: feathered again after the release");
+    }
+}
