@@ -225,7 +225,19 @@ pub fn closed_loop_channels(
     outputs: &[String],
     input: &str,
 ) -> CoreResult<Vec<ChannelTf>> {
-    let poles = eig(&cl.a)?;
+    closed_loop_channels_with_poles(cl, outputs, input, &eig(&cl.a)?)
+}
+
+/// [`closed_loop_channels`] with the closed loop's poles (eig of `cl.a`) already known, e.g.
+/// from the loop of the same gains ([`ClassicalLoop::closed_loop_poles`]): one n×n eigenvalue
+/// problem less per gain move.
+pub fn closed_loop_channels_with_poles(
+    cl: &StateSpace,
+    outputs: &[String],
+    input: &str,
+    poles: &[C64],
+) -> CoreResult<Vec<ChannelTf>> {
+    let poles = poles.to_vec();
     Ok(outputs
         .iter()
         .enumerate()
@@ -579,14 +591,18 @@ fn delta_loop(
 }
 
 /// The ZPK forms of the classical closed loop's channels at the same gains with p = 1 (what
-/// [`classical_channels_from_unit`] rescales).
+/// [`classical_channels_from_unit`] rescales). `lp` is the loop at the same feedback gains
+/// ([`classical_loop`]): its closed-loop poles are the δ loop's (the prefilter does not move
+/// them), so they are not computed again.
 pub fn unit_channel_tfs(
     plant: &PlantAnalysis,
     outputs: &[String],
     gains: &ClassicalGains,
+    lp: &ClassicalLoop,
 ) -> CoreResult<Vec<ChannelTf>> {
     let unit = ClassicalGains { p: 1.0, ..*gains };
-    Ok(classical_channels(plant, outputs, &unit)?.closed_loop_tfs)
+    let (_, closed_loop) = delta_loop(plant, &unit)?;
+    closed_loop_channels_with_poles(&closed_loop, outputs, "delta", &lp.closed_loop_poles)
 }
 
 /// [`classical_channels`] with the channels' ZPK forms rescaled from `unit`
@@ -753,7 +769,8 @@ mod tests {
                     p,
                     ..ClassicalGains::PAPER
                 };
-                let unit = unit_channel_tfs(&plant, &model.outputs, &g).unwrap();
+                let lp = classical_loop(&plant, &g).unwrap();
+                let unit = unit_channel_tfs(&plant, &model.outputs, &g, &lp).unwrap();
                 let got = classical_channels_from_unit(&plant, &model.outputs, &g, &unit).unwrap();
                 let want = classical_channels(&plant, &model.outputs, &g).unwrap();
                 assert_eq!(got.closed_loop, want.closed_loop);

@@ -740,7 +740,8 @@ impl Pipeline {
                     let unit = mem.classical_unit_tfs.get(
                         (p.clone(), m.clone(), ClassicalGains { p: 1.0, ..g }),
                         times.slot(Stage::ClassicalChannels),
-                        |(p, m, g)| unit_channel_tfs(p, &m.outputs, g),
+                        // `lp` is the loop of the same feedback gains (part of the key).
+                        |(p, m, g)| unit_channel_tfs(p, &m.outputs, g, &lp),
                     )?;
                     let ch = Dep(mem.classical_channels.get(
                         (p.clone(), m.clone(), g),
