@@ -11,7 +11,8 @@
 //! - `norender`: frames are laid out and tessellated but not rasterised (the harness's lazy
 //!   renderer never renders unless asked);
 //! - `wgpu`: every frame is also rendered by the wgpu renderer (lavapipe on a machine without
-//!   a GPU), as a window would be;
+//!   a GPU) with eframe's renderer options, as a window would be (and read back: the harness's
+//!   cost, a window presents instead);
 //! - `sync`: no background thread (the computation runs inside the frame, as on the web).
 //!
 //! The harness runs the app as eframe does (`eframe::App::ui`, no kittest panel frame around
