@@ -15,7 +15,9 @@ use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use super::analytic::{sigma_approximation_with, SigmaApprox};
-use super::classical::{closed_loop_channels, hurwitz, loop_robustness_with, SweepOptions};
+use super::classical::{
+    closed_loop_channels_with_poles, hurwitz, loop_robustness_with, SweepOptions,
+};
 use super::inputs::InputField;
 use super::plant::{modes, ChannelTf, Mode, PlantAnalysis};
 use super::symmetric_locus::{ModalRhoLocus, SymmetricLocus};
@@ -710,8 +712,9 @@ pub fn mf_loop(
         &sys.c - &sys.d * &kx,
         Some(-(&sys.d * &kd)),
     )?;
-    let closed_loop_tfs = closed_loop_channels(&closed_loop, outputs, "delta")?;
     let closed_loop_poles = eig(&closed_loop.a)?;
+    let closed_loop_tfs =
+        closed_loop_channels_with_poles(&closed_loop, outputs, "delta", &closed_loop_poles)?;
     let sf_loop = StateSpace::new(sys.a.clone(), sys.b.clone(), kx.clone(), None)?;
     Ok(MfLoop {
         k,
