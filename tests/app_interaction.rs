@@ -537,14 +537,9 @@ fn slider_ranges_are_editable() {
     assert!(h.query_by_label_contains("ρ slider: both ends").is_none());
 }
 
-/// On a software rasteriser (lavapipe here: the wgpu adapter's device type is `Cpu`) a drag
-/// draws without egui's anti-aliasing feather (half the triangles; the drag frame rate in
-/// `cargo bench --bench app` rose from 8.5 to 10.8–11.0 frames/s with it), and the frame
-/// after the release is feathered again. Skipped without a wgpu adapter, and on a hardware
-/// one (where the feather stays on throughout).
-#[test]
-fn software_rendering_drops_the_feather_only_while_dragging() {
-    let app = StudioApp::with_design(
+/// The paper's design with the studio's slider ranges, computed on the UI thread.
+fn feather_test_app() -> StudioApp {
+    StudioApp::with_design(
         Model::elastic_transport(),
         "elastic_transport.toml".into(),
         aeroservo::app::state::with_studio_ranges(
@@ -555,7 +550,40 @@ fn software_rendering_drops_the_feather_only_while_dragging() {
             persist: false,
         },
         None,
-    );
+    )
+}
+
+/// Whether egui's anti-aliasing feather is on before, during and after a drag of the k22
+/// handle (from 20 % to 40 % of its track; the release is followed by two frames).
+fn feather_around_a_k22_drag(h: &mut Harness<'static, StudioApp>) -> [bool; 3] {
+    settle(h);
+    let feather = |h: &Harness<'static, StudioApp>| h.ctx.tessellation_options(|o| o.feathering);
+    let before = feather(h);
+    let r = slider(h, "k22");
+    let at = |f: f32| egui::pos2(r.left() + r.width() * f, r.center().y);
+    h.hover_at(at(0.2));
+    h.step();
+    h.drag_at(at(0.2));
+    h.step();
+    h.hover_at(at(0.3));
+    h.step();
+    h.hover_at(at(0.4));
+    h.step();
+    let during = feather(h);
+    h.drop_at(at(0.4));
+    h.step();
+    h.step();
+    [before, during, feather(h)]
+}
+
+/// On a software rasteriser (lavapipe here: the wgpu adapter's device type is `Cpu`) a drag
+/// draws without egui's anti-aliasing feather (half the triangles; the drag frame rate in
+/// `cargo bench --bench app` rose from 8.5 to 10.8–11.0 frames/s with it), and the frame
+/// after the release is feathered again. Skipped without a wgpu adapter, and on a hardware
+/// one (where the feather stays on throughout).
+#[test]
+fn software_rendering_drops_the_feather_only_while_dragging() {
+    let app = feather_test_app();
     let built = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         Harness::builder()
             .with_size(egui::vec2(1400.0, 860.0))
@@ -570,30 +598,16 @@ fn software_rendering_drops_the_feather_only_while_dragging() {
     let software = aeroservo::gpu::device::GpuContext::new_blocking()
         .ok()
         .map(|g| g.is_software());
-    settle(&mut h);
-    let feather = |h: &Harness<'static, StudioApp>| h.ctx.tessellation_options(|o| o.feathering);
-    assert!(feather(&h), "feathered before the drag");
-    let r = slider(&h, "k22");
-    let at = |f: f32| egui::pos2(r.left() + r.width() * f, r.center().y);
-    h.hover_at(at(0.2));
-    h.step();
-    h.drag_at(at(0.2));
-    h.step();
-    h.hover_at(at(0.4));
-    h.step();
-    h.hover_at(at(0.5));
-    h.step();
+    let [before, during, after] = feather_around_a_k22_drag(&mut h);
+    assert!(before, "feathered before the drag");
     match software {
-        Some(true) => assert!(!feather(&h), "a software drag is drawn without the feather"),
+        Some(true) => assert!(!during, "a software drag is drawn without the feather"),
         _ => {
-            assert!(feather(&h), "a hardware drag keeps the feather");
+            assert!(during, "a hardware drag keeps the feather");
             println!("hardware adapter: the feather stays on");
         }
     }
-    h.drop_at(at(0.5));
-    h.step();
-    h.step();
-    assert!(feather(&h), "feathered again after the release");
+    assert!(after, "feathered again after the release");
 }
 
 /// The browser names its renderer to the app (`StudioApp::with_renderer_name`, from WebGL's
@@ -610,38 +624,13 @@ fn a_named_software_renderer_drops_the_feather_while_dragging() {
             false,
         ),
     ] {
-        let app = StudioApp::with_design(
-            Model::elastic_transport(),
-            "elastic_transport.toml".into(),
-            aeroservo::app::state::with_studio_ranges(
-                aeroservo::core::design::pipeline::DesignInputs::default(),
-            ),
-            aeroservo::app::AppOptions {
-                background: false,
-                persist: false,
-            },
-            None,
-        )
-        .with_renderer_name(name);
+        let app = feather_test_app().with_renderer_name(name);
         let mut h = Harness::builder()
             .with_size(egui::vec2(1400.0, 860.0))
             .build_eframe(|_| app);
-        settle(&mut h);
-        let feather =
-            |h: &Harness<'static, StudioApp>| h.ctx.tessellation_options(|o| o.feathering);
-        assert!(feather(&h), "{name}: feathered before the drag");
-        let r = slider(&h, "k22");
-        let at = |f: f32| egui::pos2(r.left() + r.width() * f, r.center().y);
-        h.hover_at(at(0.2));
-        h.step();
-        h.drag_at(at(0.2));
-        h.step();
-        h.hover_at(at(0.4));
-        h.step();
-        assert_eq!(!feather(&h), software, "{name}: feather while dragging");
-        h.drop_at(at(0.4));
-        h.step();
-        h.step();
-        assert!(feather(&h), "{name}: feathered again after the release");
+        let [before, during, after] = feather_around_a_k22_drag(&mut h);
+        assert!(before, "{name}: feathered before the drag");
+        assert_eq!(!during, software, "{name}: feather while dragging");
+        assert!(after, "{name}: feathered again after the release");
     }
 }
