@@ -185,10 +185,11 @@ pub fn shading_image(
     }
     let (dx, dy) = ((x1 - x0) / width as f64, (y1 - y0) / height as f64);
     let mut rows = [vec![0u8; 2 * width], vec![0u8; 2 * width]];
+    let mut near = vec![false; 2 * width];
     let mut pixels = Vec::with_capacity(width * height);
     for j in 0..height {
         for (row, sj) in rows.iter_mut().zip([0.25, 0.75]) {
-            sample_row(req, x0, dx, y1 - (j as f64 + sj) * dy, row);
+            sample_row(req, x0, dx, y1 - (j as f64 + sj) * dy, row, &mut near);
         }
         let [a, b] = &rows;
         pixels.extend((0..width).map(|i| {
@@ -237,15 +238,17 @@ fn row_crossings(req: &Requirements, y: f64) -> Vec<f64> {
     out
 }
 
-/// [`failed_count`] at `x0 + (i/2 + 0.25)·dx`, Im s = `y`, for each sample `i` of `row` (two
-/// per texel, at a quarter and three quarters of its width): exactly within two samples of
-/// a [`row_crossings`] cut, once per stretch between cuts elsewhere.
-fn sample_row(req: &Requirements, x0: f64, dx: f64, y: f64, row: &mut [u8]) {
+/// [`failed_count`] (at most 4) at `x0 + (i/2 + 0.25)·dx`, Im s = `y`, for each sample `i` of
+/// `row` (two per texel, at a quarter and three quarters of its width): exactly within two
+/// samples of a [`row_crossings`] cut, once per stretch between cuts elsewhere. `near` (as
+/// long as `row`) is scratch space, reused across rows.
+fn sample_row(req: &Requirements, x0: f64, dx: f64, y: f64, row: &mut [u8], near: &mut [bool]) {
     let x_at =
         |i: usize| x0 + ((i / 2) as f64 + if i.is_multiple_of(2) { 0.25 } else { 0.75 }) * dx;
+    let count = |i: usize| failed_count(req, x_at(i), y).min(4);
     let n = row.len();
     // Which samples lie near a cut (evaluated one by one).
-    let mut near = vec![false; n];
+    near.fill(false);
     for c in row_crossings(req, y) {
         // The sample index of x = c, in samples of dx/2 from x0 + dx/4.
         let s = 2.0 * (c - x0) / dx - 0.5;
@@ -262,9 +265,9 @@ fn sample_row(req: &Requirements, x0: f64, dx: f64, y: f64, row: &mut [u8]) {
     for (i, v) in row.iter_mut().enumerate() {
         *v = if near[i] {
             stretch = None;
-            failed_count(req, x_at(i), y)
+            count(i)
         } else {
-            *stretch.get_or_insert_with(|| failed_count(req, x_at(i), y))
+            *stretch.get_or_insert_with(|| count(i))
         };
     }
 }
