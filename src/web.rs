@@ -175,8 +175,8 @@ impl egui::Plugin for Probe {
             if let Some(name) = &self.renderer {
                 set(&probe, "renderer", &name.into());
             }
-            if let Some(perf) = window.performance() {
-                set(&probe, "firstFrameMs", &JsValue::from_f64(perf.now()));
+            if let Some(ms) = now_ms() {
+                set(&probe, "firstFrameMs", &JsValue::from_f64(ms));
             }
         }
         if self.widgets {
