@@ -61,7 +61,7 @@ for run in $(seq "$RUNS"); do
   [ -n "${SHOT:-}" ] && mkdir -p "$SHOT" && xwd -id "$wid" -silent >"$SHOT/drag-$run.xwd"
   kill "$app" 2>/dev/null || true
   wait "$app" 2>/dev/null || true
-  awk -v t0="$t0" -v t1="$t1" -v run="$run" -v dev="$(grep -m1 -o 'adapter.*' "$work/app-$run.txt" || true)" '
+  awk -v t0="$t0" -v t1="$t1" -v run="$run" '
     $1 >= t0 && $1 <= t1 { n++ }
     END { dt = (t1 - t0) / 1000; printf "drag-fps-xvfb run %d: %.1f frames/s (%d frames in %.2f s of dragging, 60 pointer moves)\n", run, n / dt, n, dt }
   ' "$log"
